@@ -1,0 +1,78 @@
+//! The five Lagrange points of the full rotating potential, Binney & Tremaine convention:
+//! L1/L2 on the bar major axis (x), L3 at the centre, L4/L5 on the minor axis (y).
+
+use crate::model::Model;
+use crate::potential::Potential;
+use crate::roots::all_roots_log;
+
+/// An equilibrium of the bar frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LagrangePoint {
+    pub x: f64,
+    pub y: f64,
+    /// Φ_eff = Φ − ½Ω_p²R² there, (km/s)².
+    pub ej: f64,
+    /// Linearly stable: all four eigenvalues of the linearised bar-frame motion imaginary.
+    pub stable: bool,
+}
+
+/// L1 … L5 in order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LagrangePoints {
+    pub points: [LagrangePoint; 5],
+}
+
+impl LagrangePoints {
+    pub const NAMES: [&'static str; 5] = ["L1", "L2", "L3", "L4", "L5"];
+}
+
+/// Linear stability at an equilibrium. With A = Φ_xx − Ω², B = Φ_yy − Ω², C = Φ_xy, the
+/// bar-frame motion has λ⁴ + (A + B + 4Ω²) λ² + (AB − C²) = 0; it is stable when both roots
+/// λ² are real and negative.
+pub fn linearly_stable(model: &Model, x: f64, y: f64) -> bool {
+    let h = model.hessian([x, y, 0.0]);
+    let om2 = model.pattern_speed.powi(2);
+    let (a, b, c) = (h[0][0] - om2, h[1][1] - om2, h[0][1]);
+    let p = a + b + 4.0 * om2;
+    let q = a * b - c * c;
+    p > 0.0 && q > 0.0 && p * p - 4.0 * q >= 0.0
+}
+
+/// The outermost zero of ∂Φ_eff/∂s along the unit direction `dir` (the corotation-scale one).
+fn axis_equilibrium(model: &Model, dir: [f64; 2]) -> Option<f64> {
+    let om2 = model.pattern_speed.powi(2);
+    let f = |s: f64| {
+        let a = model.acceleration_plane(s * dir[0], s * dir[1]);
+        // ∂Φ_eff/∂s = −a·dir − Ω² s
+        -(a[0] * dir[0] + a[1] * dir[1]) - om2 * s
+    };
+    all_roots_log(f, 1e-3, 200.0, 2000, 1e-10).last().copied()
+}
+
+fn point(model: &Model, x: f64, y: f64) -> LagrangePoint {
+    LagrangePoint {
+        x,
+        y,
+        ej: model.effective_potential(x, y),
+        stable: linearly_stable(model, x, y),
+    }
+}
+
+impl LagrangePoints {
+    /// None when the rotating potential has no equilibrium on an axis within 200 kpc.
+    pub fn of(model: &Model) -> Option<Self> {
+        let l1 = axis_equilibrium(model, [1.0, 0.0])?;
+        let l2 = axis_equilibrium(model, [-1.0, 0.0])?;
+        let l4 = axis_equilibrium(model, [0.0, 1.0])?;
+        let l5 = axis_equilibrium(model, [0.0, -1.0])?;
+        Some(Self {
+            points: [
+                point(model, l1, 0.0),
+                point(model, -l2, 0.0),
+                point(model, 0.0, 0.0),
+                point(model, 0.0, l4),
+                point(model, 0.0, -l5),
+            ],
+        })
+    }
+}

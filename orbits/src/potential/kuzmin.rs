@@ -1,0 +1,81 @@
+//! The Kuzmin–Toomre disc of the paper, eq. (2): Σ_d(R) = R_d M_d/(2π) (R² + R_d²)^(−3/2).
+
+use super::{Mat3, Potential, Vec3};
+use crate::units::G;
+use std::f64::consts::PI;
+
+/// Razor-thin Kuzmin–Toomre disc in z = 0. Off the plane its potential is that of a point mass
+/// at z = ∓R_d: Φ = −GM_d / √(R² + (R_d + |z|)²).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KuzminDisk {
+    /// Total mass M_d, M☉.
+    pub mass: f64,
+    /// Scale length R_d, kpc.
+    pub scale: f64,
+    gm: f64,
+}
+
+impl KuzminDisk {
+    pub fn new(mass: f64, scale: f64) -> Self {
+        Self {
+            mass,
+            scale,
+            gm: G * mass,
+        }
+    }
+
+    /// eq. (2), in M☉/kpc².
+    pub fn surface_density(&self, r: f64) -> f64 {
+        self.scale * self.mass / (2.0 * PI) * (r * r + self.scale * self.scale).powf(-1.5)
+    }
+}
+
+impl Potential for KuzminDisk {
+    fn potential(&self, p: Vec3) -> f64 {
+        let zeta = self.scale + p[2].abs();
+        -self.gm / (p[0] * p[0] + p[1] * p[1] + zeta * zeta).sqrt()
+    }
+
+    fn acceleration(&self, p: Vec3) -> Vec3 {
+        let zeta = self.scale + p[2].abs();
+        let s2 = p[0] * p[0] + p[1] * p[1] + zeta * zeta;
+        let f = self.gm / (s2 * s2.sqrt());
+        // At z = 0 the two sides pull equally: the vertical force is zero.
+        [
+            -f * p[0],
+            -f * p[1],
+            -f * zeta * p[2].signum() * (p[2] != 0.0) as i32 as f64,
+        ]
+    }
+
+    #[inline]
+    fn acceleration_plane(&self, x: f64, y: f64) -> [f64; 2] {
+        let s2 = x * x + y * y + self.scale * self.scale;
+        let f = self.gm / (s2 * s2.sqrt());
+        [-f * x, -f * y]
+    }
+
+    fn hessian(&self, p: Vec3) -> Mat3 {
+        // Φ = −GM/s with s² = x² + y² + ζ², ζ = R_d + |z|; at z = 0 the z-row is the limit
+        // from above (the plane itself carries a delta function).
+        let sz = if p[2] < 0.0 { -1.0 } else { 1.0 };
+        let q = [p[0], p[1], (self.scale + p[2].abs()) * sz];
+        let s2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+        let s3 = s2 * s2.sqrt();
+        let mut h = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                h[i][j] = self.gm * ((i == j) as i32 as f64 / s3 - 3.0 * q[i] * q[j] / (s3 * s2));
+            }
+        }
+        h
+    }
+
+    fn density(&self, _p: Vec3) -> f64 {
+        0.0
+    }
+
+    fn total_mass(&self) -> Option<f64> {
+        Some(self.mass)
+    }
+}

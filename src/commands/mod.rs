@@ -1,0 +1,15 @@
+//! One file per subcommand. Each has an `Args` (clap) and a `run(Args) -> anyhow::Result<()>`.
+
+pub mod bench;
+pub mod families;
+pub mod model;
+pub mod orbit;
+pub mod plot;
+pub mod resonances;
+pub mod run;
+
+/// Print a value as pretty JSON on stdout.
+pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}

@@ -1,0 +1,119 @@
+//! `barflow model MODEL [--json]`: components, masses, Ω_p, bar period and the m=0 rotation curve.
+
+use super::print_json;
+use crate::error::load_model;
+use orbits::{Component, Model};
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model file (TOML), e.g. data/models/S.toml.
+    pub model: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The bulge mass diverges logarithmically; this is the radius its quoted mass is inside.
+pub const BULGE_MASS_RADIUS: f64 = 10.0;
+
+/// Radii of the rotation-curve table, kpc: 0.25 to 12 in steps of 0.25.
+pub fn table_radii() -> impl Iterator<Item = f64> {
+    (1..=48).map(|i| 0.25 * i as f64)
+}
+
+/// One row of the circular-speed table: R, v_total, v_bulge, v_disk, v_bar (km/s).
+pub fn rotation_row(m: &Model, r: f64) -> [f64; 5] {
+    let v = |c| m.component_circular_speed(c, r);
+    [
+        r,
+        m.circular_speed(r),
+        v(Component::Bulge),
+        v(Component::Disk),
+        v(Component::Bar),
+    ]
+}
+
+pub fn summary(m: &Model) -> Value {
+    let mut comps = serde_json::Map::new();
+    if let Some(b) = &m.bulge {
+        comps.insert(
+            "bulge".into(),
+            json!({"profile": "modified Hubble, eq. (1)", "rho0_msun_pc3": b.rho0 / 1e9, "r_core_kpc": b.r_core,
+                   "mass": null, "mass_note": format!("diverges as ln r; mass inside {BULGE_MASS_RADIUS} kpc given"),
+                   "mass_inside": b.enclosed_mass(BULGE_MASS_RADIUS), "mass_inside_radius_kpc": BULGE_MASS_RADIUS}),
+        );
+    }
+    if let Some(d) = &m.disk {
+        comps.insert(
+            "disk".into(),
+            json!({"profile": "Kuzmin-Toomre, eq. (2)", "mass": d.mass, "scale_kpc": d.scale}),
+        );
+    }
+    if let Some(b) = &m.bar {
+        comps.insert(
+            "bar".into(),
+            json!({"profile": "Ferrers n=1, eq. (3)", "rho0_msun_pc3": b.rho0 / 1e9, "a_kpc": b.a, "b_kpc": b.b, "c_kpc": b.b,
+                   "mass": b.mass(), "quadrupole_moment_msun_kpc2": b.quadrupole_moment()}),
+        );
+    }
+    let rows: Vec<Value> = table_radii()
+        .map(|r| {
+            let [r, vt, vb, vd, vbar] = rotation_row(m, r);
+            json!({"r": r, "v_total": vt, "v_bulge": vb, "v_disk": vd, "v_bar": vbar})
+        })
+        .collect();
+    json!({
+        "model": m.name,
+        "pattern_speed": m.pattern_speed,
+        "bar_period_gyr": m.bar_period_gyr(),
+        "components": comps,
+        "rotation_curve": rows,
+    })
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let m = load_model(&args.model)?;
+    if args.json {
+        return print_json(&summary(&m));
+    }
+    println!(
+        "model {}  (Ω_p = {} km/s/kpc, bar period {:.4} Gyr)",
+        m.name,
+        m.pattern_speed,
+        m.bar_period_gyr()
+    );
+    if let Some(b) = &m.bulge {
+        println!(
+            "  bulge  modified Hubble  ρ_b = {} M☉/pc³, r_b = {} kpc; mass diverges, {:.4e} M☉ inside {BULGE_MASS_RADIUS} kpc",
+            b.rho0 / 1e9,
+            b.r_core,
+            b.enclosed_mass(BULGE_MASS_RADIUS)
+        );
+    }
+    if let Some(d) = &m.disk {
+        println!(
+            "  disk   Kuzmin–Toomre   M_d = {:.4e} M☉, R_d = {} kpc",
+            d.mass, d.scale
+        );
+    }
+    if let Some(b) = &m.bar {
+        println!(
+            "  bar    Ferrers n=1     ρ_F = {} M☉/pc³, a = {} kpc, b = c = {} kpc; mass {:.4e} M☉",
+            b.rho0 / 1e9,
+            b.a,
+            b.b,
+            b.mass()
+        );
+    }
+    println!("\n  R [kpc]  v_total  v_bulge   v_disk    v_bar   [km/s, m=0 force]");
+    for r in table_radii() {
+        let row = rotation_row(&m, r);
+        println!(
+            "{:9.2} {:8.2} {:8.2} {:8.2} {:8.2}",
+            row[0], row[1], row[2], row[3], row[4]
+        );
+    }
+    Ok(())
+}

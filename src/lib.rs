@@ -1,0 +1,8 @@
+//! barflow: the analysis and command line that join the `orbits` and `sim` crates.
+
+pub mod commands;
+pub mod error;
+pub mod plots;
+pub mod reference;
+
+pub use error::{input_error, InputError};

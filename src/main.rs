@@ -1,0 +1,64 @@
+//! The `barflow` command line: clap definitions only; each subcommand lives in `commands/`.
+
+use barflow::commands;
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "barflow",
+    version,
+    about = "Gas and stellar orbits in barred galaxies (Englmaier & Gerhard)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Components, masses, pattern speed and the m=0 rotation curve of a model file.
+    Model(commands::model::Args),
+    /// Corotation, Lindblad and 4:1 resonance radii and the five Lagrange points.
+    Resonances(commands::resonances::Args),
+    /// Draw a figure.
+    #[command(subcommand)]
+    Plot(commands::plot::PlotCommand),
+    /// Integrate one orbit in the bar frame, or give one closed orbit of a family.
+    Orbit(commands::orbit::Args),
+    /// Trace the periodic-orbit families (characteristic diagram).
+    Families(commands::families::Args),
+    /// Run an SPH simulation from a run file (or restart from a snapshot).
+    Run(commands::run::Args),
+    /// Micro-benchmarks of the hot paths.
+    Bench(commands::bench::Args),
+}
+
+fn main() -> ExitCode {
+    // Behave like a Unix tool when piped into `head`: end quietly instead of panicking.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Model(a) => commands::model::run(a),
+        Command::Resonances(a) => commands::resonances::run(a),
+        Command::Plot(a) => commands::plot::run(a),
+        Command::Orbit(a) => commands::orbit::run(a),
+        Command::Families(a) => commands::families::run(a),
+        Command::Run(a) => commands::run::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if barflow::error::is_input_error(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+    }
+}

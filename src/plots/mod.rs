@@ -1,0 +1,4 @@
+//! The paper's figures as PNG, one file per figure, sharing [`style`].
+
+pub mod rotation_curve;
+pub mod style;
