@@ -26,6 +26,5 @@ pub fn load_model(path: &std::path::Path) -> anyhow::Result<orbits::Model> {
 
 /// Is this error (or anything in its chain) the user's input?
 pub fn is_input_error(e: &anyhow::Error) -> bool {
-    e.chain()
-        .any(|c| c.is::<InputError>() || c.is::<orbits::ModelError>())
+    e.chain().any(|c| c.is::<InputError>() || c.is::<orbits::ModelError>())
 }

@@ -5,11 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "barflow",
-    version,
-    about = "Gas and stellar orbits in barred galaxies (Englmaier & Gerhard)"
-)]
+#[command(name = "barflow", version, about = "Gas and stellar orbits in barred galaxies (Englmaier & Gerhard)")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

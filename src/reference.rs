@@ -9,10 +9,7 @@ pub const TEXT: &str = include_str!("../data/reference/englmaier_gerhard.toml");
 /// The parsed reference table.
 pub fn table() -> &'static toml::Table {
     static T: OnceLock<toml::Table> = OnceLock::new();
-    T.get_or_init(|| {
-        TEXT.parse()
-            .expect("data/reference/englmaier_gerhard.toml is valid TOML")
-    })
+    T.get_or_init(|| TEXT.parse().expect("data/reference/englmaier_gerhard.toml is valid TOML"))
 }
 
 /// `section.key.field` as a number, e.g. `number("section_2_1", "r_l1", "value")`.

@@ -20,11 +20,7 @@ pub struct M0 {
 impl std::ops::Add for M0 {
     type Output = M0;
     fn add(self, o: M0) -> M0 {
-        M0 {
-            phi: self.phi + o.phi,
-            dphi_dr: self.dphi_dr + o.dphi_dr,
-            d2phi_dr2: self.d2phi_dr2 + o.d2phi_dr2,
-        }
+        M0 { phi: self.phi + o.phi, dphi_dr: self.dphi_dr + o.dphi_dr, d2phi_dr2: self.d2phi_dr2 + o.d2phi_dr2 }
     }
 }
 
@@ -82,11 +78,7 @@ fn mean_gl(f: impl Fn(f64) -> M0, lo: f64, hi: f64) -> M0 {
         acc.dphi_dr += w * v.dphi_dr;
         acc.d2phi_dr2 += w * v.d2phi_dr2;
     }
-    M0 {
-        phi: acc.phi * 0.5,
-        dphi_dr: acc.dphi_dr * 0.5,
-        d2phi_dr2: acc.d2phi_dr2 * 0.5,
-    }
+    M0 { phi: acc.phi * 0.5, dphi_dr: acc.dphi_dr * 0.5, d2phi_dr2: acc.d2phi_dr2 * 0.5 }
 }
 
 /// The bar's azimuthal average at radius r. The bar is symmetric under x → −x and y → −y, so a
@@ -115,19 +107,13 @@ impl Model {
     pub fn component_m0(&self, c: Component, r: f64) -> M0 {
         match (c, &self.bar) {
             (Component::Bar, Some(bar)) => bar_m0(bar, r),
-            _ => self
-                .component(c)
-                .map(|p| radial_derivatives(p, r, 0.0))
-                .unwrap_or_default(),
+            _ => self.component(c).map(|p| radial_derivatives(p, r, 0.0)).unwrap_or_default(),
         }
     }
 
     /// The m = 0 part of the whole model at radius r.
     pub fn m0(&self, r: f64) -> M0 {
-        Component::ALL
-            .iter()
-            .map(|&c| self.component_m0(c, r))
-            .fold(M0::default(), |a, b| a + b)
+        Component::ALL.iter().map(|&c| self.component_m0(c, r)).fold(M0::default(), |a, b| a + b)
     }
 
     /// Circular speed of the m = 0 force, km/s.
@@ -154,10 +140,7 @@ impl Model {
     /// Ω and κ together (one m = 0 evaluation).
     pub fn omega_kappa(&self, r: f64) -> (f64, f64) {
         let m = self.m0(r);
-        (
-            (m.dphi_dr / r).sqrt(),
-            (m.d2phi_dr2 + 3.0 * m.dphi_dr / r).sqrt(),
-        )
+        ((m.dphi_dr / r).sqrt(), (m.d2phi_dr2 + 3.0 * m.dphi_dr / r).sqrt())
     }
 }
 
@@ -174,14 +157,8 @@ impl BarM0Table {
     /// Nodes every `dr` kpc out to `r_max`; beyond it the average is computed directly.
     pub fn new(bar: &FerrersBar, r_max: f64, dr: f64) -> Self {
         let n = (r_max / dr).ceil() as usize + 1;
-        let nodes = (0..n)
-            .map(|i| bar_m0(bar, (i as f64 * dr).max(1e-9)))
-            .collect();
-        Self {
-            dr,
-            nodes,
-            bar: bar.clone(),
-        }
+        let nodes = (0..n).map(|i| bar_m0(bar, (i as f64 * dr).max(1e-9))).collect();
+        Self { dr, nodes, bar: bar.clone() }
     }
 
     /// The table the simulator uses: every 2.5 pc out to 60 kpc.
@@ -199,30 +176,20 @@ impl BarM0Table {
         let s = t - i as f64;
         let h = self.dr;
         let (s2, s3) = (s * s, s * s * s);
-        let (h00, h10, h01, h11) = (
-            2.0 * s3 - 3.0 * s2 + 1.0,
-            s3 - 2.0 * s2 + s,
-            -2.0 * s3 + 3.0 * s2,
-            s3 - s2,
-        );
+        let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
         let phi = h00 * a.phi + h10 * h * a.dphi_dr + h01 * b.phi + h11 * h * b.dphi_dr;
-        let dphi =
-            h00 * a.dphi_dr + h10 * h * a.d2phi_dr2 + h01 * b.dphi_dr + h11 * h * b.d2phi_dr2;
+        let dphi = h00 * a.dphi_dr + h10 * h * a.d2phi_dr2 + h01 * b.dphi_dr + h11 * h * b.d2phi_dr2;
         Some((phi, dphi))
     }
 
     /// ⟨Φ_bar⟩(r), (km/s)².
     pub fn potential(&self, r: f64) -> f64 {
-        self.hermite(r)
-            .map(|v| v.0)
-            .unwrap_or_else(|| bar_m0(&self.bar, r).phi)
+        self.hermite(r).map(|v| v.0).unwrap_or_else(|| bar_m0(&self.bar, r).phi)
     }
 
     /// ⟨∂Φ_bar/∂R⟩(r), (km/s)²/kpc.
     pub fn dphi_dr(&self, r: f64) -> f64 {
-        self.hermite(r)
-            .map(|v| v.1)
-            .unwrap_or_else(|| bar_m0(&self.bar, r).dphi_dr)
+        self.hermite(r).map(|v| v.1).unwrap_or_else(|| bar_m0(&self.bar, r).dphi_dr)
     }
 }
 
@@ -239,18 +206,9 @@ mod tests {
     fn trapezoid_m0(bar: &FerrersBar, r: f64, n: usize) -> M0 {
         let mut acc = M0::default();
         for i in 0..n {
-            acc = acc
-                + radial_derivatives(
-                    bar,
-                    r,
-                    2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64,
-                );
+            acc = acc + radial_derivatives(bar, r, 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64);
         }
-        M0 {
-            phi: acc.phi / n as f64,
-            dphi_dr: acc.dphi_dr / n as f64,
-            d2phi_dr2: acc.d2phi_dr2 / n as f64,
-        }
+        M0 { phi: acc.phi / n as f64, dphi_dr: acc.dphi_dr / n as f64, d2phi_dr2: acc.d2phi_dr2 / n as f64 }
     }
 
     #[test]
@@ -258,15 +216,9 @@ mod tests {
         let bar = bar();
         for r in [0.3, 1.5, 2.5, 4.0, 4.99, 7.0] {
             let (gl, tr) = (bar_m0(&bar, r), trapezoid_m0(&bar, r, 20000));
-            assert!(
-                (gl.dphi_dr - tr.dphi_dr).abs() < 1e-8 * tr.dphi_dr.abs(),
-                "r = {r}"
-            );
+            assert!((gl.dphi_dr - tr.dphi_dr).abs() < 1e-8 * tr.dphi_dr.abs(), "r = {r}");
             assert!((gl.phi - tr.phi).abs() < 1e-10 * tr.phi.abs(), "r = {r}");
-            assert!(
-                (gl.d2phi_dr2 - tr.d2phi_dr2).abs() < 1e-6 * tr.dphi_dr.abs(),
-                "r = {r}"
-            );
+            assert!((gl.d2phi_dr2 - tr.d2phi_dr2).abs() < 1e-6 * tr.dphi_dr.abs(), "r = {r}");
         }
     }
 
@@ -279,10 +231,7 @@ mod tests {
             let m = bar_m0(&bar, r);
             assert!((num - m.dphi_dr).abs() < 1e-7 * m.dphi_dr.abs(), "r = {r}");
             let num2 = (bar_m0(&bar, r + h).dphi_dr - bar_m0(&bar, r - h).dphi_dr) / (2.0 * h);
-            assert!(
-                (num2 - m.d2phi_dr2).abs() < 1e-6 * m.dphi_dr.abs() / r,
-                "r = {r}"
-            );
+            assert!((num2 - m.d2phi_dr2).abs() < 1e-6 * m.dphi_dr.abs() / r, "r = {r}");
         }
     }
 
@@ -292,14 +241,8 @@ mod tests {
         let table = BarM0Table::standard(&bar);
         for r in [0.01, 0.777, 1.9999, 2.0001, 4.321, 5.003, 9.87, 59.0, 70.0] {
             let exact = bar_m0(&bar, r);
-            assert!(
-                (table.dphi_dr(r) - exact.dphi_dr).abs() < 1e-9 * exact.dphi_dr.abs().max(1.0),
-                "r = {r}"
-            );
-            assert!(
-                (table.potential(r) - exact.phi).abs() < 1e-10 * exact.phi.abs(),
-                "r = {r}"
-            );
+            assert!((table.dphi_dr(r) - exact.dphi_dr).abs() < 1e-9 * exact.dphi_dr.abs().max(1.0), "r = {r}");
+            assert!((table.potential(r) - exact.phi).abs() < 1e-10 * exact.phi.abs(), "r = {r}");
         }
     }
 }

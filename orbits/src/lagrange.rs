@@ -50,12 +50,7 @@ fn axis_equilibrium(model: &Model, dir: [f64; 2]) -> Option<f64> {
 }
 
 fn point(model: &Model, x: f64, y: f64) -> LagrangePoint {
-    LagrangePoint {
-        x,
-        y,
-        ej: model.effective_potential(x, y),
-        stable: linearly_stable(model, x, y),
-    }
+    LagrangePoint { x, y, ej: model.effective_potential(x, y), stable: linearly_stable(model, x, y) }
 }
 
 impl LagrangePoints {

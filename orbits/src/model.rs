@@ -92,10 +92,7 @@ impl Model {
             value: None,
             message: format!("cannot read model file: {e}"),
         })?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         Self::from_toml_str(&text, &file, &stem)
     }
 
@@ -125,10 +122,7 @@ impl Model {
         };
         let disk = match r.section(&table, "disk", DISK_KEYS)? {
             None => None,
-            Some(t) => Some(KuzminDisk::new(
-                r.positive(t, "disk.", "mass")?,
-                r.positive(t, "disk.", "scale")?,
-            )),
+            Some(t) => Some(KuzminDisk::new(r.positive(t, "disk.", "mass")?, r.positive(t, "disk.", "scale")?)),
         };
         let bar = match r.section(&table, "bar", BAR_KEYS)? {
             None => None,
@@ -146,48 +140,27 @@ impl Model {
                 Some(FerrersBar::new(rho0 * MSUN_PER_PC3, a, b))
             }
         };
-        Ok(Model {
-            name,
-            pattern_speed,
-            bulge,
-            disk,
-            bar,
-        })
+        Ok(Model { name, pattern_speed, bulge, disk, bar })
     }
 
     /// The model as TOML in the file schema, so a snapshot can carry it whole.
     pub fn to_toml_string(&self) -> String {
-        let mut s = format!(
-            "name = {:?}\npattern_speed = {:?}\n",
-            self.name, self.pattern_speed
-        );
+        let mut s = format!("name = {:?}\npattern_speed = {:?}\n", self.name, self.pattern_speed);
         if let Some(b) = &self.bulge {
-            s += &format!(
-                "[bulge]\nrho0 = {:?}\nr_core = {:?}\n",
-                b.rho0 / MSUN_PER_PC3,
-                b.r_core
-            );
+            s += &format!("[bulge]\nrho0 = {:?}\nr_core = {:?}\n", b.rho0 / MSUN_PER_PC3, b.r_core);
         }
         if let Some(d) = &self.disk {
             s += &format!("[disk]\nmass = {:?}\nscale = {:?}\n", d.mass, d.scale);
         }
         if let Some(b) = &self.bar {
-            s += &format!(
-                "[bar]\nrho0 = {:?}\na = {:?}\nb = {:?}\n",
-                b.rho0 / MSUN_PER_PC3,
-                b.a,
-                b.b
-            );
+            s += &format!("[bar]\nrho0 = {:?}\na = {:?}\nb = {:?}\n", b.rho0 / MSUN_PER_PC3, b.a, b.b);
         }
         s
     }
 
     /// The same model without its bar (Ω_p kept): the axisymmetric background.
     pub fn without_bar(&self) -> Model {
-        Model {
-            bar: None,
-            ..self.clone()
-        }
+        Model { bar: None, ..self.clone() }
     }
 
     /// One component as a potential, if present.
@@ -201,9 +174,7 @@ impl Model {
 
     /// The components present, in bulge, disk, bar order.
     pub fn components(&self) -> impl Iterator<Item = (Component, &dyn Potential)> {
-        Component::ALL
-            .into_iter()
-            .filter_map(|c| self.component(c).map(|p| (c, p)))
+        Component::ALL.into_iter().filter_map(|c| self.component(c).map(|p| (c, p)))
     }
 
     /// Bar rotation period 2π/Ω_p, in Gyr.
@@ -295,12 +266,7 @@ impl Reader<'_> {
         }
     }
 
-    fn check_keys(
-        &self,
-        t: &toml::Table,
-        prefix: &str,
-        allowed: &[&str],
-    ) -> Result<(), ModelError> {
+    fn check_keys(&self, t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), ModelError> {
         for (k, v) in t {
             if !allowed.contains(&k.as_str()) {
                 let msg = format!("unknown key (allowed here: {})", allowed.join(", "));
@@ -328,9 +294,7 @@ impl Reader<'_> {
 
     fn positive(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<f64, ModelError> {
         let full = format!("{prefix}{key}");
-        let v = t
-            .get(key)
-            .ok_or_else(|| self.err(&full, None, "missing required key"))?;
+        let v = t.get(key).ok_or_else(|| self.err(&full, None, "missing required key"))?;
         let x = match v {
             toml::Value::Float(f) => *f,
             toml::Value::Integer(i) => *i as f64,
@@ -363,27 +327,15 @@ mod tests {
     #[test]
     fn errors_name_file_key_and_value() {
         let e = error_of(&S.replace("b = 2.0", "b = 2.0\nc = 2.0"));
-        assert_eq!(
-            (e.key.as_deref(), e.value.as_deref()),
-            (Some("bar.c"), Some("2.0"))
-        );
+        assert_eq!((e.key.as_deref(), e.value.as_deref()), (Some("bar.c"), Some("2.0")));
         let e = error_of(&S.replace("scale = 14.1\n", ""));
         assert_eq!(e.key.as_deref(), Some("disk.scale"));
         let e = error_of(&S.replace("a = 5.0", "a = -5.0"));
-        assert_eq!(
-            (e.key.as_deref(), e.value.as_deref()),
-            (Some("bar.a"), Some("-5.0"))
-        );
+        assert_eq!((e.key.as_deref(), e.value.as_deref()), (Some("bar.a"), Some("-5.0")));
         let e = error_of(&S.replace("mass = 2.3e11", "mass = 0"));
-        assert_eq!(
-            (e.key.as_deref(), e.value.as_deref()),
-            (Some("disk.mass"), Some("0"))
-        );
+        assert_eq!((e.key.as_deref(), e.value.as_deref()), (Some("disk.mass"), Some("0")));
         let e = error_of(&S.replace("b = 2.0", "b = 6.0"));
-        assert_eq!(
-            (e.key.as_deref(), e.value.as_deref()),
-            (Some("bar.b"), Some("6.0"))
-        );
+        assert_eq!((e.key.as_deref(), e.value.as_deref()), (Some("bar.b"), Some("6.0")));
         let e = error_of("pattern_speed = [");
         assert!(e.message.starts_with("not valid TOML"), "{e}");
         assert!(e.to_string().starts_with("bad.toml"));

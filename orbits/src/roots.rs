@@ -98,13 +98,7 @@ mod tests {
 
     #[test]
     fn finds_every_root_of_a_cubic() {
-        let r = all_roots_log(
-            |x| (x - 0.2) * (x - 2.0) * (x - 7.5),
-            0.01,
-            100.0,
-            500,
-            1e-13,
-        );
+        let r = all_roots_log(|x| (x - 0.2) * (x - 2.0) * (x - 7.5), 0.01, 100.0, 500, 1e-13);
         assert_eq!(r.len(), 3);
         for (a, b) in r.iter().zip([0.2, 2.0, 7.5]) {
             assert!((a - b).abs() < 1e-12);

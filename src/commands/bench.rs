@@ -39,10 +39,7 @@ fn accel(model: &std::path::Path, n: usize, json: bool) -> anyhow::Result<()> {
     let pts: Vec<[f64; 2]> = (0..4096u64)
         .map(|i| {
             let h = |s: u64| {
-                ((i.wrapping_mul(0x9E3779B97F4A7C15).wrapping_add(s) >> 11) as f64
-                    / (1u64 << 53) as f64)
-                    * 16.0
-                    - 8.0
+                ((i.wrapping_mul(0x9E3779B97F4A7C15).wrapping_add(s) >> 11) as f64 / (1u64 << 53) as f64) * 16.0 - 8.0
             };
             [h(0x1234), h(0xBEEF_0000)]
         })
@@ -59,10 +56,7 @@ fn accel(model: &std::path::Path, n: usize, json: bool) -> anyhow::Result<()> {
         t0.elapsed().as_secs_f64() * 1e9 / n as f64
     };
     let full = time(&|x, y| m.acceleration_plane(x, y));
-    let bar_only = m
-        .bar
-        .as_ref()
-        .map(|b| time(&|x, y| b.acceleration_plane(x, y)));
+    let bar_only = m.bar.as_ref().map(|b| time(&|x, y| b.acceleration_plane(x, y)));
     let full3d = time(&|x, y| {
         let a = m.acceleration([x, y, 0.0]);
         [a[0], a[1]]

@@ -26,13 +26,7 @@ pub fn table_radii() -> impl Iterator<Item = f64> {
 /// One row of the circular-speed table: R, v_total, v_bulge, v_disk, v_bar (km/s).
 pub fn rotation_row(m: &Model, r: f64) -> [f64; 5] {
     let v = |c| m.component_circular_speed(c, r);
-    [
-        r,
-        m.circular_speed(r),
-        v(Component::Bulge),
-        v(Component::Disk),
-        v(Component::Bar),
-    ]
+    [r, m.circular_speed(r), v(Component::Bulge), v(Component::Disk), v(Component::Bar)]
 }
 
 pub fn summary(m: &Model) -> Value {
@@ -46,10 +40,7 @@ pub fn summary(m: &Model) -> Value {
         );
     }
     if let Some(d) = &m.disk {
-        comps.insert(
-            "disk".into(),
-            json!({"profile": "Kuzmin-Toomre, eq. (2)", "mass": d.mass, "scale_kpc": d.scale}),
-        );
+        comps.insert("disk".into(), json!({"profile": "Kuzmin-Toomre, eq. (2)", "mass": d.mass, "scale_kpc": d.scale}));
     }
     if let Some(b) = &m.bar {
         comps.insert(
@@ -78,12 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         return print_json(&summary(&m));
     }
-    println!(
-        "model {}  (Ω_p = {} km/s/kpc, bar period {:.4} Gyr)",
-        m.name,
-        m.pattern_speed,
-        m.bar_period_gyr()
-    );
+    println!("model {}  (Ω_p = {} km/s/kpc, bar period {:.4} Gyr)", m.name, m.pattern_speed, m.bar_period_gyr());
     if let Some(b) = &m.bulge {
         println!(
             "  bulge  modified Hubble  ρ_b = {} M☉/pc³, r_b = {} kpc; mass diverges, {:.4e} M☉ inside {BULGE_MASS_RADIUS} kpc",
@@ -93,10 +79,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     if let Some(d) = &m.disk {
-        println!(
-            "  disk   Kuzmin–Toomre   M_d = {:.4e} M☉, R_d = {} kpc",
-            d.mass, d.scale
-        );
+        println!("  disk   Kuzmin–Toomre   M_d = {:.4e} M☉, R_d = {} kpc", d.mass, d.scale);
     }
     if let Some(b) = &m.bar {
         println!(
@@ -110,10 +93,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("\n  R [kpc]  v_total  v_bulge   v_disk    v_bar   [km/s, m=0 force]");
     for r in table_radii() {
         let row = rotation_row(&m, r);
-        println!(
-            "{:9.2} {:8.2} {:8.2} {:8.2} {:8.2}",
-            row[0], row[1], row[2], row[3], row[4]
-        );
+        println!("{:9.2} {:8.2} {:8.2} {:8.2} {:8.2}", row[0], row[1], row[2], row[3], row[4]);
     }
     Ok(())
 }

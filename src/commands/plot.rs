@@ -19,10 +19,7 @@ pub enum PlotCommand {
 pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
     match cmd {
         PlotCommand::RotationCurve { models, out } => {
-            let ms = models
-                .iter()
-                .map(|p| load_model(p))
-                .collect::<anyhow::Result<Vec<_>>>()?;
+            let ms = models.iter().map(|p| load_model(p)).collect::<anyhow::Result<Vec<_>>>()?;
             crate::plots::rotation_curve::draw(&ms, &out)?;
             eprintln!("wrote {}", out.display());
             Ok(())

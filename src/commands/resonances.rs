@@ -21,10 +21,7 @@ pub fn report(m: &Model) -> Value {
     let mut lag = serde_json::Map::new();
     if let Some(lp) = LagrangePoints::of(m) {
         for (name, p) in LagrangePoints::NAMES.iter().zip(lp.points) {
-            lag.insert(
-                name.to_string(),
-                json!({"x": p.x, "y": p.y, "ej": p.ej, "stable": p.stable}),
-            );
+            lag.insert(name.to_string(), json!({"x": p.x, "y": p.y, "ej": p.ej, "stable": p.stable}));
         }
     }
     json!({
@@ -45,22 +42,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return print_json(&rep);
     }
     let list = |k: &str| {
-        let v: Vec<String> = rep[k]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| format!("{:.4}", x.as_f64().unwrap()))
-            .collect();
+        let v: Vec<String> = rep[k].as_array().unwrap().iter().map(|x| format!("{:.4}", x.as_f64().unwrap())).collect();
         if v.is_empty() {
             "none".to_string()
         } else {
             v.join(", ")
         }
     };
-    println!(
-        "model {}  Ω_p = {} km/s/kpc   (radii in kpc, from the m=0 component)",
-        m.name, m.pattern_speed
-    );
+    println!("model {}  Ω_p = {} km/s/kpc   (radii in kpc, from the m=0 component)", m.name, m.pattern_speed);
     match rep["corotation"].as_f64() {
         Some(r) => println!("  corotation (Ω = Ω_p)          {r:.4}"),
         None => println!("  corotation (Ω = Ω_p)          none"),
@@ -75,11 +64,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             p["x"].as_f64().unwrap(),
             p["y"].as_f64().unwrap(),
             p["ej"].as_f64().unwrap(),
-            if p["stable"].as_bool().unwrap() {
-                "stable"
-            } else {
-                "unstable"
-            }
+            if p["stable"].as_bool().unwrap() { "stable" } else { "unstable" }
         );
     }
     Ok(())

@@ -15,13 +15,7 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
         root.fill(&WHITE)?;
         let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
         let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Circular rotation curves (m=0), models {}",
-                    names.join(", ")
-                ),
-                (FONT, TITLE_SIZE),
-            )
+            .caption(format!("Circular rotation curves (m=0), models {}", names.join(", ")), (FONT, TITLE_SIZE))
             .margin(20)
             .x_label_area_size(55)
             .y_label_area_size(70)
@@ -35,20 +29,14 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
         for (k, m) in models.iter().enumerate() {
-            let base = if models.len() > 1 {
-                format!("{}: ", m.name)
-            } else {
-                String::new()
-            };
+            let base = if models.len() > 1 { format!("{}: ", m.name) } else { String::new() };
             let total: Vec<(f64, f64)> = radii.iter().map(|&r| (r, m.circular_speed(r))).collect();
             let color = PALETTE[k % PALETTE.len()];
             let width = 3 - k.min(1) as u32;
             chart
                 .draw_series(LineSeries::new(total, color.stroke_width(width)))?
                 .label(format!("{base}total"))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(width)));
             for (j, c) in Component::ALL.into_iter().enumerate() {
                 if m.component(c).is_none() {
                     continue;
@@ -56,28 +44,16 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
                 // The bulge and disc are the same in every model: draw them once.
                 if k > 0
                     && c != Component::Bar
-                    && models[..k]
-                        .iter()
-                        .any(|o| o.component(c).is_some() && same_component(o, m, c))
+                    && models[..k].iter().any(|o| o.component(c).is_some() && same_component(o, m, c))
                 {
                     continue;
                 }
-                let pts: Vec<(f64, f64)> = radii
-                    .iter()
-                    .map(|&r| (r, m.component_circular_speed(c, r)))
-                    .collect();
+                let pts: Vec<(f64, f64)> = radii.iter().map(|&r| (r, m.component_circular_speed(c, r))).collect();
                 let cc = PALETTE[(2 + j + 3 * k) % PALETTE.len()];
                 chart
-                    .draw_series(DashedLineSeries::new(
-                        pts,
-                        8 + 4 * j as u32,
-                        5,
-                        cc.stroke_width(2),
-                    ))?
+                    .draw_series(DashedLineSeries::new(pts, 8 + 4 * j as u32, 5, cc.stroke_width(2)))?
                     .label(format!("{base}{}", c.name()))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], cc.stroke_width(2))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], cc.stroke_width(2)));
             }
         }
         chart

@@ -40,10 +40,7 @@ pub fn write_png_atomic(
     draw: impl FnOnce(&std::path::Path, (u32, u32)) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
     init_fonts();
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp.png"));
     draw(&tmp, size)?;
     std::fs::rename(&tmp, path)?;

@@ -46,17 +46,8 @@ struct IndexSymbols {
 impl FerrersBar {
     /// `rho0` in M☉/kpc³, semi-axes in kpc with a ≥ b > 0.
     pub fn new(rho0: f64, a: f64, b: f64) -> Self {
-        assert!(
-            a >= b && b > 0.0,
-            "Ferrers bar needs a >= b > 0 (got a = {a}, b = {b})"
-        );
-        let mut bar = Self {
-            rho0,
-            a,
-            b,
-            c0: -PI * G * a * b * b * rho0 / 2.0,
-            inside: IndexSymbols::ZERO,
-        };
+        assert!(a >= b && b > 0.0, "Ferrers bar needs a >= b > 0 (got a = {a}, b = {b})");
+        let mut bar = Self { rho0, a, b, c0: -PI * G * a * b * b * rho0 / 2.0, inside: IndexSymbols::ZERO };
         bar.inside = bar.index_symbols(0.0);
         bar
     }
@@ -122,14 +113,7 @@ impl FerrersBar {
 }
 
 impl IndexSymbols {
-    const ZERO: Self = Self {
-        w0: 0.0,
-        wa: 0.0,
-        wb: 0.0,
-        waa: 0.0,
-        wab: 0.0,
-        wbb: 0.0,
-    };
+    const ZERO: Self = Self { w0: 0.0, wa: 0.0, wb: 0.0, waa: 0.0, wab: 0.0, wbb: 0.0 };
 }
 
 /// S(n, q, k) for the (n, q) pairs the n = 1 Ferrers bar needs.
@@ -171,27 +155,13 @@ impl SSeries {
         let j23 = j13 - j12;
         let k3 = k * k * k;
         let k5 = k3 * k * k;
-        Self {
-            s01: j01 / k,
-            s11: j11 / k3,
-            s12: j12 / k3,
-            s21: j21 / k5,
-            s22: j22 / k5,
-            s23: j23 / k5,
-        }
+        Self { s01: j01 / k, s11: j11 / k3, s12: j12 / k3, s21: j21 / k5, s22: j22 / k5, s23: j23 / k5 }
     }
 
     /// S(n, q, k) = Σ_m C(m+q−1, q−1) k^{2m} / (2n + 2m + 1).
     fn series(k: f64) -> Self {
         let k2 = k * k;
-        let mut out = Self {
-            s01: 0.0,
-            s11: 0.0,
-            s12: 0.0,
-            s21: 0.0,
-            s22: 0.0,
-            s23: 0.0,
-        };
+        let mut out = Self { s01: 0.0, s11: 0.0, s12: 0.0, s21: 0.0, s22: 0.0, s23: 0.0 };
         let mut pow = 1.0;
         for m in 0..64 {
             let mf = m as f64;
@@ -220,10 +190,7 @@ impl Potential for FerrersBar {
         let (x2, rho2) = (p[0] * p[0], p[1] * p[1] + p[2] * p[2]);
         let w = self.symbols_at(x2, rho2);
         self.c0
-            * (w.w0 - 2.0 * (x2 * w.wa + rho2 * w.wb)
-                + x2 * x2 * w.waa
-                + 2.0 * x2 * rho2 * w.wab
-                + rho2 * rho2 * w.wbb)
+            * (w.w0 - 2.0 * (x2 * w.wa + rho2 * w.wb) + x2 * x2 * w.waa + 2.0 * x2 * rho2 * w.wab + rho2 * rho2 * w.wbb)
     }
 
     fn acceleration(&self, p: Vec3) -> Vec3 {
@@ -296,18 +263,10 @@ mod tests {
     fn series_and_closed_forms_agree_where_both_hold() {
         for k in [0.3, 0.35, 0.4] {
             let (s, c) = (SSeries::series(k), SSeries::closed(k));
-            for (a, b) in [
-                (s.s01, c.s01),
-                (s.s11, c.s11),
-                (s.s12, c.s12),
-                (s.s21, c.s21),
-                (s.s22, c.s22),
-                (s.s23, c.s23),
-            ] {
-                assert!(
-                    (a - b).abs() < 1e-12 * a.abs(),
-                    "k = {k}: series {a} vs closed {b}"
-                );
+            for (a, b) in
+                [(s.s01, c.s01), (s.s11, c.s11), (s.s12, c.s12), (s.s21, c.s21), (s.s22, c.s22), (s.s23, c.s23)]
+            {
+                assert!((a - b).abs() < 1e-12 * a.abs(), "k = {k}: series {a} vs closed {b}");
             }
         }
     }
@@ -317,31 +276,20 @@ mod tests {
         let bar = bar();
         for t in [0.0f64, 0.3, 0.8, 1.2, 1.5707] {
             let (cx, cy) = (bar.a * t.cos(), bar.b * t.sin());
-            let (pin, pout) = (
-                [cx * (1.0 - 1e-9), cy * (1.0 - 1e-9), 0.0],
-                [cx * (1.0 + 1e-9), cy * (1.0 + 1e-9), 0.0],
-            );
+            let (pin, pout) =
+                ([cx * (1.0 - 1e-9), cy * (1.0 - 1e-9), 0.0], [cx * (1.0 + 1e-9), cy * (1.0 + 1e-9), 0.0]);
             let (phi_in, phi_out) = (bar.potential(pin), bar.potential(pout));
-            assert!(
-                (phi_in - phi_out).abs() < 1e-8 * phi_in.abs(),
-                "Phi jumps at t = {t}"
-            );
+            assert!((phi_in - phi_out).abs() < 1e-8 * phi_in.abs(), "Phi jumps at t = {t}");
             let (a_in, a_out) = (bar.acceleration(pin), bar.acceleration(pout));
             let scale = a_in[0].hypot(a_in[1]);
             for i in 0..2 {
-                assert!(
-                    (a_in[i] - a_out[i]).abs() < 1e-7 * scale,
-                    "force jumps at t = {t}: {a_in:?} {a_out:?}"
-                );
+                assert!((a_in[i] - a_out[i]).abs() < 1e-7 * scale, "force jumps at t = {t}: {a_in:?} {a_out:?}");
             }
             let (h_in, h_out) = (bar.hessian(pin), bar.hessian(pout));
             let hs = h_in[0][0].abs() + h_in[1][1].abs();
             for i in 0..3 {
                 for j in 0..3 {
-                    assert!(
-                        (h_in[i][j] - h_out[i][j]).abs() < 1e-6 * hs,
-                        "Hessian jumps at t = {t}"
-                    );
+                    assert!((h_in[i][j] - h_out[i][j]).abs() < 1e-6 * hs, "Hessian jumps at t = {t}");
                 }
             }
         }
@@ -358,11 +306,7 @@ mod tests {
         // Then Φ(r x̂) − Φ(r ŷ) = −G (Q_xx − Q_yy)/(2r³) = −(3/2) G ∫ρ(x² − y²) / r³.
         let (px, py) = (bar.potential([r, 0.0, 0.0]), bar.potential([0.0, r, 0.0]));
         let expected = -1.5 * G * bar.quadrupole_moment() / r.powi(3);
-        assert!(
-            ((px - py) / expected - 1.0).abs() < 1e-3,
-            "{} vs {expected}",
-            px - py
-        );
+        assert!(((px - py) / expected - 1.0).abs() < 1e-3, "{} vs {expected}", px - py);
     }
 
     #[test]

@@ -19,11 +19,7 @@ pub struct HubbleBulge {
 impl HubbleBulge {
     /// `rho0` in M☉/kpc³, `r_core` in kpc.
     pub fn new(rho0: f64, r_core: f64) -> Self {
-        Self {
-            rho0,
-            r_core,
-            k: 4.0 * PI * G * rho0 * r_core.powi(3),
-        }
+        Self { rho0, r_core, k: 4.0 * PI * G * rho0 * r_core.powi(3) }
     }
 
     /// Mass inside radius r, M☉: 4πρ_b r_b³ [asinh s − s/√(1+s²)], s = r/r_b.
@@ -87,11 +83,7 @@ impl Potential for HubbleBulge {
         let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let r = r2.sqrt();
         let g = self.g_over_r(r);
-        let c = if r2 > 0.0 {
-            (4.0 * PI * G * self.density_at(r) - 3.0 * g) / r2
-        } else {
-            0.0
-        };
+        let c = if r2 > 0.0 { (4.0 * PI * G * self.density_at(r) - 3.0 * g) / r2 } else { 0.0 };
         let mut h = [[0.0; 3]; 3];
         for i in 0..3 {
             for j in 0..3 {

@@ -17,11 +17,7 @@ pub struct KuzminDisk {
 
 impl KuzminDisk {
     pub fn new(mass: f64, scale: f64) -> Self {
-        Self {
-            mass,
-            scale,
-            gm: G * mass,
-        }
+        Self { mass, scale, gm: G * mass }
     }
 
     /// eq. (2), in M☉/kpc².
@@ -41,11 +37,7 @@ impl Potential for KuzminDisk {
         let s2 = p[0] * p[0] + p[1] * p[1] + zeta * zeta;
         let f = self.gm / (s2 * s2.sqrt());
         // At z = 0 the two sides pull equally: the vertical force is zero.
-        [
-            -f * p[0],
-            -f * p[1],
-            -f * zeta * p[2].signum() * (p[2] != 0.0) as i32 as f64,
-        ]
+        [-f * p[0], -f * p[1], -f * zeta * p[2].signum() * (p[2] != 0.0) as i32 as f64]
     }
 
     #[inline]

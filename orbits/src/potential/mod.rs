@@ -45,19 +45,10 @@ pub(crate) mod tests {
 
     pub fn components() -> Vec<(&'static str, Box<dyn Potential>)> {
         vec![
-            (
-                "bulge",
-                Box::new(HubbleBulge::new(23.6 * MSUN_PER_PC3, 0.33)) as Box<dyn Potential>,
-            ),
+            ("bulge", Box::new(HubbleBulge::new(23.6 * MSUN_PER_PC3, 0.33)) as Box<dyn Potential>),
             ("disk", Box::new(KuzminDisk::new(2.3e11, 14.1))),
-            (
-                "bar",
-                Box::new(FerrersBar::new(0.4476 * MSUN_PER_PC3, 5.0, 2.0)),
-            ),
-            (
-                "round bar",
-                Box::new(FerrersBar::new(0.4476 * MSUN_PER_PC3, 3.0, 3.0)),
-            ),
+            ("bar", Box::new(FerrersBar::new(0.4476 * MSUN_PER_PC3, 5.0, 2.0))),
+            ("round bar", Box::new(FerrersBar::new(0.4476 * MSUN_PER_PC3, 3.0, 3.0))),
         ]
     }
 
@@ -86,9 +77,7 @@ pub(crate) mod tests {
             let (mut a2, mut b2) = (p, p);
             a2[i] += 2.0 * h;
             b2[i] -= 2.0 * h;
-            g[i] = (8.0 * (pot.potential(a) - pot.potential(b))
-                - (pot.potential(a2) - pot.potential(b2)))
-                / (12.0 * h);
+            g[i] = (8.0 * (pot.potential(a) - pot.potential(b)) - (pot.potential(a2) - pot.potential(b2))) / (12.0 * h);
         }
         g
     }
