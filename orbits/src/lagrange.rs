@@ -71,3 +71,59 @@ impl LagrangePoints {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix4;
+
+    fn model(name: &str) -> Model {
+        Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    #[test]
+    fn effective_force_vanishes_at_every_point_to_1e_4_kpc() {
+        for name in ["S", "A"] {
+            let m = model(name);
+            let om2 = m.pattern_speed.powi(2);
+            for p in LagrangePoints::of(&m).unwrap().points {
+                let a = m.acceleration_plane(p.x, p.y);
+                let g = [-a[0] - om2 * p.x, -a[1] - om2 * p.y];
+                let h = m.hessian([p.x, p.y, 0.0]);
+                // Newton step to the true equilibrium: its length bounds the position error.
+                let (hxx, hyy) = (h[0][0] - om2, h[1][1] - om2);
+                let step = ((g[0] / hxx).powi(2) + (g[1] / hyy).powi(2)).sqrt();
+                assert!(step < 1e-4, "{name}: {p:?} is {step} kpc from equilibrium");
+            }
+        }
+    }
+
+    /// Stability from the eigenvalues of the 4×4 linearised bar-frame system, independently of
+    /// the characteristic-polynomial test.
+    fn stable_by_eigenvalues(m: &Model, x: f64, y: f64) -> bool {
+        let om = m.pattern_speed;
+        let h = m.hessian([x, y, 0.0]);
+        let (a, b, c) = (h[0][0] - om * om, h[1][1] - om * om, h[0][1]);
+        #[rustfmt::skip]
+        let jac = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -a, -c, 0.0, 2.0 * om,
+            -c, -b, -2.0 * om, 0.0,
+        );
+        jac.complex_eigenvalues().iter().all(|l| l.re.abs() < 1e-6 * om)
+    }
+
+    #[test]
+    fn stability_agrees_with_the_eigenvalues_of_the_linearised_motion() {
+        for name in ["S", "A"] {
+            let m = model(name);
+            let lp = LagrangePoints::of(&m).unwrap();
+            for (n, p) in LagrangePoints::NAMES.iter().zip(lp.points) {
+                assert_eq!(p.stable, stable_by_eigenvalues(&m, p.x, p.y), "{name} {n}");
+            }
+            // L1/L2 are saddles of Φ_eff; L3 is its minimum.
+            assert!(!lp.points[0].stable && !lp.points[1].stable && lp.points[2].stable);
+        }
+    }
+}

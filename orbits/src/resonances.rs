@@ -42,3 +42,68 @@ impl Resonances {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::potential::Potential;
+
+    fn model(name: &str) -> Model {
+        Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    /// Ω² from a plain trapezoid average of the radial force (no Hessian, no Gauss–Legendre).
+    fn omega2_trapezoid(m: &Model, r: f64) -> f64 {
+        let n = 4000;
+        let mut s = 0.0;
+        for i in 0..n {
+            let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64;
+            let (sn, cs) = phi.sin_cos();
+            let a = m.acceleration([r * cs, r * sn, 0.0]);
+            s += -(a[0] * cs + a[1] * sn);
+        }
+        s / n as f64 / r
+    }
+
+    /// κ² = R dΩ²/dR + 4Ω², with dΩ²/dR by central differences.
+    fn kappa2_fd(m: &Model, r: f64) -> f64 {
+        let h = 1e-4 * r;
+        r * (omega2_trapezoid(m, r + h) - omega2_trapezoid(m, r - h)) / (2.0 * h) + 4.0 * omega2_trapezoid(m, r)
+    }
+
+    fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+        let fa = f(a);
+        for _ in 0..40 {
+            let c = 0.5 * (a + b);
+            if (f(c) > 0.0) == (fa > 0.0) {
+                a = c;
+            } else {
+                b = c;
+            }
+        }
+        0.5 * (a + b)
+    }
+
+    #[test]
+    fn resonance_radii_agree_with_an_independent_method_to_1e_4_kpc() {
+        for name in ["S", "A"] {
+            let m = model(name);
+            let res = Resonances::of(&m);
+            let op = m.pattern_speed;
+            let checks: Vec<(f64, f64)> = res
+                .ilr
+                .iter()
+                .map(|&r| (r, -0.5))
+                .chain(res.uhr.iter().map(|&r| (r, -0.25)))
+                .chain(res.olr.iter().map(|&r| (r, 0.5)))
+                .chain(res.corotation.map(|r| (r, 0.0)))
+                .collect();
+            assert!(checks.len() >= 5, "{name}: {res:?}");
+            for (r, s) in checks {
+                let f = |x: f64| omega2_trapezoid(&m, x).sqrt() + s * kappa2_fd(&m, x).sqrt() - op;
+                let indep = bisect(f, r * 0.97, r * 1.03);
+                assert!((indep - r).abs() < 1e-4, "{name}: s/m = {s}: {r} vs independent {indep}");
+            }
+        }
+    }
+}

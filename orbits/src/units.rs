@@ -4,7 +4,7 @@
 pub const G: f64 = 4.300917e-6;
 
 /// One kpc/(km/s) in Gyr (Julian years): 3.0856775814913673e16 km / 3.15576e16 s.
-pub const GYR_PER_TIME_UNIT: f64 = 3.085_677_581_491_367_3e16 / 3.155_76e16;
+pub const GYR_PER_TIME_UNIT: f64 = 3.085_677_581_491_367e16 / 3.155_76e16;
 
 /// One M☉/pc³ in M☉/kpc³.
 pub const MSUN_PER_PC3: f64 = 1.0e9;

@@ -1,0 +1,191 @@
+//! End-to-end checks of the foundation: the paper's Section 2.1 numbers and Fig. 1 from the
+//! `barflow` binary, and the model-file error cases.
+
+use barflow::reference::number;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn barflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run barflow")
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = barflow(args);
+    assert!(out.status.success(), "barflow {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
+const MODELS: [&str; 2] = ["data/models/S.toml", "data/models/A.toml"];
+
+#[test]
+fn lagrange_point_l1_is_at_6_kpc_in_both_models() {
+    let (want, tol) = (number("section_2_1", "r_l1", "value"), number("section_2_1", "r_l1", "tol"));
+    for m in MODELS {
+        let r = json_of(&["resonances", m, "--json"]);
+        let l1 = &r["lagrange"]["L1"];
+        let x = l1["x"].as_f64().unwrap();
+        assert!((x - want).abs() <= tol, "{m}: r_L1 = {x}");
+        assert_eq!(l1["y"].as_f64(), Some(0.0));
+        assert_eq!(l1["stable"].as_bool(), Some(false), "{m}: L1 is a saddle of Phi_eff");
+        // L2 mirrors L1; L4/L5 sit on the minor axis, inside L1 (the bar lowers Phi_eff along x).
+        assert!((r["lagrange"]["L2"]["x"].as_f64().unwrap() + x).abs() < 1e-6);
+        let y4 = r["lagrange"]["L4"]["y"].as_f64().unwrap();
+        assert!(y4 > 0.0 && y4 < x);
+        assert!(r["lagrange"]["L4"]["ej"].as_f64().unwrap() > l1["ej"].as_f64().unwrap());
+        assert_eq!(r["lagrange"]["L3"]["x"].as_f64(), Some(0.0));
+    }
+}
+
+#[test]
+fn corotation_is_at_5_8_kpc_in_both_models() {
+    let (want, tol) = (number("section_2_1", "r_cr", "value"), number("section_2_1", "r_cr", "tol"));
+    for m in MODELS {
+        let r = json_of(&["resonances", m, "--json"]);
+        let cr = r["corotation"].as_f64().unwrap();
+        assert!((cr - want).abs() <= tol, "{m}: R_CR = {cr}");
+        // The paper's potential has an inner and an outer ILR inside corotation, a 4:1 resonance
+        // between the outer ILR and corotation, and an OLR beyond.
+        let ilr: Vec<f64> = r["ilr"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let uhr = r["uhr"][0].as_f64().unwrap();
+        let olr = r["olr"][0].as_f64().unwrap();
+        assert_eq!(ilr.len(), 2, "{m}: {ilr:?}");
+        assert!(ilr[0] < ilr[1] && ilr[1] < uhr && uhr < cr && cr < olr, "{m}: {r}");
+    }
+}
+
+#[test]
+fn bar_periods_and_model_a_bar_mass_match_section_2_1() {
+    for (m, key) in [(MODELS[0], "bar_period_S"), (MODELS[1], "bar_period_A")] {
+        let s = json_of(&["model", m, "--json"]);
+        let p = s["bar_period_gyr"].as_f64().unwrap();
+        assert!((p - number("section_2_1", key, "value")).abs() <= number("section_2_1", key, "tol"), "{m}: {p}");
+    }
+    let a = json_of(&["model", MODELS[1], "--json"]);
+    let bar = &a["components"]["bar"];
+    let (mass, q) = (bar["mass"].as_f64().unwrap(), bar["quadrupole_moment_msun_kpc2"].as_f64().unwrap());
+    assert!((mass - number("section_2_1", "bar_mass_A", "value")).abs() <= number("section_2_1", "bar_mass_A", "tol"));
+    assert!(
+        (q - number("section_2_1", "bar_quadrupole_A", "value")).abs()
+            <= number("section_2_1", "bar_quadrupole_A", "tol")
+    );
+    // Model S has half of A's bar.
+    let s = json_of(&["model", MODELS[0], "--json"]);
+    assert!((s["components"]["bar"]["mass"].as_f64().unwrap() * 2.0 / mass - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn rotation_curves_are_flat_near_200_km_s() {
+    let (lo, hi) = (number("section_2_1", "v_flat", "lo"), number("section_2_1", "v_flat", "hi"));
+    let (r_lo, r_hi) = (number("section_2_1", "v_flat", "r_lo"), number("section_2_1", "v_flat", "r_hi"));
+    for m in MODELS {
+        let s = json_of(&["model", m, "--json"]);
+        let rows = s["rotation_curve"].as_array().unwrap();
+        assert_eq!(rows.first().unwrap()["r"].as_f64(), Some(0.25));
+        assert_eq!(rows.last().unwrap()["r"].as_f64(), Some(12.0));
+        for row in rows {
+            let r = row["r"].as_f64().unwrap();
+            let v: Vec<f64> =
+                ["v_total", "v_bulge", "v_disk", "v_bar"].iter().map(|k| row[*k].as_f64().unwrap()).collect();
+            // Components add in quadrature, because forces add.
+            let quad = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
+            assert!((quad - v[0]).abs() < 1e-9 * v[0], "{m} at R = {r}");
+            if r > r_lo && r < r_hi {
+                assert!(v[0] > lo && v[0] < hi, "{m}: v_c({r}) = {}", v[0]);
+            }
+        }
+    }
+}
+
+#[test]
+fn text_output_is_a_readable_table() {
+    let out = barflow(&["resonances", MODELS[0]]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("corotation") && text.contains("L1") && text.contains("ILR"));
+    let out = barflow(&["model", MODELS[0]]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("v_total") && text.lines().count() > 48);
+}
+
+#[test]
+fn fig1_is_written_as_a_png() {
+    let dir = scratch("fig1");
+    let out = dir.join("fig1.png");
+    let o = barflow(&["plot", "rotation-curve", MODELS[0], MODELS[1], "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(bytes.len() > 20_000, "a figure with curves and text, not a blank canvas");
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const S_TEXT: &str = include_str!("../data/models/S.toml");
+
+/// Write a variant of Model S and run `barflow resonances` on it; expect exit code 2 and a
+/// one-line message naming the file and each of `needles`.
+fn expect_model_error(name: &str, text: &str, needles: &[&str]) {
+    let path = scratch("bad-models").join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = barflow(&["resonances", path.to_str().unwrap(), "--json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+    assert!(out.stdout.is_empty(), "{name}: nothing on stdout");
+    assert!(err.contains(path.to_str().unwrap()), "{name}: names the file: {err}");
+    assert!(!err.contains("panicked"), "{name}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: expected {n:?} in {err}");
+    }
+}
+
+#[test]
+fn unknown_key_is_named_with_its_value() {
+    expect_model_error("unknown.toml", &S_TEXT.replace("b = 2.0", "b = 2.0\nc = 1.5"), &["bar.c", "1.5", "unknown"]);
+    expect_model_error("unknown_top.toml", &format!("omega = 3\n{S_TEXT}"), &["omega", "3", "unknown"]);
+}
+
+#[test]
+fn missing_required_key_is_named() {
+    expect_model_error("missing.toml", &S_TEXT.replace("r_core = 0.33", ""), &["bulge.r_core", "missing"]);
+    expect_model_error("missing_ps.toml", &S_TEXT.replace("pattern_speed = 32.0", ""), &["pattern_speed", "missing"]);
+}
+
+#[test]
+fn zero_or_negative_sizes_and_masses_are_refused() {
+    expect_model_error("neg_a.toml", &S_TEXT.replace("a = 5.0", "a = -5.0"), &["bar.a", "-5.0", "positive"]);
+    expect_model_error("zero_mass.toml", &S_TEXT.replace("mass = 2.3e11", "mass = 0.0"), &["disk.mass", "0.0"]);
+    expect_model_error("neg_rho.toml", &S_TEXT.replace("rho0 = 23.6", "rho0 = -1"), &["bulge.rho0", "-1"]);
+}
+
+#[test]
+fn bar_wider_than_long_is_refused() {
+    expect_model_error("b_gt_a.toml", &S_TEXT.replace("b = 2.0", "b = 7.5"), &["bar.b", "7.5", "bar.a"]);
+}
+
+#[test]
+fn missing_file_and_invalid_toml_are_refused() {
+    expect_model_error("not_toml.toml", "pattern_speed = = 3\n[bar", &["not valid TOML"]);
+    let out = barflow(&["model", "data/models/does-not-exist.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("data/models/does-not-exist.toml"));
+}
+
+#[test]
+fn a_model_without_a_bar_is_axisymmetric() {
+    let path = scratch("models").join("nobar.toml");
+    let text = S_TEXT.split("[bar]").next().unwrap();
+    std::fs::write(&path, text).unwrap();
+    let r = json_of(&["resonances", path.to_str().unwrap(), "--json"]);
+    // No bar: L1 and L4 are the same corotation circle.
+    let (l1, l4) = (r["lagrange"]["L1"]["x"].as_f64().unwrap(), r["lagrange"]["L4"]["y"].as_f64().unwrap());
+    assert!((l1 - l4).abs() < 1e-6 && (l1 - r["corotation"].as_f64().unwrap()).abs() < 1e-6);
+}
