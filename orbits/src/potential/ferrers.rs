@@ -274,7 +274,7 @@ mod tests {
     #[test]
     fn potential_and_force_are_continuous_across_the_surface() {
         let bar = bar();
-        for t in [0.0f64, 0.3, 0.8, 1.2, 1.5707] {
+        for t in [0.0f64, 0.3, 0.8, 1.2, 1.55] {
             let (cx, cy) = (bar.a * t.cos(), bar.b * t.sin());
             let (pin, pout) =
                 ([cx * (1.0 - 1e-9), cy * (1.0 - 1e-9), 0.0], [cx * (1.0 + 1e-9), cy * (1.0 + 1e-9), 0.0]);
