@@ -34,9 +34,13 @@
 //!   Verified here: its files are read back bit-exactly by itself (tests below) and by h5py
 //!   (`.ci/h5py-check`, `tests/python/check_snapshot.py`); the output is deterministic (the same
 //!   snapshot gives the same bytes, no timestamps).
-//! - `hdf5-rust` 1.1/2.0 (zero dependencies): can only write *string* attributes, so the GADGET
-//!   `/Header` (integer and float arrays) cannot be written; it also stamps a `created`
-//!   attribute, which would break bitwise-identical snapshots. Rejected.
+//! - `hdf5-rust` 1.1.2 (zero dependencies; the 2.0 README lists no more): writes only *string*
+//!   attributes, so the GADGET `/Header` (integer and float arrays) cannot be written; it also
+//!   stamps a `created` attribute, which would break bitwise-identical snapshots. Rejected.
+//! - Also verified with h5py: barflow reads back a copy of a snapshot that h5py (libhdf5 2.0,
+//!   superblock v0, symbol-table groups) wrote; the check is in `.ci/h5py-check`.
+//! - Costs seen: each variable-length string attribute takes a 4 KiB global-heap collection,
+//!   about 60 KiB per file, negligible beside the particle data.
 //! - `rustyhdf5` 1.93: the format code `hdf5-pure` grew out of (`rustyhdf5-format`), split over
 //!   four crates, with mmap/rayon extras we do not need. Not preferred over `hdf5-pure`.
 //! - `hdf5-pure-rust` 0.3 (a translation of the C library): several releases yanked, described by
