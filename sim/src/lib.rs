@@ -1,3 +1,13 @@
 //! 2D isothermal SPH of gas in a fixed rotating bar potential (Englmaier & Gerhard, Section 3).
 
+pub mod config;
+pub mod external;
+pub mod hydro;
+pub mod ic;
+pub mod kernel;
+pub mod neighbours;
+pub mod particles;
+pub mod recycling;
+pub mod run;
 pub mod snapshot;
+pub mod timestep;

@@ -1,8 +1,133 @@
-//! `barflow run` (not yet implemented).
+//! `barflow run RUNFILE --out DIR [--set key=value ...]` and
+//! `barflow run --restart SNAPSHOT --out DIR [--set key=value ...]`: the SPH simulation.
+
+use crate::error::input_error;
+use sim::config::RunConfig;
+use sim::run::{Progress, SimError, Simulation};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Run file (TOML), e.g. data/runs/S-2.toml.
+    #[arg(required_unless_present = "restart", conflicts_with = "restart")]
+    pub runfile: Option<PathBuf>,
+    /// Continue from a snapshot written by `barflow run` (parameters may change with --set).
+    #[arg(long, value_name = "SNAPSHOT")]
+    pub restart: Option<PathBuf>,
+    /// Output folder for snapshot_NNNN.hdf5 and log.csv.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Override a run-file key, e.g. --set sound_speed=25 or --set recycling.alpha=3 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`barflow run` is not implemented yet")
+fn sim_err(e: SimError) -> anyhow::Error {
+    if e.is_input() {
+        input_error(e.to_string())
+    } else {
+        anyhow::Error::new(e)
+    }
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut sim = if let Some(snap_path) = &args.restart {
+        let snap = sim::snapshot::read_snapshot(snap_path).map_err(|e| input_error(e.to_string()))?;
+        let sim = Simulation::from_snapshot(&snap, &args.set)
+            .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
+        if sim.time_gyr() >= sim.t_end_gyr() {
+            return Err(input_error(format!(
+                "{}: snapshot time {} Gyr is not before t_end = {} Gyr; pass --set t_end=...",
+                snap_path.display(),
+                sim.time_gyr(),
+                sim.t_end_gyr()
+            )));
+        }
+        println!("# restart from {} at t = {} Gyr", snap_path.display(), sim.time_gyr());
+        sim
+    } else {
+        let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");
+        let config = RunConfig::from_file(file, &args.set).map_err(|e| input_error(e.to_string()))?;
+        let model = orbits::Model::from_file(&config.model)
+            .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, file.display())))?;
+        Simulation::with_model(config, model).map_err(sim_err)?
+    };
+    print_parameters(&sim);
+    let terminal = std::io::stderr().is_terminal() && !args.quiet;
+    let bar = if terminal {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {percent:>3}% {msg} [{elapsed_precise} eta {eta}]")
+                .expect("valid template"),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let t_start = sim.time_gyr();
+    let started = Instant::now();
+    let mut last_line = Instant::now();
+    let quiet = args.quiet;
+    let mut on_progress = |p: &Progress| {
+        let frac = ((p.time_gyr - t_start) / (p.t_end_gyr - t_start)).clamp(0.0, 1.0);
+        let msg = format!(
+            "t = {:.4} Gyr, steps {}, active {}, min dt {:.2e} Gyr, updates {:.3e}",
+            p.time_gyr, p.steps, p.active, p.min_dt_gyr, p.updates as f64
+        );
+        if let Some(b) = &bar {
+            b.set_position((frac * 1000.0) as u64);
+            b.set_message(msg);
+        } else if !quiet && (last_line.elapsed().as_secs_f64() > 10.0 || frac >= 1.0) {
+            eprintln!("[{:6.1} s] {:5.1}% {msg}", started.elapsed().as_secs_f64(), 100.0 * frac);
+            last_line = Instant::now();
+        }
+    };
+    let summary = sim.run(&args.out, &mut on_progress);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let summary = summary.map_err(sim_err)?;
+    println!(
+        "done: t = {:.4} Gyr, {} steps, {:.3e} particle updates ({:.1} neighbours each) in {:.1} s ({:.3e} updates/s); \
+         {} snapshots, log {}",
+        sim.time_gyr(),
+        summary.steps,
+        summary.updates as f64,
+        sim.mean_neighbours(),
+        summary.wall_seconds,
+        summary.updates as f64 / summary.wall_seconds.max(1e-9),
+        summary.snapshots.len(),
+        summary.log.display()
+    );
+    if summary.sink_mass > 0.0 {
+        println!("central sink accreted {:.4e} Msun", summary.sink_mass);
+    }
+    Ok(())
+}
+
+fn print_parameters(sim: &Simulation) {
+    println!("# parameters in effect");
+    print!("{}", sim.config.to_toml_string());
+    let m = &sim.model;
+    println!(
+        "# model {}: pattern speed {} km/s/kpc, bar period {:.4} Gyr",
+        m.name,
+        m.pattern_speed,
+        m.bar_period_gyr()
+    );
+    let snap_params = sim.snapshot().parameters;
+    for (k, v) in snap_params.iter().filter(|(k, _)| k.starts_with("derived.")) {
+        println!("# {k} = {v:?}");
+    }
+    println!(
+        "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours",
+        sim.n_integrated(),
+        sim.config.particles,
+        4.0 * std::f64::consts::PI * sim.config.zeta * sim.config.zeta
+    );
 }

@@ -1,0 +1,571 @@
+//! The run file (TOML): keys, defaults, validation and `--set key=value` overrides.
+//!
+//! ```toml
+//! model = "../models/S.toml"   # relative to this file
+//! sound_speed = 15.0           # km/s
+//! zeta = 1.2
+//! particles = 20000            # all particles, point-symmetric partners included
+//! point_symmetry = true
+//! t_end = 0.6                  # Gyr
+//! [recycling]                  # leave out for no recycling
+//! alpha = 0.3                  # Msun^-1 pc^2 Gyr^-1
+//! [output]
+//! every = 0.05                 # Gyr between snapshots
+//! ```
+//! Every other key has a default (see [`RunConfig::default`] and the README). Errors name the
+//! file, the key and the value.
+
+use crate::snapshot::ParamValue;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A bad run file or override: which file, which key, what value, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    pub file: String,
+    pub key: Option<String>,
+    pub value: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(k) = &self.key {
+            write!(f, ": key `{k}`")?;
+        }
+        if let Some(v) = &self.value {
+            write!(f, " = {v}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+/// Artificial viscosity, eqs. (14)–(17).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViscosityConfig {
+    /// Bulk term α of eq. (14).
+    pub alpha: f64,
+    /// von Neumann–Richtmyer term β of eq. (14).
+    pub beta: f64,
+    /// η / h_ij of eq. (15).
+    pub eta: f64,
+    /// Balsara switch, eqs. (16)–(17).
+    pub balsara: bool,
+}
+
+/// Gas recycling, eqs. (5) and (18).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecyclingConfig {
+    pub enabled: bool,
+    /// α of eq. (5), M☉⁻¹ pc² Gyr⁻¹.
+    pub alpha: f64,
+    /// A particle's mass never drops below `mass_floor` × its initial mass.
+    pub mass_floor: f64,
+}
+
+/// Snapshot cadence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputConfig {
+    /// Gyr between snapshots; also a multiple of the largest time step.
+    pub every: f64,
+}
+
+/// Everything a run needs besides the galaxy model. Lengths kpc, speeds km/s, times Gyr.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    /// The model file (resolved against the run file's folder by [`RunConfig::from_file`]).
+    pub model: String,
+    /// Isothermal sound speed c_s, km/s (eq. 4).
+    pub sound_speed: f64,
+    /// ζ of eq. (10); N0 = 4πζ² neighbours within 2h (eq. 12).
+    pub zeta: f64,
+    /// All particles, point-symmetric partners included.
+    pub particles: usize,
+    /// Every particle has a partner at −r with −v (Section 2.2).
+    pub point_symmetry: bool,
+    /// End time, Gyr.
+    pub t_end: f64,
+    /// Initial disc radius, kpc.
+    pub r_disk: f64,
+    /// Beyond r_cut the pressure force is zero (Section 2.2); default r_disk.
+    pub r_cut: Option<f64>,
+    /// Initial surface density Σ0, M☉/pc².
+    pub sigma0: f64,
+    /// Bar turn-on time τ_on, Gyr; default half a bar period.
+    pub tau_on: Option<f64>,
+    /// Courant factor on the viscous signal speed.
+    pub courant: f64,
+    /// Acceleration criterion dt = accel_factor √(h/|a|).
+    pub accel_factor: f64,
+    /// Upper bound on the largest time step, Gyr (the step used is output.every / 2^k).
+    pub dt_max: f64,
+    /// Saitoh–Makino limiter: neighbours at most this many bins apart.
+    pub max_bin_diff: u32,
+    /// Smallest smoothing length, kpc (0 = none): the central pile-up remedy.
+    pub h_min: f64,
+    /// Radius of an accreting central sink, kpc (0 = none).
+    pub sink_radius: f64,
+    /// Pressure forces on (off turns the gas into free particles, with `viscosity` alpha = beta = 0).
+    pub pressure: bool,
+    pub viscosity: ViscosityConfig,
+    pub recycling: RecyclingConfig,
+    pub output: OutputConfig,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            model: String::new(),
+            sound_speed: 15.0,
+            zeta: 1.2,
+            particles: 20000,
+            point_symmetry: true,
+            t_end: 0.6,
+            r_disk: 6.0,
+            r_cut: None,
+            sigma0: 1.0,
+            tau_on: None,
+            courant: 0.3,
+            accel_factor: 0.3,
+            dt_max: 0.002,
+            max_bin_diff: 2,
+            h_min: 0.0,
+            sink_radius: 0.0,
+            pressure: true,
+            viscosity: ViscosityConfig { alpha: 1.0, beta: 2.0, eta: 0.1, balsara: false },
+            recycling: RecyclingConfig { enabled: false, alpha: 0.3, mass_floor: 0.01 },
+            output: OutputConfig { every: 0.05 },
+        }
+    }
+}
+
+const TOP_KEYS: &[&str] = &[
+    "model",
+    "sound_speed",
+    "zeta",
+    "particles",
+    "point_symmetry",
+    "t_end",
+    "r_disk",
+    "r_cut",
+    "sigma0",
+    "tau_on",
+    "courant",
+    "accel_factor",
+    "dt_max",
+    "max_bin_diff",
+    "h_min",
+    "sink_radius",
+    "pressure",
+    "viscosity",
+    "recycling",
+    "output",
+];
+const VISC_KEYS: &[&str] = &["alpha", "beta", "eta", "balsara"];
+const RECYC_KEYS: &[&str] = &["enabled", "alpha", "mass_floor"];
+const OUTPUT_KEYS: &[&str] = &["every"];
+
+struct Reader<'a> {
+    file: &'a str,
+}
+
+impl Reader<'_> {
+    fn err(&self, key: &str, v: Option<&toml::Value>, msg: &str) -> ConfigError {
+        ConfigError {
+            file: self.file.to_string(),
+            key: Some(key.to_string()),
+            value: v.map(|v| v.to_string()),
+            message: msg.to_string(),
+        }
+    }
+
+    fn check_keys(&self, t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), ConfigError> {
+        for (k, v) in t {
+            if !allowed.contains(&k.as_str()) {
+                return Err(self.err(
+                    &format!("{prefix}{k}"),
+                    Some(v),
+                    &format!("unknown key (expected one of: {})", allowed.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn float(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(v) => {
+                let x = match v {
+                    toml::Value::Float(x) => *x,
+                    toml::Value::Integer(i) => *i as f64,
+                    _ => return Err(self.err(&format!("{prefix}{key}"), Some(v), "must be a number")),
+                };
+                if !x.is_finite() {
+                    return Err(self.err(&format!("{prefix}{key}"), Some(v), "must be finite"));
+                }
+                Ok(x)
+            }
+        }
+    }
+
+    fn positive(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
+        let x = self.float(t, prefix, key, default)?;
+        if x <= 0.0 {
+            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be > 0"));
+        }
+        Ok(x)
+    }
+
+    fn non_negative(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
+        let x = self.float(t, prefix, key, default)?;
+        if x < 0.0 {
+            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be >= 0"));
+        }
+        Ok(x)
+    }
+
+    fn opt_positive(&self, t: &toml::Table, key: &str) -> Result<Option<f64>, ConfigError> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(_) => self.positive(t, "", key, 1.0).map(Some),
+        }
+    }
+
+    fn boolean(&self, t: &toml::Table, prefix: &str, key: &str, default: bool) -> Result<bool, ConfigError> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Boolean(b)) => Ok(*b),
+            Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be true or false")),
+        }
+    }
+
+    fn integer(&self, t: &toml::Table, key: &str, default: i64) -> Result<i64, ConfigError> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Integer(i)) => Ok(*i),
+            Some(toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 1e15 => Ok(*x as i64),
+            Some(v) => Err(self.err(key, Some(v), "must be an integer")),
+        }
+    }
+
+    fn section<'t>(
+        &self,
+        t: &'t toml::Table,
+        key: &str,
+        allowed: &[&str],
+    ) -> Result<Option<&'t toml::Table>, ConfigError> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Table(s)) => {
+                self.check_keys(s, &format!("{key}."), allowed)?;
+                Ok(Some(s))
+            }
+            Some(v) => Err(self.err(key, Some(v), "must be a table")),
+        }
+    }
+}
+
+/// Parse the value of a `--set key=value`: TOML if it parses as one, else a plain string.
+fn parse_override_value(s: &str) -> toml::Value {
+    let doc = format!("v = {s}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(s.to_string())),
+        Err(_) => toml::Value::String(s.to_string()),
+    }
+}
+
+/// Apply `key=value` overrides (dotted keys for sections: `recycling.alpha=3`) to a table.
+pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<(), ConfigError> {
+    for o in overrides {
+        let Some((key, value)) = o.split_once('=') else {
+            return Err(ConfigError {
+                file: "--set".into(),
+                key: Some(o.clone()),
+                value: None,
+                message: "expected key=value".into(),
+            });
+        };
+        let key = key.trim();
+        let value = parse_override_value(value.trim());
+        let parts: Vec<&str> = key.split('.').collect();
+        if parts.iter().any(|p| p.is_empty()) || parts.len() > 2 {
+            return Err(ConfigError {
+                file: "--set".into(),
+                key: Some(key.into()),
+                value: Some(value.to_string()),
+                message: "expected `key` or `section.key`".into(),
+            });
+        }
+        if parts.len() == 1 {
+            table.insert(key.to_string(), value);
+        } else {
+            let sec = table.entry(parts[0].to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            match sec {
+                toml::Value::Table(s) => {
+                    s.insert(parts[1].to_string(), value);
+                }
+                other => {
+                    return Err(ConfigError {
+                        file: "--set".into(),
+                        key: Some(key.into()),
+                        value: Some(other.to_string()),
+                        message: format!("`{}` is not a section", parts[0]),
+                    })
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+impl RunConfig {
+    /// Read a run file, apply `--set key=value` overrides and validate. The model path is
+    /// resolved against the run file's folder.
+    pub fn from_file(path: impl AsRef<Path>, overrides: &[String]) -> Result<Self, ConfigError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+            file: file.clone(),
+            key: None,
+            value: None,
+            message: format!("cannot read run file: {e}"),
+        })?;
+        let mut cfg = Self::from_toml_str(&text, &file, overrides)?;
+        let m = PathBuf::from(&cfg.model);
+        if m.is_relative() {
+            let base = path.parent().unwrap_or(Path::new("."));
+            cfg.model = base.join(m).display().to_string();
+        }
+        Ok(cfg)
+    }
+
+    /// Parse run-file TOML text (with overrides); `file` names the source in errors. The model
+    /// path is kept as written.
+    pub fn from_toml_str(text: &str, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError {
+            file: file.to_string(),
+            key: None,
+            value: None,
+            message: format!("not valid TOML: {}", e.message().trim()),
+        })?;
+        apply_overrides(&mut table, overrides)?;
+        let label = if overrides.is_empty() { file.to_string() } else { format!("{file} (with --set)") };
+        Self::from_table(&table, &label)
+    }
+
+    fn from_table(t: &toml::Table, file: &str) -> Result<Self, ConfigError> {
+        let r = Reader { file };
+        let d = RunConfig::default();
+        r.check_keys(t, "", TOP_KEYS)?;
+        let model = match t.get("model") {
+            Some(toml::Value::String(s)) => s.clone(),
+            Some(v) => return Err(r.err("model", Some(v), "must be a string (a model file path)")),
+            None => return Err(r.err("model", None, "missing: the galaxy model file")),
+        };
+        let particles = r.integer(t, "particles", d.particles as i64)?;
+        let point_symmetry = r.boolean(t, "", "point_symmetry", d.point_symmetry)?;
+        if particles < 2 || particles > 100_000_000 {
+            return Err(r.err("particles", t.get("particles"), "must be between 2 and 1e8"));
+        }
+        if point_symmetry && particles % 2 != 0 {
+            return Err(r.err("particles", t.get("particles"), "must be even with point_symmetry = true"));
+        }
+        let max_bin_diff = r.integer(t, "max_bin_diff", d.max_bin_diff as i64)?;
+        if !(1..=10).contains(&max_bin_diff) {
+            return Err(r.err("max_bin_diff", t.get("max_bin_diff"), "must be between 1 and 10"));
+        }
+        let v = r.section(t, "viscosity", VISC_KEYS)?;
+        let empty = toml::Table::new();
+        let vt = v.unwrap_or(&empty);
+        let viscosity = ViscosityConfig {
+            alpha: r.non_negative(vt, "viscosity.", "alpha", d.viscosity.alpha)?,
+            beta: r.non_negative(vt, "viscosity.", "beta", d.viscosity.beta)?,
+            eta: r.positive(vt, "viscosity.", "eta", d.viscosity.eta)?,
+            balsara: r.boolean(vt, "viscosity.", "balsara", d.viscosity.balsara)?,
+        };
+        let rs = r.section(t, "recycling", RECYC_KEYS)?;
+        let recycling = match rs {
+            None => d.recycling.clone(),
+            Some(rt) => {
+                let mass_floor = r.positive(rt, "recycling.", "mass_floor", d.recycling.mass_floor)?;
+                if mass_floor >= 1.0 {
+                    return Err(r.err("recycling.mass_floor", rt.get("mass_floor"), "must be below 1"));
+                }
+                RecyclingConfig {
+                    enabled: r.boolean(rt, "recycling.", "enabled", true)?,
+                    alpha: r.non_negative(rt, "recycling.", "alpha", d.recycling.alpha)?,
+                    mass_floor,
+                }
+            }
+        };
+        let ot = r.section(t, "output", OUTPUT_KEYS)?.unwrap_or(&empty);
+        let output = OutputConfig { every: r.positive(ot, "output.", "every", d.output.every)? };
+        let cfg = RunConfig {
+            model,
+            sound_speed: r.positive(t, "", "sound_speed", d.sound_speed)?,
+            zeta: r.positive(t, "", "zeta", d.zeta)?,
+            particles: particles as usize,
+            point_symmetry,
+            t_end: r.positive(t, "", "t_end", d.t_end)?,
+            r_disk: r.positive(t, "", "r_disk", d.r_disk)?,
+            r_cut: r.opt_positive(t, "r_cut")?,
+            sigma0: r.positive(t, "", "sigma0", d.sigma0)?,
+            tau_on: match t.get("tau_on") {
+                None => None,
+                Some(_) => Some(r.non_negative(t, "", "tau_on", 0.0)?),
+            },
+            courant: r.positive(t, "", "courant", d.courant)?,
+            accel_factor: r.positive(t, "", "accel_factor", d.accel_factor)?,
+            dt_max: r.positive(t, "", "dt_max", d.dt_max)?,
+            max_bin_diff: max_bin_diff as u32,
+            h_min: r.non_negative(t, "", "h_min", d.h_min)?,
+            sink_radius: r.non_negative(t, "", "sink_radius", d.sink_radius)?,
+            pressure: r.boolean(t, "", "pressure", d.pressure)?,
+            viscosity,
+            recycling,
+            output,
+        };
+        if cfg.courant > 1.0 {
+            return Err(r.err("courant", t.get("courant"), "must not exceed 1"));
+        }
+        if cfg.zeta < 0.5 || cfg.zeta > 5.0 {
+            return Err(r.err("zeta", t.get("zeta"), "must be between 0.5 and 5"));
+        }
+        let n_out = cfg.t_end / cfg.output.every;
+        if (n_out - n_out.round()).abs() > 1e-6 || n_out.round() < 1.0 {
+            return Err(r.err(
+                "t_end",
+                t.get("t_end"),
+                &format!("must be a whole multiple of output.every = {}", cfg.output.every),
+            ));
+        }
+        Ok(cfg)
+    }
+
+    /// r_cut in effect (kpc).
+    pub fn r_cut(&self) -> f64 {
+        self.r_cut.unwrap_or(self.r_disk)
+    }
+
+    /// The configuration as run-file TOML (every key, defaults included), e.g. for snapshots.
+    pub fn to_toml_string(&self) -> String {
+        let mut s = String::new();
+        s += &format!("model = {:?}\n", self.model);
+        s += &format!("sound_speed = {:?}\n", self.sound_speed);
+        s += &format!("zeta = {:?}\n", self.zeta);
+        s += &format!("particles = {}\n", self.particles);
+        s += &format!("point_symmetry = {}\n", self.point_symmetry);
+        s += &format!("t_end = {:?}\n", self.t_end);
+        s += &format!("r_disk = {:?}\n", self.r_disk);
+        if let Some(r) = self.r_cut {
+            s += &format!("r_cut = {r:?}\n");
+        }
+        s += &format!("sigma0 = {:?}\n", self.sigma0);
+        if let Some(t) = self.tau_on {
+            s += &format!("tau_on = {t:?}\n");
+        }
+        s += &format!("courant = {:?}\n", self.courant);
+        s += &format!("accel_factor = {:?}\n", self.accel_factor);
+        s += &format!("dt_max = {:?}\n", self.dt_max);
+        s += &format!("max_bin_diff = {}\n", self.max_bin_diff);
+        s += &format!("h_min = {:?}\n", self.h_min);
+        s += &format!("sink_radius = {:?}\n", self.sink_radius);
+        s += &format!("pressure = {}\n", self.pressure);
+        let v = &self.viscosity;
+        s += &format!(
+            "[viscosity]\nalpha = {:?}\nbeta = {:?}\neta = {:?}\nbalsara = {}\n",
+            v.alpha, v.beta, v.eta, v.balsara
+        );
+        if self.recycling.enabled {
+            let rc = &self.recycling;
+            s += &format!("[recycling]\nalpha = {:?}\nmass_floor = {:?}\n", rc.alpha, rc.mass_floor);
+        }
+        s += &format!("[output]\nevery = {:?}\n", self.output.every);
+        s
+    }
+
+    /// Flat `key = value` pairs (dotted for sections) for the snapshot's /Parameters attributes.
+    pub fn flat_parameters(&self) -> Vec<(String, ParamValue)> {
+        let table: toml::Table = self.to_toml_string().parse().expect("own TOML parses");
+        let mut out = Vec::new();
+        fn conv(v: &toml::Value) -> Option<ParamValue> {
+            match v {
+                toml::Value::Float(x) => Some(ParamValue::Float(*x)),
+                toml::Value::Integer(i) => Some(ParamValue::Int(*i)),
+                toml::Value::Boolean(b) => Some(ParamValue::Bool(*b)),
+                toml::Value::String(s) => Some(ParamValue::Str(s.clone())),
+                _ => None,
+            }
+        }
+        for (k, v) in &table {
+            if let toml::Value::Table(sub) = v {
+                for (k2, v2) in sub {
+                    if let Some(p) = conv(v2) {
+                        out.push((format!("{k}.{k2}"), p));
+                    }
+                }
+            } else if let Some(p) = conv(v) {
+                out.push((k.clone(), p));
+            }
+        }
+        if !self.recycling.enabled {
+            out.push(("recycling.enabled".into(), ParamValue::Bool(false)));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "model = \"../models/S.toml\"\nsound_speed = 15.0\n[output]\nevery = 0.05\n";
+
+    #[test]
+    fn defaults_and_round_trip() {
+        let c = RunConfig::from_toml_str(BASE, "x.toml", &[]).unwrap();
+        assert_eq!(c.particles, 20000);
+        assert!(c.point_symmetry);
+        assert_eq!(c.r_cut(), 6.0);
+        assert!(!c.recycling.enabled);
+        let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
+        assert_eq!(c, again);
+    }
+
+    #[test]
+    fn overrides_every_key_kind() {
+        let o: Vec<String> =
+            ["sound_speed=25", "recycling.alpha=3", "viscosity.balsara=true", "point_symmetry=false", "particles=1001"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        let c = RunConfig::from_toml_str(BASE, "x.toml", &o).unwrap();
+        assert_eq!(c.sound_speed, 25.0);
+        assert!(c.recycling.enabled && c.recycling.alpha == 3.0);
+        assert!(c.viscosity.balsara);
+        assert_eq!(c.particles, 1001);
+        let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
+        assert_eq!(c, again);
+    }
+
+    #[test]
+    fn errors_name_key_and_value() {
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["sound_speed=-3".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("sound_speed"));
+        assert!(e.to_string().contains("-3"), "{e}");
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["sound_sped=3".into()]).unwrap_err();
+        assert!(e.to_string().contains("sound_sped") && e.to_string().contains("unknown"), "{e}");
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["particles=20001".into()]).unwrap_err();
+        assert!(e.to_string().contains("even"), "{e}");
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["t_end=0.33".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("t_end"));
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["zeta=abc".into()]).unwrap_err();
+        assert!(e.to_string().contains("\"abc\""), "{e}");
+        let e = RunConfig::from_toml_str("sound_speed = 3\n", "x.toml", &[]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("model"));
+    }
+}

@@ -1,0 +1,106 @@
+//! Initial conditions (Section 2.2): a uniform disc of surface density Σ0 out to r_disk, laid out
+//! as concentric rings of equal spacing Δ (a low-noise lattice, not random), on circular orbits.
+//!
+//! Ring k (k = 0..K−1) sits at R_k = (k + ½)Δ with n_k ≈ 2πR_k/Δ particles equally spaced in
+//! angle, each ring turned by the golden angle relative to the previous one so that no radial
+//! spokes form. The particles of ring k share the annulus [kΔ, (k+1)Δ], so their mass is
+//! m_k = Σ0 π((k+1)² − k²)Δ² / n_k and the ring-averaged density is exactly Σ0. With point
+//! symmetry every n_k is even and the second half of a ring is the exact negation of the first.
+
+use std::f64::consts::PI;
+
+/// Positions and masses of the ring lattice, `n` particles in all.
+#[derive(Clone, Debug)]
+pub struct Lattice {
+    /// With point symmetry the first n/2 are the integrated particles and particle i + n/2 is
+    /// at exactly −pos[i].
+    pub pos: Vec<[f64; 2]>,
+    pub mass: Vec<f64>,
+    /// Ring spacing Δ, kpc.
+    pub spacing: f64,
+}
+
+/// The ring counts for K rings, adjusted at the outer rings to total exactly `n`.
+fn ring_counts(n: usize, k: usize, step: usize) -> Option<Vec<usize>> {
+    let mut counts: Vec<usize> = (0..k)
+        .map(|i| {
+            let want = 2.0 * PI * (i as f64 + 0.5) / step as f64;
+            (want.round() as usize).max(1) * step
+        })
+        .collect();
+    let mut total: isize = counts.iter().sum::<usize>() as isize;
+    let mut ring = k;
+    while total != n as isize {
+        ring = if ring == 0 { k - 1 } else { ring - 1 };
+        if total > n as isize {
+            if counts[ring] > step {
+                counts[ring] -= step;
+                total -= step as isize;
+            } else if counts.iter().all(|&c| c <= step) {
+                return None;
+            }
+        } else {
+            counts[ring] += step;
+            total += step as isize;
+        }
+    }
+    Some(counts)
+}
+
+/// A uniform disc of `n` particles (even if `point_symmetric`) and surface density `sigma0`
+/// (M☉/kpc²) out to `r_disk` (kpc).
+pub fn ring_lattice(n: usize, r_disk: f64, sigma0: f64, point_symmetric: bool) -> Lattice {
+    let step = if point_symmetric { 2 } else { 1 };
+    let k = ((n as f64 / PI).sqrt().round() as usize).max(1);
+    let counts = ring_counts(n, k, step).expect("enough rings for the particle number");
+    let spacing = r_disk / k as f64;
+    let golden = PI * (3.0 - 5f64.sqrt());
+    let mut first = Vec::with_capacity(n);
+    let mut second = Vec::with_capacity(n / 2);
+    let mut m_first = Vec::with_capacity(n);
+    for (i, &c) in counts.iter().enumerate() {
+        let r = (i as f64 + 0.5) * spacing;
+        let m = sigma0 * PI * (2 * i + 1) as f64 * spacing * spacing / c as f64;
+        let phase = golden * i as f64;
+        let half = if point_symmetric { c / 2 } else { c };
+        for j in 0..half {
+            let phi = phase + 2.0 * PI * j as f64 / c as f64;
+            let p = [r * phi.cos(), r * phi.sin()];
+            first.push(p);
+            m_first.push(m);
+            if point_symmetric {
+                second.push([-p[0], -p[1]]);
+            }
+        }
+    }
+    let mut mass = m_first.clone();
+    if point_symmetric {
+        mass.extend_from_slice(&m_first);
+        first.extend_from_slice(&second);
+    }
+    Lattice { pos: first, mass, spacing }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_count_mass_and_partners() {
+        for (n, ps) in [(20000, true), (4000, true), (1001, false)] {
+            let l = ring_lattice(n, 6.0, 1e6, ps);
+            assert_eq!(l.pos.len(), n);
+            let m: f64 = l.mass.iter().sum();
+            let want = 1e6 * PI * 36.0;
+            assert!((m - want).abs() < 1e-9 * want, "{m} vs {want}");
+            assert!(l.pos.iter().all(|p| p[0].hypot(p[1]) < 6.0));
+            if ps {
+                let h = n / 2;
+                for i in 0..h {
+                    assert_eq!(l.pos[i + h], [-l.pos[i][0], -l.pos[i][1]]);
+                    assert_eq!(l.mass[i + h], l.mass[i]);
+                }
+            }
+        }
+    }
+}

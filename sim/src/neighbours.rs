@@ -1,0 +1,232 @@
+//! Neighbour search: a k-d tree (bounding-volume hierarchy) rebuilt by median splits.
+//!
+//! The particles (point-symmetric partners included) are ordered into "slots" by recursive
+//! median splits along the longer side of each node's bounding box, so that every node is a
+//! contiguous slot range and nearby particles are nearby in memory (like a space-filling curve).
+//! The tree is an implicit complete binary tree (heap numbering) over a power-of-two number of
+//! leaves of at most [`LEAF`] slots. Every node stores its bounding box and the largest h inside,
+//! so a gather–scatter query for all j with |r_i − r_j| < 2 max(h_i, h_j) (the support of the
+//! symmetrized kernel, eq. 11) prunes a node when its box is farther than 2 max(h_i, h_max,node).
+//! Building is O(N log N); refitting the boxes after a drift is O(N); a query is
+//! O(log N + neighbours) however non-uniform h is, since the boxes follow the particle density
+//! instead of a fixed cell size. The build is a deterministic function of the positions.
+
+use crate::hydro::Slot;
+
+/// Largest number of slots per leaf.
+pub const LEAF: usize = 8;
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: [f64; 2],
+    hi: [f64; 2],
+    hmax: f64,
+}
+
+const EMPTY: Node = Node { lo: [f64::INFINITY; 2], hi: [f64::NEG_INFINITY; 2], hmax: 0.0 };
+
+/// The tree. `order[slot]` is the particle index of a slot; `slot_of` is its inverse.
+#[derive(Clone, Debug, Default)]
+pub struct Tree {
+    pub order: Vec<u32>,
+    pub slot_of: Vec<u32>,
+    n_leaves: usize,
+    depth: u32,
+    nodes: Vec<Node>,
+}
+
+impl Tree {
+    /// First slot of leaf l (leaves share the slots as evenly as possible).
+    #[inline]
+    fn leaf_start(&self, l: usize) -> usize {
+        l * self.order.len() / self.n_leaves
+    }
+
+    /// Slot range of node k.
+    #[inline]
+    fn range(&self, k: usize) -> (usize, usize) {
+        let d = usize::BITS - 1 - k.leading_zeros();
+        let span = 1usize << (self.depth - d);
+        let first = (k - (1 << d)) * span;
+        (self.leaf_start(first), self.leaf_start(first + span))
+    }
+
+    /// Build the tree for these positions (the order of slots).
+    pub fn sort(&mut self, pos: &[[f64; 2]]) {
+        let n = pos.len();
+        self.n_leaves = n.div_ceil(LEAF).next_power_of_two().max(1);
+        self.depth = self.n_leaves.trailing_zeros();
+        self.order = (0..n as u32).collect();
+        self.nodes = vec![EMPTY; 2 * self.n_leaves];
+        let mut stack = vec![1usize];
+        while let Some(k) = stack.pop() {
+            if k >= self.n_leaves {
+                continue;
+            }
+            let (a, b) = self.range(k);
+            let (_, mid) = self.range(2 * k);
+            if b - a < 2 || mid == a || mid == b {
+                stack.extend([2 * k, 2 * k + 1]);
+                continue;
+            }
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for &i in &self.order[a..b] {
+                let p = pos[i as usize];
+                for d in 0..2 {
+                    lo[d] = lo[d].min(p[d]);
+                    hi[d] = hi[d].max(p[d]);
+                }
+            }
+            let axis = usize::from(hi[1] - lo[1] > hi[0] - lo[0]);
+            self.order[a..b].select_nth_unstable_by(mid - a, |&i, &j| {
+                pos[i as usize][axis].total_cmp(&pos[j as usize][axis]).then(i.cmp(&j))
+            });
+            stack.extend([2 * k, 2 * k + 1]);
+        }
+        self.slot_of = vec![0; n];
+        for (s, &i) in self.order.iter().enumerate() {
+            self.slot_of[i as usize] = s as u32;
+        }
+    }
+
+    /// Recompute boxes and h_max from the slot-ordered particles.
+    pub fn refit(&mut self, sl: &[Slot]) {
+        let nl = self.n_leaves;
+        for l in 0..nl {
+            let mut node = EMPTY;
+            for o in &sl[self.leaf_start(l)..self.leaf_start(l + 1)] {
+                for d in 0..2 {
+                    node.lo[d] = node.lo[d].min(o.pos[d]);
+                    node.hi[d] = node.hi[d].max(o.pos[d]);
+                }
+                node.hmax = node.hmax.max(o.h);
+            }
+            self.nodes[nl + l] = node;
+        }
+        for k in (1..nl).rev() {
+            let (a, b) = (self.nodes[2 * k], self.nodes[2 * k + 1]);
+            self.nodes[k] = Node {
+                lo: [a.lo[0].min(b.lo[0]), a.lo[1].min(b.lo[1])],
+                hi: [a.hi[0].max(b.hi[0]), a.hi[1].max(b.hi[1])],
+                hmax: a.hmax.max(b.hmax),
+            };
+        }
+    }
+
+    /// Call `f(slot, dx, dy, r²)` (dx = p − x_j) for every slot j with |p − x_j| < 2 max(h, h_j),
+    /// in slot order.
+    #[inline]
+    pub fn for_each_neighbour(&self, p: [f64; 2], h: f64, sl: &[Slot], mut f: impl FnMut(usize, f64, f64, f64)) {
+        let nl = self.n_leaves;
+        let mut stack = [0usize; 64];
+        let mut sp = 1;
+        stack[0] = 1;
+        while sp > 0 {
+            sp -= 1;
+            let k = stack[sp];
+            let node = &self.nodes[k];
+            let dx = (node.lo[0] - p[0]).max(p[0] - node.hi[0]).max(0.0);
+            let dy = (node.lo[1] - p[1]).max(p[1] - node.hi[1]).max(0.0);
+            let reach = 2.0 * h.max(node.hmax);
+            if dx * dx + dy * dy >= reach * reach {
+                continue;
+            }
+            if k >= nl {
+                let l = k - nl;
+                for s in self.leaf_start(l)..self.leaf_start(l + 1) {
+                    let o = &sl[s];
+                    let ddx = p[0] - o.pos[0];
+                    let ddy = p[1] - o.pos[1];
+                    let r = 2.0 * h.max(o.h);
+                    let r2 = ddx * ddx + ddy * ddy;
+                    if r2 < r * r {
+                        f(s, ddx, ddy, r2);
+                    }
+                }
+            } else {
+                // Left child popped first, so leaves are visited in slot order.
+                stack[sp] = 2 * k + 1;
+                stack[sp + 1] = 2 * k;
+                sp += 2;
+            }
+        }
+    }
+
+    /// All slots j with |p − x_j| < 2 max(h, h_j), appended to `out` in slot order.
+    pub fn query(&self, p: [f64; 2], h: f64, sl: &[Slot], out: &mut Vec<u32>) {
+        self.for_each_neighbour(p, h, sl, |s, _, _, _| out.push(s as u32));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random stream in [0, 1).
+    fn rng(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn matches_brute_force_with_strongly_non_uniform_h() {
+        // A dense core inside a sparse disc: h varies by a factor ~100, as in a barred-galaxy run.
+        let mut seed = 7;
+        let n = 3000;
+        let mut pos = Vec::new();
+        let mut h = Vec::new();
+        for i in 0..n {
+            let r = if i % 3 == 0 { 0.2 * rng(&mut seed) } else { 6.0 * rng(&mut seed).sqrt() };
+            let phi = 2.0 * std::f64::consts::PI * rng(&mut seed);
+            pos.push([r * phi.cos(), r * phi.sin()]);
+            h.push(if r < 0.2 { 0.003 + 0.01 * rng(&mut seed) } else { 0.05 + 0.3 * rng(&mut seed) });
+        }
+        let mut tree = Tree::default();
+        tree.sort(&pos);
+        let sl: Vec<Slot> =
+            tree.order.iter().map(|&i| Slot::new(pos[i as usize], [0.0; 2], h[i as usize], 1.0, 1.0)).collect();
+        tree.refit(&sl);
+        let mut total = 0;
+        let mut out = Vec::new();
+        for i in 0..n {
+            out.clear();
+            tree.query(pos[i], h[i], &sl, &mut out);
+            let mut got: Vec<u32> = out.iter().map(|&s| tree.order[s as usize]).collect();
+            got.sort_unstable();
+            let want: Vec<u32> = (0..n)
+                .filter(|&j| {
+                    let d2 = (pos[i][0] - pos[j][0]).powi(2) + (pos[i][1] - pos[j][1]).powi(2);
+                    d2 < (2.0 * h[i].max(h[j])).powi(2)
+                })
+                .map(|j| j as u32)
+                .collect();
+            assert_eq!(got, want, "particle {i}");
+            assert!(out.windows(2).all(|w| w[0] < w[1]), "slot order");
+            total += want.len();
+        }
+        assert!(total > 10 * n, "the test must exercise real neighbour lists ({total})");
+    }
+
+    #[test]
+    fn refit_after_drift_stays_exact() {
+        let mut seed = 3;
+        let pos: Vec<[f64; 2]> = (0..500).map(|_| [rng(&mut seed), rng(&mut seed)]).collect();
+        let mut tree = Tree::default();
+        tree.sort(&pos);
+        // Drift everything by a shear, without re-sorting.
+        let moved: Vec<[f64; 2]> = pos.iter().map(|p| [p[0] + 0.3 * p[1], p[1] - 0.1 * p[0]]).collect();
+        let sl: Vec<Slot> =
+            tree.order.iter().map(|&i| Slot::new(moved[i as usize], [0.0; 2], 0.04, 1.0, 1.0)).collect();
+        tree.refit(&sl);
+        let mut out = Vec::new();
+        for i in 0..500 {
+            out.clear();
+            tree.query(moved[i], 0.04, &sl, &mut out);
+            let n_brute = moved
+                .iter()
+                .filter(|q| (moved[i][0] - q[0]).powi(2) + (moved[i][1] - q[1]).powi(2) < 0.08f64.powi(2))
+                .count();
+            assert_eq!(out.len(), n_brute);
+        }
+    }
+}

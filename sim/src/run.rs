@@ -1,0 +1,952 @@
+//! The driver: initial conditions, the block-step kick–drift–kick loop, the CSV log, snapshots
+//! and restarts.
+//!
+//! One step ("sync point") of the loop:
+//! 1. the next time is the earliest step end over all particles; every particle drifts to it
+//!    with its kick velocity (x += v_kick dt);
+//! 2. the active particles (whose step ends now) get Σ from eq. (7) (neighbours at their
+//!    current positions and h), then the force eq. (13) plus the external force, using the
+//!    predicted velocities and the latest Σ of all neighbours;
+//! 3. each active particle closes its step (v += a dt/2), recycles mass (eq. 18), updates h
+//!    (eq. 12), picks a new bin, is limited by its neighbours' bins and opens its next step
+//!    (v += a dt'/2); inactive neighbours with too large a bin are woken up.
+//!
+//! Point symmetry: only particles 0..n are integrated; the partner of particle i is at −r_i with
+//! −v_i and the same h, Σ and mass, and appears in every neighbour list like any particle.
+//! Partners are mirrored exactly (negation is exact), so the centre of mass stays at the origin
+//! to the last bit.
+//!
+//! Determinism: the density and force loops run in parallel over fixed chunks of active
+//! particles; each particle's sums run over its neighbours in tree-slot order; everything that
+//! combines particles (limiter, log sums) is serial. Results are bitwise independent of the
+//! number of threads. A snapshot holds the full integration state (`extra` datasets), and a run
+//! restarted from it continues bit for bit as the uninterrupted run would.
+
+use crate::config::{ConfigError, RunConfig};
+use crate::external::External;
+use crate::hydro::{self, DensityOut, ForceOut, HydroParams, Slot, Slots};
+use crate::ic;
+use crate::neighbours::Tree;
+use crate::particles::Particles;
+use crate::recycling;
+use crate::snapshot::{self, ParamValue, Snapshot};
+use crate::timestep::{self, TimeLine, MAX_BIN};
+use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
+use orbits::Model;
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why a run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    #[error("{0}")]
+    Model(#[from] orbits::ModelError),
+    /// Something the user can fix (e.g. a restart that does not fit the parameters).
+    #[error("{0}")]
+    Input(String),
+    #[error("non-finite {quantity} of particle {id} at t = {time_gyr:.6} Gyr; the run stops and the last good snapshot stands")]
+    NonFinite { id: u64, time_gyr: f64, quantity: String },
+    #[error(
+        "time step collapsed: particle {id} at t = {time_gyr:.6} Gyr (R = {r:.4} kpc, h = {h:.3e} kpc) needs \
+         dt = {dt_gyr:.3e} Gyr, below the smallest bin; set h_min or sink_radius"
+    )]
+    Collapse { id: u64, time_gyr: f64, r: f64, h: f64, dt_gyr: f64 },
+    #[error("{0}")]
+    Snapshot(#[from] snapshot::SnapshotError),
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+}
+
+impl SimError {
+    /// True for errors in the user's input (the CLI exits with code 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, SimError::Config(_) | SimError::Model(_) | SimError::Input(_))
+    }
+}
+
+/// What a progress callback sees after each step.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    pub time_gyr: f64,
+    pub t_end_gyr: f64,
+    pub steps: u64,
+    /// Particles active in the last step (integrated ones, partners not counted).
+    pub active: usize,
+    /// The smallest step in use, Gyr.
+    pub min_dt_gyr: f64,
+    /// Density + force updates so far (integrated particles).
+    pub updates: u64,
+    pub snapshots: usize,
+}
+
+/// What a finished run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub updates: u64,
+    pub wall_seconds: f64,
+    pub snapshots: Vec<PathBuf>,
+    pub log: PathBuf,
+    /// Mass taken by the central sink (whole disc), M☉.
+    pub sink_mass: f64,
+}
+
+/// The run's model and configuration, read back from a snapshot's `model_toml` and `run_toml`
+/// (with optional `--set` overrides applied to the run parameters).
+pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
+    let model = Model::from_toml_str(&snap.model_toml, "snapshot /Parameters/model_toml", "model")?;
+    let config = RunConfig::from_toml_str(&snap.run_toml, "snapshot /Parameters/run_toml", overrides)?;
+    Ok((model, config))
+}
+
+/// An SPH simulation in progress.
+pub struct Simulation {
+    pub config: RunConfig,
+    pub model: Model,
+    ext: External,
+    tl: TimeLine,
+    p: Particles,
+    /// Pairs offset for partner ids (the initial number of integrated particles).
+    id_offset: u64,
+    tick: u64,
+    end_tick: u64,
+    tree: Tree,
+    slots: Slots,
+    /// Balsara factors by slot (only with the switch on).
+    slot_fbal: Vec<f64>,
+    /// Position of a particle in the current active list (u32::MAX if inactive).
+    active_pos: Vec<u32>,
+    hp: HydroParams,
+    n0: f64,
+    sigma0: f64,
+    alpha_rec: f64,
+    steps: u64,
+    updates: u64,
+    /// Neighbour-list entries summed over all updates.
+    pairs: u64,
+    sink_mass: f64,
+    last_active: usize,
+    // Log state: which particles were inside 1 kpc at the last log row, and when that was.
+    inside: Vec<bool>,
+    log_tick: u64,
+}
+
+const ACTIVE_CHUNK: usize = 64;
+const R_FLUX: f64 = 1.0;
+
+/// Per-chunk neighbour lists and density results.
+struct DensityChunk {
+    offsets: Vec<u32>,
+    ngb: Vec<u32>,
+    out: Vec<DensityOut>,
+}
+
+impl Simulation {
+    /// A new run from its configuration; the model is read from `config.model`.
+    pub fn new(config: RunConfig) -> Result<Self, SimError> {
+        let model = Model::from_file(&config.model)?;
+        Self::with_model(config, model)
+    }
+
+    /// A new run with an explicit model: a uniform disc on circular orbits of the axisymmetric
+    /// model (bulge + disc + the bar's m = 0 part), Section 2.2.
+    pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
+        let sigma0 = config.sigma0 * MSUN_PER_PC2;
+        let lat = ic::ring_lattice(config.particles, config.r_disk, sigma0, config.point_symmetry);
+        let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
+        let mut p = Particles::default();
+        for i in 0..n {
+            let [x, y] = lat.pos[i];
+            let r = x.hypot(y);
+            let vc = model.circular_speed(r);
+            p.pos.push([x, y]);
+            p.vel.push([-vc * y / r, vc * x / r]);
+            p.id.push(i as u64 + 1);
+            p.mass.push(lat.mass[i]);
+            p.m_init.push(lat.mass[i]);
+            p.h.push(hydro::h_from_density(config.zeta, lat.mass[i], sigma0).max(config.h_min));
+        }
+        let zero = vec![0.0; n];
+        p.acc = vec![[0.0; 2]; n];
+        p.sigma = vec![sigma0; n];
+        p.divv = zero.clone();
+        p.curlv = zero.clone();
+        p.fbal = vec![1.0; n];
+        p.mu_max = zero;
+        p.n_ngb = vec![0; n];
+        p.t_begin = vec![0; n];
+        p.t_end = vec![0; n];
+        let mut sim = Self::assemble(config, model, p, n as u64, 0)?;
+        // eq. (10): h_i = ζ √(m_i/Σ_i), iterated with the density of the lattice.
+        for _ in 0..4 {
+            sim.prepare_step(true);
+            let all: Vec<(usize, usize)> = sim.active_in_slot_order();
+            let dens = sim.density_pass(&all);
+            for (k, &(i, _)) in all.iter().enumerate() {
+                let d = chunk_get(&dens, k).2;
+                sim.p.h[i] = hydro::h_from_density(sim.config.zeta, sim.p.mass[i], d.sigma).max(sim.config.h_min);
+            }
+        }
+        sim.prepare_step(true);
+        sim.compute(true)?;
+        sim.reset_log_state();
+        Ok(sim)
+    }
+
+    fn assemble(config: RunConfig, model: Model, p: Particles, id_offset: u64, tick: u64) -> Result<Self, SimError> {
+        let tl = TimeLine::new(config.output.every, config.dt_max);
+        let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
+        let tau_on_gyr = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+        let ext = External::new(&model, tau_on_gyr / GYR_PER_TIME_UNIT);
+        let hp = HydroParams {
+            cs: config.sound_speed,
+            alpha: config.viscosity.alpha,
+            beta: config.viscosity.beta,
+            eta: config.viscosity.eta,
+            balsara: config.viscosity.balsara,
+            pressure: config.pressure,
+            r_cut: config.r_cut(),
+        };
+        let n0 = hydro::n0(config.zeta);
+        let sigma0 = config.sigma0 * MSUN_PER_PC2;
+        let alpha_rec = if config.recycling.enabled { recycling::alpha_internal(config.recycling.alpha) } else { 0.0 };
+        let mut sim = Simulation {
+            config,
+            model,
+            ext,
+            tl,
+            p,
+            id_offset,
+            tick,
+            end_tick,
+            tree: Tree::default(),
+            slots: Slots::default(),
+            slot_fbal: Vec::new(),
+            active_pos: Vec::new(),
+            hp,
+            n0,
+            sigma0,
+            alpha_rec,
+            steps: 0,
+            updates: 0,
+            pairs: 0,
+            sink_mass: 0.0,
+            last_active: 0,
+            inside: Vec::new(),
+            log_tick: tick,
+        };
+        sim.sort_tree();
+        Ok(sim)
+    }
+
+    /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
+    /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
+    pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
+        let (model, config) = model_and_config(snap, overrides)?;
+        let (_, old) = model_and_config(snap, &[])?;
+        if old.point_symmetry != config.point_symmetry {
+            return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
+        }
+        let n_all = snap.pos.len();
+        let n = if config.point_symmetry { n_all / 2 } else { n_all };
+        let get = |name: &str| -> Result<&[f64], SimError> {
+            snap.extra.iter().find(|(k, _)| k == name).map(|(_, v)| &v[..n]).filter(|v| v.len() == n).ok_or_else(|| {
+                SimError::Input(format!(
+                    "snapshot lacks the restart dataset /PartType0/{name} (not written by barflow run?)"
+                ))
+            })
+        };
+        let tl = TimeLine::new(config.output.every, config.dt_max);
+        let tick = tl.sync_ticks_of_gyr(snap.time_gyr).ok_or_else(|| {
+            SimError::Input(format!(
+                "snapshot time {} Gyr is not a multiple of the largest step {} Gyr (output.every / 2^k); \
+                 choose output.every and dt_max to fit",
+                snap.time_gyr,
+                tl.gyr(tl.dt_max_ticks())
+            ))
+        })?;
+        let (x, y, vx, vy, ax, ay) =
+            (get("StateX")?, get("StateY")?, get("StateVX")?, get("StateVY")?, get("StateAX")?, get("StateAY")?);
+        let (mass, m_init, h, sigma) = (get("StateMass")?, get("InitialMass")?, get("StateH")?, get("StateSigma")?);
+        let (divv, curlv, fbal, mu) = (get("DivV")?, get("CurlV")?, get("Balsara")?, get("MuMax")?);
+        let (nngb, step) = (get("NeighbourCount")?, get("StepTime")?);
+        let mut p = Particles::default();
+        let mut old_len = Vec::with_capacity(n);
+        for i in 0..n {
+            p.id.push(snap.ids[i]);
+            p.pos.push([x[i], y[i]]);
+            p.vel.push([vx[i], vy[i]]);
+            p.acc.push([ax[i], ay[i]]);
+            let b = tl.bin_for(step[i] * (1.0 + 1e-12)).unwrap_or(0);
+            let b = timestep::aligned_bin(tick, b);
+            p.t_begin.push(tick);
+            p.t_end.push(tick + (1u64 << b));
+            old_len.push(step[i]);
+        }
+        p.mass = mass.to_vec();
+        p.m_init = m_init.to_vec();
+        p.h = h.to_vec();
+        p.sigma = sigma.to_vec();
+        p.divv = divv.to_vec();
+        p.curlv = curlv.to_vec();
+        p.fbal = fbal.to_vec();
+        p.mu_max = mu.to_vec();
+        p.n_ngb = nngb.iter().map(|&c| c as u32).collect();
+        // If the step grid changed, correct the half kick already applied to the new step.
+        for (i, &old) in old_len.iter().enumerate() {
+            let new = tl.time(p.t_end[i] - p.t_begin[i]);
+            if new != old {
+                let c = 0.5 * (new - old);
+                p.vel[i][0] += p.acc[i][0] * c;
+                p.vel[i][1] += p.acc[i][1] * c;
+            }
+        }
+        let param_int = |k: &str| {
+            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
+                ParamValue::Int(i) => Some(*i),
+                _ => None,
+            })
+        };
+        let param_f = |k: &str| {
+            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
+                ParamValue::Float(x) => Some(*x),
+                _ => None,
+            })
+        };
+        let id_offset = param_int("state.id_offset").unwrap_or(n as i64) as u64;
+        let mut sim = Self::assemble(config, model, p, id_offset, tick)?;
+        sim.steps = param_int("state.steps").unwrap_or(0) as u64;
+        sim.updates = param_int("state.updates").unwrap_or(0) as u64;
+        sim.sink_mass = param_f("state.sink_mass").unwrap_or(0.0);
+        sim.reset_log_state();
+        Ok(sim)
+    }
+
+    /// Number of integrated particles (partners not counted).
+    pub fn n_integrated(&self) -> usize {
+        self.p.len()
+    }
+
+    /// All particles, partners included.
+    fn n_all(&self) -> usize {
+        if self.config.point_symmetry {
+            2 * self.p.len()
+        } else {
+            self.p.len()
+        }
+    }
+
+    /// Current time, Gyr.
+    pub fn time_gyr(&self) -> f64 {
+        self.tl.gyr(self.tick)
+    }
+
+    /// End time, Gyr.
+    pub fn t_end_gyr(&self) -> f64 {
+        self.tl.gyr(self.end_tick)
+    }
+
+    /// Density + force updates so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Mean neighbour-list length per update (the particle itself included).
+    pub fn mean_neighbours(&self) -> f64 {
+        self.pairs as f64 / (self.updates.max(1)) as f64
+    }
+
+    /// Read-only view of the integrated particles (inertial frame, kick velocities).
+    pub fn particles(&self) -> &Particles {
+        &self.p
+    }
+
+    /// The external force field (frame, ramp).
+    pub fn external(&self) -> &External {
+        &self.ext
+    }
+
+    /// Full positions (partners included) in the inertial frame.
+    fn full_positions(&self) -> Vec<[f64; 2]> {
+        let mut v = self.p.pos.clone();
+        if self.config.point_symmetry {
+            v.extend(self.p.pos.iter().map(|q| [-q[0], -q[1]]));
+        }
+        v
+    }
+
+    fn sort_tree(&mut self) {
+        let pos = self.full_positions();
+        self.tree.sort(&pos);
+    }
+
+    /// Velocity of particle i predicted to the current tick.
+    #[inline]
+    fn vpred(&self, i: usize) -> [f64; 2] {
+        let mid = 0.5 * (self.p.t_begin[i] as f64 + self.p.t_end[i] as f64);
+        let dt = (self.tick as f64 - mid) * self.tl.tick;
+        [self.p.vel[i][0] + self.p.acc[i][0] * dt, self.p.vel[i][1] + self.p.acc[i][1] * dt]
+    }
+
+    /// Fill the slot arrays from the particles and refit the tree. `all` marks every particle
+    /// active (initialisation).
+    fn prepare_step(&mut self, all: bool) {
+        if all {
+            for i in 0..self.p.len() {
+                self.p.t_end[i] = self.tick;
+            }
+        }
+        let n = self.p.len();
+        let n_all = self.n_all();
+        self.slots.resize(n_all, Slot::default());
+        let (p, order) = (&self.p, &self.tree.order);
+        let (tick, tl_tick) = (self.tick as f64, self.tl.tick);
+        self.slots.par_chunks_mut(1024).enumerate().for_each(|(c, chunk)| {
+            for (k, slot) in chunk.iter_mut().enumerate() {
+                let kk = order[c * 1024 + k] as usize;
+                let (i, sg) = if kk >= n { (kk - n, -1.0) } else { (kk, 1.0) };
+                let mid = 0.5 * (p.t_begin[i] as f64 + p.t_end[i] as f64);
+                let dt = (tick - mid) * tl_tick;
+                let v = [p.vel[i][0] + p.acc[i][0] * dt, p.vel[i][1] + p.acc[i][1] * dt];
+                *slot = Slot::new(
+                    [sg * p.pos[i][0], sg * p.pos[i][1]],
+                    [sg * v[0], sg * v[1]],
+                    p.h[i],
+                    p.mass[i],
+                    p.sigma[i],
+                );
+            }
+        });
+        if self.hp.balsara {
+            self.slot_fbal.resize(n_all, 1.0);
+            for s in 0..n_all {
+                self.slot_fbal[s] = self.p.fbal[order[s] as usize % n];
+            }
+        }
+        self.tree.refit(&self.slots);
+    }
+
+    /// Active particles (index, slot) in slot order.
+    fn active_in_slot_order(&self) -> Vec<(usize, usize)> {
+        let n = self.p.len();
+        let mut out = Vec::new();
+        for (s, &k) in self.tree.order.iter().enumerate() {
+            let k = k as usize;
+            if k < n && self.p.t_end[k] == self.tick {
+                out.push((k, s));
+            }
+        }
+        out
+    }
+
+    fn density_pass(&self, active: &[(usize, usize)]) -> Vec<DensityChunk> {
+        let (tree, sl) = (&self.tree, &self.slots);
+        active
+            .par_chunks(ACTIVE_CHUNK)
+            .map(|chunk| {
+                let mut c = DensityChunk { offsets: vec![0], ngb: Vec::new(), out: Vec::with_capacity(chunk.len()) };
+                for &(_, s) in chunk {
+                    let me = sl[s];
+                    let mut acc = hydro::DensityAcc::default();
+                    tree.for_each_neighbour(me.pos, me.h, sl, |j, dx, dy, r2| {
+                        c.ngb.push(j as u32);
+                        acc.add(&me, &sl[j], dx, dy, r2);
+                    });
+                    c.out.push(acc.finish());
+                    c.offsets.push(c.ngb.len() as u32);
+                }
+                c
+            })
+            .collect()
+    }
+
+    /// Density, forces, kicks, recycling, h and time bins for the active particles.
+    fn compute(&mut self, init: bool) -> Result<(), SimError> {
+        let active = self.active_in_slot_order();
+        self.last_active = active.len();
+        let n = self.p.len();
+        let ps = self.config.point_symmetry;
+        let dens = self.density_pass(&active);
+        // Store the new Σ (and Balsara factors) for particles and their partners' slots.
+        for (k, &(i, s)) in active.iter().enumerate() {
+            let d = chunk_get(&dens, k).2;
+            let f = if self.hp.balsara { hydro::balsara_f(d.divv, d.curlv, self.hp.cs, self.p.h[i]) } else { 1.0 };
+            self.p.sigma[i] = d.sigma;
+            self.p.n_ngb[i] = d.n_ngb;
+            self.p.divv[i] = d.divv;
+            self.p.curlv[i] = d.curlv;
+            self.p.fbal[i] = f;
+            self.slots[s].sigma = d.sigma;
+            if ps {
+                let s2 = self.tree.slot_of[i + n] as usize;
+                self.slots[s2].sigma = d.sigma;
+            }
+            if self.hp.balsara {
+                self.slot_fbal[s] = f;
+                if ps {
+                    self.slot_fbal[self.tree.slot_of[i + n] as usize] = f;
+                }
+            }
+        }
+        // Forces, in the same chunks.
+        let frame = self.ext.frame(self.tl.time(self.tick));
+        let forces: Vec<Vec<ForceOut>> = {
+            let (sl, hp, ext) = (&self.slots, &self.hp, &self.ext);
+            let fbal = if hp.balsara { Some(&self.slot_fbal[..]) } else { None };
+            dens.par_iter()
+                .zip(active.par_chunks(ACTIVE_CHUNK))
+                .map(|(c, chunk)| {
+                    chunk
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &(_, s))| {
+                            let ngb = &c.ngb[c.offsets[k] as usize..c.offsets[k + 1] as usize];
+                            let mut f = hydro::force(sl, fbal, s, ngb, hp);
+                            let a = ext.accel(&frame, sl[s].pos);
+                            f.acc = [f.acc[0] + a[0], f.acc[1] + a[1]];
+                            f
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        self.updates += active.len() as u64;
+        self.pairs += dens.iter().map(|c| c.ngb.len() as u64).sum::<u64>();
+        // Close the steps, recycle, update h, choose bins.
+        let mut want = vec![0u32; active.len()];
+        for (k, &(i, _)) in active.iter().enumerate() {
+            let f = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+            self.check_finite(i, &f)?;
+            let len = self.tl.time(self.p.t_end[i] - self.p.t_begin[i]);
+            if !init {
+                self.p.vel[i][0] += 0.5 * len * f.acc[0];
+                self.p.vel[i][1] += 0.5 * len * f.acc[1];
+                if self.alpha_rec > 0.0 {
+                    let floor = self.config.recycling.mass_floor * self.p.m_init[i];
+                    self.p.mass[i] = recycling::recycle(
+                        self.p.mass[i],
+                        self.p.h[i],
+                        self.config.zeta,
+                        self.p.sigma[i],
+                        self.sigma0,
+                        self.alpha_rec,
+                        len,
+                        floor,
+                    );
+                }
+                self.p.h[i] = hydro::h_update(self.p.h[i], self.n0, self.p.n_ngb[i]).max(self.config.h_min);
+            }
+            self.p.acc[i] = f.acc;
+            self.p.mu_max[i] = f.mu_max;
+            let h = self.p.h[i];
+            let dt_c = timestep::courant_dt(
+                self.config.courant,
+                h,
+                self.hp.cs,
+                self.p.divv[i],
+                self.hp.alpha,
+                self.hp.beta,
+                f.mu_max,
+            );
+            let dt_a = timestep::accel_dt(self.config.accel_factor, h, f.acc);
+            let dt = dt_c.min(dt_a);
+            want[k] = match self.tl.bin_for(dt) {
+                Some(b) => b,
+                None => {
+                    let q = self.p.pos[i];
+                    return Err(SimError::Collapse {
+                        id: self.p.id[i],
+                        time_gyr: self.time_gyr(),
+                        r: q[0].hypot(q[1]),
+                        h,
+                        dt_gyr: dt * GYR_PER_TIME_UNIT,
+                    });
+                }
+            };
+        }
+        // Saitoh–Makino limiter, serial: new bins from the wanted bins of active neighbours and
+        // the current bins of inactive ones.
+        self.active_pos.resize(n, u32::MAX);
+        for (k, &(i, _)) in active.iter().enumerate() {
+            self.active_pos[i] = k as u32;
+        }
+        let diff = self.config.max_bin_diff;
+        let mut new_bin = vec![0u32; active.len()];
+        for (k, &(_, _)) in active.iter().enumerate() {
+            let c = &dens[k / ACTIVE_CHUNK];
+            let kk = k % ACTIVE_CHUNK;
+            let mut b = want[k];
+            for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
+                let j = self.tree.order[s as usize] as usize % n;
+                let bj = match self.active_pos[j] {
+                    u32::MAX => self.bin_of(j),
+                    a => want[a as usize],
+                };
+                b = b.min(bj + diff);
+            }
+            new_bin[k] = timestep::aligned_bin(self.tick, b.min(MAX_BIN));
+        }
+        for &(i, _) in &active {
+            self.active_pos[i] = u32::MAX;
+        }
+        // Open the new steps.
+        for (k, &(i, _)) in active.iter().enumerate() {
+            let b = new_bin[k];
+            self.p.t_begin[i] = self.tick;
+            self.p.t_end[i] = self.tick + (1u64 << b);
+            let half = 0.5 * self.tl.time(1u64 << b);
+            self.p.vel[i][0] += half * self.p.acc[i][0];
+            self.p.vel[i][1] += half * self.p.acc[i][1];
+        }
+        // Wake up inactive neighbours whose steps are too long.
+        for (k, &(_, _)) in active.iter().enumerate() {
+            let c = &dens[k / ACTIVE_CHUNK];
+            let kk = k % ACTIVE_CHUNK;
+            let limit = new_bin[k] + diff;
+            if limit >= MAX_BIN {
+                continue;
+            }
+            for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
+                let j = self.tree.order[s as usize] as usize % n;
+                if self.p.t_begin[j] == self.tick || self.bin_of(j) <= limit {
+                    continue;
+                }
+                let end = ((self.tick >> limit) + 1) << limit;
+                if end >= self.p.t_end[j] {
+                    continue;
+                }
+                let old = self.tl.time(self.p.t_end[j] - self.p.t_begin[j]);
+                let new = self.tl.time(end - self.p.t_begin[j]);
+                let c = 0.5 * (new - old);
+                let since = self.tl.time(self.tick - self.p.t_begin[j]);
+                let a = self.p.acc[j];
+                self.p.vel[j][0] += a[0] * c;
+                self.p.vel[j][1] += a[1] * c;
+                self.p.pos[j][0] += a[0] * c * since;
+                self.p.pos[j][1] += a[1] * c * since;
+                self.p.t_end[j] = end;
+            }
+        }
+        Ok(())
+    }
+
+    /// The nominal bin of particle i's current step (floor of log2 of its length).
+    fn bin_of(&self, i: usize) -> u32 {
+        let len = self.p.t_end[i] - self.p.t_begin[i];
+        if len == 0 {
+            MAX_BIN
+        } else {
+            63 - len.leading_zeros()
+        }
+    }
+
+    fn check_finite(&self, i: usize, f: &ForceOut) -> Result<(), SimError> {
+        let bad = |q: &str| SimError::NonFinite { id: self.p.id[i], time_gyr: self.time_gyr(), quantity: q.into() };
+        if !(self.p.pos[i][0].is_finite() && self.p.pos[i][1].is_finite()) {
+            return Err(bad("position"));
+        }
+        if !(self.p.vel[i][0].is_finite() && self.p.vel[i][1].is_finite()) {
+            return Err(bad("velocity"));
+        }
+        if !(self.p.sigma[i].is_finite() && self.p.sigma[i] > 0.0) {
+            return Err(bad("surface density"));
+        }
+        if !(self.p.h[i].is_finite() && self.p.h[i] > 0.0) {
+            return Err(bad("smoothing length"));
+        }
+        if !(f.acc[0].is_finite() && f.acc[1].is_finite()) {
+            return Err(bad("acceleration"));
+        }
+        if !self.p.mass[i].is_finite() {
+            return Err(bad("mass"));
+        }
+        Ok(())
+    }
+
+    /// Advance to the next sync point. Returns the number of particles that were active.
+    pub fn step(&mut self) -> Result<usize, SimError> {
+        let next = self.p.t_end.iter().copied().min().unwrap_or(self.end_tick);
+        let dt = self.tl.time(next - self.tick);
+        let vel = &self.p.vel;
+        self.p.pos.par_chunks_mut(2048).enumerate().for_each(|(c, chunk)| {
+            for (k, q) in chunk.iter_mut().enumerate() {
+                let v = vel[c * 2048 + k];
+                q[0] += v[0] * dt;
+                q[1] += v[1] * dt;
+            }
+        });
+        self.tick = next;
+        // Rebuild the tree at every largest step (a function of the tick alone, so restarts, which
+        // happen at multiples of it, rebuild at the same times); refit it at every step.
+        if self.tick % self.tl.dt_max_ticks() == 0 {
+            self.sort_tree();
+        }
+        self.prepare_step(false);
+        self.compute(false)?;
+        self.steps += 1;
+        if self.tick % self.tl.dt_max_ticks() == 0 && self.config.sink_radius > 0.0 {
+            self.accrete();
+        }
+        Ok(self.last_active)
+    }
+
+    /// Central sink: at full sync points, remove particles inside sink_radius (their mass,
+    /// partners included, is added to the sink and logged).
+    fn accrete(&mut self) {
+        let r2 = self.config.sink_radius * self.config.sink_radius;
+        let keep: Vec<bool> = self.p.pos.iter().map(|q| q[0] * q[0] + q[1] * q[1] >= r2).collect();
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        let w = if self.config.point_symmetry { 2.0 } else { 1.0 };
+        for (i, &k) in keep.iter().enumerate() {
+            if !k {
+                self.sink_mass += w * self.p.mass[i];
+            }
+        }
+        self.p.retain(&keep);
+        let mut it = keep.iter();
+        self.inside.retain(|_| *it.next().unwrap());
+        self.sort_tree();
+    }
+
+    /// The smallest step in use, Gyr.
+    pub fn min_dt_gyr(&self) -> f64 {
+        let m = (0..self.p.len()).map(|i| self.p.t_end[i] - self.p.t_begin[i]).min().unwrap_or(0);
+        self.tl.gyr(m)
+    }
+
+    fn reset_log_state(&mut self) {
+        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < R_FLUX).collect();
+        self.log_tick = self.tick;
+    }
+
+    /// Physical (synchronised) inertial velocity of particle i at the current tick.
+    fn v_now(&self, i: usize) -> [f64; 2] {
+        self.vpred(i)
+    }
+
+    /// Log columns at the current (synchronous) time.
+    pub const LOG_HEADER: &'static str = "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,\
+        mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s";
+
+    fn log_row(&mut self, wall: f64) -> String {
+        let f = self.ext.frame(self.tl.time(self.tick));
+        let w = if self.config.point_symmetry { 2.0 } else { 1.0 };
+        let (mut ek, mut ep, mut ej, mut lz, mut mg, mut min1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut hmin, mut hmax) = (f64::INFINITY, 0.0f64);
+        let mut crossed = 0.0;
+        for i in 0..self.p.len() {
+            let m = self.p.mass[i];
+            let x = self.p.pos[i];
+            let v = self.v_now(i);
+            let xb = f.to_bar(x);
+            let vb = f.velocity_to_bar(x, v);
+            let phi = self.ext.potential_bar(xb, f.ramp);
+            ek += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+            ep += m * phi;
+            ej += m
+                * (0.5 * (vb[0] * vb[0] + vb[1] * vb[1]) + phi
+                    - 0.5 * f.omega_p * f.omega_p * (xb[0] * xb[0] + xb[1] * xb[1]));
+            lz += m * (x[0] * v[1] - x[1] * v[0]);
+            mg += m;
+            let inside = x[0].hypot(x[1]) < R_FLUX;
+            if inside {
+                min1 += m;
+            }
+            if inside != self.inside[i] {
+                crossed += if inside { m } else { -m };
+                self.inside[i] = inside;
+            }
+            hmin = hmin.min(self.p.h[i]);
+            hmax = hmax.max(self.p.h[i]);
+        }
+        let dt = self.tl.gyr(self.tick - self.log_tick);
+        let mdot = if dt > 0.0 { w * crossed / dt } else { 0.0 };
+        self.log_tick = self.tick;
+        format!(
+            "{:.6},{},{},{},{:.4e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e},{:.4e},{:.3}",
+            self.time_gyr(),
+            self.steps,
+            self.updates,
+            self.last_active,
+            self.min_dt_gyr(),
+            w * ek,
+            w * ep,
+            w * ej,
+            w * lz,
+            w * mg,
+            w * min1,
+            mdot,
+            hmin,
+            hmax,
+            self.sink_mass,
+            wall
+        )
+    }
+
+    /// The current state as a snapshot (bar frame, partners included, full restart state in
+    /// `extra`). Only meaningful at sync points (every particle just started a step), which is
+    /// where [`Simulation::run`] writes them.
+    pub fn snapshot(&self) -> Snapshot {
+        let f = self.ext.frame(self.tl.time(self.tick));
+        let n = self.p.len();
+        let ps = self.config.point_symmetry;
+        let sgns: &[f64] = if ps { &[1.0, -1.0] } else { &[1.0] };
+        let mut s = Snapshot { time_gyr: self.time_gyr(), ..Default::default() };
+        let names = [
+            "StateX",
+            "StateY",
+            "StateVX",
+            "StateVY",
+            "StateAX",
+            "StateAY",
+            "StateMass",
+            "InitialMass",
+            "StateH",
+            "StateSigma",
+            "DivV",
+            "CurlV",
+            "Balsara",
+            "MuMax",
+            "NeighbourCount",
+            "StepTime",
+        ];
+        let mut extra: Vec<Vec<f64>> = vec![Vec::with_capacity(n * sgns.len()); names.len()];
+        for (half, &sg) in sgns.iter().enumerate() {
+            for i in 0..n {
+                let x = [sg * self.p.pos[i][0], sg * self.p.pos[i][1]];
+                let vv = self.v_now(i);
+                let v = [sg * vv[0], sg * vv[1]];
+                s.pos.push(f.to_bar(x));
+                s.vel.push(f.velocity_to_bar(x, v));
+                s.mass.push(self.p.mass[i]);
+                s.h.push(self.p.h[i]);
+                s.density.push(self.p.sigma[i]);
+                s.ids.push(self.p.id[i] + half as u64 * self.id_offset);
+                let vals = [
+                    x[0],
+                    x[1],
+                    sg * self.p.vel[i][0],
+                    sg * self.p.vel[i][1],
+                    sg * self.p.acc[i][0],
+                    sg * self.p.acc[i][1],
+                    self.p.mass[i],
+                    self.p.m_init[i],
+                    self.p.h[i],
+                    self.p.sigma[i],
+                    self.p.divv[i],
+                    self.p.curlv[i],
+                    self.p.fbal[i],
+                    self.p.mu_max[i],
+                    f64::from(self.p.n_ngb[i]),
+                    self.tl.time(self.p.t_end[i] - self.p.t_begin[i]),
+                ];
+                for (e, v) in extra.iter_mut().zip(vals) {
+                    e.push(v);
+                }
+            }
+        }
+        s.extra = names.iter().map(|k| k.to_string()).zip(extra).collect();
+        s.run_toml = self.config.to_toml_string();
+        s.model_toml = self.model.to_toml_string();
+        s.parameters = self.config.flat_parameters();
+        s.parameters.extend([
+            ("model.name".to_string(), ParamValue::Str(self.model.name.clone())),
+            ("model.pattern_speed".to_string(), ParamValue::Float(self.model.pattern_speed)),
+            ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
+            ("derived.n0".to_string(), ParamValue::Float(self.n0)),
+            (
+                "derived.bar_angle_rad".to_string(),
+                ParamValue::Float(self.model.pattern_speed * self.tl.time(self.tick)),
+            ),
+            ("derived.bar_amplitude".to_string(), ParamValue::Float(f.ramp)),
+            ("state.steps".to_string(), ParamValue::Int(self.steps as i64)),
+            ("state.updates".to_string(), ParamValue::Int(self.updates as i64)),
+            ("state.sink_mass".to_string(), ParamValue::Float(self.sink_mass)),
+            ("state.id_offset".to_string(), ParamValue::Int(self.id_offset as i64)),
+        ]);
+        s
+    }
+
+    /// Run to t_end, writing `snapshot_NNNN.hdf5` (NNNN = time / output.every) and `log.csv`
+    /// into `out_dir`. The starting state is written too unless the run is a restart.
+    /// `progress` is called after every step.
+    pub fn run(&mut self, out_dir: &Path, progress: &mut dyn FnMut(&Progress)) -> Result<RunSummary, SimError> {
+        let io = |p: &Path| {
+            let path = p.display().to_string();
+            move |source| SimError::Io { path: path.clone(), source }
+        };
+        std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
+        let log_path = out_dir.join("log.csv");
+        let mut log = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io(&log_path))?);
+        writeln!(log, "{}", Self::LOG_HEADER).map_err(io(&log_path))?;
+        let t0 = Instant::now();
+        let mut written = Vec::new();
+        let index = |sim: &Simulation| (sim.tick / sim.tl.every_ticks) as usize;
+        writeln!(log, "{}", self.log_row(0.0)).map_err(io(&log_path))?;
+        if self.tick == 0 {
+            let path = snapshot::snapshot_path(out_dir, 0);
+            snapshot::write_snapshot(&path, &self.snapshot())?;
+            written.push(path);
+        }
+        while self.tick < self.end_tick {
+            let r = self.step();
+            if let Err(e) = r {
+                log.flush().map_err(io(&log_path))?;
+                return Err(e);
+            }
+            if self.tick % self.tl.dt_max_ticks() == 0 {
+                let row = self.log_row(t0.elapsed().as_secs_f64());
+                writeln!(log, "{row}").map_err(io(&log_path))?;
+            }
+            if self.tick % self.tl.every_ticks == 0 {
+                log.flush().map_err(io(&log_path))?;
+                let path = snapshot::snapshot_path(out_dir, index(self));
+                snapshot::write_snapshot(&path, &self.snapshot())?;
+                written.push(path);
+            }
+            progress(&Progress {
+                time_gyr: self.time_gyr(),
+                t_end_gyr: self.t_end_gyr(),
+                steps: self.steps,
+                active: self.last_active,
+                min_dt_gyr: self.min_dt_gyr(),
+                updates: self.updates,
+                snapshots: written.len(),
+            });
+        }
+        log.flush().map_err(io(&log_path))?;
+        Ok(RunSummary {
+            steps: self.steps,
+            updates: self.updates,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+            snapshots: written,
+            log: log_path,
+            sink_mass: self.sink_mass,
+        })
+    }
+
+    /// Advance without output until `t_gyr` (rounded to the step grid) or t_end.
+    pub fn advance_to(&mut self, t_gyr: f64) -> Result<(), SimError> {
+        let target = ((t_gyr / GYR_PER_TIME_UNIT / self.tl.tick).round() as u64).min(self.end_tick);
+        while self.tick < target {
+            self.step()?;
+        }
+        Ok(())
+    }
+}
+
+/// The k-th active particle's (chunk, index in chunk, density result).
+fn chunk_get(d: &[DensityChunk], k: usize) -> (usize, usize, DensityOut) {
+    let (c, i) = (k / ACTIVE_CHUNK, k % ACTIVE_CHUNK);
+    (c, i, d[c].out[i])
+}
