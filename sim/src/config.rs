@@ -100,6 +100,8 @@ pub struct RunConfig {
     pub courant: f64,
     /// Acceleration criterion dt = accel_factor √(h/|a|).
     pub accel_factor: f64,
+    /// Orbital criterion dt = orbit_factor / Ω (Ω² = |a_ext|/R).
+    pub orbit_factor: f64,
     /// Upper bound on the largest time step, Gyr (the step used is output.every / 2^k).
     pub dt_max: f64,
     /// Saitoh–Makino limiter: neighbours at most this many bins apart.
@@ -130,6 +132,7 @@ impl Default for RunConfig {
             tau_on: None,
             courant: 0.3,
             accel_factor: 0.3,
+            orbit_factor: 0.05,
             dt_max: 0.002,
             max_bin_diff: 2,
             h_min: 0.0,
@@ -155,6 +158,7 @@ const TOP_KEYS: &[&str] = &[
     "tau_on",
     "courant",
     "accel_factor",
+    "orbit_factor",
     "dt_max",
     "max_bin_diff",
     "h_min",
@@ -420,6 +424,7 @@ impl RunConfig {
             },
             courant: r.positive(t, "", "courant", d.courant)?,
             accel_factor: r.positive(t, "", "accel_factor", d.accel_factor)?,
+            orbit_factor: r.positive(t, "", "orbit_factor", d.orbit_factor)?,
             dt_max: r.positive(t, "", "dt_max", d.dt_max)?,
             max_bin_diff: max_bin_diff as u32,
             h_min: r.non_negative(t, "", "h_min", d.h_min)?,
@@ -470,6 +475,7 @@ impl RunConfig {
         }
         s += &format!("courant = {:?}\n", self.courant);
         s += &format!("accel_factor = {:?}\n", self.accel_factor);
+        s += &format!("orbit_factor = {:?}\n", self.orbit_factor);
         s += &format!("dt_max = {:?}\n", self.dt_max);
         s += &format!("max_bin_diff = {}\n", self.max_bin_diff);
         s += &format!("h_min = {:?}\n", self.h_min);

@@ -11,3 +11,4 @@ pub mod recycling;
 pub mod run;
 pub mod snapshot;
 pub mod timestep;
+pub mod validation;

@@ -158,30 +158,54 @@ impl Simulation {
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
         let lat = ic::ring_lattice(config.particles, config.r_disk, sigma0, config.point_symmetry);
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
-        let mut p = Particles::default();
-        for i in 0..n {
-            let [x, y] = lat.pos[i];
+        let mut vel = Vec::with_capacity(n);
+        for &[x, y] in &lat.pos[..n] {
             let r = x.hypot(y);
             let vc = model.circular_speed(r);
-            p.pos.push([x, y]);
-            p.vel.push([-vc * y / r, vc * x / r]);
-            p.id.push(i as u64 + 1);
-            p.mass.push(lat.mass[i]);
-            p.m_init.push(lat.mass[i]);
-            p.h.push(hydro::h_from_density(config.zeta, lat.mass[i], sigma0).max(config.h_min));
+            vel.push([-vc * y / r, vc * x / r]);
         }
-        let zero = vec![0.0; n];
-        p.acc = vec![[0.0; 2]; n];
-        p.sigma = vec![sigma0; n];
-        p.divv = zero.clone();
-        p.curlv = zero.clone();
-        p.fbal = vec![1.0; n];
-        p.mu_max = zero;
-        p.n_ngb = vec![0; n];
-        p.t_begin = vec![0; n];
-        p.t_end = vec![0; n];
+        let pos = lat.pos[..n].to_vec();
+        let mass = lat.mass[..n].to_vec();
+        Self::with_state(config, model, pos, vel, mass)
+    }
+
+    /// A new run from given particles at t = 0 (where the bar and inertial frames coincide):
+    /// positions (kpc), inertial velocities (km/s) and masses (M☉) of the integrated particles;
+    /// with point symmetry their partners are added at −r, −v. `config.particles` is ignored.
+    pub fn with_state(
+        mut config: RunConfig,
+        model: Model,
+        pos: Vec<[f64; 2]>,
+        vel: Vec<[f64; 2]>,
+        mass: Vec<f64>,
+    ) -> Result<Self, SimError> {
+        let n = pos.len();
+        if vel.len() != n || mass.len() != n || n == 0 {
+            return Err(SimError::Input(
+                "with_state: positions, velocities and masses must have one equal length".into(),
+            ));
+        }
+        config.particles = if config.point_symmetry { 2 * n } else { n };
+        let sigma0 = config.sigma0 * MSUN_PER_PC2;
+        let p = Particles {
+            id: (1..=n as u64).collect(),
+            h: mass.iter().map(|&m| hydro::h_from_density(config.zeta, m, sigma0).max(config.h_min)).collect(),
+            pos,
+            vel,
+            acc: vec![[0.0; 2]; n],
+            m_init: mass.clone(),
+            mass,
+            sigma: vec![sigma0; n],
+            divv: vec![0.0; n],
+            curlv: vec![0.0; n],
+            fbal: vec![1.0; n],
+            mu_max: vec![0.0; n],
+            n_ngb: vec![0; n],
+            t_begin: vec![0; n],
+            t_end: vec![0; n],
+        };
         let mut sim = Self::assemble(config, model, p, n as u64, 0)?;
-        // eq. (10): h_i = ζ √(m_i/Σ_i), iterated with the density of the lattice.
+        // eq. (10): h_i = ζ √(m_i/Σ_i), iterated with the density of the initial state.
         for _ in 0..4 {
             sim.prepare_step(true);
             let all: Vec<(usize, usize)> = sim.active_in_slot_order();
@@ -498,7 +522,7 @@ impl Simulation {
         }
         // Forces, in the same chunks.
         let frame = self.ext.frame(self.tl.time(self.tick));
-        let forces: Vec<Vec<ForceOut>> = {
+        let forces: Vec<Vec<(ForceOut, f64)>> = {
             let (sl, hp, ext) = (&self.slots, &self.hp, &self.ext);
             let fbal = if hp.balsara { Some(&self.slot_fbal[..]) } else { None };
             dens.par_iter()
@@ -510,9 +534,12 @@ impl Simulation {
                         .map(|(k, &(_, s))| {
                             let ngb = &c.ngb[c.offsets[k] as usize..c.offsets[k + 1] as usize];
                             let mut f = hydro::force(sl, fbal, s, ngb, hp);
-                            let a = ext.accel(&frame, sl[s].pos);
+                            let x = sl[s].pos;
+                            let a = ext.accel(&frame, x);
                             f.acc = [f.acc[0] + a[0], f.acc[1] + a[1]];
-                            f
+                            // Local orbital frequency of the external field, Ω² = |a_ext|/R.
+                            let om2 = a[0].hypot(a[1]) / x[0].hypot(x[1]).max(1e-12);
+                            (f, om2)
                         })
                         .collect()
                 })
@@ -523,7 +550,7 @@ impl Simulation {
         // Close the steps, recycle, update h, choose bins.
         let mut want = vec![0u32; active.len()];
         for (k, &(i, _)) in active.iter().enumerate() {
-            let f = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+            let (f, om2) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
             self.check_finite(i, &f)?;
             let len = self.tl.time(self.p.t_end[i] - self.p.t_begin[i]);
             if !init {
@@ -557,7 +584,8 @@ impl Simulation {
                 f.mu_max,
             );
             let dt_a = timestep::accel_dt(self.config.accel_factor, h, f.acc);
-            let dt = dt_c.min(dt_a);
+            let dt_o = timestep::orbit_dt(self.config.orbit_factor, om2);
+            let dt = dt_c.min(dt_a).min(dt_o);
             want[k] = match self.tl.bin_for(dt) {
                 Some(b) => b,
                 None => {

@@ -7,7 +7,9 @@
 //!
 //! A particle's step is the smaller of a Courant condition on the viscous signal speed,
 //! dt = C h / (c_s + h|∇·v| + 1.2 (α c_s + β max_j |μ_ij|)) (Monaghan 1992, with μ_ij of eq. 15),
-//! and an acceleration condition dt = f_a √(h/|a|). The Saitoh & Makino (2009) limiter keeps
+//! an acceleration condition dt = f_a √(h/|a|) and an orbital condition dt = f_o/Ω, Ω² = |a_ext|/R
+//! (about 2π/f_o steps per orbit; this keeps free particles on their orbits, E_J to 1e-4, even
+//! in the harmonic core of the bulge). The Saitoh & Makino (2009) limiter keeps
 //! neighbours within `max_bin_diff` bins: a particle's new bin is at most its neighbours' smallest
 //! bin + max_bin_diff, and an active particle wakes up inactive neighbours with larger bins,
 //! ending their current step at the next multiple of the permitted bin (the kick already applied
@@ -98,6 +100,18 @@ pub fn accel_dt(factor: f64, h: f64, a: [f64; 2]) -> f64 {
     let am = (a[0] * a[0] + a[1] * a[1]).sqrt();
     if am > 0.0 {
         factor * (h / am).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Orbital condition dt = f_o / Ω with Ω² = |a_ext|/R, the local orbital frequency of the
+/// external field (the acceleration condition alone allows far too long steps in the harmonic
+/// core of the bulge, where |a| → 0 but Ω stays finite).
+#[inline]
+pub fn orbit_dt(factor: f64, omega2: f64) -> f64 {
+    if omega2 > 0.0 {
+        factor / omega2.sqrt()
     } else {
         f64::INFINITY
     }

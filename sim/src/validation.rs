@@ -1,0 +1,423 @@
+//! Validation of the scheme against exact solutions and conservation laws (tests only):
+//! the isothermal shock tube against the exact Riemann solution with a convergence check, free
+//! particles against an independent bar-frame integration of the `orbits` potential, a gaseous
+//! disc in equilibrium, restarts and thread-count independence.
+
+#[cfg(test)]
+mod tests {
+    use crate::config::RunConfig;
+    use crate::hydro::{self, HydroParams, Slot};
+    use crate::neighbours::Tree;
+    use crate::run::Simulation;
+    use crate::snapshot::Snapshot;
+    use orbits::units::GYR_PER_TIME_UNIT;
+    use orbits::{Model, Potential};
+
+    fn model(name: &str) -> Model {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/");
+        Model::from_file(format!("{path}{name}.toml")).unwrap()
+    }
+
+    fn config(over: &[&str]) -> RunConfig {
+        let o: Vec<String> = over.iter().map(|s| s.to_string()).collect();
+        RunConfig::from_toml_str("model = \"unused\"\n", "test", &o).unwrap()
+    }
+
+    // ------------------------------------------------------------------------------------
+    // Isothermal shock tube
+    // ------------------------------------------------------------------------------------
+
+    /// The exact isothermal Riemann solution (sound speed c) for left/right states at rest,
+    /// Σ_L > Σ_R: a left rarefaction and a right shock. Returns (Σ, u) at x/t = xi.
+    struct Riemann {
+        c: f64,
+        sl: f64,
+        sr: f64,
+        s_star: f64,
+        u_star: f64,
+    }
+
+    impl Riemann {
+        fn new(c: f64, sl: f64, sr: f64) -> Self {
+            // f_L(Σ) + f_R(Σ) = 0 with f(Σ; Σ_K) = c ln(Σ/Σ_K) (rarefaction) or
+            // c (Σ − Σ_K)/√(Σ Σ_K) (shock); solved by bisection on ln Σ.
+            let f = |s: f64, k: f64| if s <= k { c * (s / k).ln() } else { c * (s - k) / (s * k).sqrt() };
+            let (mut lo, mut hi) = (sr, sl);
+            for _ in 0..200 {
+                let mid = (lo * hi).sqrt();
+                if f(mid, sl) + f(mid, sr) > 0.0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let s_star = (lo * hi).sqrt();
+            let u_star = 0.5 * (f(s_star, sr) - f(s_star, sl));
+            Riemann { c, sl, sr, s_star, u_star }
+        }
+
+        fn at(&self, xi: f64) -> (f64, f64) {
+            let c = self.c;
+            let shock = self.s_star * self.u_star / (self.s_star - self.sr);
+            if xi <= -c {
+                (self.sl, 0.0)
+            } else if xi <= self.u_star - c {
+                let u = xi + c;
+                (self.sl * (-u / c).exp(), u)
+            } else if xi <= shock {
+                (self.s_star, self.u_star)
+            } else {
+                (self.sr, 0.0)
+            }
+        }
+    }
+
+    /// A 2D tube x ∈ [−½, ½], periodic in y with width `w`, Σ_L = 4 Σ_R, equal masses (left
+    /// spacing d, right 2d), c_s = 1. Particles beyond |x| > 0.42 are held fixed (walls). Runs
+    /// eqs. (7), (12), (13)–(15) with a global KDK step to t = 0.15 and returns the volume-weighted
+    /// L1 errors of Σ/Σ_L and u/c over |x| < 0.3.
+    fn shock_tube(d: f64) -> (f64, f64) {
+        let (c, sl) = (1.0, 1.0);
+        let w = 16.0 * d;
+        let mut pos = Vec::new();
+        let mut x = -0.5 + 0.5 * d;
+        while x < 0.0 {
+            for j in 0..16 {
+                pos.push([x, (j as f64 + 0.5) * d]);
+            }
+            x += d;
+        }
+        let mut x = 0.5 * 2.0 * d;
+        while x < 0.5 {
+            for j in 0..8 {
+                pos.push([x, (j as f64 + 0.5) * 2.0 * d + 0.5 * d * ((x / (2.0 * d)) as usize % 2) as f64]);
+            }
+            x += 2.0 * d;
+        }
+        let n = pos.len();
+        let m = sl * d * d;
+        let mut vel = vec![[0.0f64; 2]; n];
+        let mut h: Vec<f64> = pos.iter().map(|p| if p[0] < 0.0 { 1.2 * d } else { 2.4 * d }).collect();
+        let mut sigma = vec![0.0; n];
+        let hp = HydroParams { cs: c, alpha: 1.0, beta: 2.0, eta: 0.1, balsara: false, pressure: true, r_cut: 1e9 };
+        let n0 = hydro::n0(1.2);
+        let fixed: Vec<bool> = pos.iter().map(|p| p[0].abs() > 0.42).collect();
+        // Forces with periodic ghosts in y; returns (accelerations, Σ, neighbour counts).
+        let forces = |pos: &[[f64; 2]], vel: &[[f64; 2]], h: &[f64], sigma_in: Option<&[f64]>| {
+            let hmax = h.iter().cloned().fold(0.0, f64::max);
+            let mut sl = Vec::new();
+            let mut owner = Vec::new();
+            for i in 0..pos.len() {
+                for shift in [-w, 0.0, w] {
+                    let y = pos[i][1] + shift;
+                    if (-2.5 * hmax..w + 2.5 * hmax).contains(&y) {
+                        let s = sigma_in.map(|s| s[i]).unwrap_or(1.0);
+                        sl.push(Slot::new([pos[i][0], y], vel[i], h[i], m, s));
+                        owner.push((i, shift == 0.0));
+                    }
+                }
+            }
+            let mut tree = Tree::default();
+            let p: Vec<[f64; 2]> = sl.iter().map(|o| o.pos).collect();
+            tree.sort(&p);
+            let mut slots: Vec<Slot> = tree.order.iter().map(|&k| sl[k as usize]).collect();
+            tree.refit(&slots);
+            let real: Vec<usize> = (0..slots.len()).filter(|&s| owner[tree.order[s] as usize].1).collect();
+            let mut lists = vec![Vec::new(); slots.len()];
+            let mut sig = vec![0.0; pos.len()];
+            let mut nn = vec![0u32; pos.len()];
+            for &s in &real {
+                tree.query(slots[s].pos, slots[s].h, &slots, &mut lists[s]);
+                let d = hydro::density(&slots, s, &lists[s]);
+                let i = owner[tree.order[s] as usize].0;
+                sig[i] = d.sigma;
+                nn[i] = d.n_ngb;
+            }
+            for s in 0..slots.len() {
+                slots[s].sigma = sig[owner[tree.order[s] as usize].0];
+            }
+            let mut acc = vec![[0.0; 2]; pos.len()];
+            for &s in &real {
+                let f = hydro::force(&slots, None, s, &lists[s], &hp);
+                acc[owner[tree.order[s] as usize].0] = f.acc;
+            }
+            (acc, sig, nn)
+        };
+        // Settle h on the initial lattice with eq. (12) first.
+        for _ in 0..3 {
+            let (_, s, nn) = forces(&pos, &vel, &h, None);
+            for i in 0..n {
+                h[i] = hydro::h_update(h[i], n0, nn[i]);
+            }
+            sigma = s;
+        }
+        let dt = 0.25 * d / c;
+        let steps = (0.15 / dt).round() as usize;
+        let (mut acc, s, _) = forces(&pos, &vel, &h, Some(&sigma));
+        sigma = s;
+        for _ in 0..steps {
+            for i in 0..n {
+                if !fixed[i] {
+                    for k in 0..2 {
+                        vel[i][k] += 0.5 * dt * acc[i][k];
+                        pos[i][k] += dt * vel[i][k];
+                    }
+                    pos[i][1] = pos[i][1].rem_euclid(w);
+                }
+            }
+            let pred: Vec<[f64; 2]> =
+                (0..n).map(|i| [vel[i][0] + 0.5 * dt * acc[i][0], vel[i][1] + 0.5 * dt * acc[i][1]]).collect();
+            let (a, s, nn) = forces(&pos, &pred, &h, Some(&sigma));
+            acc = a;
+            sigma = s;
+            for i in 0..n {
+                if !fixed[i] {
+                    for k in 0..2 {
+                        vel[i][k] += 0.5 * dt * acc[i][k];
+                    }
+                }
+                h[i] = hydro::h_update(h[i], n0, nn[i]);
+            }
+        }
+        let t = steps as f64 * dt;
+        let exact = Riemann::new(c, sl, 0.25 * sl);
+        let (mut e_s, mut e_u, mut vol) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            if pos[i][0].abs() < 0.3 {
+                let (s_ex, u_ex) = exact.at(pos[i][0] / t);
+                let dv = m / sigma[i];
+                e_s += dv * (sigma[i] - s_ex).abs() / sl;
+                e_u += dv * (vel[i][0] - u_ex).abs() / c;
+                vol += dv;
+            }
+        }
+        (e_s / vol, e_u / vol)
+    }
+
+    #[test]
+    fn isothermal_shock_tube_converges_to_the_exact_riemann_solution() {
+        let exact = Riemann::new(1.0, 1.0, 0.25);
+        // Self-check of the exact solution: the isothermal jump condition across the shock.
+        let s = exact.s_star * exact.u_star / (exact.s_star - exact.sr);
+        assert!(((s - exact.u_star) * s - 1.0).abs() < 1e-9, "(S − u*) S = c² for a right shock");
+        let coarse = shock_tube(0.02);
+        let fine = shock_tube(0.01);
+        eprintln!(
+            "shock tube L1 errors: d = 0.02: Σ {:.4}, u {:.4}; d = 0.01: Σ {:.4}, u {:.4} (Σ* = {:.4}, u* = {:.4})",
+            coarse.0, coarse.1, fine.0, fine.1, exact.s_star, exact.u_star
+        );
+        // Thresholds from the convergence study (errors measured at d = 0.02, 0.01, 0.005 were
+        // recorded in the README): the fine run must beat these, and refining must help.
+        assert!(fine.0 < 0.025 && fine.1 < 0.05, "fine L1 errors {fine:?}");
+        assert!(fine.0 < 0.8 * coarse.0 && fine.1 < 0.8 * coarse.1, "errors must fall: {coarse:?} -> {fine:?}");
+    }
+
+    // ------------------------------------------------------------------------------------
+    // Free particles in the fixed potential
+    // ------------------------------------------------------------------------------------
+
+    /// Bar-frame equations of motion (Coriolis and centrifugal terms), the reference integrator.
+    fn rk4_bar_frame(m: &Model, mut z: [f64; 4], t: f64, n: usize) -> [f64; 4] {
+        let om = m.pattern_speed;
+        let rhs = |z: [f64; 4]| {
+            let a = m.acceleration_plane(z[0], z[1]);
+            [z[2], z[3], a[0] + 2.0 * om * z[3] + om * om * z[0], a[1] - 2.0 * om * z[2] + om * om * z[1]]
+        };
+        let dt = t / n as f64;
+        for _ in 0..n {
+            let k1 = rhs(z);
+            let k2 = rhs(std::array::from_fn(|i| z[i] + 0.5 * dt * k1[i]));
+            let k3 = rhs(std::array::from_fn(|i| z[i] + 0.5 * dt * k2[i]));
+            let k4 = rhs(std::array::from_fn(|i| z[i] + dt * k3[i]));
+            z = std::array::from_fn(|i| z[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        }
+        z
+    }
+
+    fn free_config(extra: &[&str]) -> RunConfig {
+        let mut o = vec!["pressure=false", "viscosity.alpha=0", "viscosity.beta=0", "particles=2000", "t_end=0.2"];
+        o.extend_from_slice(extra);
+        config(&o)
+    }
+
+    #[test]
+    fn free_particles_follow_the_orbits_potential_in_the_bar_frame() {
+        // Bar fully on from t = 0; one bar period (0.192 Gyr). E_J of every particle is conserved
+        // and a sample of orbits agrees with an RK4 integration in the bar frame.
+        let m = model("S");
+        let cfg = free_config(&["tau_on=0", "output.every=0.192", "t_end=0.192", "orbit_factor=0.02"]);
+        let mut sim = Simulation::with_model(cfg, m.clone()).unwrap();
+        let s0 = sim.snapshot();
+        sim.advance_to(0.192).unwrap();
+        let s1 = sim.snapshot();
+        let t = sim.time_gyr() / GYR_PER_TIME_UNIT;
+        let mut worst_ej: f64 = 0.0;
+        let mut worst_pos: f64 = 0.0;
+        for i in 0..s0.pos.len() {
+            let (a, b) = (s0.pos[i], s1.pos[i]);
+            let (va, vb) = (s0.vel[i], s1.vel[i]);
+            let e0 = m.jacobi_energy(a[0], a[1], va[0], va[1]);
+            let e1 = m.jacobi_energy(b[0], b[1], vb[0], vb[1]);
+            worst_ej = worst_ej.max(((e1 - e0) / e0).abs());
+            if i % 50 == 0 {
+                let z = rk4_bar_frame(&m, [a[0], a[1], va[0], va[1]], t, 20000);
+                let r = a[0].hypot(a[1]);
+                worst_pos = worst_pos.max((z[0] - b[0]).hypot(z[1] - b[1]) / r);
+            }
+        }
+        eprintln!(
+            "free particles, one bar period: max |ΔE_J/E_J| = {worst_ej:.2e}, max |Δx|/R vs RK4 = {worst_pos:.2e}"
+        );
+        assert!(worst_ej < 1e-4, "E_J drift {worst_ej}");
+        assert!(worst_pos < 2e-3, "orbits disagree with the bar-frame RK4: {worst_pos}");
+    }
+
+    #[test]
+    fn free_particles_stay_on_circular_orbits_without_bar() {
+        let m = model("S").without_bar();
+        let cfg = free_config(&["output.every=0.1", "t_end=0.2", "orbit_factor=0.02"]);
+        let mut sim = Simulation::with_model(cfg, m.clone()).unwrap();
+        let s0 = sim.snapshot();
+        sim.advance_to(0.2).unwrap();
+        let s1 = sim.snapshot();
+        let mut worst: f64 = 0.0;
+        for i in 0..s0.pos.len() {
+            let r0 = s0.pos[i][0].hypot(s0.pos[i][1]);
+            let r1 = s1.pos[i][0].hypot(s1.pos[i][1]);
+            worst = worst.max(((r1 - r0) / r0).abs());
+        }
+        eprintln!("circular orbits, 0.2 Gyr: max |ΔR/R| = {worst:.2e}");
+        assert!(worst < 1e-4, "circular orbits drift: {worst}");
+    }
+
+    // ------------------------------------------------------------------------------------
+    // Gas
+    // ------------------------------------------------------------------------------------
+
+    /// Mean Σ of particles in radial bins of width dr.
+    fn sigma_profile(s: &Snapshot, dr: f64, n: usize) -> Vec<f64> {
+        let mut sum = vec![0.0f64; n];
+        let mut cnt = vec![0.0f64; n];
+        for i in 0..s.pos.len() {
+            let k = (s.pos[i][0].hypot(s.pos[i][1]) / dr) as usize;
+            if k < n {
+                sum[k] += s.density[i];
+                cnt[k] += 1.0;
+            }
+        }
+        sum.iter().zip(&cnt).map(|(a, b)| a / b.max(1.0)).collect()
+    }
+
+    #[test]
+    fn axisymmetric_gas_disc_stays_near_equilibrium() {
+        // No bar: a uniform isothermal disc on circular orbits is in equilibrium inside r_cut.
+        let m = model("S").without_bar();
+        let cfg = config(&["particles=4000", "t_end=0.3", "output.every=0.1", "sound_speed=15"]);
+        let mut sim = Simulation::with_model(cfg, m).unwrap();
+        let s0 = sim.snapshot();
+        sim.advance_to(0.3).unwrap();
+        let s1 = sim.snapshot();
+        let (p0, p1) = (sigma_profile(&s0, 0.5, 12), sigma_profile(&s1, 0.5, 12));
+        let drift: Vec<f64> = p0.iter().zip(&p1).map(|(a, b)| b / a - 1.0).collect();
+        eprintln!(
+            "Σ(R) drift after 0.3 Gyr in 0.5 kpc bins (4000 particles): {:?}",
+            drift.iter().map(|d| format!("{d:+.3}")).collect::<Vec<_>>()
+        );
+        // Between 0.5 and 5 kpc (away from the centre and from the disc edge) Σ stays within 10%.
+        for (k, d) in drift.iter().enumerate().take(10).skip(1) {
+            assert!(d.abs() < 0.10, "bin {k}: Σ drifted by {d}");
+        }
+        // The artificial viscosity of eq. (14) acts on the shear flow and drives a slow inflow
+        // (the shear-viscosity problem of Section 3): measured +32% inside 1 kpc at 4000
+        // particles, +29% at 8000 and +16% at 20000 after 0.3 Gyr. Bound it.
+        let inner = |s: &Snapshot| {
+            s.pos.iter().zip(&s.mass).filter(|(p, _)| p[0].hypot(p[1]) < 1.0).map(|(_, m)| m).sum::<f64>()
+        };
+        let grow = inner(&s1) / inner(&s0) - 1.0;
+        eprintln!("mass inside 1 kpc grew by {grow:+.3}");
+        assert!(grow.abs() < 0.5, "viscous inflow too large: {grow}");
+        // The initial lattice is uniform to 1% inside the disc (eq. 7 with eq. 10).
+        for (k, &p) in p0.iter().enumerate().take(11).skip(1) {
+            assert!((p / 1e6 - 1.0).abs() < 0.01, "initial Σ bin {k}: {p}");
+        }
+    }
+
+    fn short_barred_config() -> RunConfig {
+        config(&["particles=2000", "t_end=0.04", "output.every=0.02", "tau_on=0.01", "sound_speed=15"])
+    }
+
+    #[test]
+    fn restart_equals_uninterrupted_run_bitwise() {
+        let m = model("S");
+        let mut a = Simulation::with_model(short_barred_config(), m.clone()).unwrap();
+        a.advance_to(0.02).unwrap();
+        let mid = a.snapshot();
+        a.advance_to(0.04).unwrap();
+        let end_a = a.snapshot();
+        // Through the HDF5 file, as the command line does.
+        let dir = std::env::temp_dir().join(format!("sim-restart-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("mid.hdf5");
+        crate::snapshot::write_snapshot(&path, &mid).unwrap();
+        let back = crate::snapshot::read_snapshot(&path).unwrap();
+        let mut b = Simulation::from_snapshot(&back, &[]).unwrap();
+        b.advance_to(0.04).unwrap();
+        let end_b = b.snapshot();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(end_a.pos.len() == 2000 && end_a.time_gyr == end_b.time_gyr);
+        assert_eq!(end_a.pos, end_b.pos);
+        assert_eq!(end_a.vel, end_b.vel);
+        assert_eq!(end_a.extra, end_b.extra);
+        assert_eq!(end_a, end_b);
+        // Point symmetry: the centre of mass is exactly at the origin.
+        let (mx, my) = end_a.pos.iter().zip(&end_a.mass).fold((0.0, 0.0), |s, (p, m)| (s.0 + m * p[0], s.1 + m * p[1]));
+        assert!(mx.abs() < 1e-6 && my.abs() < 1e-6, "centre of mass {mx}, {my}");
+        // A restart with a changed parameter runs and takes it.
+        let c = Simulation::from_snapshot(&back, &["sound_speed=10".into()]).unwrap();
+        assert_eq!(c.config.sound_speed, 10.0);
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let m = model("S");
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut s = Simulation::with_model(short_barred_config(), m.clone()).unwrap();
+                s.advance_to(0.04).unwrap();
+                s.snapshot()
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one, two);
+    }
+
+    #[test]
+    fn momentum_change_from_hydro_forces_is_zero_without_point_symmetry() {
+        // A barred run without point symmetry: the hydrodynamic part of the accelerations at a
+        // full sync point sums to zero momentum change (pair antisymmetry of eq. 13).
+        let m = model("S");
+        let cfg = config(&[
+            "particles=1500",
+            "point_symmetry=false",
+            "t_end=0.02",
+            "output.every=0.01",
+            "tau_on=0.005",
+            "r_cut=100",
+        ]);
+        let mut sim = Simulation::with_model(cfg, m).unwrap();
+        sim.advance_to(0.01).unwrap();
+        let p = sim.particles();
+        let f = sim.external().frame(sim.time_gyr() / GYR_PER_TIME_UNIT);
+        let (mut px, mut py, mut scale) = (0.0, 0.0, 0.0);
+        for i in 0..p.len() {
+            let ext = sim.external().accel(&f, p.pos[i]);
+            let (hx, hy) = (p.acc[i][0] - ext[0], p.acc[i][1] - ext[1]);
+            px += p.mass[i] * hx;
+            py += p.mass[i] * hy;
+            scale += p.mass[i] * hx.hypot(hy);
+        }
+        assert!(scale > 0.0);
+        assert!(px.abs() < 1e-9 * scale && py.abs() < 1e-9 * scale, "net hydro force {px}, {py} of {scale}");
+    }
+}
