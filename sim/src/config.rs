@@ -372,7 +372,7 @@ impl RunConfig {
         };
         let particles = r.integer(t, "particles", d.particles as i64)?;
         let point_symmetry = r.boolean(t, "", "point_symmetry", d.point_symmetry)?;
-        if particles < 2 || particles > 100_000_000 {
+        if !(2..=100_000_000).contains(&particles) {
             return Err(r.err("particles", t.get("particles"), "must be between 2 and 1e8"));
         }
         if point_symmetry && particles % 2 != 0 {

@@ -156,7 +156,6 @@ impl External {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use orbits::units::MSUN_PER_PC3;
 
     fn model_s() -> Model {
         Model::from_toml_str(
@@ -193,7 +192,6 @@ mod tests {
                 assert!((ax - a[0]).abs() < 1e-5 * a[0].abs().max(100.0), "ramp {ramp}: {ax} vs {}", a[0]);
             }
         }
-        assert!(MSUN_PER_PC3 > 0.0);
     }
 
     #[test]

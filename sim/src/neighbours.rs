@@ -133,8 +133,8 @@ impl Tree {
             }
             if k >= nl {
                 let l = k - nl;
-                for s in self.leaf_start(l)..self.leaf_start(l + 1) {
-                    let o = &sl[s];
+                let s0 = self.leaf_start(l);
+                for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
                     let ddx = p[0] - o.pos[0];
                     let ddy = p[1] - o.pos[1];
                     let r = 2.0 * h.max(o.h);

@@ -16,6 +16,7 @@ pub fn alpha_internal(alpha_pc2_per_gyr: f64) -> f64 {
 /// eq. (18): m^(n+1) = m^(n) + dt (h/ζ)² α (Σ0² − Σ²), not below `floor`.
 /// Σ, Σ0 in M☉/kpc², h in kpc, dt in internal units, α from [`alpha_internal`].
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub fn recycle(m: f64, h: f64, zeta: f64, sigma: f64, sigma0: f64, alpha: f64, dt: f64, floor: f64) -> f64 {
     let area = (h / zeta) * (h / zeta);
     (m + dt * area * alpha * (sigma0 * sigma0 - sigma * sigma)).max(floor)

@@ -345,6 +345,7 @@ impl Simulation {
         let mut sim = Self::assemble(config, model, p, id_offset, tick)?;
         sim.steps = param_int("state.steps").unwrap_or(0) as u64;
         sim.updates = param_int("state.updates").unwrap_or(0) as u64;
+        sim.pairs = param_int("state.pairs").unwrap_or(0) as u64;
         sim.sink_mass = param_f("state.sink_mass").unwrap_or(0.0);
         sim.reset_log_state();
         Ok(sim)
@@ -451,8 +452,8 @@ impl Simulation {
         });
         if self.hp.balsara {
             self.slot_fbal.resize(n_all, 1.0);
-            for s in 0..n_all {
-                self.slot_fbal[s] = self.p.fbal[order[s] as usize % n];
+            for (f, &k) in self.slot_fbal.iter_mut().zip(order.iter()) {
+                *f = self.p.fbal[k as usize % n];
             }
         }
         self.tree.refit(&self.slots);
@@ -714,13 +715,13 @@ impl Simulation {
         self.tick = next;
         // Rebuild the tree at every largest step (a function of the tick alone, so restarts, which
         // happen at multiples of it, rebuild at the same times); refit it at every step.
-        if self.tick % self.tl.dt_max_ticks() == 0 {
+        if self.tick.is_multiple_of(self.tl.dt_max_ticks()) {
             self.sort_tree();
         }
         self.prepare_step(false);
         self.compute(false)?;
         self.steps += 1;
-        if self.tick % self.tl.dt_max_ticks() == 0 && self.config.sink_radius > 0.0 {
+        if self.tick.is_multiple_of(self.tl.dt_max_ticks()) && self.config.sink_radius > 0.0 {
             self.accrete();
         }
         Ok(self.last_active)
@@ -899,6 +900,7 @@ impl Simulation {
             ("derived.bar_amplitude".to_string(), ParamValue::Float(f.ramp)),
             ("state.steps".to_string(), ParamValue::Int(self.steps as i64)),
             ("state.updates".to_string(), ParamValue::Int(self.updates as i64)),
+            ("state.pairs".to_string(), ParamValue::Int(self.pairs as i64)),
             ("state.sink_mass".to_string(), ParamValue::Float(self.sink_mass)),
             ("state.id_offset".to_string(), ParamValue::Int(self.id_offset as i64)),
         ]);
@@ -932,11 +934,11 @@ impl Simulation {
                 log.flush().map_err(io(&log_path))?;
                 return Err(e);
             }
-            if self.tick % self.tl.dt_max_ticks() == 0 {
+            if self.tick.is_multiple_of(self.tl.dt_max_ticks()) {
                 let row = self.log_row(t0.elapsed().as_secs_f64());
                 writeln!(log, "{row}").map_err(io(&log_path))?;
             }
-            if self.tick % self.tl.every_ticks == 0 {
+            if self.tick.is_multiple_of(self.tl.every_ticks) {
                 log.flush().map_err(io(&log_path))?;
                 let path = snapshot::snapshot_path(out_dir, index(self));
                 snapshot::write_snapshot(&path, &self.snapshot())?;

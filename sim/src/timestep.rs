@@ -70,7 +70,7 @@ impl TimeLine {
     /// smallest bin is too long (the time step has collapsed).
     pub fn bin_for(&self, dt: f64) -> Option<u32> {
         let n = dt / self.tick;
-        if !(n >= 1.0) {
+        if n.is_nan() || n < 1.0 {
             return None;
         }
         if n >= (1u64 << MAX_BIN) as f64 {

@@ -25,11 +25,34 @@ pub enum Bench {
         #[arg(long)]
         json: bool,
     },
+    /// SPH particle updates per second (density + force per active particle) at Table 1
+    /// resolution, with 1 and 2 threads.
+    Sph {
+        #[arg(default_value = "data/runs/S-2.toml")]
+        runfile: PathBuf,
+        /// Start from this snapshot (e.g. an evolved S-2 state) instead of the initial disc.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Simulated time to advance, Gyr.
+        #[arg(long, default_value_t = 0.05)]
+        span: f64,
+        /// Thread counts to time, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Run-file overrides, e.g. --set particles=80000.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         Bench::Accel { model, n, json } => accel(&model, n, json),
+        Bench::Sph { runfile, from, span, threads, set, json } => {
+            sph(&runfile, from.as_deref(), span, &threads, &set, json)
+        }
     }
 }
 
@@ -72,6 +95,81 @@ fn accel(model: &std::path::Path, n: usize, json: bool) -> anyhow::Result<()> {
         println!("  full model, 3D acceleration         {full3d:7.1} ns");
         if let Some(b) = bar_only {
             println!("  Ferrers bar alone, in-plane         {b:7.1} ns");
+        }
+    }
+    Ok(())
+}
+
+fn sph(
+    runfile: &std::path::Path,
+    from: Option<&std::path::Path>,
+    span: f64,
+    threads: &[usize],
+    set: &[String],
+    json: bool,
+) -> anyhow::Result<()> {
+    use crate::error::input_error;
+    use sim::run::Simulation;
+    let snap = match from {
+        Some(p) => Some(sim::snapshot::read_snapshot(p).map_err(|e| input_error(e.to_string()))?),
+        None => None,
+    };
+    let mut rows = Vec::new();
+    for &nt in threads {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(nt.max(1)).build()?;
+        let r = pool.install(|| -> anyhow::Result<serde_json::Value> {
+            let mut s = match &snap {
+                Some(sn) => {
+                    let mut o = set.to_vec();
+                    o.push(format!("t_end={}", 1e3));
+                    Simulation::from_snapshot(sn, &o).map_err(|e| input_error(e.to_string()))?
+                }
+                None => {
+                    let mut o = set.to_vec();
+                    o.push("t_end=1000".into());
+                    let c = sim::config::RunConfig::from_file(runfile, &o).map_err(|e| input_error(e.to_string()))?;
+                    let m = load_model(std::path::Path::new(&c.model))?;
+                    Simulation::with_model(c, m).map_err(|e| anyhow::anyhow!("{e}"))?
+                }
+            };
+            let (t0, u0, st0) = (s.time_gyr(), s.updates(), s.steps());
+            let start = Instant::now();
+            s.advance_to(t0 + span).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let wall = start.elapsed().as_secs_f64();
+            let updates = s.updates() - u0;
+            Ok(json!({
+                "threads": nt,
+                "particles": s.config.particles,
+                "integrated": s.n_integrated(),
+                "from_gyr": t0,
+                "span_gyr": s.time_gyr() - t0,
+                "steps": s.steps() - st0,
+                "updates": updates,
+                "mean_neighbours": s.mean_neighbours(),
+                "wall_s": wall,
+                "updates_per_s": updates as f64 / wall,
+                "wall_s_per_gyr": wall / (s.time_gyr() - t0),
+            }))
+        })?;
+        rows.push(r);
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("threads  particles  span[Gyr]   steps    updates  ngb   wall[s]  updates/s  wall per Gyr [s]");
+        for r in &rows {
+            println!(
+                "{:>7}  {:>9}  {:>9.4}  {:>6}  {:>9}  {:>4.1}  {:>8.2}  {:>9.3e}  {:>10.1}",
+                r["threads"],
+                r["particles"],
+                r["span_gyr"].as_f64().unwrap_or(0.0),
+                r["steps"],
+                r["updates"],
+                r["mean_neighbours"].as_f64().unwrap_or(0.0),
+                r["wall_s"].as_f64().unwrap_or(0.0),
+                r["updates_per_s"].as_f64().unwrap_or(0.0),
+                r["wall_s_per_gyr"].as_f64().unwrap_or(0.0)
+            );
         }
     }
     Ok(())

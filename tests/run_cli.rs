@@ -1,0 +1,120 @@
+//! End-to-end checks of `barflow run`: a short run writes numbered snapshots and a log, bad input
+//! exits with code 2 naming the key and value, and a restart from a snapshot reproduces the
+//! uninterrupted run byte for byte.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn barflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run barflow")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("barflow-run-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A small, short barred run: 2000 particles, the bar on within 10 Myr, snapshots every 20 Myr.
+const SMALL: [&str; 8] =
+    ["--set", "particles=2000", "--set", "t_end=0.04", "--set", "output.every=0.02", "--set", "tau_on=0.01"];
+
+fn run_small(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["run", "data/runs/S-2.toml", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(&SMALL);
+    args.extend_from_slice(extra);
+    barflow(&args)
+}
+
+#[test]
+fn a_short_run_writes_snapshots_log_and_parameters() {
+    let out = tmp("short");
+    let o = run_small(&out, &[]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("sound_speed = 15.0") && stdout.contains("particles = 2000"), "{stdout}");
+    for k in 0..3 {
+        assert!(out.join(format!("snapshot_{k:04}.hdf5")).is_file(), "snapshot {k}");
+    }
+    assert!(!out.join("snapshot_0003.hdf5").exists());
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let mut lines = log.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in ["time_gyr", "e_jacobi", "l_z", "mass_in_1kpc", "mdot_in_1kpc_msun_per_gyr", "h_min", "wall_s"] {
+        assert!(header.contains(&col), "log column {col}");
+    }
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert!(rows.len() > 10);
+    let last = rows.last().unwrap();
+    assert!((last[0] - 0.04).abs() < 1e-9);
+    // Without recycling the gas mass is constant; the centre of the disc holds gas.
+    let mass_col = header.iter().position(|c| *c == "mass_gas").unwrap();
+    assert!((last[mass_col] / rows[0][mass_col] - 1.0).abs() < 1e-12);
+    // The snapshot is in the bar frame with every particle, partners included.
+    let snap = sim::snapshot::read_snapshot(&out.join("snapshot_0002.hdf5")).unwrap();
+    assert_eq!(snap.pos.len(), 2000);
+    assert!((snap.time_gyr - 0.04).abs() < 1e-12);
+    let (model, config) = sim::run::model_and_config(&snap, &[]).unwrap();
+    assert_eq!(model.name, "S");
+    assert_eq!(config.particles, 2000);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn bad_input_exits_with_code_2_naming_key_and_value() {
+    let out = tmp("bad");
+    for (set, want) in [
+        ("sound_speed=-5", "sound_speed"),
+        ("sound_sped=5", "sound_sped"),
+        ("particles=2001", "particles"),
+        ("t_end=0.033", "t_end"),
+        ("recycling.alpha=abc", "abc"),
+    ] {
+        let o = barflow(&["run", "data/runs/S-2.toml", "--out", out.to_str().unwrap(), "--set", set]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "--set {set}: {err}");
+        assert!(err.contains(want) && err.contains("S-2.toml"), "--set {set}: {err}");
+    }
+    let o = barflow(&["run", "data/runs/nope.toml", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.toml"));
+    let o = barflow(&["run", "--restart", "data/runs/nope.hdf5", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.join("snapshot_0000.hdf5").exists());
+}
+
+#[test]
+fn restart_reproduces_the_uninterrupted_run_byte_for_byte() {
+    let (a, b, c) = (tmp("full"), tmp("restart"), tmp("restart-cs"));
+    assert!(run_small(&a, &[]).status.success());
+    let mid = a.join("snapshot_0001.hdf5");
+    let o = barflow(&["run", "--restart", mid.to_str().unwrap(), "--out", b.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (x, y) =
+        (std::fs::read(a.join("snapshot_0002.hdf5")).unwrap(), std::fs::read(b.join("snapshot_0002.hdf5")).unwrap());
+    assert!(x == y, "restarted snapshot differs from the uninterrupted one");
+    // Section 4.3: restart with another sound speed; the parameters in effect say so.
+    let o = barflow(&[
+        "run",
+        "--restart",
+        mid.to_str().unwrap(),
+        "--out",
+        c.to_str().unwrap(),
+        "--set",
+        "sound_speed=10",
+        "--set",
+        "t_end=0.06",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("sound_speed = 10.0"));
+    assert!(c.join("snapshot_0003.hdf5").is_file());
+    let s = sim::snapshot::read_snapshot(&c.join("snapshot_0003.hdf5")).unwrap();
+    assert!(s.run_toml.contains("sound_speed = 10.0"));
+    for d in [a, b, c] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
