@@ -86,17 +86,24 @@ impl DensityAcc {
     /// Add neighbour `o` of particle `me`, with dx = x_me − x_o and r² = |dx|².
     #[inline(always)]
     pub fn add(&mut self, me: &Slot, o: &Slot, dx: f64, dy: f64, r2: f64) {
+        self.add_grad(me, o, dx, dy, r2);
+    }
+
+    /// As [`DensityAcc::add`], returning the pair's gradient factor g (∇_i W̄_ij = g (r_i − r_j)).
+    #[inline(always)]
+    pub fn add_grad(&mut self, me: &Slot, o: &Slot, dx: f64, dy: f64, r2: f64) -> f64 {
         let r = r2.sqrt();
         let (w, g) = pair_kernel(r, me.hinv, o.hinv);
         self.sigma += o.mass * w;
         if r2 < 4.0 * me.h * me.h {
             self.n += 1;
         }
-        let g = o.mass * g;
+        let gm = o.mass * g;
         let dvx = o.vel[0] - me.vel[0];
         let dvy = o.vel[1] - me.vel[1];
-        self.div += g * (dvx * dx + dvy * dy);
-        self.curl += g * (dvx * dy - dvy * dx);
+        self.div += gm * (dvx * dx + dvy * dy);
+        self.curl += gm * (dvx * dy - dvy * dx);
+        g
     }
 
     pub fn finish(self) -> DensityOut {
@@ -164,7 +171,16 @@ pub struct ForceOut {
 /// with Q_ij of eq. (14), μ_ij of eq. (15) and, if on, the Balsara factor of eq. (16).
 /// Beyond r_cut the pressure terms of particle i are zero (Section 2.2); viscosity stays.
 #[inline]
-pub fn force(sl: &[Slot], fbal: Option<&[f64]>, s: usize, ngb: &[u32], p: &HydroParams) -> ForceOut {
+/// `grads[k]`, if given, is the kernel gradient factor g of `ngb[k]` from the density pass
+/// ([`DensityAcc::add_grad`]), so that the kernel is not evaluated twice.
+pub fn force(
+    sl: &[Slot],
+    fbal: Option<&[f64]>,
+    s: usize,
+    ngb: &[u32],
+    grads: Option<&[f64]>,
+    p: &HydroParams,
+) -> ForceOut {
     let me = &sl[s];
     let (xi, vi, hi, si) = (me.pos, me.vel, me.h, me.sigma);
     let fi = fbal.map(|f| f[s]).unwrap_or(1.0);
@@ -174,7 +190,7 @@ pub fn force(sl: &[Slot], fbal: Option<&[f64]>, s: usize, ngb: &[u32], p: &Hydro
     let visc = p.alpha > 0.0 || p.beta > 0.0;
     let eta2 = p.eta * p.eta;
     let (mut ax, mut ay, mut mu_max) = (0.0, 0.0, 0.0f64);
-    for &j in ngb {
+    for (k, &j) in ngb.iter().enumerate() {
         if j as usize == s {
             continue;
         }
@@ -182,7 +198,6 @@ pub fn force(sl: &[Slot], fbal: Option<&[f64]>, s: usize, ngb: &[u32], p: &Hydro
         let dx = xi[0] - o.pos[0];
         let dy = xi[1] - o.pos[1];
         let r2 = dx * dx + dy * dy;
-        let r = r2.sqrt();
         let hj = o.h;
         let sj = o.sigma;
         let mut term = if press { pi + c2 / sj } else { 0.0 };
@@ -205,7 +220,11 @@ pub fn force(sl: &[Slot], fbal: Option<&[f64]>, s: usize, ngb: &[u32], p: &Hydro
                 mu_max = mu_max.max(-mu);
             }
         }
-        let g = o.mass * term * pair_kernel(r, me.hinv, o.hinv).1;
+        let gk = match grads {
+            Some(g) => g[k],
+            None => pair_kernel(r2.sqrt(), me.hinv, o.hinv).1,
+        };
+        let g = o.mass * term * gk;
         ax -= g * dx;
         ay -= g * dy;
     }
@@ -289,7 +308,7 @@ mod tests {
         let p = HydroParams { cs: 15.0, alpha: 1.0, beta: 2.0, eta: 0.1, balsara: false, pressure: true, r_cut: 1e9 };
         let (mut px, mut py, mut scale) = (0.0, 0.0, 0.0);
         for i in 0..sl.len() {
-            let f = force(&sl, None, i, &lists[i], &p);
+            let f = force(&sl, None, i, &lists[i], None, &p);
             px += sl[i].mass * f.acc[0];
             py += sl[i].mass * f.acc[1];
             scale += sl[i].mass * f.acc[0].hypot(f.acc[1]);

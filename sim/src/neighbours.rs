@@ -13,8 +13,18 @@
 
 use crate::hydro::Slot;
 
+/// max without NaN handling (a single instruction; positions and h are finite).
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Largest number of slots per leaf.
-pub const LEAF: usize = 8;
+pub const LEAF: usize = 16;
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -125,9 +135,9 @@ impl Tree {
             sp -= 1;
             let k = stack[sp];
             let node = &self.nodes[k];
-            let dx = (node.lo[0] - p[0]).max(p[0] - node.hi[0]).max(0.0);
-            let dy = (node.lo[1] - p[1]).max(p[1] - node.hi[1]).max(0.0);
-            let reach = 2.0 * h.max(node.hmax);
+            let dx = fmax(fmax(node.lo[0] - p[0], p[0] - node.hi[0]), 0.0);
+            let dy = fmax(fmax(node.lo[1] - p[1], p[1] - node.hi[1]), 0.0);
+            let reach = 2.0 * fmax(h, node.hmax);
             if dx * dx + dy * dy >= reach * reach {
                 continue;
             }
@@ -137,7 +147,7 @@ impl Tree {
                 for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
                     let ddx = p[0] - o.pos[0];
                     let ddy = p[1] - o.pos[1];
-                    let r = 2.0 * h.max(o.h);
+                    let r = 2.0 * fmax(h, o.h);
                     let r2 = ddx * ddx + ddy * ddy;
                     if r2 < r * r {
                         f(s, ddx, ddy, r2);

@@ -86,6 +86,7 @@ pub struct Progress {
 /// What a finished run did.
 #[derive(Clone, Debug)]
 pub struct RunSummary {
+    /// Steps and density + force updates of this run (a restart counts from its snapshot).
     pub steps: u64,
     pub updates: u64,
     pub wall_seconds: f64,
@@ -135,13 +136,15 @@ pub struct Simulation {
     log_tick: u64,
 }
 
-const ACTIVE_CHUNK: usize = 64;
+const ACTIVE_CHUNK: usize = 16;
 const R_FLUX: f64 = 1.0;
 
 /// Per-chunk neighbour lists and density results.
 struct DensityChunk {
     offsets: Vec<u32>,
     ngb: Vec<u32>,
+    /// Kernel gradient factor of each neighbour entry, reused by the force pass.
+    grad: Vec<f64>,
     out: Vec<DensityOut>,
 }
 
@@ -477,13 +480,18 @@ impl Simulation {
         active
             .par_chunks(ACTIVE_CHUNK)
             .map(|chunk| {
-                let mut c = DensityChunk { offsets: vec![0], ngb: Vec::new(), out: Vec::with_capacity(chunk.len()) };
+                let mut c = DensityChunk {
+                    offsets: vec![0],
+                    ngb: Vec::with_capacity(32 * chunk.len()),
+                    grad: Vec::with_capacity(32 * chunk.len()),
+                    out: Vec::with_capacity(chunk.len()),
+                };
                 for &(_, s) in chunk {
                     let me = sl[s];
                     let mut acc = hydro::DensityAcc::default();
                     tree.for_each_neighbour(me.pos, me.h, sl, |j, dx, dy, r2| {
                         c.ngb.push(j as u32);
-                        acc.add(&me, &sl[j], dx, dy, r2);
+                        c.grad.push(acc.add_grad(&me, &sl[j], dx, dy, r2));
                     });
                     c.out.push(acc.finish());
                     c.offsets.push(c.ngb.len() as u32);
@@ -533,13 +541,14 @@ impl Simulation {
                         .iter()
                         .enumerate()
                         .map(|(k, &(_, s))| {
-                            let ngb = &c.ngb[c.offsets[k] as usize..c.offsets[k + 1] as usize];
-                            let mut f = hydro::force(sl, fbal, s, ngb, hp);
+                            let range = c.offsets[k] as usize..c.offsets[k + 1] as usize;
+                            let mut f = hydro::force(sl, fbal, s, &c.ngb[range.clone()], Some(&c.grad[range]), hp);
                             let x = sl[s].pos;
                             let a = ext.accel(&frame, x);
                             f.acc = [f.acc[0] + a[0], f.acc[1] + a[1]];
                             // Local orbital frequency of the external field, Ω² = |a_ext|/R.
-                            let om2 = a[0].hypot(a[1]) / x[0].hypot(x[1]).max(1e-12);
+                            let om2 =
+                                (a[0] * a[0] + a[1] * a[1]).sqrt() / (x[0] * x[0] + x[1] * x[1]).sqrt().max(1e-12);
                             (f, om2)
                         })
                         .collect()
@@ -614,7 +623,7 @@ impl Simulation {
             let kk = k % ACTIVE_CHUNK;
             let mut b = want[k];
             for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
-                let j = self.tree.order[s as usize] as usize % n;
+                let j = real_index(self.tree.order[s as usize] as usize, n);
                 let bj = match self.active_pos[j] {
                     u32::MAX => self.bin_of(j),
                     a => want[a as usize],
@@ -644,7 +653,7 @@ impl Simulation {
                 continue;
             }
             for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
-                let j = self.tree.order[s as usize] as usize % n;
+                let j = real_index(self.tree.order[s as usize] as usize, n);
                 if self.p.t_begin[j] == self.tick || self.bin_of(j) <= limit {
                     continue;
                 }
@@ -920,6 +929,7 @@ impl Simulation {
         let mut log = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io(&log_path))?);
         writeln!(log, "{}", Self::LOG_HEADER).map_err(io(&log_path))?;
         let t0 = Instant::now();
+        let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();
         let index = |sim: &Simulation| (sim.tick / sim.tl.every_ticks) as usize;
         writeln!(log, "{}", self.log_row(0.0)).map_err(io(&log_path))?;
@@ -956,8 +966,8 @@ impl Simulation {
         }
         log.flush().map_err(io(&log_path))?;
         Ok(RunSummary {
-            steps: self.steps,
-            updates: self.updates,
+            steps: self.steps - steps0,
+            updates: self.updates - updates0,
             wall_seconds: t0.elapsed().as_secs_f64(),
             snapshots: written,
             log: log_path,
@@ -972,6 +982,16 @@ impl Simulation {
             self.step()?;
         }
         Ok(())
+    }
+}
+
+/// The integrated particle behind full index k (partners follow the n integrated ones).
+#[inline(always)]
+fn real_index(k: usize, n: usize) -> usize {
+    if k >= n {
+        k - n
+    } else {
+        k
     }
 }
 

@@ -138,7 +138,7 @@ mod tests {
             }
             let mut acc = vec![[0.0; 2]; pos.len()];
             for &s in &real {
-                let f = hydro::force(&slots, None, s, &lists[s], &hp);
+                let f = hydro::force(&slots, None, s, &lists[s], None, &hp);
                 acc[owner[tree.order[s] as usize].0] = f.acc;
             }
             (acc, sig, nn)
