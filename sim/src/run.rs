@@ -397,6 +397,26 @@ impl Simulation {
         &self.p
     }
 
+    /// Mutable access to the integrated particles, for experiments that change the state by hand
+    /// (e.g. removing the central disc, Section 4.3). Partners follow automatically.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        &mut self.p
+    }
+
+    /// Mass taken by the central sink so far (whole disc), M☉.
+    pub fn sink_mass(&self) -> f64 {
+        self.sink_mass
+    }
+
+    /// Every particle's state is finite (checked before each snapshot is written).
+    pub fn check_state(&self) -> Result<(), SimError> {
+        for i in 0..self.p.len() {
+            let f = ForceOut { acc: self.p.acc[i], mu_max: 0.0 };
+            self.check_finite(i, &f)?;
+        }
+        Ok(())
+    }
+
     /// The external force field (frame, ramp).
     pub fn external(&self) -> &External {
         &self.ext
@@ -933,6 +953,7 @@ impl Simulation {
         let mut written = Vec::new();
         let index = |sim: &Simulation| (sim.tick / sim.tl.every_ticks) as usize;
         writeln!(log, "{}", self.log_row(0.0)).map_err(io(&log_path))?;
+        self.check_state()?;
         if self.tick == 0 {
             let path = snapshot::snapshot_path(out_dir, 0);
             snapshot::write_snapshot(&path, &self.snapshot())?;
@@ -950,6 +971,7 @@ impl Simulation {
             }
             if self.tick.is_multiple_of(self.tl.every_ticks) {
                 log.flush().map_err(io(&log_path))?;
+                self.check_state()?;
                 let path = snapshot::snapshot_path(out_dir, index(self));
                 snapshot::write_snapshot(&path, &self.snapshot())?;
                 written.push(path);

@@ -393,6 +393,44 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_state_stops_the_run_naming_particle_time_and_quantity() {
+        let m = model("S");
+        let dir = std::env::temp_dir().join(format!("sim-nan-{}", std::process::id()));
+        let mut sim = Simulation::with_model(short_barred_config(), m.clone()).unwrap();
+        sim.advance_to(0.02).unwrap();
+        sim.particles_mut().vel[41][1] = f64::NAN;
+        let e = sim.run(&dir, &mut |_| {}).unwrap_err().to_string();
+        assert!(e.contains("particle 42") && e.contains("velocity") && e.contains("0.02"), "{e}");
+        // Nothing with the bad state was written.
+        assert!(!dir.join("snapshot_0001.hdf5").exists() && !dir.join("snapshot_0002.hdf5").exists());
+        // A good run into the same folder, then a failure: the good snapshots stand.
+        let mut good = Simulation::with_model(short_barred_config(), m).unwrap();
+        good.run(&dir, &mut |_| {}).unwrap();
+        let before = std::fs::read(dir.join("snapshot_0002.hdf5")).unwrap();
+        assert!(sim.run(&dir, &mut |_| {}).is_err());
+        assert_eq!(std::fs::read(dir.join("snapshot_0002.hdf5")).unwrap(), before);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn the_central_sink_takes_the_gas_inside_its_radius_and_counts_it() {
+        let m = model("S");
+        let mut cfg = short_barred_config();
+        cfg.sink_radius = 0.5;
+        let mut sim = Simulation::with_model(cfg, m).unwrap();
+        let s0 = sim.snapshot();
+        let inside: f64 = s0.pos.iter().zip(&s0.mass).filter(|(p, _)| p[0].hypot(p[1]) < 0.5).map(|(_, m)| m).sum();
+        assert!(inside > 0.0);
+        sim.advance_to(0.002).unwrap();
+        let s1 = sim.snapshot();
+        assert!(s1.pos.iter().all(|p| p[0].hypot(p[1]) >= 0.5 - 1e-3 || sim.sink_mass() > 0.0));
+        // Circular orbits: exactly the initial inner particles went (they stay inside 0.5 kpc).
+        assert!((sim.sink_mass() - inside).abs() < 1e-9 * inside, "{} vs {inside}", sim.sink_mass());
+        let total = |s: &Snapshot| s.mass.iter().sum::<f64>();
+        assert!((total(&s0) - total(&s1) - inside).abs() < 1e-6 * total(&s0));
+    }
+
+    #[test]
     fn momentum_change_from_hydro_forces_is_zero_without_point_symmetry() {
         // A barred run without point symmetry: the hydrodynamic part of the accelerations at a
         // full sync point sums to zero momentum change (pair antisymmetry of eq. 13).
