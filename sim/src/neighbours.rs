@@ -162,6 +162,73 @@ impl Tree {
         }
     }
 
+    /// The leaf holding slot s.
+    pub fn leaf_of(&self, s: usize) -> usize {
+        let n = self.order.len().max(1);
+        let mut l = (s * self.n_leaves / n).min(self.n_leaves - 1);
+        while l + 1 < self.n_leaves && self.leaf_start(l + 1) <= s {
+            l += 1;
+        }
+        while l > 0 && self.leaf_start(l) > s {
+            l -= 1;
+        }
+        l
+    }
+
+    /// The leaves (in slot order) that can hold a neighbour of any point in the box [lo, hi]
+    /// whose smoothing length is at most `h`: one tree walk shared by a group of particles.
+    pub fn candidate_leaves(&self, lo: [f64; 2], hi: [f64; 2], h: f64, out: &mut Vec<u32>) {
+        let nl = self.n_leaves;
+        let mut stack = [0usize; 64];
+        let mut sp = 1;
+        stack[0] = 1;
+        while sp > 0 {
+            sp -= 1;
+            let k = stack[sp];
+            let node = &self.nodes[k];
+            let dx = fmax(fmax(node.lo[0] - hi[0], lo[0] - node.hi[0]), 0.0);
+            let dy = fmax(fmax(node.lo[1] - hi[1], lo[1] - node.hi[1]), 0.0);
+            let reach = 2.0 * fmax(h, node.hmax);
+            if dx * dx + dy * dy >= reach * reach {
+                continue;
+            }
+            if k >= nl {
+                out.push((k - nl) as u32);
+            } else {
+                stack[sp] = 2 * k + 1;
+                stack[sp + 1] = 2 * k;
+                sp += 2;
+            }
+        }
+    }
+
+    /// As [`Tree::for_each_neighbour`], scanning only the given candidate leaves (from
+    /// [`Tree::candidate_leaves`] for a box holding p with h at most the box's h): the same
+    /// neighbours in the same order.
+    #[inline]
+    pub fn for_each_in_leaves(
+        &self,
+        leaves: &[u32],
+        p: [f64; 2],
+        h: f64,
+        sl: &[Slot],
+        mut f: impl FnMut(usize, f64, f64, f64),
+    ) {
+        for &l in leaves {
+            let l = l as usize;
+            let s0 = self.leaf_start(l);
+            for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+                let ddx = p[0] - o.pos[0];
+                let ddy = p[1] - o.pos[1];
+                let r = 2.0 * fmax(h, o.h);
+                let r2 = ddx * ddx + ddy * ddy;
+                if r2 < r * r {
+                    f(s, ddx, ddy, r2);
+                }
+            }
+        }
+    }
+
     /// All slots j with |p − x_j| < 2 max(h, h_j), appended to `out` in slot order.
     pub fn query(&self, p: [f64; 2], h: f64, sl: &[Slot], out: &mut Vec<u32>) {
         self.for_each_neighbour(p, h, sl, |s, _, _, _| out.push(s as u32));
@@ -215,6 +282,48 @@ mod tests {
             total += want.len();
         }
         assert!(total > 10 * n, "the test must exercise real neighbour lists ({total})");
+    }
+
+    #[test]
+    fn group_walk_finds_the_same_neighbours_in_the_same_order() {
+        let mut seed = 11;
+        let n = 2000;
+        let pos: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let r = if i % 4 == 0 { 0.3 * rng(&mut seed) } else { 5.0 * rng(&mut seed).sqrt() };
+                let phi = 6.283 * rng(&mut seed);
+                [r * phi.cos(), r * phi.sin()]
+            })
+            .collect();
+        let h: Vec<f64> = pos.iter().map(|p| 0.01 + 0.05 * p[0].hypot(p[1]) * (0.5 + rng(&mut seed))).collect();
+        let mut tree = Tree::default();
+        tree.sort(&pos);
+        let sl: Vec<Slot> =
+            tree.order.iter().map(|&i| Slot::new(pos[i as usize], [0.0; 2], h[i as usize], 1.0, 1.0)).collect();
+        tree.refit(&sl);
+        for l in 0..tree.n_leaves {
+            let (a, b) = (tree.leaf_start(l), tree.leaf_start(l + 1));
+            if a == b {
+                continue;
+            }
+            let (mut lo, mut hi, mut hm) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2], 0.0f64);
+            for o in &sl[a..b] {
+                for d in 0..2 {
+                    lo[d] = lo[d].min(o.pos[d]);
+                    hi[d] = hi[d].max(o.pos[d]);
+                }
+                hm = hm.max(o.h);
+            }
+            let mut leaves = Vec::new();
+            tree.candidate_leaves(lo, hi, hm, &mut leaves);
+            for s in a..b {
+                assert_eq!(tree.leaf_of(s), l);
+                let (mut one, mut grp) = (Vec::new(), Vec::new());
+                tree.query(sl[s].pos, sl[s].h, &sl, &mut one);
+                tree.for_each_in_leaves(&leaves, sl[s].pos, sl[s].h, &sl, |j, _, _, _| grp.push(j as u32));
+                assert_eq!(one, grp);
+            }
+        }
     }
 
     #[test]

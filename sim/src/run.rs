@@ -131,12 +131,14 @@ pub struct Simulation {
     pairs: u64,
     sink_mass: f64,
     last_active: usize,
+    /// Wall time per part of the step (see [`Simulation::profile`]).
+    prof: [f64; 7],
     // Log state: which particles were inside 1 kpc at the last log row, and when that was.
     inside: Vec<bool>,
     log_tick: u64,
 }
 
-const ACTIVE_CHUNK: usize = 16;
+const ACTIVE_CHUNK: usize = 32;
 const R_FLUX: f64 = 1.0;
 
 /// Per-chunk neighbour lists and density results.
@@ -265,6 +267,7 @@ impl Simulation {
             last_active: 0,
             inside: Vec::new(),
             log_tick: tick,
+            prof: [0.0; 7],
         };
         sim.sort_tree();
         Ok(sim)
@@ -506,15 +509,38 @@ impl Simulation {
                     grad: Vec::with_capacity(32 * chunk.len()),
                     out: Vec::with_capacity(chunk.len()),
                 };
-                for &(_, s) in chunk {
-                    let me = sl[s];
-                    let mut acc = hydro::DensityAcc::default();
-                    tree.for_each_neighbour(me.pos, me.h, sl, |j, dx, dy, r2| {
-                        c.ngb.push(j as u32);
-                        c.grad.push(acc.add_grad(&me, &sl[j], dx, dy, r2));
-                    });
-                    c.out.push(acc.finish());
-                    c.offsets.push(c.ngb.len() as u32);
+                // Active particles of one leaf share a tree walk (they are consecutive in slot
+                // order); each then scans the candidate leaves, which gives exactly the neighbours,
+                // in the same order, as its own walk would.
+                let mut leaves = Vec::new();
+                let mut g0 = 0;
+                while g0 < chunk.len() {
+                    let leaf = tree.leaf_of(chunk[g0].1);
+                    let mut g1 = g0 + 1;
+                    while g1 < chunk.len() && tree.leaf_of(chunk[g1].1) == leaf {
+                        g1 += 1;
+                    }
+                    let (mut lo, mut hi, mut hm) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2], 0.0f64);
+                    for &(_, s) in &chunk[g0..g1] {
+                        for d in 0..2 {
+                            lo[d] = lo[d].min(sl[s].pos[d]);
+                            hi[d] = hi[d].max(sl[s].pos[d]);
+                        }
+                        hm = hm.max(sl[s].h);
+                    }
+                    leaves.clear();
+                    tree.candidate_leaves(lo, hi, hm, &mut leaves);
+                    for &(_, s) in &chunk[g0..g1] {
+                        let me = sl[s];
+                        let mut acc = hydro::DensityAcc::default();
+                        tree.for_each_in_leaves(&leaves, me.pos, me.h, sl, |j, dx, dy, r2| {
+                            c.ngb.push(j as u32);
+                            c.grad.push(acc.add_grad(&me, &sl[j], dx, dy, r2));
+                        });
+                        c.out.push(acc.finish());
+                        c.offsets.push(c.ngb.len() as u32);
+                    }
+                    g0 = g1;
                 }
                 c
             })
@@ -527,7 +553,10 @@ impl Simulation {
         self.last_active = active.len();
         let n = self.p.len();
         let ps = self.config.point_symmetry;
+        let t0 = Instant::now();
         let dens = self.density_pass(&active);
+        let t1 = Instant::now();
+        self.prof[3] += (t1 - t0).as_secs_f64();
         // Store the new Σ (and Balsara factors) for particles and their partners' slots.
         for (k, &(i, s)) in active.iter().enumerate() {
             let d = chunk_get(&dens, k).2;
@@ -575,6 +604,8 @@ impl Simulation {
                 })
                 .collect()
         };
+        let t2 = Instant::now();
+        self.prof[4] += (t2 - t1).as_secs_f64();
         self.updates += active.len() as u64;
         self.pairs += dens.iter().map(|c| c.ngb.len() as u64).sum::<u64>();
         // Close the steps, recycle, update h, choose bins.
@@ -637,21 +668,27 @@ impl Simulation {
             self.active_pos[i] = k as u32;
         }
         let diff = self.config.max_bin_diff;
-        let mut new_bin = vec![0u32; active.len()];
-        for (k, &(_, _)) in active.iter().enumerate() {
-            let c = &dens[k / ACTIVE_CHUNK];
-            let kk = k % ACTIVE_CHUNK;
-            let mut b = want[k];
-            for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
-                let j = real_index(self.tree.order[s as usize] as usize, n);
-                let bj = match self.active_pos[j] {
-                    u32::MAX => self.bin_of(j),
-                    a => want[a as usize],
-                };
-                b = b.min(bj + diff);
-            }
-            new_bin[k] = timestep::aligned_bin(self.tick, b.min(MAX_BIN));
-        }
+        let new_bin: Vec<u32> = {
+            let (this, want) = (&*self, &want);
+            (0..active.len())
+                .into_par_iter()
+                .with_min_len(ACTIVE_CHUNK)
+                .map(|k| {
+                    let c = &dens[k / ACTIVE_CHUNK];
+                    let kk = k % ACTIVE_CHUNK;
+                    let mut b = want[k];
+                    for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
+                        let j = real_index(this.tree.order[s as usize] as usize, n);
+                        let bj = match this.active_pos[j] {
+                            u32::MAX => this.bin_of(j),
+                            a => want[a as usize],
+                        };
+                        b = b.min(bj + diff);
+                    }
+                    timestep::aligned_bin(this.tick, b.min(MAX_BIN))
+                })
+                .collect()
+        };
         for &(i, _) in &active {
             self.active_pos[i] = u32::MAX;
         }
@@ -664,6 +701,8 @@ impl Simulation {
             self.p.vel[i][0] += half * self.p.acc[i][0];
             self.p.vel[i][1] += half * self.p.acc[i][1];
         }
+        let t3 = Instant::now();
+        self.prof[5] += (t3 - t2).as_secs_f64();
         // Wake up inactive neighbours whose steps are too long.
         for (k, &(_, _)) in active.iter().enumerate() {
             let c = &dens[k / ACTIVE_CHUNK];
@@ -693,7 +732,14 @@ impl Simulation {
                 self.p.t_end[j] = end;
             }
         }
+        self.prof[6] += t3.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// Wall time spent so far in each part of the step loop, seconds.
+    pub fn profile(&self) -> Vec<(&'static str, f64)> {
+        let names = ["drift", "tree build", "slots + refit", "density pass", "force pass", "kicks + bins", "wake-up"];
+        names.iter().copied().zip(self.prof.iter().copied()).collect()
     }
 
     /// The nominal bin of particle i's current step (floor of log2 of its length).
@@ -731,6 +777,7 @@ impl Simulation {
 
     /// Advance to the next sync point. Returns the number of particles that were active.
     pub fn step(&mut self) -> Result<usize, SimError> {
+        let t0 = Instant::now();
         let next = self.p.t_end.iter().copied().min().unwrap_or(self.end_tick);
         let dt = self.tl.time(next - self.tick);
         let vel = &self.p.vel;
@@ -742,12 +789,17 @@ impl Simulation {
             }
         });
         self.tick = next;
+        let t1 = Instant::now();
+        self.prof[0] += (t1 - t0).as_secs_f64();
         // Rebuild the tree at every largest step (a function of the tick alone, so restarts, which
         // happen at multiples of it, rebuild at the same times); refit it at every step.
         if self.tick.is_multiple_of(self.tl.dt_max_ticks()) {
             self.sort_tree();
         }
+        let t2 = Instant::now();
+        self.prof[1] += (t2 - t1).as_secs_f64();
         self.prepare_step(false);
+        self.prof[2] += t2.elapsed().as_secs_f64();
         self.compute(false)?;
         self.steps += 1;
         if self.tick.is_multiple_of(self.tl.dt_max_ticks()) && self.config.sink_radius > 0.0 {

@@ -459,3 +459,26 @@ mod tests {
         assert!(px.abs() < 1e-9 * scale && py.abs() < 1e-9 * scale, "net hydro force {px}, {py} of {scale}");
     }
 }
+
+/// Timing helper for development: `BENCH_SNAPSHOT=path cargo test --release -p sim -- --ignored
+/// --nocapture bench_from_snapshot` advances a snapshot by 0.02 Gyr and prints the profile.
+#[cfg(test)]
+mod bench {
+    #[test]
+    #[ignore]
+    fn bench_from_snapshot() {
+        let Ok(path) = std::env::var("BENCH_SNAPSHOT") else { return };
+        let snap = crate::snapshot::read_snapshot(std::path::Path::new(&path)).unwrap();
+        let mut s = crate::run::Simulation::from_snapshot(&snap, &["t_end=100".into()]).unwrap();
+        let (t0, u0) = (s.time_gyr(), s.updates());
+        let start = std::time::Instant::now();
+        s.advance_to(t0 + 0.02).unwrap();
+        let wall = start.elapsed().as_secs_f64();
+        eprintln!(
+            "{} updates in {wall:.2} s: {:.3e}/s; {:?}",
+            s.updates() - u0,
+            (s.updates() - u0) as f64 / wall,
+            s.profile()
+        );
+    }
+}

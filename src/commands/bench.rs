@@ -137,6 +137,8 @@ fn sph(
             s.advance_to(t0 + span).map_err(|e| anyhow::anyhow!("{e}"))?;
             let wall = start.elapsed().as_secs_f64();
             let updates = s.updates() - u0;
+            let profile: serde_json::Map<String, serde_json::Value> =
+                s.profile().into_iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
             Ok(json!({
                 "threads": nt,
                 "particles": s.config.particles,
@@ -149,6 +151,7 @@ fn sph(
                 "wall_s": wall,
                 "updates_per_s": updates as f64 / wall,
                 "wall_s_per_gyr": wall / (s.time_gyr() - t0),
+                "profile_s": profile,
             }))
         })?;
         rows.push(r);
@@ -170,6 +173,7 @@ fn sph(
                 r["updates_per_s"].as_f64().unwrap_or(0.0),
                 r["wall_s_per_gyr"].as_f64().unwrap_or(0.0)
             );
+            println!("         time per part [s]: {}", r["profile_s"]);
         }
     }
     Ok(())
