@@ -291,7 +291,7 @@ mod tests {
         let pos: Vec<[f64; 2]> = (0..n)
             .map(|i| {
                 let r = if i % 4 == 0 { 0.3 * rng(&mut seed) } else { 5.0 * rng(&mut seed).sqrt() };
-                let phi = 6.283 * rng(&mut seed);
+                let phi = std::f64::consts::TAU * rng(&mut seed);
                 [r * phi.cos(), r * phi.sin()]
             })
             .collect();
