@@ -286,6 +286,7 @@ mod tests {
                     assert!(f64::from(d.n_ngb) > 10.0);
                 }
             }
+            eprintln!("lattice (hex {hex}): worst |Σ/Σ0 − 1| = {worst:.2e}");
             assert!(worst < 0.01, "hex {hex}: worst relative density error {worst}");
         }
     }

@@ -49,7 +49,7 @@ impl Tree {
     /// First slot of leaf l (leaves share the slots as evenly as possible).
     #[inline]
     fn leaf_start(&self, l: usize) -> usize {
-        l * self.order.len() / self.n_leaves
+        (l * self.order.len()) >> self.depth
     }
 
     /// Slot range of node k.

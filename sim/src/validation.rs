@@ -337,6 +337,8 @@ mod tests {
         eprintln!("mass inside 1 kpc grew by {grow:+.3}");
         assert!(grow.abs() < 0.5, "viscous inflow too large: {grow}");
         // The initial lattice is uniform to 1% inside the disc (eq. 7 with eq. 10).
+        let worst0 = p0.iter().take(11).skip(1).map(|p| (p / 1e6 - 1.0).abs()).fold(0.0, f64::max);
+        eprintln!("initial ring lattice: worst |⟨Σ⟩/Σ0 − 1| over 0.5 kpc bins in 0.5–5.5 kpc = {worst0:.2e}");
         for (k, &p) in p0.iter().enumerate().take(11).skip(1) {
             assert!((p / 1e6 - 1.0).abs() < 0.01, "initial Σ bin {k}: {p}");
         }
