@@ -212,6 +212,16 @@ mod tests {
         assert!(fine.0 < 0.8 * coarse.0 && fine.1 < 0.8 * coarse.1, "errors must fall: {coarse:?} -> {fine:?}");
     }
 
+    /// The convergence study behind the thresholds above (slow: `--ignored`).
+    #[test]
+    #[ignore]
+    fn shock_tube_convergence_study() {
+        for d in [0.02, 0.01, 0.005] {
+            let (es, eu) = shock_tube(d);
+            eprintln!("shock tube d = {d}: L1(Σ)/Σ_L = {es:.4}, L1(u)/c = {eu:.4}");
+        }
+    }
+
     // ------------------------------------------------------------------------------------
     // Free particles in the fixed potential
     // ------------------------------------------------------------------------------------
