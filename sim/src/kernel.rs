@@ -75,19 +75,25 @@ pub fn grad_over_r(r: f64, h: f64) -> f64 {
     }
 }
 
-/// W(r, h) and (1/r) ∂W/∂r of eq. (8) together, from r, 1/r and 1/h (the hot path:
-/// no divisions; finite at r = 0 where 1/r may be anything).
+/// W(r, h) and (1/r) ∂W/∂r of eq. (8) together, from r, 1/r and 1/h (the hot path: no
+/// divisions and no branches). With t = max(2 − u, 0) and q = max(1 − u, 0) the bracket of
+/// eq. (8) is ¼t³ − q³ on the whole support and its derivative is −¾t² + 3q².
+/// At r = 0 pass 1/r = 0: the gradient factor is then 0, which is what it multiplies (r_i − r_j = 0).
 #[inline(always)]
 pub fn w_and_grad(r: f64, rinv: f64, hinv: f64) -> (f64, f64) {
     let u = r * hinv;
+    let t = fmax(2.0 - u, 0.0);
+    let q = fmax(1.0 - u, 0.0);
     let h2 = W0 * hinv * hinv;
-    if u <= 1.0 {
-        (h2 * (1.0 - u * u * (1.5 - 0.75 * u)), h2 * hinv * hinv * (-3.0 + 2.25 * u))
-    } else if u <= 2.0 {
-        let t = 2.0 - u;
-        (h2 * 0.25 * t * t * t, -0.75 * h2 * hinv * t * t * rinv)
+    (h2 * (0.25 * t * t * t - q * q * q), h2 * hinv * (3.0 * q * q - 0.75 * t * t) * rinv)
+}
+
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
     } else {
-        (0.0, 0.0)
+        b
     }
 }
 
@@ -132,7 +138,7 @@ mod tests {
         assert!((shape(1.0 - 1e-12) - shape(1.0 + 1e-12)).abs() < 1e-10);
         assert!((dshape(1.0 - 1e-12) - dshape(1.0 + 1e-12)).abs() < 1e-10);
         assert!(dshape(2.0).abs() < 1e-15);
-        for k in 0..50 {
+        for k in 1..50 {
             let (r, h) = (k as f64 * 0.013, 0.3);
             let (a, b) = w_and_grad(r, 1.0 / r, 1.0 / h);
             assert!((a - w(r, h)).abs() < 1e-12 * W0 / (h * h));
