@@ -214,8 +214,17 @@ impl Tree {
         sl: &[Slot],
         mut f: impl FnMut(usize, f64, f64, f64),
     ) {
+        let nl = self.n_leaves;
         for &l in leaves {
             let l = l as usize;
+            // The particle's own test against the leaf box first (cheaper than its slots).
+            let node = &self.nodes[nl + l];
+            let dx = fmax(fmax(node.lo[0] - p[0], p[0] - node.hi[0]), 0.0);
+            let dy = fmax(fmax(node.lo[1] - p[1], p[1] - node.hi[1]), 0.0);
+            let reach = 2.0 * fmax(h, node.hmax);
+            if dx * dx + dy * dy >= reach * reach {
+                continue;
+            }
             let s0 = self.leaf_start(l);
             for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
                 let ddx = p[0] - o.pos[0];
