@@ -5,14 +5,21 @@
 //! The bar lies along x and rotates counterclockwise at Ω_p about +z.
 
 pub mod axisym;
+pub mod families;
+pub mod frame;
+pub mod integrate;
 pub mod lagrange;
 pub mod model;
+pub mod periodic;
 pub mod potential;
 pub mod resonances;
 pub mod roots;
 pub mod units;
 
 pub use lagrange::{LagrangePoint, LagrangePoints};
+pub use families::{Families, Family, FamilyName};
+pub use frame::Frame;
 pub use model::{Component, Model, ModelError};
+pub use periodic::PeriodicOrbit;
 pub use potential::Potential;
 pub use resonances::Resonances;

@@ -1,0 +1,559 @@
+//! Adaptive integration of the bar-frame equations: a DOP853 stepper, exact section crossings
+//! by Hénon's trick, and sampled orbits.
+//!
+//! We step DOP853 (Dormand & Prince 1980; Hairer, Nørsett & Wanner 1993, §II.10, with Hairer's
+//! step-size controller and error norm) ourselves rather than calling `ode_solvers::Dop853`:
+//! the crossing search needs to look at every accepted step and then restart from the step
+//! before the crossing with a different independent variable, which `ode_solvers` does not
+//! allow without rebuilding the solver and its output vectors for every step. Our stepper works
+//! on fixed-size arrays (`[f64; 4]` for orbits, `[f64; 20]` with the variational equations)
+//! with no allocation, which makes it several times faster. The Butcher tableau is the one in
+//! `ode_solvers` 0.6 (Hairer's `dop853.f`). `ode_solvers::Dop853` is kept as the independent
+//! check in the tests.
+//!
+//! Hénon's trick (Hénon 1982, Physica D 5, 412): when a step crosses the section s = z_c = 0,
+//! go back to the start of that step and integrate dz/ds = ż/ż_c, dt/ds = 1/ż_c from s = z_c to
+//! s = 0, so the crossing is reached exactly, at the integrator's own accuracy, with no
+//! interpolation. The variational part of the state is carried through the same change of
+//! variable, so the state transition matrix is the one at the crossing time.
+
+use crate::frame::{Frame, State};
+use thiserror::Error;
+
+/// Default relative and absolute tolerance of the stepper.
+pub const DEFAULT_TOL: f64 = 1e-12;
+
+/// Why an integration stopped early.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IntegrationError {
+    #[error("step size underflow at t = {t}")]
+    StepUnderflow { t: f64 },
+    #[error("more than {max} steps (t = {t})")]
+    TooManySteps { t: f64, max: usize },
+    #[error("no accepted section crossing before t = {t}")]
+    NoCrossing { t: f64 },
+    #[error("the orbit left R < {r_max} kpc at t = {t}")]
+    Escaped { t: f64, r_max: f64 },
+}
+
+// DOP853 coefficients (Hairer's dop853.f via ode_solvers 0.6): stages 2..12, weights,
+// the 5th- and 3rd-order error estimators.
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+mod tableau {
+    pub const A: [[f64; 11]; 11] = [
+        [0.05260015195876773, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0197250569845379, 0.0591751709536137, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.02958758547680685, 0.0, 0.08876275643042054, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.2413651341592667, 0.0, -0.8845494793282861, 0.924834003261792, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.037037037037037035, 0.0, 0.0, 0.17082860872947386, 0.12546768756682242, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.037109375, 0.0, 0.0, 0.17025221101954405, 0.06021653898045596, -0.017578125, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            0.03709200011850479,
+            0.0,
+            0.0,
+            0.17038392571223998,
+            0.10726203044637328,
+            -0.015319437748624402,
+            0.008273789163814023,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            0.6241109587160757,
+            0.0,
+            0.0,
+            -3.3608926294469414,
+            -0.868219346841726,
+            27.59209969944671,
+            20.154067550477894,
+            -43.48988418106996,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            0.47766253643826434,
+            0.0,
+            0.0,
+            -2.4881146199716677,
+            -0.590290826836843,
+            21.230051448181193,
+            15.279233632882423,
+            -33.28821096898486,
+            -0.020331201708508627,
+            0.0,
+            0.0,
+        ],
+        [
+            -0.9371424300859873,
+            0.0,
+            0.0,
+            5.186372428844064,
+            1.0914373489967295,
+            -8.149787010746927,
+            -18.52006565999696,
+            22.739487099350505,
+            2.4936055526796523,
+            -3.0467644718982196,
+            0.0,
+        ],
+        [
+            2.273310147516538,
+            0.0,
+            0.0,
+            -10.53449546673725,
+            -2.0008720582248625,
+            -17.9589318631188,
+            27.94888452941996,
+            -2.8589982771350235,
+            -8.87285693353063,
+            12.360567175794303,
+            0.6433927460157636,
+        ],
+    ];
+    pub const B: [f64; 12] = [
+        0.054293734116568765,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        4.450312892752409,
+        1.8915178993145003,
+        -5.801203960010585,
+        0.3111643669578199,
+        -0.1521609496625161,
+        0.20136540080403034,
+        0.04471061572777259,
+    ];
+    pub const BHH: [f64; 3] = [0.2440944881889764, 0.7338466882816118, 0.022058823529411766];
+    pub const C: [f64; 12] = [
+        0.0,
+        0.05260015195876773,
+        0.0789002279381516,
+        0.1183503419072274,
+        0.2816496580927726,
+        0.3333333333333333,
+        0.25,
+        0.3076923076923077,
+        0.6512820512820513,
+        0.6,
+        0.8571428571428571,
+        0.0,
+    ];
+    pub const E: [f64; 12] = [
+        0.01312004499419488,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -1.2251564463762044,
+        -0.4957589496572502,
+        1.6643771824549864,
+        -0.35032884874997366,
+        0.3341791187130175,
+        0.08192320648511571,
+        -0.022355307863886294,
+    ];
+}
+use tableau::{A, B, BHH, C, E};
+
+/// DOP853 with Hairer's controller, on `[f64; N]` states. The right-hand side is `f(t, y)`.
+#[derive(Clone, Debug)]
+pub struct Dop853<const N: usize> {
+    pub rtol: f64,
+    pub atol: f64,
+    /// Step to try next (signed).
+    pub h: f64,
+    fac_old: f64,
+    reject: bool,
+    /// Accepted steps so far.
+    pub steps: usize,
+    /// Right-hand-side evaluations so far.
+    pub evals: usize,
+    pub max_steps: usize,
+}
+
+impl<const N: usize> Dop853<N> {
+    /// A stepper with tolerance `tol` (relative and absolute) and first trial step `h`.
+    pub fn new(tol: f64, h: f64) -> Self {
+        Self { rtol: tol, atol: tol, h, fac_old: 1e-4, reject: false, steps: 0, evals: 0, max_steps: 2_000_000 }
+    }
+
+    /// One trial step of size h from (t, y) with k1 = f(t, y): the new state and the error norm.
+    #[inline]
+    fn attempt<F: Fn(f64, &[f64; N]) -> [f64; N]>(
+        &mut self,
+        f: &F,
+        t: f64,
+        y: &[f64; N],
+        k1: &[f64; N],
+        h: f64,
+    ) -> ([f64; N], f64) {
+        let mut k = [[0.0; N]; 12];
+        k[0] = *k1;
+        for s in 1..12 {
+            let mut yt = *y;
+            for (j, kj) in k.iter().enumerate().take(s) {
+                let a = A[s - 1][j];
+                if a != 0.0 {
+                    for i in 0..N {
+                        yt[i] += h * a * kj[i];
+                    }
+                }
+            }
+            k[s] = f(t + C[s] * h, &yt);
+        }
+        self.evals += 11;
+        let mut ynew = *y;
+        let (mut err, mut err2) = (0.0, 0.0);
+        for i in 0..N {
+            let mut bsum = 0.0;
+            let mut e = 0.0;
+            for s in 0..12 {
+                bsum += B[s] * k[s][i];
+                e += E[s] * k[s][i];
+            }
+            ynew[i] += h * bsum;
+            let e2 = bsum - BHH[0] * k[0][i] - BHH[1] * k[8][i] - BHH[2] * k[11][i];
+            let sc = self.atol + self.rtol * y[i].abs().max(ynew[i].abs());
+            err += (e / sc) * (e / sc);
+            err2 += (e2 / sc) * (e2 / sc);
+        }
+        let mut deno = err + 0.01 * err2;
+        if deno <= 0.0 {
+            deno = 1.0;
+        }
+        (ynew, h.abs() * err * (1.0 / (deno * N as f64)).sqrt())
+    }
+
+    /// Take one accepted step from (t, y), k1 = f(t, y), never past `t_end`; update all three.
+    /// Returns true when t has reached `t_end`.
+    pub fn step<F: Fn(f64, &[f64; N]) -> [f64; N]>(
+        &mut self,
+        f: &F,
+        t: &mut f64,
+        y: &mut [f64; N],
+        k1: &mut [f64; N],
+        t_end: f64,
+    ) -> Result<bool, IntegrationError> {
+        let dir = if t_end >= *t { 1.0 } else { -1.0 };
+        if self.h * dir <= 0.0 {
+            self.h = -self.h;
+        }
+        loop {
+            if self.steps >= self.max_steps {
+                return Err(IntegrationError::TooManySteps { t: *t, max: self.max_steps });
+            }
+            let mut h = self.h;
+            let mut last = false;
+            if (*t + 1.01 * h - t_end) * dir >= 0.0 {
+                h = t_end - *t;
+                last = true;
+            }
+            if h.abs() <= 1e-15 * t.abs().max(1e-300) {
+                if last {
+                    *t = t_end;
+                    return Ok(true);
+                }
+                return Err(IntegrationError::StepUnderflow { t: *t });
+            }
+            let (ynew, err) = self.attempt(f, *t, y, k1, h);
+            // Hairer's controller: alpha = 1/8, beta = 0, safety 0.9, factors in [1/3, 6].
+            let fac11 = err.powf(0.125);
+            let fac = (fac11 / 0.9).clamp(1.0 / 6.0, 3.0);
+            if err <= 1.0 {
+                self.fac_old = err.max(1e-4);
+                let mut h_new = h / fac;
+                if self.reject {
+                    h_new = dir * h_new.abs().min(h.abs());
+                }
+                self.reject = false;
+                self.steps += 1;
+                *t = if last { t_end } else { *t + h };
+                *y = ynew;
+                *k1 = f(*t, y);
+                self.evals += 1;
+                // A step shortened to land on t_end does not shrink the next one.
+                self.h = if last { dir * h_new.abs().max(self.h.abs()) } else { h_new };
+                return Ok(last);
+            }
+            self.reject = true;
+            self.h = if err.is_finite() { h / (fac11 / 0.9).min(3.0) } else { h / 3.0 };
+        }
+    }
+
+    /// Integrate from (t, y) to `t_end` exactly.
+    pub fn integrate_to<F: Fn(f64, &[f64; N]) -> [f64; N]>(
+        &mut self,
+        f: &F,
+        t: &mut f64,
+        y: &mut [f64; N],
+        t_end: f64,
+    ) -> Result<(), IntegrationError> {
+        let mut k1 = f(*t, y);
+        self.evals += 1;
+        while !self.step(f, t, y, &mut k1, t_end)? {}
+        Ok(())
+    }
+}
+
+/// A line of section through the centre.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// y = 0: the bar's major axis.
+    MajorAxis,
+    /// x = 0: the bar's minor axis.
+    MinorAxis,
+}
+
+impl Section {
+    /// The state component that vanishes on the section.
+    pub fn index(self) -> usize {
+        match self {
+            Section::MajorAxis => 1,
+            Section::MinorAxis => 0,
+        }
+    }
+}
+
+/// A located section crossing: time, state there (z_c = 0 exactly), and which crossing it is.
+#[derive(Clone, Copy, Debug)]
+pub struct Crossing<const N: usize> {
+    pub t: f64,
+    pub z: [f64; N],
+    /// 1 for the first crossing after the start, 2 for the next, …
+    pub count: usize,
+}
+
+/// Options of a crossing search.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchOptions {
+    pub tol: f64,
+    /// Give up after this time (kpc/(km/s)).
+    pub t_max: f64,
+    /// Give up when the orbit leaves this radius (kpc).
+    pub r_max: f64,
+    /// First trial step.
+    pub h0: f64,
+}
+
+impl SearchOptions {
+    /// Defaults scaled to a model: steps of 1/500 of a bar period, search up to `periods`
+    /// bar periods, escape at 60 kpc.
+    pub fn for_frame(frame: &Frame, periods: f64) -> Self {
+        let tp = 2.0 * std::f64::consts::PI / frame.omega;
+        Self { tol: DEFAULT_TOL, t_max: periods * tp, r_max: 60.0, h0: tp / 500.0 }
+    }
+}
+
+/// Locate exactly, by Hénon's trick, the crossing of z_c = 0 that lies inside the step from
+/// (t0, z0) to the next accepted step.
+fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
+    f: &F,
+    c: usize,
+    t0: f64,
+    z0: &[f64; N],
+    tol: f64,
+    count: usize,
+) -> Result<Crossing<N>, IntegrationError> {
+    // Independent variable s = z_c; slot c of the state now holds t.
+    let g = |s: f64, w: &[f64; N]| {
+        let mut z = *w;
+        z[c] = s;
+        let d = f(&z);
+        let inv = 1.0 / d[c];
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = d[i] * inv;
+        }
+        out[c] = inv;
+        out
+    };
+    let mut w = *z0;
+    w[c] = t0;
+    let mut s = z0[c];
+    let mut st = Dop853::<N>::new(tol, -s);
+    st.integrate_to(&g, &mut s, &mut w, 0.0)?;
+    let t = w[c];
+    w[c] = 0.0;
+    Ok(Crossing { t, z: w, count })
+}
+
+/// Integrate the autonomous system `f` from (0, z0) and return the first crossing of the section
+/// for which `accept` says yes. `observe(t, z)` sees every accepted step.
+pub fn find_crossing<const N: usize, F, A, O>(
+    f: F,
+    z0: &[f64; N],
+    section: Section,
+    opts: &SearchOptions,
+    mut accept: A,
+    mut observe: O,
+) -> Result<Crossing<N>, IntegrationError>
+where
+    F: Fn(&[f64; N]) -> [f64; N],
+    A: FnMut(&Crossing<N>) -> bool,
+    O: FnMut(f64, &[f64; N]),
+{
+    let c = section.index();
+    let fa = |_t: f64, z: &[f64; N]| f(z);
+    let mut st = Dop853::<N>::new(opts.tol, opts.h0);
+    let (mut t, mut z) = (0.0, *z0);
+    let mut k1 = f(&z);
+    let mut count = 0;
+    let r2max = opts.r_max * opts.r_max;
+    loop {
+        let (tp, zp) = (t, z);
+        let done = st.step(&fa, &mut t, &mut z, &mut k1, opts.t_max)?;
+        if z[0] * z[0] + z[1] * z[1] > r2max {
+            return Err(IntegrationError::Escaped { t, r_max: opts.r_max });
+        }
+        if zp[c] != 0.0 && (z[c] == 0.0 || (z[c] > 0.0) != (zp[c] > 0.0)) {
+            count += 1;
+            let cr = henon_step(&f, c, tp, &zp, opts.tol, count)?;
+            if accept(&cr) {
+                return Ok(cr);
+            }
+        }
+        observe(t, &z);
+        if done {
+            return Err(IntegrationError::NoCrossing { t });
+        }
+    }
+}
+
+/// One orbit of the bar frame sampled at `n + 1` equally spaced times over [0, t_end]
+/// (t_end in kpc/(km/s)), integrated at tolerance `tol`.
+pub fn sample_orbit(
+    frame: &Frame,
+    z0: &State,
+    t_end: f64,
+    n: usize,
+    tol: f64,
+) -> Result<Vec<(f64, State)>, IntegrationError> {
+    let f = |_t: f64, z: &State| frame.rhs(z);
+    let tp = 2.0 * std::f64::consts::PI / frame.omega;
+    let mut st = Dop853::<4>::new(tol, (tp / 500.0).min(t_end.abs().max(1e-12)) * t_end.signum());
+    let (mut t, mut z) = (0.0, *z0);
+    let mut out = Vec::with_capacity(n + 1);
+    out.push((t, z));
+    for i in 1..=n {
+        let ti = t_end * i as f64 / n as f64;
+        st.integrate_to(&f, &mut t, &mut z, ti)?;
+        out.push((t, z));
+    }
+    Ok(out)
+}
+
+/// Integrate one orbit to `t_end` and return the end state (the benchmark's plain path).
+pub fn integrate(frame: &Frame, z0: &State, t_end: f64, tol: f64) -> Result<(State, usize), IntegrationError> {
+    let f = |_t: f64, z: &State| frame.rhs(z);
+    let tp = 2.0 * std::f64::consts::PI / frame.omega;
+    let mut st = Dop853::<4>::new(tol, tp / 500.0);
+    let (mut t, mut z) = (0.0, *z0);
+    st.integrate_to(&f, &mut t, &mut z, t_end)?;
+    Ok((z, st.steps))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+
+    fn model(name: &str) -> Model {
+        Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    #[test]
+    fn dop853_is_eighth_order_on_the_harmonic_oscillator() {
+        // Fixed steps: the global error must fall by ~2^8 per halving of the step.
+        let f = |_t: f64, y: &[f64; 2]| [y[1], -y[0]];
+        let err = |n: usize| {
+            let mut st = Dop853::<2>::new(1e-12, 0.0);
+            let h = 10.0 / n as f64;
+            let (mut t, mut y) = (0.0, [1.0, 0.0]);
+            for _ in 0..n {
+                let k1 = f(t, &y);
+                y = st.attempt(&f, t, &y, &k1, h).0;
+                t += h;
+            }
+            (y[0] - 10f64.cos()).abs()
+        };
+        let order = (err(40) / err(80)).log2();
+        assert!(order > 7.5 && order < 9.5, "observed order {order} ({:e}, {:e})", err(40), err(80));
+    }
+
+    #[test]
+    fn henon_crossing_of_a_circle_is_exact() {
+        // z = (cos t, sin t, ...) crosses y = 0 downward at t = π.
+        let f = |z: &[f64; 4]| [z[2], z[3], -z[0], -z[1]];
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.1 };
+        let c = find_crossing(f, &[1.0, 0.0, 0.0, 1.0], Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
+        assert!((c.t - std::f64::consts::PI).abs() < 1e-12, "t = {}", c.t);
+        assert!((c.z[0] + 1.0).abs() < 1e-12 && c.z[1] == 0.0);
+    }
+
+    #[test]
+    fn section_crossings_are_located_to_1e_10() {
+        // Integrate to the located crossing time by plain time stepping: y must vanish there.
+        let m = model("S");
+        let fr = Frame::new(&m);
+        let z0 = [1.5, 0.0, 30.0, 150.0];
+        let opts = SearchOptions { tol: 1e-14, ..SearchOptions::for_frame(&fr, 5.0) };
+        for k in 1..=3 {
+            let c = find_crossing(|z| fr.rhs(z), &z0, Section::MajorAxis, &opts, |c| c.count == k, |_, _| {}).unwrap();
+            let (z, _) = integrate(&fr, &z0, c.t, 1e-14).unwrap();
+            assert!(z[1].abs() < 1e-10, "crossing {k}: y(t_c) = {:e}", z[1]);
+            assert!((z[0] - c.z[0]).abs() < 1e-10, "crossing {k}: x {} vs {}", z[0], c.z[0]);
+        }
+    }
+
+    #[test]
+    fn jacobi_energy_is_conserved_over_100_bar_periods() {
+        for name in ["S", "A"] {
+            let m = model(name);
+            let fr = Frame::new(&m);
+            let tp = 2.0 * std::f64::consts::PI / fr.omega;
+            // A bar orbit, a non-periodic box-like orbit through the centre, and an outer one.
+            for z0 in [[2.0, 0.0, 0.0, 160.0], [0.5, 0.3, 120.0, -40.0], [4.5, 1.0, -20.0, 90.0]] {
+                let e0 = fr.jacobi(&z0);
+                let (z, _) = integrate(&fr, &z0, 100.0 * tp, DEFAULT_TOL).unwrap();
+                let rel = ((fr.jacobi(&z) - e0) / e0).abs();
+                assert!(rel < 1e-10, "{name} {z0:?}: relative E_J drift {rel:e}");
+            }
+        }
+    }
+
+    /// Classical fixed-step RK4: an independent integrator for cross-checks.
+    pub(crate) fn rk4(fr: &Frame, z0: &State, t: f64, n: usize) -> State {
+        let h = t / n as f64;
+        let mut z = *z0;
+        let add = |a: &State, b: &State, s: f64| [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2], a[3] + s * b[3]];
+        for _ in 0..n {
+            let k1 = fr.rhs(&z);
+            let k2 = fr.rhs(&add(&z, &k1, 0.5 * h));
+            let k3 = fr.rhs(&add(&z, &k2, 0.5 * h));
+            let k4 = fr.rhs(&add(&z, &k3, h));
+            for i in 0..4 {
+                z[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        z
+    }
+
+    #[test]
+    fn agrees_with_fixed_step_rk4() {
+        let m = model("S");
+        let fr = Frame::new(&m);
+        let z0 = [2.0, 0.0, 0.0, 170.0];
+        let t_end = 0.6;
+        let theirs = rk4(&fr, &z0, t_end, 200_000);
+        let (ours, _) = integrate(&fr, &z0, t_end, 1e-13).unwrap();
+        for i in 0..4 {
+            // Positions to 1e-9 kpc, velocities to 1e-9 of a 200 km/s orbital speed.
+            let scale = if i < 2 { 1.0 } else { 200.0 };
+            assert!((ours[i] - theirs[i]).abs() < 1e-9 * scale, "{i}: {ours:?} vs {theirs:?}");
+        }
+    }
+}

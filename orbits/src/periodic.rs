@@ -1,0 +1,384 @@
+//! Symmetric periodic orbits of the bar frame: the Newton finder and linear stability.
+//!
+//! The potential is symmetric under x → −x and y → −y, so the bar-frame flow has two reversing
+//! symmetries, (x, y, ẋ, ẏ, t) → (x, −y, −ẋ, ẏ, −t) and (−x, y, ẋ, −ẏ, −t) (Hénon 1965;
+//! Contopoulos & Papayannopoulos 1980). An orbit that crosses an axis perpendicularly twice is
+//! periodic and symmetric about that axis. We launch from the positive minor axis,
+//! z₀ = (0, y₀, u₀, 0), and integrate to the first crossing of x = 0 at y < 0 moving the
+//! opposite way; the orbit is periodic when that crossing is perpendicular too, ẏ_c = 0, and
+//! its period is twice the crossing time. Launching from the minor axis keeps the shooting
+//! regular for the cusped and looped x1 orbits, whose major-axis ends have zero or reversed
+//! velocity; each orbit is still recorded by its perpendicular crossing of the positive x axis.
+//!
+//! Newton's method acts on (y₀, u₀) with the two equations ẏ_c(y₀, u₀) = 0 and either
+//! E_J(y₀, u₀) = E_J* (an orbit at given energy) or a pseudo-arclength plane (continuation).
+//! The Jacobian of ẏ_c comes from the variational equations, corrected for the moving crossing
+//! time: δz_c = (I − f(z_c) e_xᵀ / ẋ_c) Φ(t_c) δz₀ (e.g. Parker & Chua 1989, §4.2).
+//!
+//! Stability: with the reversing symmetry R = diag(−1, 1, 1, −1) of the minor axis, the
+//! monodromy over the full period is M = R Φ_h⁻¹ R Φ_h, Φ_h the state transition matrix over
+//! the half period. Its eigenvalues are {1, 1, λ, 1/λ}. The 2×2 monodromy of the section x = 0
+//! in coordinates (y, ẏ) at fixed E_J has trace λ + 1/λ; the stability index is
+//! k = ½ tr (Hénon 1965), stable for |k| < 1.
+
+use crate::frame::{stm, with_identity, Frame, State, VarState};
+use crate::integrate::{find_crossing, integrate, sample_orbit, IntegrationError, SearchOptions, Section};
+use nalgebra::{Matrix2, Matrix4, Vector2};
+use thiserror::Error;
+
+/// Length and speed scales of the Newton and continuation variables (y₀/L, u₀/V).
+pub const L_SCALE: f64 = 1.0;
+pub const V_SCALE: f64 = 100.0;
+/// Convergence: |ẏ_c| / |u₀| below this, i.e. the return map closes to 1e-10 relative.
+pub const RESIDUAL_TOL: f64 = 1e-10;
+
+/// Why no periodic orbit was found.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FindError {
+    #[error("integration failed: {0}")]
+    Integration(#[from] IntegrationError),
+    #[error("Newton did not converge (residual {residual:e} km/s after {iterations} iterations)")]
+    NoConvergence { residual: f64, iterations: usize },
+    #[error("the launch point lies outside the zero-velocity curve")]
+    Forbidden,
+}
+
+/// The half orbit from the minor axis to its next opposite crossing, with what we learn on the way.
+#[derive(Clone, Debug)]
+pub struct HalfOrbit {
+    /// Crossing time, kpc/(km/s).
+    pub t: f64,
+    /// State and state transition matrix at the crossing.
+    pub end: VarState,
+    /// Apocentres (maxima of R) over the full period.
+    pub apocentres: usize,
+    pub max_abs_x: f64,
+    pub max_abs_y: f64,
+    /// Crossings of x = 0 up to and including the returning one.
+    pub crossings: usize,
+}
+
+/// Integrate the variational system from (0, y₀, u₀, 0) to the returning crossing.
+pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Result<HalfOrbit, IntegrationError> {
+    let z0 = with_identity(&[0.0, y0, u0, 0.0]);
+    let (mut interior_max, mut first_sign, mut last_rdot) = (0usize, 0.0f64, 0.0f64);
+    let (mut mx, mut my) = (0.0f64, y0.abs());
+    let cr = find_crossing(
+        |s| frame.rhs_var(s),
+        &z0,
+        Section::MinorAxis,
+        opts,
+        |c| c.z[1] < 0.0 && (c.z[2] > 0.0) != (u0 > 0.0),
+        |_, z| {
+            let rdot = z[0] * z[2] + z[1] * z[3];
+            if first_sign == 0.0 {
+                first_sign = rdot.signum();
+            } else if last_rdot > 0.0 && rdot <= 0.0 {
+                interior_max += 1;
+            }
+            last_rdot = rdot;
+            mx = mx.max(z[0].abs());
+            my = my.max(z[1].abs());
+        },
+    )?;
+    // The launch and return points are both apocentres when R first decreases.
+    let ends = if first_sign < 0.0 { 1 } else { 0 };
+    Ok(HalfOrbit {
+        t: cr.t,
+        end: cr.z,
+        apocentres: 2 * (interior_max + ends),
+        max_abs_x: mx,
+        max_abs_y: my,
+        crossings: cr.count,
+    })
+}
+
+/// ẏ at the returning crossing and its gradient with respect to (y₀, u₀).
+pub fn residual(frame: &Frame, h: &HalfOrbit) -> (f64, [f64; 2]) {
+    let z: State = [h.end[0], h.end[1], h.end[2], h.end[3]];
+    let f = frame.rhs(&z);
+    let phi = stm(&h.end);
+    // Row ẏ of (I − f e_xᵀ/ẋ) Φ, columns y₀ (1) and u₀ (2).
+    let g = |j: usize| phi[(3, j)] - f[3] / f[0] * phi[(0, j)];
+    (z[3], [g(1), g(2)])
+}
+
+/// The second Newton equation.
+#[derive(Clone, Copy, Debug)]
+pub enum Constraint {
+    /// E_J = value, (km/s)².
+    Energy(f64),
+    /// n · (p − p₀) = 0 in the scaled variables p = (y₀/L, u₀/V).
+    Plane { p0: [f64; 2], n: [f64; 2] },
+}
+
+/// A converged launch point and its half orbit.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    pub y0: f64,
+    pub u0: f64,
+    pub half: HalfOrbit,
+    /// ∇ẏ_c in the scaled variables (the continuation tangent is perpendicular to it).
+    pub grad: [f64; 2],
+    pub iterations: usize,
+}
+
+/// Newton's method on (y₀, u₀) from `guess`.
+pub fn correct(
+    frame: &Frame,
+    guess: [f64; 2],
+    constraint: Constraint,
+    opts: &SearchOptions,
+    max_iter: usize,
+) -> Result<Solution, FindError> {
+    let (mut y0, mut u0) = (guess[0], guess[1]);
+    let mut last_res = f64::INFINITY;
+    for it in 0..=max_iter {
+        if y0 <= 0.0 {
+            return Err(FindError::Forbidden);
+        }
+        let half = half_orbit(frame, y0, u0, opts)?;
+        let (r, g) = residual(frame, &half);
+        let gs = [g[0] * L_SCALE / V_SCALE, g[1]];
+        let (c, cg) = match constraint {
+            Constraint::Energy(ej) => {
+                let e = frame.model.jacobi_energy(0.0, y0, u0, 0.0);
+                let ge = frame.grad_effective(0.0, y0);
+                let v2 = V_SCALE * V_SCALE;
+                ((e - ej) / v2, [ge[1] * L_SCALE / v2, u0 * V_SCALE / v2])
+            }
+            Constraint::Plane { p0, n } => (n[0] * (y0 / L_SCALE - p0[0]) + n[1] * (u0 / V_SCALE - p0[1]), n),
+        };
+        let done = r.abs() < RESIDUAL_TOL * u0.abs().max(1.0) && c.abs() < 1e-12;
+        if done {
+            return Ok(Solution { y0, u0, half, grad: gs, iterations: it });
+        }
+        if it == max_iter || !r.is_finite() {
+            last_res = r;
+            break;
+        }
+        let jm = Matrix2::new(gs[0], gs[1], cg[0], cg[1]);
+        let rhs = Vector2::new(-r / V_SCALE, -c);
+        let Some(dp) = jm.lu().solve(&rhs) else {
+            return Err(FindError::NoConvergence { residual: r, iterations: it });
+        };
+        // Damp steps that would jump across the diagram.
+        let len = dp.norm();
+        let damp = if len > 0.2 { 0.2 / len } else { 1.0 };
+        y0 += damp * dp[0] * L_SCALE;
+        u0 += damp * dp[1] * V_SCALE;
+        last_res = r;
+    }
+    Err(FindError::NoConvergence { residual: last_res, iterations: max_iter })
+}
+
+/// A symmetric periodic orbit with its stability.
+#[derive(Clone, Debug)]
+pub struct PeriodicOrbit {
+    /// Jacobi energy, (km/s)².
+    pub ej: f64,
+    /// Launch on the positive minor axis: (0, y₀, u₀, 0), kpc and km/s (u₀ < 0 is prograde).
+    pub y0: f64,
+    pub u0: f64,
+    /// Perpendicular crossing of the positive x axis: (x₀, 0, 0, v₀); v₀ > 0 for prograde orbits
+    /// except the looped members, whose crossing is the loop tip.
+    pub x0: f64,
+    pub vy0: f64,
+    /// Period, kpc/(km/s) (use [`crate::units::to_gyr`] for Gyr).
+    pub period: f64,
+    /// Stability index k = ½ tr of the 2×2 section monodromy.
+    pub stability: f64,
+    pub stable: bool,
+    /// Moduli of the four eigenvalues of the 4×4 monodromy, descending.
+    pub eigen_moduli: [f64; 4],
+    pub monodromy: Matrix4<f64>,
+    /// |ẏ|/|u₀| at the half-period crossing: how closely the orbit closes (relative).
+    pub residual: f64,
+    /// Orbits symmetric about both axes cross the x axis perpendicularly a quarter period after
+    /// the minor axis: the size of (y, ẋ/V) there.
+    pub double_symmetry_defect: f64,
+    /// Shape: the sense of rotation, extents and apocentres per period.
+    pub prograde: bool,
+    pub max_abs_x: f64,
+    pub max_abs_y: f64,
+    pub apocentres: usize,
+    /// Crossings of the minor axis per half period.
+    pub crossings: usize,
+}
+
+impl PeriodicOrbit {
+    /// Assemble the orbit from a converged launch.
+    pub fn from_solution(frame: &Frame, sol: &Solution, tol: f64) -> Result<Self, IntegrationError> {
+        let (y0, u0, h) = (sol.y0, sol.u0, &sol.half);
+        let phi_h = stm(&h.end);
+        let r = Matrix4::from_diagonal(&nalgebra::Vector4::new(-1.0, 1.0, 1.0, -1.0));
+        let inv = phi_h.try_inverse().unwrap_or_else(Matrix4::zeros);
+        let m = r * inv * r * phi_h;
+        let stability = 0.5 * section_monodromy(frame, &m, y0, u0).trace();
+        let mut moduli: Vec<f64> = m.complex_eigenvalues().iter().map(|c| c.norm()).collect();
+        moduli.sort_by(|a, b| b.total_cmp(a));
+        let period = 2.0 * h.t;
+        let (q, _) = integrate(frame, &[0.0, y0, u0, 0.0], 0.25 * period, tol)?;
+        let (x0, vy0) = if u0 < 0.0 { (-q[0], -q[3]) } else { (q[0], q[3]) };
+        Ok(Self {
+            ej: frame.model.jacobi_energy(0.0, y0, u0, 0.0),
+            y0,
+            u0,
+            x0,
+            vy0,
+            period,
+            stability,
+            stable: stability.abs() < 1.0,
+            eigen_moduli: [moduli[0], moduli[1], moduli[2], moduli[3]],
+            monodromy: m,
+            residual: h.end[3].abs() / u0.abs(),
+            double_symmetry_defect: q[1].abs() + q[2].abs() / V_SCALE,
+            prograde: u0 < 0.0,
+            max_abs_x: h.max_abs_x.max(x0.abs()),
+            max_abs_y: h.max_abs_y,
+            apocentres: h.apocentres,
+            crossings: h.crossings,
+        })
+    }
+
+    /// The orbit of a given sense at energy `ej` nearest a launch guess `y0` on the minor axis.
+    pub fn at_energy(frame: &Frame, ej: f64, y0: f64, prograde: bool, opts: &SearchOptions) -> Result<Self, FindError> {
+        let v = frame.speed_at(ej, 0.0, y0).ok_or(FindError::Forbidden)?;
+        let u0 = if prograde { -v } else { v };
+        let sol = correct(frame, [y0, u0], Constraint::Energy(ej), opts, 15)?;
+        Ok(Self::from_solution(frame, &sol, opts.tol)?)
+    }
+
+    /// The launch state (0, y₀, u₀, 0).
+    pub fn launch(&self) -> State {
+        [0.0, self.y0, self.u0, 0.0]
+    }
+
+    /// The state on the positive x axis, (x₀, 0, 0, v₀).
+    pub fn on_major_axis(&self) -> State {
+        [self.x0, 0.0, 0.0, self.vy0]
+    }
+
+    /// `n + 1` samples over one period from the launch point; times in kpc/(km/s).
+    pub fn sample(&self, frame: &Frame, n: usize, tol: f64) -> Result<Vec<(f64, State)>, IntegrationError> {
+        sample_orbit(frame, &self.launch(), self.period, n, tol)
+    }
+
+    /// |z(T) − z(0)| after integrating one full period afresh, relative: positions over the
+    /// orbit's size, velocities over its launch speed (the larger of the two).
+    pub fn closure(&self, frame: &Frame, tol: f64) -> Result<f64, IntegrationError> {
+        let (z, _) = integrate(frame, &self.launch(), self.period, tol)?;
+        Ok(self.relative_distance(&z))
+    }
+
+    /// The relative distance of a state from the launch state (see [`Self::closure`]).
+    pub fn relative_distance(&self, z: &State) -> f64 {
+        let z0 = self.launch();
+        let (l, v) = (self.max_abs_x.max(self.max_abs_y), self.u0.abs());
+        let dr = ((z[0] - z0[0]).powi(2) + (z[1] - z0[1]).powi(2)).sqrt() / l;
+        let dv = ((z[2] - z0[2]).powi(2) + (z[3] - z0[3]).powi(2)).sqrt() / v;
+        dr.max(dv)
+    }
+
+    /// Period in Gyr.
+    pub fn period_gyr(&self) -> f64 {
+        crate::units::to_gyr(self.period)
+    }
+}
+
+/// The 2×2 monodromy of the section x = 0 in coordinates (y, ẏ) at fixed E_J, from the 4×4
+/// monodromy `m` of the orbit launched at (0, y₀, u₀, 0).
+pub fn section_monodromy(frame: &Frame, m: &Matrix4<f64>, y0: f64, u0: f64) -> Matrix2<f64> {
+    let z0 = [0.0, y0, u0, 0.0];
+    let f = frame.rhs(&z0);
+    let gy = frame.grad_effective(0.0, y0)[1];
+    let mut out = Matrix2::zeros();
+    // Section perturbations (δy, δẏ) with δẋ from E_J: Φ_eff,y δy + ẋ δẋ + ẏ δẏ = 0 (ẏ = 0).
+    for (col, dz0) in [[0.0, 1.0, -gy / u0, 0.0], [0.0, 0.0, 0.0, 1.0]].iter().enumerate() {
+        let dz = m * nalgebra::Vector4::from_column_slice(dz0);
+        // Back onto the section along the flow: remove the δx component.
+        let s = dz[0] / f[0];
+        out[(0, col)] = dz[1] - f[1] * s;
+        out[(1, col)] = dz[3] - f[3] * s;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+
+    fn model(name: &str) -> Model {
+        Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    /// An x1-like orbit of S at a moderate energy, found from a circular-orbit guess.
+    fn some_x1(m: &Model) -> PeriodicOrbit {
+        let fr = Frame::new(m);
+        let opts = SearchOptions::for_frame(&fr, 20.0);
+        let r = 1.0;
+        let ej = m.effective_potential(0.0, r) + 0.5 * (m.circular_speed(r) - m.pattern_speed * r).powi(2);
+        PeriodicOrbit::at_energy(&fr, ej, r, true, &opts).unwrap()
+    }
+
+    #[test]
+    fn monodromy_matches_finite_differences_of_the_flow() {
+        let m = model("S");
+        let fr = Frame::new(&m);
+        let po = some_x1(&m);
+        let z0 = po.launch();
+        let scale = [1.0, 1.0, V_SCALE, V_SCALE];
+        for j in 0..4 {
+            let h = 1e-5 * scale[j];
+            let (mut a, mut b) = (z0, z0);
+            a[j] += h;
+            b[j] -= h;
+            let (za, _) = integrate(&fr, &a, po.period, 1e-14).unwrap();
+            let (zb, _) = integrate(&fr, &b, po.period, 1e-14).unwrap();
+            for i in 0..4 {
+                let fd = (za[i] - zb[i]) / (2.0 * h);
+                let norm = scale[j] / scale[i];
+                let err = (fd - po.monodromy[(i, j)]).abs() * norm;
+                assert!(
+                    err < 1e-6 * (1.0 + po.monodromy[(i, j)].abs() * norm),
+                    "M[{i}][{j}] = {} vs fd {fd}",
+                    po.monodromy[(i, j)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn monodromy_has_the_unit_pair_and_the_index_matches_its_trace() {
+        let m = model("S");
+        let po = some_x1(&m);
+        // Two eigenvalues 1 (along the flow and across energies), the other pair λ, 1/λ.
+        let tr = po.monodromy.trace();
+        assert!(
+            (po.stability - 0.5 * (tr - 2.0)).abs() < 1e-6,
+            "k = {} vs (tr M − 2)/2 = {}",
+            po.stability,
+            0.5 * (tr - 2.0)
+        );
+        assert!((po.monodromy.determinant() - 1.0).abs() < 1e-8);
+        let prod = po.eigen_moduli.iter().product::<f64>();
+        assert!((prod - 1.0).abs() < 1e-8);
+    }
+
+    #[test]
+    fn found_orbit_closes_and_is_point_symmetric() {
+        let m = model("S");
+        let fr = Frame::new(&m);
+        let po = some_x1(&m);
+        assert!(po.residual < RESIDUAL_TOL);
+        let c = po.closure(&fr, 1e-13).unwrap();
+        assert!(c < 1e-9, "closure {c:e}");
+        // Half a period later the orbit is at −z₀.
+        let (z, _) = integrate(&fr, &po.launch(), 0.5 * po.period, 1e-13).unwrap();
+        let minus = [-z[0], -z[1], -z[2], -z[3]];
+        assert!(po.relative_distance(&minus) < 1e-9, "{z:?} vs −{:?}", po.launch());
+        assert!(po.double_symmetry_defect < 1e-8);
+        assert!(po.prograde && po.x0 > po.y0, "an x1 orbit is elongated along the bar: {po:?}");
+    }
+}
