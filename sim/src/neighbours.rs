@@ -12,11 +12,21 @@
 //! instead of a fixed cell size. The build is a deterministic function of the positions.
 
 use crate::hydro::Slot;
+use rayon::prelude::*;
 
 /// max without NaN handling (a single instruction; positions and h are finite).
 #[inline(always)]
 fn fmax(a: f64, b: f64) -> f64 {
     if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
         a
     } else {
         b
@@ -102,17 +112,22 @@ impl Tree {
     /// Recompute boxes and h_max from the slot-ordered particles.
     pub fn refit(&mut self, sl: &[Slot]) {
         let nl = self.n_leaves;
-        for l in 0..nl {
-            let mut node = EMPTY;
-            for o in &sl[self.leaf_start(l)..self.leaf_start(l + 1)] {
-                for d in 0..2 {
-                    node.lo[d] = node.lo[d].min(o.pos[d]);
-                    node.hi[d] = node.hi[d].max(o.pos[d]);
+        let (n, depth) = (self.order.len(), self.depth);
+        let start = move |l: usize| (l * n) >> depth;
+        self.nodes[nl..].par_chunks_mut(256).enumerate().for_each(|(c, chunk)| {
+            for (k, leaf) in chunk.iter_mut().enumerate() {
+                let l = c * 256 + k;
+                let mut node = EMPTY;
+                for o in &sl[start(l)..start(l + 1)] {
+                    for d in 0..2 {
+                        node.lo[d] = fmin(node.lo[d], o.pos[d]);
+                        node.hi[d] = fmax(node.hi[d], o.pos[d]);
+                    }
+                    node.hmax = fmax(node.hmax, o.h);
                 }
-                node.hmax = node.hmax.max(o.h);
+                *leaf = node;
             }
-            self.nodes[nl + l] = node;
-        }
+        });
         for k in (1..nl).rev() {
             let (a, b) = (self.nodes[2 * k], self.nodes[2 * k + 1]);
             self.nodes[k] = Node {

@@ -488,14 +488,18 @@ impl Simulation {
     /// Active particles (index, slot) in slot order.
     fn active_in_slot_order(&self) -> Vec<(usize, usize)> {
         let n = self.p.len();
-        let mut out = Vec::new();
-        for (s, &k) in self.tree.order.iter().enumerate() {
-            let k = k as usize;
-            if k < n && self.p.t_end[k] == self.tick {
-                out.push((k, s));
-            }
-        }
-        out
+        let (t_end, tick) = (&self.p.t_end, self.tick);
+        // Order-preserving parallel filter: the list stays in slot order.
+        self.tree
+            .order
+            .par_iter()
+            .enumerate()
+            .with_min_len(4096)
+            .filter_map(|(s, &k)| {
+                let k = k as usize;
+                (k < n && t_end[k] == tick).then_some((k, s))
+            })
+            .collect()
     }
 
     fn density_pass(&self, active: &[(usize, usize)]) -> Vec<DensityChunk> {
@@ -778,7 +782,7 @@ impl Simulation {
     /// Advance to the next sync point. Returns the number of particles that were active.
     pub fn step(&mut self) -> Result<usize, SimError> {
         let t0 = Instant::now();
-        let next = self.p.t_end.iter().copied().min().unwrap_or(self.end_tick);
+        let next = self.p.t_end.par_iter().with_min_len(4096).copied().min().unwrap_or(self.end_tick);
         let dt = self.tl.time(next - self.tick);
         let vel = &self.p.vel;
         self.p.pos.par_chunks_mut(2048).enumerate().for_each(|(c, chunk)| {
