@@ -276,7 +276,9 @@ impl Simulation {
     /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
     /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
     pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
-        let (model, config) = model_and_config(snap, overrides)?;
+        let (model, mut config) = model_and_config(snap, overrides)?;
+        // The particle number is the snapshot's (a sink may have taken some).
+        config.particles = snap.pos.len();
         let (_, old) = model_and_config(snap, &[])?;
         if old.point_symmetry != config.point_symmetry {
             return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
@@ -639,15 +641,7 @@ impl Simulation {
             self.p.acc[i] = f.acc;
             self.p.mu_max[i] = f.mu_max;
             let h = self.p.h[i];
-            let dt_c = timestep::courant_dt(
-                self.config.courant,
-                h,
-                self.hp.cs,
-                self.p.divv[i],
-                self.hp.alpha,
-                self.hp.beta,
-                f.mu_max,
-            );
+            let dt_c = timestep::courant_dt(self.config.courant, h, self.hp.cs, self.hp.alpha, self.hp.beta, f.mu_max);
             let dt_a = timestep::accel_dt(self.config.accel_factor, h, f.acc);
             let dt_o = timestep::orbit_dt(self.config.orbit_factor, om2);
             let dt = dt_c.min(dt_a).min(dt_o);

@@ -6,7 +6,7 @@
 //! dt_max is output.every / 2^k, the largest such value not above the run file's `dt_max`.
 //!
 //! A particle's step is the smaller of a Courant condition on the viscous signal speed,
-//! dt = C h / (c_s + h|∇·v| + 1.2 (α c_s + β max_j |μ_ij|)) (Monaghan 1992, with μ_ij of eq. 15),
+//! dt = C h / (c_s + 1.2 (α c_s + β max_j |μ_ij|)) (Monaghan 1992, with μ_ij of eq. 15),
 //! an acceleration condition dt = f_a √(h/|a|) and an orbital condition dt = f_o/Ω, Ω² = |a_ext|/R
 //! (about 2π/f_o steps per orbit; this keeps free particles on their orbits, E_J to 1e-4, even
 //! in the harmonic core of the bulge). The Saitoh & Makino (2009) limiter keeps
@@ -90,8 +90,8 @@ pub fn aligned_bin(t: u64, b: u32) -> u32 {
 
 /// Courant condition on the viscous signal speed (see the module doc).
 #[inline]
-pub fn courant_dt(courant: f64, h: f64, cs: f64, divv: f64, alpha: f64, beta: f64, mu_max: f64) -> f64 {
-    courant * h / (cs + h * divv.abs() + 1.2 * (alpha * cs + beta * mu_max))
+pub fn courant_dt(courant: f64, h: f64, cs: f64, alpha: f64, beta: f64, mu_max: f64) -> f64 {
+    courant * h / (cs + 1.2 * (alpha * cs + beta * mu_max))
 }
 
 /// Acceleration condition dt = f_a √(h/|a|).

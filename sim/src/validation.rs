@@ -476,6 +476,29 @@ mod tests {
 /// --nocapture bench_from_snapshot` advances a snapshot by 0.02 Gyr and prints the profile.
 #[cfg(test)]
 mod bench {
+    /// `BENCH_RUN=data/runs/S-2.toml cargo test --release -p sim -- --ignored --nocapture
+    /// bench_run_file`: a whole run (snapshots into a temporary folder), with its profile.
+    #[test]
+    #[ignore]
+    fn bench_run_file() {
+        let Ok(path) = std::env::var("BENCH_RUN") else { return };
+        let cfg = crate::config::RunConfig::from_file(&path, &[]).unwrap();
+        let mut s = crate::run::Simulation::new(cfg).unwrap();
+        let dir = std::env::temp_dir().join(format!("sim-bench-{}", std::process::id()));
+        let start = std::time::Instant::now();
+        let sum = s.run(&dir, &mut |_| {}).unwrap();
+        eprintln!(
+            "{path}: {} steps, {} updates in {:.1} s wall (incl. set-up {:.1} s): {:.3e}/s; {:?}",
+            sum.steps,
+            sum.updates,
+            start.elapsed().as_secs_f64(),
+            start.elapsed().as_secs_f64() - sum.wall_seconds,
+            sum.updates as f64 / sum.wall_seconds,
+            s.profile()
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     #[test]
     #[ignore]
     fn bench_from_snapshot() {
