@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod external;
+pub mod field;
 pub mod hydro;
 pub mod ic;
 pub mod kernel;
