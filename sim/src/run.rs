@@ -989,7 +989,21 @@ impl Simulation {
     /// Run to t_end, writing `snapshot_NNNN.hdf5` (NNNN = time / output.every) and `log.csv`
     /// into `out_dir`. The starting state is written too unless the run is a restart.
     /// `progress` is called after every step.
-    pub fn run(&mut self, out_dir: &Path, progress: &mut dyn FnMut(&Progress)) -> Result<RunSummary, SimError> {
+    /// The loop runs on a rayon worker thread, so that the parallel loops of every step do not
+    /// hand work between threads (which costs a context switch per loop on a busy machine).
+    pub fn run(
+        &mut self,
+        out_dir: &Path,
+        progress: &mut (dyn FnMut(&Progress) + Send),
+    ) -> Result<RunSummary, SimError> {
+        rayon::scope(|_| self.run_here(out_dir, progress))
+    }
+
+    fn run_here(
+        &mut self,
+        out_dir: &Path,
+        progress: &mut (dyn FnMut(&Progress) + Send),
+    ) -> Result<RunSummary, SimError> {
         let io = |p: &Path| {
             let path = p.display().to_string();
             move |source| SimError::Io { path: path.clone(), source }
@@ -1050,10 +1064,13 @@ impl Simulation {
     /// Advance without output until `t_gyr` (rounded to the step grid) or t_end.
     pub fn advance_to(&mut self, t_gyr: f64) -> Result<(), SimError> {
         let target = ((t_gyr / GYR_PER_TIME_UNIT / self.tl.tick).round() as u64).min(self.end_tick);
-        while self.tick < target {
-            self.step()?;
-        }
-        Ok(())
+        // On a rayon worker thread, as in `run`.
+        rayon::scope(|_| {
+            while self.tick < target {
+                self.step()?;
+            }
+            Ok(())
+        })
     }
 }
 
