@@ -970,6 +970,8 @@ impl Simulation {
         s.parameters.extend([
             ("model.name".to_string(), ParamValue::Str(self.model.name.clone())),
             ("model.pattern_speed".to_string(), ParamValue::Float(self.model.pattern_speed)),
+            ("model.bar_period_gyr".to_string(), ParamValue::Float(self.model.bar_period_gyr())),
+            ("derived.dt_max_gyr".to_string(), ParamValue::Float(self.tl.gyr(self.tl.dt_max_ticks()))),
             ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
             ("derived.n0".to_string(), ParamValue::Float(self.n0)),
             (
@@ -983,6 +985,21 @@ impl Simulation {
             ("state.sink_mass".to_string(), ParamValue::Float(self.sink_mass)),
             ("state.id_offset".to_string(), ParamValue::Int(self.id_offset as i64)),
         ]);
+        // Every model value as a flat attribute too (model.bulge.rho0, ...), for h5py users.
+        if let Ok(t) = s.model_toml.parse::<toml::Table>() {
+            for (sec, v) in &t {
+                if let toml::Value::Table(sub) = v {
+                    for (k, x) in sub {
+                        let val = match x {
+                            toml::Value::Float(f) => ParamValue::Float(*f),
+                            toml::Value::Integer(i) => ParamValue::Float(*i as f64),
+                            _ => continue,
+                        };
+                        s.parameters.push((format!("model.{sec}.{k}"), val));
+                    }
+                }
+            }
+        }
         s
     }
 
