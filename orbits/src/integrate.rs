@@ -37,7 +37,8 @@ pub enum IntegrationError {
 }
 
 // DOP853 coefficients (Hairer's dop853.f via ode_solvers 0.6): stages 2..12, weights,
-// the 5th- and 3rd-order error estimators.
+// the 5th- and 3rd-order error estimators. Stage 12 is evaluated at t + h (c₁₂ = 1, as in
+// Hairer's code; ode_solvers' table has 0 there, harmless only for autonomous systems).
 #[allow(clippy::excessive_precision, clippy::unreadable_literal)]
 mod tableau {
     pub const A: [[f64; 11]; 11] = [
@@ -140,7 +141,7 @@ mod tableau {
         0.6512820512820513,
         0.6,
         0.8571428571428571,
-        0.0,
+        1.0,
     ];
     pub const E: [f64; 12] = [
         0.01312004499419488,
@@ -178,7 +179,7 @@ pub struct Dop853<const N: usize> {
 impl<const N: usize> Dop853<N> {
     /// A stepper with tolerance `tol` (relative and absolute) and first trial step `h`.
     pub fn new(tol: f64, h: f64) -> Self {
-        Self { rtol: tol, atol: tol, h, fac_old: 1e-4, reject: false, steps: 0, evals: 0, max_steps: 2_000_000 }
+        Self { rtol: tol, atol: tol, h, fac_old: 1e-4, reject: false, steps: 0, evals: 0, max_steps: 1_000_000 }
     }
 
     /// One trial step of size h from (t, y) with k1 = f(t, y): the new state and the error norm.
@@ -375,6 +376,8 @@ fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
     w[c] = t0;
     let mut s = z0[c];
     let mut st = Dop853::<N>::new(tol, -s);
+    // A transversal crossing needs a handful of steps; many mean a near-tangential one.
+    st.max_steps = 1000;
     st.integrate_to(&g, &mut s, &mut w, 0.0)?;
     let t = w[c];
     w[c] = 0.0;

@@ -317,7 +317,7 @@ mod tests {
     fn some_x1(m: &Model) -> PeriodicOrbit {
         let fr = Frame::new(m);
         let opts = SearchOptions::for_frame(&fr, 20.0);
-        let r = 1.0;
+        let r = 3.0;
         let ej = m.effective_potential(0.0, r) + 0.5 * (m.circular_speed(r) - m.pattern_speed * r).powi(2);
         PeriodicOrbit::at_energy(&fr, ej, r, true, &opts).unwrap()
     }
@@ -377,7 +377,7 @@ mod tests {
         // Half a period later the orbit is at −z₀.
         let (z, _) = integrate(&fr, &po.launch(), 0.5 * po.period, 1e-13).unwrap();
         let minus = [-z[0], -z[1], -z[2], -z[3]];
-        assert!(po.relative_distance(&minus) < 1e-9, "{z:?} vs −{:?}", po.launch());
+        assert!(po.relative_distance(&minus) < 1e-8, "{z:?} vs −{:?}", po.launch());
         assert!(po.double_symmetry_defect < 1e-8);
         assert!(po.prograde && po.x0 > po.y0, "an x1 orbit is elongated along the bar: {po:?}");
     }

@@ -15,6 +15,19 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 pub enum Bench {
+    /// Plain bar-frame orbit integration (DOP853, tol 1e-12): orbits per second, one core.
+    Orbits {
+        #[arg(default_value = "data/models/S.toml")]
+        model: PathBuf,
+        /// Orbits to integrate.
+        #[arg(long, default_value_t = 200)]
+        n: usize,
+        /// Bar periods per orbit.
+        #[arg(long, default_value_t = 10.0)]
+        periods: f64,
+        #[arg(long)]
+        json: bool,
+    },
     /// ns per in-plane acceleration of the full model (bulge + disc + Ferrers bar), one core.
     Accel {
         #[arg(default_value = "data/models/S.toml")]
@@ -50,6 +63,7 @@ pub enum Bench {
 pub fn run(args: Args) -> anyhow::Result<()> {
     match args.what {
         Bench::Accel { model, n, json } => accel(&model, n, json),
+        Bench::Orbits { model, n, periods, json } => orbits_bench(&model, n, periods, json),
         Bench::Sph { runfile, from, span, threads, set, json } => {
             sph(&runfile, from.as_deref(), span, &threads, &set, json)
         }
@@ -175,6 +189,45 @@ fn sph(
             );
             println!("         time per part [s]: {}", r["profile_s"]);
         }
+    }
+    Ok(())
+}
+
+/// The same 200 starting points as bench/galpy_orbits.py: x = 0.5 … 5 kpc on the major axis,
+/// v_y the m = 0 circular speed minus Ω_p x (bar frame), integrated for `periods` bar periods.
+pub fn bench_initial_conditions(m: &orbits::Model, n: usize) -> Vec<[f64; 4]> {
+    (0..n)
+        .map(|i| {
+            let x = 0.5 + 4.5 * i as f64 / (n.max(2) - 1) as f64;
+            [x, 0.0, 0.0, m.circular_speed(x) - m.pattern_speed * x]
+        })
+        .collect()
+}
+
+fn orbits_bench(model: &std::path::Path, n: usize, periods: f64, json: bool) -> anyhow::Result<()> {
+    let m = load_model(model)?;
+    let fr = orbits::Frame::new(&m);
+    let t_end = periods * 2.0 * std::f64::consts::PI / m.pattern_speed;
+    let ics = bench_initial_conditions(&m, n);
+    let t0 = Instant::now();
+    let (mut steps, mut drift) = (0usize, 0.0f64);
+    for z0 in &ics {
+        let (z, s) = orbits::integrate::integrate(&fr, z0, t_end, orbits::integrate::DEFAULT_TOL)?;
+        steps += s;
+        let e0 = fr.jacobi(z0);
+        drift = drift.max(((fr.jacobi(&z) - e0) / e0).abs());
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let rate = n as f64 / secs;
+    if json {
+        println!(
+            "{}",
+            json!({"model": m.name, "orbits": n, "bar_periods": periods, "seconds": secs, "orbits_per_second": rate,
+                   "steps": steps, "max_relative_ej_drift": drift})
+        );
+    } else {
+        println!("model {}: {n} orbits x {periods} bar periods on one core in {secs:.3} s", m.name);
+        println!("  {rate:.1} orbits/s, {steps} DOP853 steps, max relative E_J drift {drift:.1e}");
     }
     Ok(())
 }

@@ -1,8 +1,96 @@
-//! `barflow families` (not yet implemented).
+//! `barflow families MODEL [--json] [--out DIR]`: the characteristic diagram of the x1, x2,
+//! x3, x4 and 4/1 families, one record per orbit (E_J, x-axis crossing, period, stability).
+
+use crate::error::load_model;
+use orbits::families::FamilyOptions;
+use orbits::Families;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+use std::time::Instant;
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Model file (TOML).
+    pub model: PathBuf,
+    /// Print the diagram as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write families.json, characteristic.png and orbits.png into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Orbits per traced curve (at least).
+    #[arg(long, default_value_t = 220)]
+    pub points: usize,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`barflow families` is not implemented yet")
+/// The diagram as the JSON the issue specifies, plus branch end reasons.
+pub fn to_json(f: &Families, seconds: f64) -> Value {
+    let fams: Vec<Value> = f
+        .families
+        .iter()
+        .map(|fam| {
+            let orbits: Vec<Value> = fam
+                .branches
+                .iter()
+                .enumerate()
+                .flat_map(|(bi, b)| {
+                    b.orbits.iter().map(move |o| {
+                        json!({"ej": o.ej, "x0": o.x0, "period": o.period_gyr(), "stability": o.stability,
+                               "stable": o.stable, "branch": bi, "y0": o.y0, "vy0": o.vy0,
+                               "eigen_moduli": o.eigen_moduli, "residual": o.residual})
+                    })
+                })
+                .collect();
+            let branches: Vec<Value> = fam
+                .branches
+                .iter()
+                .map(|b| {
+                    let (lo, hi) = b.ej_range();
+                    json!({"ej_min": lo, "ej_max": hi, "orbits": b.orbits.len(), "start": b.start, "end": b.end,
+                           "stable_fraction": b.stable_fraction()})
+                })
+                .collect();
+            let (lo, hi) = fam.ej_range();
+            json!({"name": fam.name.as_str(), "ej_min": lo, "ej_max": hi, "branches": branches, "orbits": orbits})
+        })
+        .collect();
+    json!({"model": f.model.name, "ej_centre": f.ej_centre, "ej_l1": f.ej_l1, "seconds": seconds, "families": fams})
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let model = load_model(&a.model)?;
+    let t0 = Instant::now();
+    let f = Families::trace(&model, &FamilyOptions { min_points: a.points.max(2), ..FamilyOptions::default() });
+    let secs = t0.elapsed().as_secs_f64();
+    let j = to_json(&f, secs);
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(dir.join("families.json"), serde_json::to_string_pretty(&j)?)?;
+        crate::plots::characteristic::draw(&f, &dir.join("characteristic.png"))?;
+        crate::plots::closed_orbits::draw(&f, &dir.join("orbits.png"))?;
+    }
+    if a.json {
+        crate::commands::print_json(&j)?;
+    } else {
+        println!(
+            "model {}: families between the centre (E_J = {:.0}) and L1 (E_J = {:.0}), traced in {secs:.2} s",
+            model.name, f.ej_centre, f.ej_l1
+        );
+        for fam in &f.families {
+            let (lo, hi) = fam.ej_range();
+            println!("  {:4} {:5} orbits, E_J {lo:.0} .. {hi:.0}", fam.name.as_str(), fam.len());
+            for b in &fam.branches {
+                let (l, h) = b.ej_range();
+                let xs = b.orbits.iter().map(|o| o.x0);
+                let (xl, xh) = xs.fold((f64::INFINITY, 0.0f64), |(a, c), x| (a.min(x), c.max(x)));
+                println!(
+                    "       branch E_J {l:.0} .. {h:.0}, x0 {xl:.3} .. {xh:.3} kpc, {:.0}% stable; from: {}; to: {}",
+                    100.0 * b.stable_fraction(),
+                    b.start,
+                    b.end
+                );
+            }
+        }
+    }
+    Ok(())
 }
