@@ -1,5 +1,6 @@
 //! barflow: the analysis and command line that join the `orbits` and `sim` crates.
 
+pub mod analysis;
 pub mod commands;
 pub mod error;
 pub mod plots;

@@ -26,6 +26,14 @@ enum Command {
     Families(commands::families::Args),
     /// Run an SPH simulation from a run file (or restart from a snapshot).
     Run(commands::run::Args),
+    /// Call a snapshot's flow off-axis, on-axis or unsettled, with the evidence.
+    Classify(commands::classify::Args),
+    /// Run the ten runs of the paper's Table 1 and classify each.
+    Table1(commands::table1::Args),
+    /// Bisect on the sound speed for the off-axis / on-axis transition.
+    Critical(commands::critical::Args),
+    /// Regenerate the paper's figures as PNG.
+    Figures(commands::figures::Args),
     /// Micro-benchmarks of the hot paths.
     Bench(commands::bench::Args),
 }
@@ -44,6 +52,10 @@ fn main() -> ExitCode {
         Command::Orbit(a) => commands::orbit::run(a),
         Command::Families(a) => commands::families::run(a),
         Command::Run(a) => commands::run::run(a),
+        Command::Classify(a) => commands::classify::run(a),
+        Command::Table1(a) => commands::table1::run(a),
+        Command::Critical(a) => commands::critical::run(a),
+        Command::Figures(a) => commands::figures::run(a),
         Command::Bench(a) => commands::bench::run(a),
     };
     match result {

@@ -1,12 +1,16 @@
 //! One file per subcommand. Each has an `Args` (clap) and a `run(Args) -> anyhow::Result<()>`.
 
 pub mod bench;
+pub mod classify;
+pub mod critical;
 pub mod families;
+pub mod figures;
 pub mod model;
 pub mod orbit;
 pub mod plot;
 pub mod resonances;
 pub mod run;
+pub mod table1;
 
 /// Print a value as pretty JSON on stdout.
 pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {

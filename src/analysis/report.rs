@@ -1,0 +1,123 @@
+//! Everything barflow measures on one snapshot, and the verdict: the library behind
+//! `barflow classify`, `table1`, `critical` and `figures`.
+
+use super::classify::{decide, orientation_deg, Confidence, Evidence, Mode};
+use super::inflow::{accretion_rate, mass_inside};
+use super::occupation::{occupation, Occupation};
+use super::shocks::{find_shocks, Shocks};
+use super::smoothing::Smoother;
+use orbits::families::{Classifier, Families, FamilyName, FamilyOptions};
+use orbits::{LagrangePoints, Model, Resonances};
+use serde::Serialize;
+use sim::config::RunConfig;
+use sim::snapshot::Snapshot;
+
+/// Radius of the inflow measurement, kpc (Section 2.4).
+pub const INFLOW_RADIUS: f64 = 1.0;
+/// Width of the annulus the inflow is measured in, kpc.
+pub const INFLOW_WIDTH: f64 = 0.2;
+/// Points per closed orbit in the occupation classifier.
+const ORBIT_SAMPLES: usize = 256;
+
+/// What depends on the model only: resonances and the orbit families. Build once per model.
+pub struct ModelContext {
+    pub model: Model,
+    pub resonances: Resonances,
+    pub families: Families,
+    pub classifier: Classifier,
+}
+
+impl ModelContext {
+    pub fn new(model: &Model) -> Self {
+        let families = Families::trace(model, &FamilyOptions::default());
+        let classifier = families.classifier(ORBIT_SAMPLES);
+        Self { model: model.clone(), resonances: Resonances::of(model), families, classifier }
+    }
+
+    /// The inner region: inside the outermost ILR, where x2 orbits can exist.
+    pub fn inner_radius(&self) -> Option<f64> {
+        self.resonances.ilr.last().copied()
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct FlowReport {
+    pub mode: Mode,
+    pub x2_mass_fraction: f64,
+    pub x1_inner_mass_fraction: f64,
+    pub shock_offset_kpc: Option<f64>,
+    pub inner_disk_orientation_deg: f64,
+    pub confidence: Confidence,
+    pub reasons: Vec<String>,
+    pub model: String,
+    pub time_gyr: f64,
+    pub sound_speed: f64,
+    pub recycling: bool,
+    pub zeta: f64,
+    pub particles: usize,
+    /// Inward mass flux through R = 1 kpc, M☉/Gyr.
+    pub accretion_rate_1kpc: f64,
+    /// Gas mass inside 1 kpc, M☉.
+    pub mass_inside_1kpc: f64,
+    pub occupation: Option<Occupation>,
+    pub shocks: Shocks,
+}
+
+/// Measure a snapshot and decide its mode.
+pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowReport {
+    let model = &ctx.model;
+    let smoother = Smoother::new(snap);
+    let div = smoother.divergence_at_particles();
+    let res = &ctx.resonances;
+    let r_cr = res.corotation.unwrap_or_else(|| LagrangePoints::of(model).map_or(f64::INFINITY, |l| l.points[0].x));
+    let r_in = ctx.inner_radius();
+    let r_uhr = res.uhr.first().copied().unwrap_or(r_cr);
+    let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), r_uhr, r_cr);
+    let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r));
+    let inner: Vec<([f64; 2], f64)> = match r_in {
+        Some(r) => {
+            snap.pos.iter().zip(&snap.mass).filter(|(p, _)| p[0].hypot(p[1]) < r).map(|(p, m)| (*p, *m)).collect()
+        }
+        None => snap
+            .pos
+            .iter()
+            .zip(&snap.mass)
+            .filter(|(p, _)| p[0].hypot(p[1]) < INFLOW_RADIUS)
+            .map(|(p, m)| (*p, *m))
+            .collect(),
+    };
+    let orientation = orientation_deg(inner.iter().copied());
+    let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
+    let tau_on = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+    let evidence = Evidence {
+        t_gyr: snap.time_gyr,
+        bar_full_at_gyr: tau_on,
+        bar_period_gyr: model.bar_period_gyr(),
+        inner_radius_kpc: r_in,
+        inner_particles: inner.len(),
+        x2_mass_fraction: x2,
+        x1_inner_mass_fraction: x1,
+        inner_disk_orientation_deg: orientation,
+        shock_offset_kpc: shocks.cusped.as_ref().map(|c| c.median_offset_kpc),
+    };
+    let verdict = decide(&evidence);
+    FlowReport {
+        mode: verdict.mode,
+        x2_mass_fraction: x2,
+        x1_inner_mass_fraction: x1,
+        shock_offset_kpc: evidence.shock_offset_kpc,
+        inner_disk_orientation_deg: orientation,
+        confidence: verdict.confidence,
+        reasons: verdict.reasons,
+        model: model.name.clone(),
+        time_gyr: snap.time_gyr,
+        sound_speed: config.sound_speed,
+        recycling: config.recycling.enabled,
+        zeta: config.zeta,
+        particles: snap.pos.len(),
+        accretion_rate_1kpc: accretion_rate(snap, INFLOW_RADIUS, INFLOW_WIDTH),
+        mass_inside_1kpc: mass_inside(snap, INFLOW_RADIUS),
+        occupation: occ,
+        shocks,
+    }
+}

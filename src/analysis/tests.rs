@@ -1,0 +1,135 @@
+//! Smoothing, slits and inflow against analytic fields on constructed particle sets.
+
+use super::fields::GridField;
+use super::inflow::accretion_rate;
+use super::slits::Slit;
+use super::smoothing::Smoother;
+use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
+use sim::snapshot::Snapshot;
+use std::f64::consts::PI;
+
+const SIGMA0: f64 = MSUN_PER_PC2; // 1 M☉/pc²
+
+/// A hexagonal lattice of spacing `d` filling |x|, |y| < half, uniform Σ0, h from eq. (10) with ζ = 1.2,
+/// and velocities from `vel(x, y)`.
+fn lattice(d: f64, half: f64, vel: impl Fn(f64, f64) -> [f64; 2]) -> Snapshot {
+    let m = SIGMA0 * d * d * 3f64.sqrt() / 2.0;
+    let h = 1.2 * (m / SIGMA0).sqrt();
+    let mut s = Snapshot::default();
+    let dy = d * 3f64.sqrt() / 2.0;
+    let ny = (half / dy) as i64;
+    for j in -ny..=ny {
+        let shift = if j.rem_euclid(2) == 1 { 0.5 * d } else { 0.0 };
+        let nx = (half / d) as i64 + 1;
+        for i in -nx..=nx {
+            let (x, y) = (i as f64 * d + shift, j as f64 * dy);
+            if x.abs() > half {
+                continue;
+            }
+            s.pos.push([x, y]);
+            s.vel.push(vel(x, y));
+            s.mass.push(m);
+            s.h.push(h);
+            s.density.push(SIGMA0);
+            s.ids.push(s.ids.len() as u64);
+        }
+    }
+    s
+}
+
+#[test]
+fn grid_density_of_a_uniform_lattice_is_sigma0() {
+    let snap = lattice(0.05, 3.0, |_, _| [0.0, 0.0]);
+    let sm = Smoother::new(&snap);
+    let g = GridField::compute(&sm, 2.0, 40);
+    for (k, &sig) in g.sigma.iter().enumerate() {
+        assert!((sig - 1.0).abs() < 0.01, "cell {k}: Σ = {sig} M☉/pc²");
+        assert!((g.coverage[k] - 1.0).abs() < 0.01);
+    }
+}
+
+#[test]
+fn grid_velocity_reproduces_a_linear_gradient() {
+    let (a, b, c, e) = (30.0, -12.0, 5.0, 40.0);
+    let snap = lattice(0.05, 3.0, |x, y| [a + b * x + c * y, e * x - b * y]);
+    let sm = Smoother::new(&snap);
+    let g = GridField::compute(&sm, 2.0, 25);
+    for iy in 0..g.n {
+        for ix in 0..g.n {
+            let (x, y) = (g.axis[ix], g.axis[iy]);
+            let v = g.vel[iy * g.n + ix];
+            let want = [a + b * x + c * y, e * x - b * y];
+            assert!((v[0] - want[0]).abs() < 0.2 && (v[1] - want[1]).abs() < 0.2, "({x}, {y}): {v:?} vs {want:?}");
+        }
+    }
+}
+
+#[test]
+fn divergence_of_a_linear_flow_is_its_trace() {
+    let g = 25.0;
+    let snap = lattice(0.05, 2.0, |x, y| [g * x + 7.0 * y, 3.0 * x + 0.5 * g * y]);
+    let sm = Smoother::new(&snap);
+    let div = sm.divergence_at_particles();
+    let mut checked = 0;
+    for (i, p) in snap.pos.iter().enumerate() {
+        if p[0].abs() < 1.5 && p[1].abs() < 1.5 {
+            assert!((div[i] - 1.5 * g).abs() < 1e-9 * 1.5 * g, "at {p:?}: div = {}", div[i]);
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000);
+}
+
+#[test]
+fn slit_sees_the_lattice_and_projects_velocities() {
+    let snap = lattice(0.05, 3.0, |_, _| [100.0, 0.0]);
+    let sm = Smoother::new(&snap);
+    let div = sm.divergence_at_particles();
+    // A slit at 45°: v∥ = v⊥ = 100/√2.
+    let slit = Slit { start: [-1.0, -1.0], end: [1.0, 1.0] };
+    let prof = slit.profile(&snap, &sm, &div, 10.0, 1.0);
+    // Particles within h of a line of length L: about 2hL Σ0/m of them.
+    let expect = 2.0 * snap.h[0] * slit.length() / (snap.mass[0] / SIGMA0);
+    assert!((prof.particles.len() as f64 / expect - 1.0).abs() < 0.1, "{} vs {expect}", prof.particles.len());
+    for p in &prof.particles {
+        assert!((p.v_par - 100.0 / 2f64.sqrt()).abs() < 1e-9 && (p.v_perp + 100.0 / 2f64.sqrt()).abs() < 1e-9);
+        assert!(!p.shocked, "a uniform flow is not compressed");
+        assert!(p.offset.abs() <= p.h);
+    }
+    for &(s, sig) in &prof.smoothed {
+        assert!((sig - 1.0).abs() < 0.01, "s = {s}: {sig}");
+    }
+}
+
+#[test]
+fn converging_flow_is_flagged_as_shocked() {
+    // v = −g x: −h ∇·v = g h; flag when g h > c_s.
+    let g = 400.0;
+    let snap = lattice(0.05, 2.0, |x, _| [-g * x, 0.0]);
+    let sm = Smoother::new(&snap);
+    let div = sm.divergence_at_particles();
+    let h = snap.h[0];
+    let slit = Slit { start: [-1.0, 0.0], end: [1.0, 0.0] };
+    let low = slit.profile(&snap, &sm, &div, 0.8 * g * h, 1.0);
+    let high = slit.profile(&snap, &sm, &div, 1.2 * g * h, 1.0);
+    assert!(low.particles.iter().all(|p| p.shocked));
+    assert!(high.particles.iter().all(|p| !p.shocked));
+}
+
+#[test]
+fn accretion_rate_matches_a_constructed_inflow() {
+    // Uniform Σ0 with v_R = −u everywhere: Ṁ(R) = 2π R Σ0 u.
+    let u = 7.0;
+    let snap = lattice(0.02, 2.0, |x, y| {
+        let r = x.hypot(y).max(1e-12);
+        [-u * x / r, -u * y / r]
+    });
+    let got = accretion_rate(&snap, 1.0, 0.2);
+    let want = 2.0 * PI * 1.0 * SIGMA0 * u / GYR_PER_TIME_UNIT;
+    assert!((got / want - 1.0).abs() < 0.01, "{got:e} vs {want:e} M☉/Gyr");
+    // An outflow is negative, and a purely rotating flow carries nothing through the circle.
+    let out = lattice(0.02, 2.0, |x, y| [u * x / x.hypot(y).max(1e-12), u * y / x.hypot(y).max(1e-12)]);
+    assert!((accretion_rate(&out, 1.0, 0.2) / want + 1.0).abs() < 0.01);
+    let spin = lattice(0.02, 2.0, |x, y| [-50.0 * y, 50.0 * x]);
+    assert!(accretion_rate(&spin, 1.0, 0.2).abs() < 1e-9 * want);
+}

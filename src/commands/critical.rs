@@ -1,0 +1,152 @@
+//! `barflow critical MODEL [--lo 10 --hi 30 --tol 1]`: the critical sound speed dividing the
+//! off-axis from the on-axis flow (Section 4.2), by bisection on c_s, each step a full run plus
+//! `classify`.
+//!
+//! Each step is decided by the occupation of the inner region, the classifier's first vote:
+//! off-axis when more of the gas inside the outer ILR is on x2 than on x1 orbits. The
+//! transition is called *sharp* when the x2 fraction falls from above 2/3 to below 1/3 across the
+//! final bracket, and *gradual* otherwise (the paper's SPH found it "more or less continuous";
+//! Athanassoula's grid code a sharp step at 16.4 km/s for Model A).
+
+use crate::analysis::report::{analyse, FlowReport, ModelContext};
+use crate::error::{input_error, load_model};
+use serde::Serialize;
+use sim::config::RunConfig;
+use sim::run::Simulation;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Model file (TOML).
+    pub model: PathBuf,
+    /// Lower end of the c_s bracket, km/s (expected off-axis).
+    #[arg(long, default_value_t = 10.0)]
+    pub lo: f64,
+    /// Upper end, km/s (expected on-axis).
+    #[arg(long, default_value_t = 30.0)]
+    pub hi: f64,
+    /// Stop when the bracket is this narrow, km/s.
+    #[arg(long, default_value_t = 1.0)]
+    pub tol: f64,
+    /// Run file whose parameters every step uses (its model and sound_speed are replaced);
+    /// default: Table 1's standard run (20000 particles, point symmetry, ζ = 1.2, 0.6 Gyr, no recycling).
+    #[arg(long)]
+    pub base: Option<PathBuf>,
+    /// Further overrides for every step (repeatable), e.g. --set particles=8000.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Where the runs go.
+    #[arg(long, default_value = "out/critical")]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The standard run of Table 1 (as S-2 without its model and sound speed).
+const STANDARD_RUN: &str =
+    "zeta = 1.2\nparticles = 20000\npoint_symmetry = true\nt_end = 0.6\nr_disk = 6.0\n[output]\nevery = 0.05\n";
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Step {
+    pub sound_speed: f64,
+    pub off_axis: bool,
+    pub x2_mass_fraction: f64,
+    pub x1_inner_mass_fraction: f64,
+    pub report: FlowReport,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Critical {
+    pub model: String,
+    /// Midpoint of the final bracket, km/s; None when [lo, hi] did not bracket a transition.
+    pub critical_sound_speed: Option<f64>,
+    pub bracket: [f64; 2],
+    pub transition: &'static str,
+    pub steps: Vec<Step>,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.lo > 0.0 && args.hi > args.lo && args.tol > 0.0) {
+        return Err(input_error(format!(
+            "need 0 < --lo < --hi and --tol > 0 (got {}, {}, {})",
+            args.lo, args.hi, args.tol
+        )));
+    }
+    let model = load_model(&args.model)?;
+    let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
+    let base_text = match &args.base {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| input_error(format!("{}: {e}", p.display())))?,
+        None => STANDARD_RUN.to_string(),
+    };
+    let ctx = ModelContext::new(&model);
+    let mut steps: Vec<Step> = Vec::new();
+    let mut eval = |cs: f64| -> anyhow::Result<bool> {
+        let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
+        set.extend(args.set.iter().cloned());
+        let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
+        let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
+        let out = args.out.join(format!("cs{cs:.3}"));
+        let mut sim = Simulation::with_model(config.clone(), model.clone()).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let t0 = std::time::Instant::now();
+        sim.run(&out, &mut |_| {}).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let report = analyse(&sim.snapshot(), &config, &ctx);
+        let off = report.x2_mass_fraction > report.x1_inner_mass_fraction;
+        eprintln!(
+            "  c_s = {cs:6.3} km/s: x2 {:.2}, x1 {:.2} → {} ({:.0} s)",
+            report.x2_mass_fraction,
+            report.x1_inner_mass_fraction,
+            if off { "off-axis" } else { "on-axis" },
+            t0.elapsed().as_secs_f64()
+        );
+        steps.push(Step {
+            sound_speed: cs,
+            off_axis: off,
+            x2_mass_fraction: report.x2_mass_fraction,
+            x1_inner_mass_fraction: report.x1_inner_mass_fraction,
+            report,
+        });
+        Ok(off)
+    };
+    let (mut lo, mut hi) = (args.lo, args.hi);
+    let (off_lo, off_hi) = (eval(lo)?, eval(hi)?);
+    let bracketed = off_lo && !off_hi;
+    if bracketed {
+        while hi - lo > args.tol {
+            let mid = 0.5 * (lo + hi);
+            if eval(mid)? {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    let x2_at = |cs: f64| steps.iter().find(|s| s.sound_speed == cs).map_or(0.0, |s| s.x2_mass_fraction);
+    let transition = if !bracketed {
+        "not bracketed"
+    } else if x2_at(lo) > 2.0 / 3.0 && x2_at(hi) < 1.0 / 3.0 {
+        "sharp"
+    } else {
+        "gradual"
+    };
+    let result = Critical {
+        model: model.name.clone(),
+        critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
+        bracket: [lo, hi],
+        transition,
+        steps,
+    };
+    if args.json {
+        return super::print_json(&result);
+    }
+    match result.critical_sound_speed {
+        Some(c) => println!(
+            "model {}: c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}] km/s; the transition is {transition}",
+            result.model
+        ),
+        None => println!(
+            "model {}: [{}, {}] km/s does not bracket the transition (lo off-axis: {off_lo}, hi off-axis: {off_hi})",
+            result.model, args.lo, args.hi
+        ),
+    }
+    Ok(())
+}

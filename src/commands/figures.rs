@@ -1,0 +1,244 @@
+//! `barflow figures --out DIR`: the paper's figures regenerated as PNG from barflow's own runs.
+//! The runs are those of `barflow table1` (same folder layout; finished runs are reused).
+
+use super::table1::run_to_end;
+use crate::analysis::fields::GridField;
+use crate::analysis::report::{analyse, ModelContext};
+use crate::analysis::slits::Slit;
+use crate::analysis::smoothing::Smoother;
+use crate::error::input_error;
+use crate::plots::style::{write_png_atomic, FONT, TITLE_SIZE};
+use crate::plots::{orbit_panel, particles, slit, velocity_field};
+use orbits::families::{Families, FamilyOptions};
+use orbits::Model;
+use plotters::prelude::*;
+use sim::config::RunConfig;
+use sim::snapshot::Snapshot;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output folder for fig1.png … fig9.png.
+    #[arg(long, default_value = "out/figures")]
+    pub out: PathBuf,
+    /// Folder of the Table 1 runs (reused when finished, run otherwise).
+    #[arg(long, default_value = "out/table1")]
+    pub runs: PathBuf,
+    /// Folder holding the run files.
+    #[arg(long, default_value = "data/runs")]
+    pub runfiles: PathBuf,
+    /// Folder holding the model files.
+    #[arg(long, default_value = "data/models")]
+    pub models: PathBuf,
+    /// Override for every run (repeatable), e.g. --set particles=4000 for a quick look.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Only these figures (repeatable): 1, 2, 3, 4, 5, 6, 7, 8, 9.
+    #[arg(long)]
+    pub only: Vec<u32>,
+}
+
+struct Runs<'a> {
+    args: &'a Args,
+}
+
+impl Runs<'_> {
+    /// The final snapshot of a Table 1 run, running it first if needed.
+    fn final_snapshot(&self, run: &str) -> anyhow::Result<(Snapshot, Model, RunConfig)> {
+        let file = self.args.runfiles.join(format!("{run}.toml"));
+        if !file.exists() {
+            return Err(input_error(format!("{}: run file missing", file.display())));
+        }
+        let (path, _) = run_to_end(&file, &self.args.set, &self.args.runs.join(run), true)?;
+        super::classify::load(&path)
+    }
+}
+
+fn caption(run: &str, snap: &Snapshot, config: &RunConfig) -> String {
+    format!("{run}: c_s = {} km/s, t = {:.2} Gyr", config.sound_speed, snap.time_gyr)
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    std::fs::create_dir_all(&args.out)?;
+    let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
+    let runs = Runs { args: &args };
+    let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
+    if want(1) {
+        let out = args.out.join("fig1.png");
+        crate::plots::rotation_curve::draw(&[model("S")?, model("A")?], &out)?;
+        eprintln!("wrote {}", out.display());
+    }
+    if want(2) || want(3) || want(4) {
+        let (snap, m, c) = runs.final_snapshot("S-2")?;
+        let ctx = ModelContext::new(&m);
+        if want(2) {
+            three_panel(&snap, &m, &ctx.families, &caption("S-2", &snap, &c), &args.out.join("fig2.png"))?;
+        }
+        if want(3) || want(4) {
+            slits(&snap, &m, &c, &ctx, "S-2", &args.out, [3, 4], 1.0, false)?;
+        }
+    }
+    if want(5) {
+        let mut panels = Vec::new();
+        for r in ["S-1", "S-2", "S-3", "S-4", "S-5"] {
+            let (s, m, c) = runs.final_snapshot(r)?;
+            panels.push((caption(r, &s, &c), s, m));
+        }
+        grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
+    }
+    if want(6) {
+        restart_experiment(&args, &args.out.join("fig6.png"))?;
+    }
+    if want(7) {
+        let mut panels = Vec::new();
+        for r in ["S-2", "S-3", "S-6", "S-7", "A-2", "A-3"] {
+            let (s, m, c) = runs.final_snapshot(r)?;
+            panels.push((caption(r, &s, &c), s, m));
+        }
+        grid(
+            &panels,
+            (3, 2),
+            "Fig. 7: sound speed (columns), recycling and bar mass (rows)",
+            &args.out.join("fig7.png"),
+        )?;
+    }
+    if want(8) || want(9) {
+        let (snap, m, c) = runs.final_snapshot("A-1")?;
+        let ctx = ModelContext::new(&m);
+        if want(8) {
+            three_panel(&snap, &m, &ctx.families, &caption("A-1", &snap, &c), &args.out.join("fig8.png"))?;
+        }
+        if want(9) {
+            slits(&snap, &m, &c, &ctx, "A-1", &args.out, [9, 0], 2.0, true)?;
+        }
+    }
+    Ok(())
+}
+
+/// Figs. 2 and 8: (a) particles, (b) velocity field, (c) closed orbits.
+fn three_panel(snap: &Snapshot, model: &Model, families: &Families, caption: &str, out: &Path) -> anyhow::Result<()> {
+    let field = GridField::compute(&Smoother::new(snap), 6.0, 30);
+    write_png_atomic(out, (1800, 640), |path, size| {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(caption, (FONT, TITLE_SIZE))?;
+        let cols = root.split_evenly((1, 3));
+        particles::panel(&cols[0], snap, model, 6.0, "(a) particles")?;
+        velocity_field::panel(&cols[1], &field, model, 200.0, "(b) velocity field, bar frame")?;
+        orbit_panel::panel(&cols[2], families, 6.0, "(c) closed orbits")?;
+        root.present()?;
+        Ok(())
+    })?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+/// Particle panels on a grid (Figs. 5, 6, 7).
+fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str, out: &Path) -> anyhow::Result<()> {
+    let (rows, cols) = shape;
+    write_png_atomic(out, (600 * cols as u32, 600 * rows as u32 + 50), |path, size| {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(title, (FONT, TITLE_SIZE))?;
+        let areas = root.split_evenly((rows, cols));
+        for (k, (cap, s, m)) in panels.iter().enumerate() {
+            particles::panel(&areas[k], s, m, 6.0, cap)?;
+        }
+        if panels.len() < areas.len() {
+            if let Some((_, _, m)) = panels.first() {
+                orbit_panel::panel(
+                    &areas[panels.len()],
+                    &Families::trace(m, &FamilyOptions::default()),
+                    6.0,
+                    "closed orbits",
+                )?;
+            }
+        }
+        root.present()?;
+        Ok(())
+    })?;
+    eprintln!("wrote {}", out.display());
+    Ok(())
+}
+
+/// Figs. 3/4 (S-2) and 9: slits across the detected shocks. Slit 1 runs across the
+/// cusped-orbit shock at the middle of its radial extent, perpendicular to the bar; slit 2
+/// runs along the major axis through the start of the 4/1 shock.
+#[allow(clippy::too_many_arguments)]
+fn slits(
+    snap: &Snapshot,
+    model: &Model,
+    config: &RunConfig,
+    ctx: &ModelContext,
+    run: &str,
+    out: &Path,
+    figs: [u32; 2],
+    width_h: f64,
+    inertial: bool,
+) -> anyhow::Result<()> {
+    let rep = analyse(snap, config, ctx);
+    let mut snap = snap.clone();
+    if inertial {
+        // Fig. 9 shows inertial-frame velocities: add Ω_p ẑ × r.
+        let om = model.pattern_speed;
+        for (v, p) in snap.vel.iter_mut().zip(&snap.pos) {
+            v[0] -= om * p[1];
+            v[1] += om * p[0];
+        }
+    }
+    let sm = Smoother::new(&snap);
+    let div = sm.divergence_at_particles();
+    let r_in = ctx.inner_radius().unwrap_or(1.0);
+    let r_uhr = ctx.resonances.uhr.first().copied().unwrap_or(4.0);
+    let x1 = 0.5 * (r_in + r_uhr);
+    let y_shock = rep.shocks.cusped.as_ref().map_or(0.5, |c| c.median_offset_kpc);
+    let slit1 = Slit { start: [x1, y_shock - 1.0], end: [x1, y_shock + 1.0] };
+    let frame = if inertial { "inertial-frame velocities" } else { "bar frame" };
+    let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
+    let f1 = out.join(format!("fig{}.png", figs[0]));
+    slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock at x = {x1:.2} kpc ({frame})"), &f1)?;
+    eprintln!("wrote {}", f1.display());
+    if figs[1] != 0 {
+        let x4 = rep.shocks.four_one.as_ref().and_then(|s| s.start_on_major_axis_kpc).unwrap_or(r_uhr);
+        let slit2 = Slit { start: [x4 - 1.0, 0.0], end: [x4 + 1.0, 0.0] };
+        let p2 = slit2.profile(&snap, &sm, &div, config.sound_speed, width_h);
+        let f2 = out.join(format!("fig{}.png", figs[1]));
+        slit::draw(&p2, &format!("{run}: slit along the major axis through the 4/1 shock ({frame})"), &f2)?;
+        eprintln!("wrote {}", f2.display());
+    }
+    Ok(())
+}
+
+/// Fig. 6, the restart experiment of Section 4.3 (Model A, bar period 0.174 Gyr): an on-axis
+/// flow (A-3's parameters without recycling, 0.6 Gyr), then c_s dropped to 10 km/s for 0.3 Gyr,
+/// then recycling with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more.
+fn restart_experiment(args: &Args, out: &Path) -> anyhow::Result<()> {
+    let base = args.runfiles.join("A-3.toml");
+    let dir = args.runs.join("restart-experiment");
+    let mut set = args.set.clone();
+    set.push("recycling.enabled=false".into());
+    let (s1, _) = run_to_end(&base, &set, &dir.join("1-on-axis"), true)?;
+    let phase = |from: &Path, sub: &str, extra: &[String]| -> anyhow::Result<PathBuf> {
+        let d = dir.join(sub);
+        if let Some(last) = super::table1::last_snapshot(&d) {
+            return Ok(last);
+        }
+        let snap = sim::snapshot::read_snapshot(from).map_err(|e| input_error(e.to_string()))?;
+        let mut sim = sim::run::Simulation::from_snapshot(&snap, extra).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let summary = sim.run(&d, &mut |_| {}).map_err(|e| anyhow::anyhow!("{e}"))?;
+        summary.snapshots.last().cloned().ok_or_else(|| anyhow::anyhow!("no snapshot in {}", d.display()))
+    };
+    let t1 = sim::snapshot::read_snapshot(&s1).map_err(|e| input_error(e.to_string()))?.time_gyr;
+    let s2 = phase(&s1, "2-cs10", &["sound_speed=10".into(), format!("t_end={}", t1 + 0.3)])?;
+    let s3 = phase(
+        &s2,
+        "3-recycling",
+        &["recycling.enabled=true".into(), "recycling.alpha=3".into(), format!("t_end={}", t1 + 0.7)],
+    )?;
+    let mut panels = Vec::new();
+    for (p, label) in [(&s1, "on-axis flow"), (&s2, "c_s dropped to 10 km/s"), (&s3, "then recycling, α = 3")] {
+        let (s, m, c) = super::classify::load(p)?;
+        panels.push((format!("{label}: c_s = {}, t = {:.2} Gyr", c.sound_speed, s.time_gyr), s, m));
+    }
+    grid(&panels, (1, 3), "Fig. 6: restart experiment, Model A", out)
+}

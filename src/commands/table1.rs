@@ -1,0 +1,166 @@
+//! `barflow table1 [--out DIR]`: all ten runs of the paper's Table 1 in parallel, each
+//! classified at its final time, beside the mode the paper reports.
+
+use crate::analysis::report::{analyse, FlowReport, ModelContext};
+use crate::error::input_error;
+use rayon::prelude::*;
+use serde::Serialize;
+use sim::config::RunConfig;
+use sim::run::Simulation;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Folder holding the run files S-1.toml … A-3.toml.
+    #[arg(long, default_value = "data/runs")]
+    pub runs: PathBuf,
+    /// Output folder: one sub-folder of snapshots per run, and table1.json.
+    #[arg(long, default_value = "out/table1")]
+    pub out: PathBuf,
+    /// Override applied to every run, e.g. --set particles=4000 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Only these runs (repeatable), e.g. --only S-2 --only S-5.
+    #[arg(long)]
+    pub only: Vec<String>,
+    /// Classify the final snapshots already in OUT instead of running again.
+    #[arg(long)]
+    pub reuse: bool,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One row: the paper's parameters and mode, and what barflow measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub run: String,
+    pub paper_mode: String,
+    pub agrees: bool,
+    pub wall_seconds: f64,
+    pub snapshot: PathBuf,
+    #[serde(flatten)]
+    pub report: FlowReport,
+}
+
+/// The paper's rows from data/reference (run name and mode).
+pub fn paper_rows() -> Vec<(String, String)> {
+    crate::reference::table()["table1"]
+        .as_array()
+        .expect("reference table1")
+        .iter()
+        .map(|r| (r["run"].as_str().unwrap().to_string(), r["mode"].as_str().unwrap().to_string()))
+        .collect()
+}
+
+/// Run one run file to its end in `out` (or reuse its last snapshot), returning that snapshot.
+pub fn run_to_end(runfile: &Path, set: &[String], out: &Path, reuse: bool) -> anyhow::Result<(PathBuf, f64)> {
+    if reuse {
+        if let Some(last) = last_snapshot(out) {
+            return Ok((last, 0.0));
+        }
+    }
+    let config = RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
+    let t0 = Instant::now();
+    let mut sim = Simulation::new(config).map_err(|e| anyhow::anyhow!("{}: {e}", runfile.display()))?;
+    let summary = sim.run(out, &mut |_| {}).map_err(|e| anyhow::anyhow!("{}: {e}", runfile.display()))?;
+    let last = summary
+        .snapshots
+        .last()
+        .cloned()
+        .ok_or_else(|| anyhow::anyhow!("{}: no snapshot written", runfile.display()))?;
+    Ok((last, t0.elapsed().as_secs_f64()))
+}
+
+/// The highest-numbered snapshot_NNNN.hdf5 in a folder.
+pub fn last_snapshot(dir: &Path) -> Option<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("snapshot_") && n.ends_with(".hdf5"))
+        })
+        .collect();
+    v.sort();
+    v.pop()
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let rows: Vec<(String, String)> =
+        paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
+    if rows.is_empty() {
+        return Err(input_error(format!("--only {:?} matches none of the Table 1 runs", args.only)));
+    }
+    for (r, _) in &rows {
+        let f = args.runs.join(format!("{r}.toml"));
+        if !f.exists() {
+            return Err(input_error(format!("{}: run file missing", f.display())));
+        }
+    }
+    let t0 = Instant::now();
+    eprintln!("table1: {} runs in parallel into {}", rows.len(), args.out.display());
+    let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = rows
+        .par_iter()
+        .map(|(run, mode)| {
+            let (snap, wall) =
+                run_to_end(&args.runs.join(format!("{run}.toml")), &args.set, &args.out.join(run), args.reuse)?;
+            eprintln!("  {run}: done in {wall:.0} s");
+            Ok((run.clone(), mode.clone(), snap, wall))
+        })
+        .collect();
+    let finished: Vec<_> = results.into_iter().collect::<anyhow::Result<_>>()?;
+    // Classify, tracing each model's orbit families once.
+    let mut contexts: BTreeMap<String, ModelContext> = BTreeMap::new();
+    let mut table = Vec::new();
+    for (run, paper_mode, snap_path, wall) in finished {
+        let (snap, model, config) = super::classify::load(&snap_path)?;
+        let key = model.to_toml_string();
+        let ctx = contexts.entry(key).or_insert_with(|| ModelContext::new(&model));
+        let report = analyse(&snap, &config, ctx);
+        let mode = serde_json::to_value(report.mode)?.as_str().unwrap_or("").to_string();
+        table.push(Row {
+            agrees: mode == paper_mode,
+            run,
+            paper_mode,
+            wall_seconds: wall,
+            snapshot: snap_path,
+            report,
+        });
+    }
+    std::fs::create_dir_all(&args.out)?;
+    std::fs::write(args.out.join("table1.json"), serde_json::to_string_pretty(&table)?)?;
+    if args.json {
+        return super::print_json(&table);
+    }
+    print_table(&table);
+    let agree = table.iter().filter(|r| r.agrees).count();
+    println!("\n{agree} of {} runs agree with the paper; {:.0} s wall in all", table.len(), t0.elapsed().as_secs_f64());
+    Ok(())
+}
+
+pub fn print_table(table: &[Row]) {
+    println!(
+        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<10} {:>5} {:>5} {:>6} {:>7} {:>10}",
+        "run", "c_s", "recyc", "ζ", "t", "paper", "barflow", "x2", "x1", "angle", "shock", "Ṁ(1kpc)"
+    );
+    for r in table {
+        let p = &r.report;
+        let mode = serde_json::to_value(p.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+        println!(
+            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<10} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>10.3e}",
+            r.run,
+            p.sound_speed,
+            if p.recycling { "yes" } else { "no" },
+            p.zeta,
+            p.time_gyr,
+            r.paper_mode,
+            mode,
+            p.x2_mass_fraction,
+            p.x1_inner_mass_fraction,
+            p.inner_disk_orientation_deg,
+            p.shock_offset_kpc.map_or("-".to_string(), |o| format!("{o:.2}")),
+            p.accretion_rate_1kpc
+        );
+    }
+}

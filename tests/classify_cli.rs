@@ -1,0 +1,81 @@
+//! End-to-end checks of `barflow classify`: bad snapshots are refused with exit code 2, a
+//! snapshot at t = 0 is unsettled, and small fast runs reach both of the paper's flow modes.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn barflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run barflow")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("classify").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run `runfile` with overrides into a fresh folder; return the folder.
+fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {
+    let dir = scratch(name);
+    let mut args = vec!["run", runfile, "--out", dir.to_str().unwrap(), "--quiet"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let out = barflow(&args);
+    assert!(out.status.success(), "run {name}: {}", String::from_utf8_lossy(&out.stderr));
+    dir
+}
+
+fn classify(snap: &Path) -> Value {
+    let out = barflow(&["classify", snap.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "classify: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn expect_bad_snapshot(path: &Path, what: &str) {
+    let out = barflow(&["classify", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+    assert!(err.contains(path.to_str().unwrap()), "{what}: names the file: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+}
+
+#[test]
+fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
+    let dir = run("young", "data/runs/S-2.toml", &["particles=2000", "t_end=0.05"]);
+    let first = dir.join("snapshot_0000.hdf5");
+    let v = classify(&first);
+    assert_eq!(v["mode"], "unsettled", "{v}");
+    assert!(v["reasons"][0].as_str().unwrap().contains("too young"), "{v}");
+
+    let bad = scratch("bad");
+    let text = bad.join("text.hdf5");
+    std::fs::write(&text, "this is not HDF5\n").unwrap();
+    expect_bad_snapshot(&text, "not HDF5");
+    let bytes = std::fs::read(&first).unwrap();
+    for cut in [100, bytes.len() / 3, bytes.len() - 10] {
+        let t = bad.join(format!("truncated_{cut}.hdf5"));
+        std::fs::write(&t, &bytes[..cut]).unwrap();
+        expect_bad_snapshot(&t, "truncated");
+    }
+    expect_bad_snapshot(&bad.join("missing.hdf5"), "missing file");
+
+    // Valid HDF5, but /PartType0 has no Coordinates.
+    let mut b = hdf5_pure::FileBuilder::new();
+    let mut h = b.create_group("Header");
+    h.set_attr("NumPart_ThisFile", hdf5_pure::AttrValue::I64Array(vec![4, 0, 0, 0, 0, 0]));
+    h.set_attr("Time", hdf5_pure::AttrValue::F64(0.1));
+    b.add_group(h.finish());
+    let mut g = b.create_group("PartType0");
+    g.create_dataset("Masses").with_f64_data(&[1.0; 4]).with_shape(&[4]);
+    b.add_group(g.finish());
+    let no_coords = bad.join("no_coordinates.hdf5");
+    std::fs::write(&no_coords, b.finish().unwrap()).unwrap();
+    expect_bad_snapshot(&no_coords, "missing dataset");
+}
