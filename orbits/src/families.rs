@@ -22,7 +22,7 @@
 //!      stable over most of the arc; **x3** when the same but mostly unstable.
 
 use crate::frame::Frame;
-use crate::integrate::{find_crossing, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
+use crate::integrate::{find_crossing, integrate, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
 use crate::lagrange::LagrangePoints;
 use crate::model::Model;
 use crate::periodic::{correct, Constraint, PeriodicOrbit, Solution, L_SCALE, V_SCALE};
@@ -157,6 +157,8 @@ struct Curve {
     points: Vec<CurvePoint>,
     start: String,
     end: String,
+    /// The curve is a closed loop (its last point repeats the first).
+    closed: bool,
 }
 
 /// Energy of a launch point in scaled coordinates.
@@ -240,7 +242,9 @@ impl Families {
                                 // Only the simple families: two or four apocentres per period,
                                 // and retrograde orbits only when near-round (x4).
                                 let ratio = po.max_abs_x.max(po.max_abs_y) / po.max_abs_x.min(po.max_abs_y);
-                                let simple = matches!(po.apocentres, 2 | 4) && (po.prograde || ratio < 2.0);
+                                let simple = matches!(po.apocentres, 2 | 4)
+                                    && (po.prograde || ratio < 2.0)
+                                    && po.double_symmetry_defect < SYMMETRY_TOL;
                                 if simple && (po.y0 - y).abs() < 2.0 * (yb - ya) {
                                     let p = [po.y0 / L_SCALE, po.u0 / V_SCALE];
                                     found.push(CurvePoint { p, ej, grad: [0.0, 0.0] });
@@ -299,7 +303,14 @@ impl Families {
         // 4. Cut into arcs and label.
         let mut families: Vec<Family> = Vec::new();
         let mut unnamed = Vec::new();
-        for (c, orbits) in curves.iter().zip(per_curve) {
+        for (c, mut orbits) in curves.iter().zip(per_curve) {
+            // A closed curve starts and ends at its lowest resampled E_J (the saddle-node).
+            if c.closed && !orbits.is_empty() {
+                orbits.pop();
+                let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].ej.total_cmp(&orbits[j].ej)).unwrap_or(0);
+                orbits.rotate_left(lowest);
+                orbits.push(orbits[0].clone());
+            }
             for (branch, name) in label_arcs(orbits, &c.start, &c.end) {
                 match name {
                     Some(n) => match families.iter_mut().find(|f| f.name == n) {
@@ -434,10 +445,21 @@ fn continue_curve(fr: &Frame, seed: &CurvePoint, ej_lo: f64, ej_hi: f64, opts: &
         || march(fr, &first, 1.0, ej_lo, ej_hi, &coarse),
         || march(fr, &first, -1.0, ej_lo, ej_hi, &coarse),
     );
+    // A closed curve (such as the x2/x3 loop) is traced whole by either march: keep one.
+    // Start it at its lowest E_J, the saddle-node where such a pair is born, and close it there.
+    if end_f == CLOSES {
+        let mut points = vec![first];
+        points.extend(fwd);
+        let lowest = (0..points.len()).min_by(|&i, &j| points[i].ej.total_cmp(&points[j].ej)).unwrap_or(0);
+        points.rotate_left(lowest);
+        points.push(points[0].clone());
+        let why = "fold at an E_J minimum (saddle-node)";
+        return Some(Curve { points, start: why.into(), end: why.into(), closed: true });
+    }
     let mut points: Vec<CurvePoint> = bwd.into_iter().rev().collect();
     points.push(first);
     points.extend(fwd);
-    Some(Curve { points, start: end_b, end: end_f })
+    Some(Curve { points, start: end_b, end: end_f, closed: false })
 }
 
 fn point_of(fr: &Frame, sol: &Solution) -> CurvePoint {
@@ -448,6 +470,53 @@ fn point_of(fr: &Frame, sol: &Solution) -> CurvePoint {
 fn tangent(g: [f64; 2]) -> [f64; 2] {
     let n = (g[0] * g[0] + g[1] * g[1]).sqrt().max(1e-300);
     [-g[1] / n, g[0] / n]
+}
+
+/// Why a march ends when it comes back to its start.
+const CLOSES: &str = "closes on itself";
+
+/// Orbits whose quarter-period crossing of the x axis misses perpendicularity by more than this
+/// (|y| in kpc plus |ẋ|/V) are not symmetric about both axes.
+pub const SYMMETRY_TOL: f64 = 1e-7;
+
+/// The double-symmetry defect of a converged launch (see [`PeriodicOrbit::double_symmetry_defect`]).
+fn symmetry_defect(fr: &Frame, sol: &Solution, tol: f64) -> f64 {
+    match integrate(fr, &[0.0, sol.y0, sol.u0, 0.0], 0.5 * sol.half.t, tol) {
+        Ok((q, _)) => q[1].abs() + q[2].abs() / V_SCALE,
+        Err(_) => f64::INFINITY,
+    }
+}
+
+/// The stability index of a converged launch (for end-of-branch messages).
+fn section_stability(fr: &Frame, sol: &Solution) -> f64 {
+    PeriodicOrbit::from_solution(fr, sol, DEFAULT_TOL).map(|o| o.stability).unwrap_or(f64::NAN)
+}
+
+/// Past a pitchfork the predictor-corrector may converge onto the crossing branch of singly
+/// symmetric orbits. Retry with longer steps along the doubly symmetric tangent, on the
+/// corrector plane and at the predicted E_J, and keep the first doubly symmetric solution.
+fn step_over_branch_point(
+    fr: &Frame,
+    cur: &CurvePoint,
+    t: [f64; 2],
+    ds: f64,
+    max_dej: f64,
+    opts: &SearchOptions,
+) -> Option<(CurvePoint, usize)> {
+    let tries = [1.0, 2.0, 4.0, 8.0].into_iter().flat_map(|m| [(m, false), (m, true)]);
+    tries.into_iter().find_map(|(m, at_energy)| {
+        let dsb = ds * m;
+        let p0 = [cur.p[0] + dsb * t[0], cur.p[1] + dsb * t[1]];
+        // Either on the corrector plane or at the predicted energy, where the doubly symmetric
+        // orbit is the solution nearest the prediction.
+        let c = if at_energy { Constraint::Energy(ej_of(fr, p0)) } else { Constraint::Plane { p0, n: t } };
+        let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], c, opts, 12).ok()?;
+        let np = point_of(fr, &sol);
+        let ok = matches!(sol.half.apocentres, 2 | 4)
+            && (np.ej - cur.ej).abs() <= 2.0 * max_dej
+            && symmetry_defect(fr, &sol, opts.tol) < SYMMETRY_TOL;
+        ok.then_some((np, sol.iterations))
+    })
 }
 
 /// Pseudo-arclength steps from `start` in direction `dir` until the curve ends; returns the
@@ -484,6 +553,22 @@ fn march(
                 if jump > max_dej && ds > DS_MIN {
                     last_err = "E_J step too large".into();
                     None
+                } else if symmetry_defect(fr, &sol, opts.tol) > SYMMETRY_TOL {
+                    // The step landed on a branch of orbits symmetric about the minor axis only:
+                    // a symmetry-breaking (pitchfork) bifurcation of the doubly symmetric
+                    // family. Step over the branch point along the doubly symmetric tangent.
+                    match step_over_branch_point(fr, &cur, t, ds, max_dej, opts) {
+                        Some(found) => Some(found),
+                        None => {
+                            return (
+                                out,
+                                format!(
+                                    "symmetry-breaking bifurcation (k = {:+.3}): only orbits symmetric about the minor axis continue",
+                                    section_stability(fr, &sol)
+                                ),
+                            );
+                        }
+                    }
                 } else {
                     Some((np, sol.iterations))
                 }
@@ -514,7 +599,7 @@ fn march(
                 if out.len() > 4 {
                     let d = ((np.p[0] - start.p[0]).powi(2) + (np.p[1] - start.p[1]).powi(2)).sqrt();
                     if d < 0.5 * ds {
-                        return (out, "closes on itself".into());
+                        return (out, CLOSES.into());
                     }
                 }
                 t = tn;
@@ -527,9 +612,12 @@ fn march(
     (out, "too many points".into())
 }
 
-/// The shape class of one orbit: sense, elongation and apocentres per period.
-fn class_of(o: &PeriodicOrbit) -> (bool, bool, usize) {
-    (o.prograde, o.max_abs_x > o.max_abs_y, o.apocentres)
+/// The shape class of one orbit: symmetric about both axes, sense, elongation and apocentres
+/// per period.
+type Class = (bool, bool, bool, usize);
+
+fn class_of(o: &PeriodicOrbit) -> Class {
+    (o.double_symmetry_defect < SYMMETRY_TOL, o.prograde, o.max_abs_x > o.max_abs_y, o.apocentres)
 }
 
 /// Median axis ratio (long over short extent) of an arc's orbits.
@@ -539,7 +627,13 @@ fn median_axis_ratio(orbits: &[PeriodicOrbit]) -> f64 {
     r[r.len() / 2]
 }
 
-fn name_of(prograde: bool, along: bool, apocentres: usize, stable_fraction: f64, ratio: f64) -> Option<FamilyName> {
+fn name_of(class: Class, stable_fraction: f64, ratio: f64) -> Option<FamilyName> {
+    let (symmetric, prograde, along, apocentres) = class;
+    // The five families are symmetric about both axes; orbits symmetric about the minor axis
+    // only (born at pitchfork bifurcations, e.g. near corotation) are none of them.
+    if !symmetric {
+        return None;
+    }
     match (prograde, along, apocentres) {
         // x4: the retrograde family of near-circular orbits (not the plunging retrograde ones).
         (false, _, 2) if ratio < 2.0 => Some(FamilyName::X4),
@@ -558,7 +652,7 @@ fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch
         return Vec::new();
     }
     // Smooth the class: a class must hold for 3 consecutive orbits to start a new arc.
-    let classes: Vec<(bool, bool, usize)> = orbits.iter().map(class_of).collect();
+    let classes: Vec<Class> = orbits.iter().map(class_of).collect();
     let mut cuts: Vec<(usize, String)> = Vec::new();
     let mut cur = classes[0];
     let mut i = 1;
@@ -585,8 +679,7 @@ fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch
         let slice: Vec<PeriodicOrbit> = orbits[from..=to].to_vec();
         if slice.len() >= 2 {
             let b = Branch { orbits: slice, start: why_start.clone(), end: why.clone() };
-            let (pro, along, apo) = majority_class(&b.orbits);
-            let name = name_of(pro, along, apo, b.stable_fraction(), median_axis_ratio(&b.orbits));
+            let name = name_of(majority_class(&b.orbits), b.stable_fraction(), median_axis_ratio(&b.orbits));
             out.push((b, name));
         }
         from = to;
@@ -598,8 +691,8 @@ fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch
     out
 }
 
-fn majority_class(orbits: &[PeriodicOrbit]) -> (bool, bool, usize) {
-    let mut counts: Vec<((bool, bool, usize), usize)> = Vec::new();
+fn majority_class(orbits: &[PeriodicOrbit]) -> Class {
+    let mut counts: Vec<(Class, usize)> = Vec::new();
     for o in orbits {
         let c = class_of(o);
         match counts.iter_mut().find(|(k, _)| *k == c) {
@@ -607,7 +700,7 @@ fn majority_class(orbits: &[PeriodicOrbit]) -> (bool, bool, usize) {
             None => counts.push((c, 1)),
         }
     }
-    counts.into_iter().max_by_key(|e| e.1).map(|e| e.0).unwrap_or((true, true, 2))
+    counts.into_iter().max_by_key(|e| e.1).map(|e| e.0).unwrap_or((true, true, true, 2))
 }
 
 /// One sample of a closed orbit, for the classifier.
@@ -735,10 +828,6 @@ mod tests {
             // Every orbit closes and is point-symmetric.
             let fr = Frame::new(&m);
             for fam in &f.families {
-                // Known gap: some 4/1 members close only to ~1e-5 (see the README).
-                if fam.name == FamilyName::FourOne {
-                    continue;
-                }
                 for o in fam.orbits().step_by(7) {
                     let c = o.closure(&fr, 1e-12).unwrap();
                     assert!(c < 1e-8, "{name} {}: closure {c:e}", fam.name);

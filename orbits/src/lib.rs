@@ -16,9 +16,9 @@ pub mod resonances;
 pub mod roots;
 pub mod units;
 
-pub use lagrange::{LagrangePoint, LagrangePoints};
 pub use families::{Families, Family, FamilyName};
 pub use frame::Frame;
+pub use lagrange::{LagrangePoint, LagrangePoints};
 pub use model::{Component, Model, ModelError};
 pub use periodic::PeriodicOrbit;
 pub use potential::Potential;
