@@ -79,3 +79,27 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     std::fs::write(&no_coords, b.finish().unwrap()).unwrap();
     expect_bad_snapshot(&no_coords, "missing dataset");
 }
+
+/// A reduced Table 1 run of Model S (8000 particles, 0.4 Gyr: two bar periods after the bar is
+/// fully on) at sound speed `cs`, classified at its end.
+fn small_run_mode(cs: &str) -> Value {
+    let dir =
+        run(&format!("cs{cs}"), "data/runs/S-2.toml", &["particles=8000", "t_end=0.4", &format!("sound_speed={cs}")]);
+    classify(&dir.join("snapshot_0008.hdf5"))
+}
+
+#[test]
+fn cold_gas_settles_on_x2_orbits_off_axis() {
+    let v = small_run_mode("10");
+    assert_eq!(v["mode"], "off-axis", "{v}");
+    assert!(v["x2_mass_fraction"].as_f64().unwrap() > v["x1_inner_mass_fraction"].as_f64().unwrap());
+    assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() > 45.0, "{v}");
+}
+
+#[test]
+fn hot_gas_forms_an_x1_disc_on_axis() {
+    let v = small_run_mode("30");
+    assert_eq!(v["mode"], "on-axis", "{v}");
+    assert!(v["x1_inner_mass_fraction"].as_f64().unwrap() > v["x2_mass_fraction"].as_f64().unwrap());
+    assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() < 45.0, "{v}");
+}

@@ -202,7 +202,7 @@ mod tests {
         let cloud = |angle: f64| {
             let (s, c) = angle.to_radians().sin_cos();
             (0..400).map(move |i| {
-                let t = i as f64 * 0.1;
+                let t = 2.0 * std::f64::consts::PI * i as f64 / 400.0;
                 let (u, v) = (3.0 * t.cos(), 1.0 * t.sin());
                 ([c * u - s * v, s * u + c * v], 1.0)
             })

@@ -2,9 +2,11 @@
 //! does for its velocity fields and slits (Section 3, after eq. (11)):
 //! ⟨A(r)⟩ = Σ_j (m_j/Σ_j) A_j W(r − r_j, h_j), eq. (6), and ⟨Σ(r)⟩ = Σ_j m_j W(r − r_j, h_j), eq. (7).
 //!
-//! Particles are registered in every cell of a uniform grid that their support (radius 2h_j)
-//! touches, so a query point looks in exactly one cell and meets every particle whose kernel
-//! covers it, however unequal the smoothing lengths.
+//! Point values come from `sim::field` (the simulator's tree). The velocity divergence at the
+//! particles, which needs each particle's neighbours with their vectors, uses a scatter grid:
+//! particles are registered in every cell that their support (radius 2h_j) touches, so a query
+//! point looks in exactly one cell and meets every particle whose kernel covers it, however
+//! unequal the smoothing lengths.
 
 use rayon::prelude::*;
 use sim::kernel;
@@ -24,6 +26,7 @@ pub struct Sample {
 /// A scatter grid over one snapshot's particles.
 pub struct Smoother<'a> {
     snap: &'a Snapshot,
+    field: sim::field::Field,
     origin: [f64; 2],
     cell: f64,
     nx: usize,
@@ -90,7 +93,7 @@ impl<'a> Smoother<'a> {
                 }
             }
         }
-        Self { snap, origin: lo, cell, nx, ny, start, entries }
+        Self { snap, field: sim::field::Field::from_snapshot(snap), origin: lo, cell, nx, ny, start, entries }
     }
 
     /// The particles whose support may cover `r`.
@@ -104,28 +107,11 @@ impl<'a> Smoother<'a> {
         &self.entries[self.start[c] as usize..self.start[c + 1] as usize]
     }
 
-    /// Σ, velocity and coverage at a point.
+    /// Σ, velocity and coverage at a point (sampled by `sim::field`, eqs. (6)–(7)).
     pub fn sample(&self, r: [f64; 2]) -> Sample {
-        let s = self.snap;
-        let mut out = Sample::default();
-        let mut mv = [0.0; 2];
-        for &j in self.candidates(r) {
-            let j = j as usize;
-            let d = ((r[0] - s.pos[j][0]).powi(2) + (r[1] - s.pos[j][1]).powi(2)).sqrt();
-            let w = kernel::w(d, s.h[j]);
-            if w == 0.0 {
-                continue;
-            }
-            out.sigma += s.mass[j] * w;
-            let vol = s.mass[j] / s.density[j] * w;
-            out.coverage += vol;
-            mv[0] += vol * s.vel[j][0];
-            mv[1] += vol * s.vel[j][1];
-        }
-        if out.coverage > 0.0 {
-            out.vel = [mv[0] / out.coverage, mv[1] / out.coverage];
-        }
-        out
+        let v = self.field.sample(r);
+        let vel = if v.weight > 0.0 { [v.vel[0] / v.weight, v.vel[1] / v.weight] } else { [0.0; 2] };
+        Sample { sigma: v.sigma, vel, coverage: v.weight }
     }
 
     /// ∇·v at each particle, in km/s/kpc, from the eq. (6) interpolant with the original kernels
