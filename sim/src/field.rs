@@ -53,7 +53,7 @@ impl Field {
     /// eqs. (6)–(7) at point p with the original kernel: every particle j with |p − r_j| < 2h_j.
     pub fn sample(&self, p: [f64; 2]) -> FieldValue {
         let mut v = FieldValue::default();
-        self.tree.for_each_neighbour(p, 0.0, &self.slots, |j, _, _, r2| {
+        self.tree.for_each_neighbour(p, 0.0, |j, _, _, r2| {
             let o = &self.slots[j];
             let wj = w(r2.sqrt(), o.h);
             v.sigma += o.mass * wj;

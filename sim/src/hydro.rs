@@ -262,7 +262,7 @@ mod tests {
         let lists = (0..sl.len())
             .map(|i| {
                 let mut out = Vec::new();
-                t.query(sl[i].pos, sl[i].h, &ps, &mut out);
+                t.query(sl[i].pos, sl[i].h, &mut out);
                 out.iter().map(|&s| t.order[s as usize]).collect()
             })
             .collect();

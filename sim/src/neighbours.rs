@@ -53,6 +53,8 @@ pub struct Tree {
     n_leaves: usize,
     depth: u32,
     nodes: Vec<Node>,
+    /// (x, y, h) of every slot, packed for the candidate scans (filled by `refit`).
+    cand: Vec<[f64; 3]>,
 }
 
 impl Tree {
@@ -109,9 +111,14 @@ impl Tree {
         }
     }
 
-    /// Recompute boxes and h_max from the slot-ordered particles.
+    /// Recompute boxes and h_max from the slot-ordered particles, and keep their (x, y, h) packed
+    /// for the queries, which see the particles as they were at the last refit.
     pub fn refit(&mut self, sl: &[Slot]) {
         let nl = self.n_leaves;
+        self.cand.resize(sl.len(), [0.0; 3]);
+        self.cand.par_iter_mut().zip(sl.par_iter()).with_min_len(4096).for_each(|(c, o)| {
+            *c = [o.pos[0], o.pos[1], o.h];
+        });
         let (n, depth) = (self.order.len(), self.depth);
         let start = move |l: usize| (l * n) >> depth;
         self.nodes[nl..].par_chunks_mut(256).enumerate().for_each(|(c, chunk)| {
@@ -141,7 +148,7 @@ impl Tree {
     /// Call `f(slot, dx, dy, r²)` (dx = p − x_j) for every slot j with |p − x_j| < 2 max(h, h_j),
     /// in slot order.
     #[inline]
-    pub fn for_each_neighbour(&self, p: [f64; 2], h: f64, sl: &[Slot], mut f: impl FnMut(usize, f64, f64, f64)) {
+    pub fn for_each_neighbour(&self, p: [f64; 2], h: f64, mut f: impl FnMut(usize, f64, f64, f64)) {
         let nl = self.n_leaves;
         let mut stack = [0usize; 64];
         let mut sp = 1;
@@ -159,10 +166,10 @@ impl Tree {
             if k >= nl {
                 let l = k - nl;
                 let s0 = self.leaf_start(l);
-                for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
-                    let ddx = p[0] - o.pos[0];
-                    let ddy = p[1] - o.pos[1];
-                    let r = 2.0 * fmax(h, o.h);
+                for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+                    let ddx = p[0] - o[0];
+                    let ddy = p[1] - o[1];
+                    let r = 2.0 * fmax(h, o[2]);
                     let r2 = ddx * ddx + ddy * ddy;
                     if r2 < r * r {
                         f(s, ddx, ddy, r2);
@@ -221,14 +228,7 @@ impl Tree {
     /// [`Tree::candidate_leaves`] for a box holding p with h at most the box's h): the same
     /// neighbours in the same order.
     #[inline]
-    pub fn for_each_in_leaves(
-        &self,
-        leaves: &[u32],
-        p: [f64; 2],
-        h: f64,
-        sl: &[Slot],
-        mut f: impl FnMut(usize, f64, f64, f64),
-    ) {
+    pub fn for_each_in_leaves(&self, leaves: &[u32], p: [f64; 2], h: f64, mut f: impl FnMut(usize, f64, f64, f64)) {
         let nl = self.n_leaves;
         for &l in leaves {
             let l = l as usize;
@@ -241,10 +241,10 @@ impl Tree {
                 continue;
             }
             let s0 = self.leaf_start(l);
-            for (s, o) in sl[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
-                let ddx = p[0] - o.pos[0];
-                let ddy = p[1] - o.pos[1];
-                let r = 2.0 * fmax(h, o.h);
+            for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+                let ddx = p[0] - o[0];
+                let ddy = p[1] - o[1];
+                let r = 2.0 * fmax(h, o[2]);
                 let r2 = ddx * ddx + ddy * ddy;
                 if r2 < r * r {
                     f(s, ddx, ddy, r2);
@@ -254,8 +254,8 @@ impl Tree {
     }
 
     /// All slots j with |p − x_j| < 2 max(h, h_j), appended to `out` in slot order.
-    pub fn query(&self, p: [f64; 2], h: f64, sl: &[Slot], out: &mut Vec<u32>) {
-        self.for_each_neighbour(p, h, sl, |s, _, _, _| out.push(s as u32));
+    pub fn query(&self, p: [f64; 2], h: f64, out: &mut Vec<u32>) {
+        self.for_each_neighbour(p, h, |s, _, _, _| out.push(s as u32));
     }
 }
 
@@ -291,7 +291,7 @@ mod tests {
         let mut out = Vec::new();
         for i in 0..n {
             out.clear();
-            tree.query(pos[i], h[i], &sl, &mut out);
+            tree.query(pos[i], h[i], &mut out);
             let mut got: Vec<u32> = out.iter().map(|&s| tree.order[s as usize]).collect();
             got.sort_unstable();
             let want: Vec<u32> = (0..n)
@@ -343,8 +343,8 @@ mod tests {
             for s in a..b {
                 assert_eq!(tree.leaf_of(s), l);
                 let (mut one, mut grp) = (Vec::new(), Vec::new());
-                tree.query(sl[s].pos, sl[s].h, &sl, &mut one);
-                tree.for_each_in_leaves(&leaves, sl[s].pos, sl[s].h, &sl, |j, _, _, _| grp.push(j as u32));
+                tree.query(sl[s].pos, sl[s].h, &mut one);
+                tree.for_each_in_leaves(&leaves, sl[s].pos, sl[s].h, |j, _, _, _| grp.push(j as u32));
                 assert_eq!(one, grp);
             }
         }
@@ -364,7 +364,7 @@ mod tests {
         let mut out = Vec::new();
         for i in 0..500 {
             out.clear();
-            tree.query(moved[i], 0.04, &sl, &mut out);
+            tree.query(moved[i], 0.04, &mut out);
             let n_brute = moved
                 .iter()
                 .filter(|q| (moved[i][0] - q[0]).powi(2) + (moved[i][1] - q[1]).powi(2) < 0.08f64.powi(2))

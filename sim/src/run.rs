@@ -539,7 +539,7 @@ impl Simulation {
                     for &(_, s) in &chunk[g0..g1] {
                         let me = sl[s];
                         let mut acc = hydro::DensityAcc::default();
-                        tree.for_each_in_leaves(&leaves, me.pos, me.h, sl, |j, dx, dy, r2| {
+                        tree.for_each_in_leaves(&leaves, me.pos, me.h, |j, dx, dy, r2| {
                             c.ngb.push(j as u32);
                             c.grad.push(acc.add_grad(&me, &sl[j], dx, dy, r2));
                         });

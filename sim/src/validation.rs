@@ -127,7 +127,7 @@ mod tests {
             let mut sig = vec![0.0; pos.len()];
             let mut nn = vec![0u32; pos.len()];
             for &s in &real {
-                tree.query(slots[s].pos, slots[s].h, &slots, &mut lists[s]);
+                tree.query(slots[s].pos, slots[s].h, &mut lists[s]);
                 let d = hydro::density(&slots, s, &lists[s]);
                 let i = owner[tree.order[s] as usize].0;
                 sig[i] = d.sigma;
