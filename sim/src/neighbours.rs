@@ -340,11 +340,11 @@ mod tests {
             }
             let mut leaves = Vec::new();
             tree.candidate_leaves(lo, hi, hm, &mut leaves);
-            for s in a..b {
+            for (s, o) in sl.iter().enumerate().take(b).skip(a) {
                 assert_eq!(tree.leaf_of(s), l);
                 let (mut one, mut grp) = (Vec::new(), Vec::new());
-                tree.query(sl[s].pos, sl[s].h, &mut one);
-                tree.for_each_in_leaves(&leaves, sl[s].pos, sl[s].h, |j, _, _, _| grp.push(j as u32));
+                tree.query(o.pos, o.h, &mut one);
+                tree.for_each_in_leaves(&leaves, o.pos, o.h, |j, _, _, _| grp.push(j as u32));
                 assert_eq!(one, grp);
             }
         }
