@@ -338,7 +338,7 @@ mod tests {
             assert!(d.abs() < 0.10, "bin {k}: Σ drifted by {d}");
         }
         // The artificial viscosity of eq. (14) acts on the shear flow and drives a slow inflow
-        // (the shear-viscosity problem of Section 3): measured +32% inside 1 kpc at 4000
+        // (the shear-viscosity problem of Section 3): measured +30% inside 1 kpc at 4000
         // particles, +29% at 8000 and +16% at 20000 after 0.3 Gyr. Bound it.
         let inner = |s: &Snapshot| {
             s.pos.iter().zip(&s.mass).filter(|(p, _)| p[0].hypot(p[1]) < 1.0).map(|(_, m)| m).sum::<f64>()
