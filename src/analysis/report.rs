@@ -34,6 +34,19 @@ impl ModelContext {
         Self { model: model.clone(), resonances: Resonances::of(model), families, classifier }
     }
 
+    /// Where the x1 family meets the 4/1 family on the major axis: the smallest x0 of the 4/1
+    /// orbits, or the inner 4:1 resonance (or corotation) without a 4/1 family.
+    pub fn four_one_radius(&self) -> f64 {
+        let x0 = self
+            .families
+            .get(FamilyName::FourOne)
+            .map(|f| f.orbits().map(|o| o.x0.abs()).fold(f64::INFINITY, f64::min));
+        match x0 {
+            Some(x) if x.is_finite() => x,
+            _ => self.resonances.uhr.first().copied().or(self.resonances.corotation).unwrap_or(f64::INFINITY),
+        }
+    }
+
     /// The inner region: inside the outermost ILR, where x2 orbits can exist.
     pub fn inner_radius(&self) -> Option<f64> {
         self.resonances.ilr.last().copied()
@@ -71,8 +84,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let res = &ctx.resonances;
     let r_cr = res.corotation.unwrap_or_else(|| LagrangePoints::of(model).map_or(f64::INFINITY, |l| l.points[0].x));
     let r_in = ctx.inner_radius();
-    let r_uhr = res.uhr.first().copied().unwrap_or(r_cr);
-    let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), r_uhr, r_cr);
+    let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), ctx.four_one_radius(), r_cr);
     let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r));
     let inner: Vec<([f64; 2], f64)> = match r_in {
         Some(r) => {

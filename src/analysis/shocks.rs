@@ -3,10 +3,13 @@
 //! spiral shock near its end.
 //!
 //! The flow is point-symmetric, so particles are folded onto x ≥ 0 by (x, y) → (−x, −y).
-//! The cusped-orbit shock is the shocked gas between the outer ILR and the inner 4:1 resonance
-//! (the x1 region of the bar); the 4/1 shock is the shocked gas between the 4:1 resonance and
-//! corotation. Each locus is summarised by where it meets the major axis (the largest folded
-//! x of its gas near the axis) and its distance from the axis (median |y| of its gas).
+//! Both shocks start on the major axis where the x1 family meets the 4/1 family (Section 4.1),
+//! at R_41 = the smallest major-axis crossing of the model's 4/1 orbits (the inner 4:1
+//! resonance if the model has no 4/1 family). The cusped-orbit shock is the shocked gas between
+//! the outer ILR and R_41, running inward from the axis; the 4/1 spiral shock is the shocked gas
+//! between R_41 and corotation, running outward. Each is summarised by where it meets the major
+//! axis (the outermost, resp. innermost, folded x of its gas near the axis) and its distance
+//! from the axis (median |y| of its gas).
 
 use serde::Serialize;
 use sim::snapshot::Snapshot;
@@ -39,10 +42,10 @@ pub struct Shocks {
 pub const AXIS_BAND: f64 = 0.3;
 
 /// Shocked flags and the two loci. `div` is ∇·v per particle; radii are from the run's model.
-pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_uhr: f64, r_cr: f64) -> Shocks {
+pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64, r_cr: f64) -> Shocks {
     let shocked: Vec<bool> = (0..snap.pos.len()).map(|i| -snap.h[i] * div[i] > c_s).collect();
     let n_shocked = shocked.iter().filter(|s| **s).count();
-    let locus = |lo: f64, hi: f64| {
+    let locus = |lo: f64, hi: f64, outermost: bool| {
         let mut pts: Vec<([f64; 2], f64)> = Vec::new();
         for (i, &[x, y]) in snap.pos.iter().enumerate() {
             let r = x.hypot(y);
@@ -60,7 +63,7 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_uhr: f6
             .iter()
             .filter(|(p, _)| p[1].abs() < AXIS_BAND)
             .map(|(p, _)| p[0])
-            .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))));
+            .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| if outermost { a.max(x) } else { a.min(x) })));
         Some(ShockLocus {
             particles: pts.len(),
             mass: pts.iter().map(|(_, m)| m).sum(),
@@ -70,8 +73,8 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_uhr: f6
     };
     Shocks {
         shocked_fraction: n_shocked as f64 / snap.pos.len().max(1) as f64,
-        cusped: locus(r_ilr, r_uhr),
-        four_one: locus(r_uhr, r_cr),
+        cusped: locus(r_ilr, r_41, true),
+        four_one: locus(r_41, r_cr, false),
         shocked,
     }
 }

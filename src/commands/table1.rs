@@ -40,6 +40,9 @@ pub struct Row {
     pub agrees: bool,
     pub wall_seconds: f64,
     pub snapshot: PathBuf,
+    /// Mass accretion rate through R = 1 kpc, M☉/Gyr, averaged over the second half of the
+    /// run from its log (the single-snapshot estimate in `report` is noisier).
+    pub mean_accretion_rate_1kpc: Option<f64>,
     #[serde(flatten)]
     pub report: FlowReport,
 }
@@ -71,6 +74,24 @@ pub fn run_to_end(runfile: &Path, set: &[String], out: &Path, reuse: bool) -> an
         .cloned()
         .ok_or_else(|| anyhow::anyhow!("{}: no snapshot written", runfile.display()))?;
     Ok((last, t0.elapsed().as_secs_f64()))
+}
+
+/// The mean of the log's `mdot_in_1kpc_msun_per_gyr` over rows with t ≥ t_end/2.
+pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(run_dir.join("log.csv")).ok()?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next()?.split(',').collect();
+    let (it, im) =
+        (header.iter().position(|h| *h == "time_gyr")?, header.iter().position(|h| *h == "mdot_in_1kpc_msun_per_gyr")?);
+    let rows: Vec<(f64, f64)> = lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Some((f.get(it)?.parse().ok()?, f.get(im)?.parse().ok()?))
+        })
+        .collect();
+    let t_end = rows.last()?.0;
+    let tail: Vec<f64> = rows.iter().filter(|r| r.0 >= 0.5 * t_end).map(|r| r.1).collect();
+    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
 }
 
 /// The highest-numbered snapshot_NNNN.hdf5 in a folder.
@@ -119,12 +140,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::new(&model));
         let report = analyse(&snap, &config, ctx);
         let mode = serde_json::to_value(report.mode)?.as_str().unwrap_or("").to_string();
+        let mean_accretion_rate_1kpc = snap_path.parent().and_then(mean_accretion_from_log);
         table.push(Row {
             agrees: mode == paper_mode,
             run,
             paper_mode,
             wall_seconds: wall,
             snapshot: snap_path,
+            mean_accretion_rate_1kpc,
             report,
         });
     }
@@ -160,7 +183,7 @@ pub fn print_table(table: &[Row]) {
             p.x1_inner_mass_fraction,
             p.inner_disk_orientation_deg,
             p.shock_offset_kpc.map_or("-".to_string(), |o| format!("{o:.2}")),
-            p.accretion_rate_1kpc
+            r.mean_accretion_rate_1kpc.unwrap_or(p.accretion_rate_1kpc)
         );
     }
 }
