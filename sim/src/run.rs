@@ -614,50 +614,76 @@ impl Simulation {
         self.prof[4] += (t2 - t1).as_secs_f64();
         self.updates += active.len() as u64;
         self.pairs += dens.iter().map(|c| c.ngb.len() as u64).sum::<u64>();
-        // Close the steps, recycle, update h, choose bins.
+        // Close the steps, recycle, update h, choose bins: per particle in parallel, then the
+        // results are stored in order (the first failure in list order is reported).
+        struct Closed {
+            vel: [f64; 2],
+            mass: f64,
+            h: f64,
+            want: u32,
+        }
+        let closed: Vec<Result<Closed, SimError>> = {
+            let this = &*self;
+            (0..active.len())
+                .into_par_iter()
+                .with_min_len(ACTIVE_CHUNK)
+                .map(|k| {
+                    let i = active[k].0;
+                    let p = &this.p;
+                    let (f, om2) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+                    this.check_finite(i, &f)?;
+                    let len = this.tl.time(p.t_end[i] - p.t_begin[i]);
+                    let (mut vel, mut mass, mut h) = (p.vel[i], p.mass[i], p.h[i]);
+                    if !init {
+                        vel[0] += 0.5 * len * f.acc[0];
+                        vel[1] += 0.5 * len * f.acc[1];
+                        if this.alpha_rec > 0.0 {
+                            let floor = this.config.recycling.mass_floor * p.m_init[i];
+                            mass = recycling::recycle(
+                                mass,
+                                h,
+                                this.config.zeta,
+                                p.sigma[i],
+                                this.sigma0,
+                                this.alpha_rec,
+                                len,
+                                floor,
+                            );
+                        }
+                        h = hydro::h_update(h, this.n0, p.n_ngb[i]).max(this.config.h_min);
+                    }
+                    let hp = &this.hp;
+                    let dt_c = timestep::courant_dt(this.config.courant, h, hp.cs, hp.alpha, hp.beta, f.mu_max);
+                    let dt_a = timestep::accel_dt(this.config.accel_factor, h, f.acc);
+                    let dt_o = timestep::orbit_dt(this.config.orbit_factor, om2);
+                    let dt = dt_c.min(dt_a).min(dt_o);
+                    match this.tl.bin_for(dt) {
+                        Some(want) => Ok(Closed { vel, mass, h, want }),
+                        None => {
+                            let q = p.pos[i];
+                            Err(SimError::Collapse {
+                                id: p.id[i],
+                                time_gyr: this.time_gyr(),
+                                r: q[0].hypot(q[1]),
+                                h,
+                                dt_gyr: dt * GYR_PER_TIME_UNIT,
+                            })
+                        }
+                    }
+                })
+                .collect()
+        };
         let mut want = vec![0u32; active.len()];
-        for (k, &(i, _)) in active.iter().enumerate() {
-            let (f, om2) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
-            self.check_finite(i, &f)?;
-            let len = self.tl.time(self.p.t_end[i] - self.p.t_begin[i]);
-            if !init {
-                self.p.vel[i][0] += 0.5 * len * f.acc[0];
-                self.p.vel[i][1] += 0.5 * len * f.acc[1];
-                if self.alpha_rec > 0.0 {
-                    let floor = self.config.recycling.mass_floor * self.p.m_init[i];
-                    self.p.mass[i] = recycling::recycle(
-                        self.p.mass[i],
-                        self.p.h[i],
-                        self.config.zeta,
-                        self.p.sigma[i],
-                        self.sigma0,
-                        self.alpha_rec,
-                        len,
-                        floor,
-                    );
-                }
-                self.p.h[i] = hydro::h_update(self.p.h[i], self.n0, self.p.n_ngb[i]).max(self.config.h_min);
-            }
+        for (k, c) in closed.into_iter().enumerate() {
+            let c = c?;
+            let i = active[k].0;
+            let (f, _) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+            self.p.vel[i] = c.vel;
+            self.p.mass[i] = c.mass;
+            self.p.h[i] = c.h;
             self.p.acc[i] = f.acc;
             self.p.mu_max[i] = f.mu_max;
-            let h = self.p.h[i];
-            let dt_c = timestep::courant_dt(self.config.courant, h, self.hp.cs, self.hp.alpha, self.hp.beta, f.mu_max);
-            let dt_a = timestep::accel_dt(self.config.accel_factor, h, f.acc);
-            let dt_o = timestep::orbit_dt(self.config.orbit_factor, om2);
-            let dt = dt_c.min(dt_a).min(dt_o);
-            want[k] = match self.tl.bin_for(dt) {
-                Some(b) => b,
-                None => {
-                    let q = self.p.pos[i];
-                    return Err(SimError::Collapse {
-                        id: self.p.id[i],
-                        time_gyr: self.time_gyr(),
-                        r: q[0].hypot(q[1]),
-                        h,
-                        dt_gyr: dt * GYR_PER_TIME_UNIT,
-                    });
-                }
-            };
+            want[k] = c.want;
         }
         // Saitoh–Makino limiter, serial: new bins from the wanted bins of active neighbours and
         // the current bins of inactive ones.
