@@ -1,5 +1,6 @@
 //! The paper's figures as PNG, one file per figure, sharing [`style`].
 
+pub mod bar_frame;
 pub mod characteristic;
 pub mod closed_orbits;
 pub mod orbit_panel;

@@ -1,7 +1,8 @@
 //! A panel of closed orbits in the bar frame (the paper's Figs. 2c, 5 lower right, 8c): a few
 //! members of each family, evenly spread in E_J, with the bar outline.
 
-use super::style::{FONT, LABEL_SIZE, PALETTE, TICK_SIZE};
+use super::bar_frame;
+use super::style::{FONT, PALETTE, TICK_SIZE};
 use orbits::families::{Families, FamilyName};
 use orbits::frame::Frame;
 use plotters::coord::Shift;
@@ -21,22 +22,7 @@ where
 {
     let err = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x}");
     let model = &families.model;
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, LABEL_SIZE))
-        .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-extent..extent, -extent..extent)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x [kpc]")
-        .y_desc("y [kpc]")
-        .label_style((FONT, TICK_SIZE))
-        .axis_desc_style((FONT, TICK_SIZE))
-        .draw()
-        .map_err(err)?;
+    let mut chart = bar_frame::chart(area, extent, caption)?;
     let frame = Frame::new(model);
     // The families the gas follows (Section 4.1): x1, x2 and the 4/1 family.
     for (k, name) in [FamilyName::X1, FamilyName::X2, FamilyName::FourOne].into_iter().enumerate() {
@@ -60,15 +46,7 @@ where
             }
         }
     }
-    if let Some(bar) = &model.bar {
-        let outline: Vec<(f64, f64)> = (0..=200)
-            .map(|k| {
-                let t = 2.0 * std::f64::consts::PI * k as f64 / 200.0;
-                (bar.a * t.cos(), bar.b * t.sin())
-            })
-            .collect();
-        chart.draw_series(LineSeries::new(outline, RGBColor(120, 120, 120).stroke_width(1))).map_err(err)?;
-    }
+    bar_frame::bar_outline(&mut chart, model, RGBColor(120, 120, 120))?;
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))

@@ -1,7 +1,7 @@
 //! The velocity field on a regular grid in the bar frame (the paper's Figs. 2b and 8b): one
 //! arrow per cell where gas covers it, length proportional to speed.
 
-use super::style::{FONT, LABEL_SIZE, TICK_SIZE};
+use super::bar_frame;
 use crate::analysis::fields::GridField;
 use orbits::Model;
 use plotters::coord::Shift;
@@ -20,22 +20,7 @@ where
 {
     let e = field.extent;
     let err = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x}");
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, LABEL_SIZE))
-        .margin(8)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-e..e, -e..e)
-        .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x [kpc]")
-        .y_desc("y [kpc]")
-        .label_style((FONT, TICK_SIZE))
-        .axis_desc_style((FONT, TICK_SIZE))
-        .draw()
-        .map_err(err)?;
+    let mut chart = bar_frame::chart(area, e, caption)?;
     let cell = 2.0 * e / field.n as f64;
     let scale = cell / v_ref;
     let mut arrows = Vec::new();
@@ -59,14 +44,6 @@ where
         }
     }
     chart.draw_series(arrows).map_err(err)?;
-    if let Some(bar) = &model.bar {
-        let outline: Vec<(f64, f64)> = (0..=200)
-            .map(|k| {
-                let t = 2.0 * std::f64::consts::PI * k as f64 / 200.0;
-                (bar.a * t.cos(), bar.b * t.sin())
-            })
-            .collect();
-        chart.draw_series(LineSeries::new(outline, RGBColor(213, 94, 0).stroke_width(2))).map_err(err)?;
-    }
+    bar_frame::bar_outline(&mut chart, model, RGBColor(213, 94, 0))?;
     Ok(())
 }

@@ -1,0 +1,59 @@
+//! The square bar-frame axes every map-like panel shares (particles, velocity field, closed
+//! orbits), and the bar outline drawn on them.
+
+use super::style::{FONT, LABEL_SIZE, TICK_SIZE};
+use orbits::Model;
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub type BarChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn err<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+/// Axes over [−extent, extent]² in kpc with a caption.
+pub fn chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    extent: f64,
+    caption: &str,
+) -> anyhow::Result<BarChart<'a, DB>>
+where
+    DB::ErrorType: 'static,
+{
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, LABEL_SIZE))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-extent..extent, -extent..extent)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x [kpc]")
+        .y_desc("y [kpc]")
+        .label_style((FONT, TICK_SIZE))
+        .axis_desc_style((FONT, TICK_SIZE))
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
+/// The bar's outline in the plane: the ellipse x²/a² + y²/b² = 1.
+pub fn bar_outline<DB: DrawingBackend>(chart: &mut BarChart<DB>, model: &Model, color: RGBColor) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    if let Some(bar) = &model.bar {
+        let outline: Vec<(f64, f64)> = (0..=200)
+            .map(|k| {
+                let t = 2.0 * std::f64::consts::PI * k as f64 / 200.0;
+                (bar.a * t.cos(), bar.b * t.sin())
+            })
+            .collect();
+        chart.draw_series(LineSeries::new(outline, color.stroke_width(2))).map_err(err)?;
+    }
+    Ok(())
+}
