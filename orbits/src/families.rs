@@ -288,12 +288,13 @@ impl Families {
                 (0..n).map(move |k| (ci, k, len * k as f64 / (n - 1).max(1) as f64))
             })
             .collect();
-        let orbits: Vec<(usize, usize, Option<PeriodicOrbit>)> =
-            tasks.par_iter().map(|&(ci, k, s)| (ci, k, resample_at(&fr, &curves[ci], s, range, &opts))).collect();
-        let mut per_curve: Vec<Vec<PeriodicOrbit>> = vec![Vec::new(); curves.len()];
-        for (ci, _, po) in orbits {
+        let lengths: Vec<f64> = curves.iter().map(|c| arclength(c).last().copied().unwrap_or(0.0)).collect();
+        let orbits: Vec<(usize, f64, Option<PeriodicOrbit>)> =
+            tasks.par_iter().map(|&(ci, _, s)| (ci, s, resample_at(&fr, &curves[ci], s, range, &opts))).collect();
+        let mut per_curve: Vec<Vec<(f64, PeriodicOrbit)>> = vec![Vec::new(); curves.len()];
+        for (ci, s, po) in orbits {
             if let Some(po) = po {
-                per_curve[ci].push(po);
+                per_curve[ci].push((s, po));
             }
         }
 
@@ -301,17 +302,60 @@ impl Families {
             eprintln!("resampling done after {:.2} s", clock.elapsed().as_secs_f64());
         }
         // 4. Cut into arcs and label.
-        let mut families: Vec<Family> = Vec::new();
-        let mut unnamed = Vec::new();
-        for (c, mut orbits) in curves.iter().zip(per_curve) {
-            // A closed curve starts and ends at its lowest resampled E_J (the saddle-node).
+        let mut arcs: Vec<(usize, f64, f64, Branch, Option<FamilyName>)> = Vec::new();
+        for (ci, (c, mut orbits)) in curves.iter().zip(per_curve).enumerate() {
+            // A closed curve starts and ends at its lowest resampled E_J (the saddle-node); the
+            // arclength then runs on past the curve's length (it wraps in `resample_at`).
             if c.closed && !orbits.is_empty() {
                 orbits.pop();
-                let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].ej.total_cmp(&orbits[j].ej)).unwrap_or(0);
+                let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].1.ej.total_cmp(&orbits[j].1.ej)).unwrap_or(0);
                 orbits.rotate_left(lowest);
-                orbits.push(orbits[0].clone());
+                let n = orbits.len();
+                for e in orbits[n - lowest..].iter_mut() {
+                    e.0 += lengths[ci];
+                }
+                let mut again = orbits[0].clone();
+                again.0 += lengths[ci];
+                orbits.push(again);
             }
-            for (branch, name) in label_arcs(orbits, &c.start, &c.end) {
+            let sl: Vec<f64> = orbits.iter().map(|e| e.0).collect();
+            let list: Vec<PeriodicOrbit> = orbits.into_iter().map(|e| e.1).collect();
+            for (branch, name, from, to) in label_arcs(list, &c.start, &c.end) {
+                arcs.push((ci, sl[from], sl[to], branch, name));
+            }
+        }
+        // 5. Every named family gets at least `min_points` orbits: arcs cut from a longer curve
+        //    (x2 and x3 from their loop, 4/1 from x1) are resampled over their own arclength,
+        //    each in proportion to its share of the family.
+        let total = |n: FamilyName| arcs.iter().filter(|a| a.4 == Some(n)).map(|a| a.3.orbits.len()).sum::<usize>();
+        let dense: Vec<Option<Vec<PeriodicOrbit>>> = arcs
+            .par_iter()
+            .map(|(ci, s0, s1, b, name)| {
+                let have = total((*name)?);
+                if have >= o.min_points {
+                    return None;
+                }
+                let n = (b.orbits.len() * o.min_points).div_ceil(have.max(1)).max(2);
+                let fine: Vec<PeriodicOrbit> = (0..n)
+                    .into_par_iter()
+                    .filter_map(|k| {
+                        let s = s0 + (s1 - s0) * k as f64 / (n - 1) as f64;
+                        resample_at(&fr, &curves[*ci], s, range, &opts)
+                    })
+                    .collect();
+                (fine.len() > b.orbits.len()).then_some(fine)
+            })
+            .collect();
+        if debug {
+            eprintln!("arcs resampled after {:.2} s", clock.elapsed().as_secs_f64());
+        }
+        let mut families: Vec<Family> = Vec::new();
+        let mut unnamed = Vec::new();
+        for ((_, _, _, mut branch, name), fine) in arcs.into_iter().zip(dense) {
+            if let Some(fine) = fine {
+                branch.orbits = fine;
+            }
+            {
                 match name {
                     Some(n) => match families.iter_mut().find(|f| f.name == n) {
                         Some(f) => f.branches.push(branch),
@@ -418,6 +462,8 @@ fn arclength(c: &Curve) -> Vec<f64> {
 /// bracketing points, corrected on the plane normal to their chord.
 fn resample_at(fr: &Frame, c: &Curve, s: f64, _range: f64, opts: &SearchOptions) -> Option<PeriodicOrbit> {
     let sl = arclength(c);
+    // On a closed curve the arclength may run on past its length.
+    let s = if c.closed && s > sl[sl.len() - 1] { s - sl[sl.len() - 1] } else { s };
     let i = sl.partition_point(|&v| v < s).clamp(1, sl.len().max(2) - 1);
     if c.points.len() < 2 {
         let p = c.points.first()?.p;
@@ -432,7 +478,14 @@ fn resample_at(fr: &Frame, c: &Curve, s: f64, _range: f64, opts: &SearchOptions)
     let nd = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-300);
     let n = [d[0] / nd, d[1] / nd];
     let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n }, opts, 20).ok()?;
-    PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok()
+    // Every traced curve is doubly symmetric; next to a pitchfork the corrector can land on the
+    // crossing branch of orbits symmetric about the minor axis only: drop those.
+    // And the corrector must stay near the chord: no jump to another curve.
+    let q = [sol.y0 / L_SCALE - p0[0], sol.u0 / V_SCALE - p0[1]];
+    if (q[0] * q[0] + q[1] * q[1]).sqrt() > seg.max(1e-3) {
+        return None;
+    }
+    PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok().filter(|o| o.double_symmetry_defect < SYMMETRY_TOL)
 }
 
 /// Follow the solution curve through `seed` both ways.
@@ -647,7 +700,8 @@ fn name_of(class: Class, stable_fraction: f64, ratio: f64) -> Option<FamilyName>
 }
 
 /// Cut a resampled curve into arcs at E_J folds and class changes, and name each arc.
-fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch, Option<FamilyName>)> {
+/// Each arc comes with the indices of its first and last orbit in `orbits`.
+fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch, Option<FamilyName>, usize, usize)> {
     if orbits.is_empty() {
         return Vec::new();
     }
@@ -680,7 +734,7 @@ fn label_arcs(orbits: Vec<PeriodicOrbit>, start: &str, end: &str) -> Vec<(Branch
         if slice.len() >= 2 {
             let b = Branch { orbits: slice, start: why_start.clone(), end: why.clone() };
             let name = name_of(majority_class(&b.orbits), b.stable_fraction(), median_axis_ratio(&b.orbits));
-            out.push((b, name));
+            out.push((b, name, from, to));
         }
         from = to;
         why_start = why;

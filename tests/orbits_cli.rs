@@ -1,0 +1,215 @@
+//! End-to-end checks of `barflow families` and `barflow orbit`: the characteristic diagram's
+//! JSON and figures, closed orbits of a family, plain integration, and a model without ILR.
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn barflow(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run barflow")
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = barflow(args);
+    assert!(out.status.success(), "barflow {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("valid JSON")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("orbits_cli-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v[key].as_f64().unwrap_or_else(|| panic!("{key} missing or not a number in {v}"))
+}
+
+fn family<'a>(j: &'a Value, name: &str) -> Option<&'a Value> {
+    j["families"].as_array().unwrap().iter().find(|fam| fam["name"] == name)
+}
+
+/// The closed orbit of a family at one E_J, sampled at 400 points over its period.
+fn closed_orbit(model: &str, fam: &str, ej: f64) -> Value {
+    json_of(&["orbit", model, "--family", fam, "--ej", &format!("{ej}"), "--samples", "400", "--json"])
+}
+
+#[test]
+fn families_of_s_json_and_figures() {
+    let dir = scratch("families");
+    let out = dir.to_str().unwrap();
+    let j = json_of(&["families", "data/models/S.toml", "--json", "--out", out]);
+    assert_eq!(j["model"], "S");
+    let (e_centre, e_l1) = (f(&j, "ej_centre"), f(&j, "ej_l1"));
+    assert!(e_centre < e_l1);
+    for name in ["x1", "x2", "x3", "x4"] {
+        let fam = family(&j, name).unwrap_or_else(|| panic!("S has no {name}"));
+        let orbits = fam["orbits"].as_array().unwrap();
+        // The issue asks for at least 200 E_J levels per family at the default settings.
+        assert!(orbits.len() >= 200, "{name}: only {} orbits", orbits.len());
+        for o in orbits {
+            let (ej, x0, period, k) = (f(o, "ej"), f(o, "x0"), f(o, "period"), f(o, "stability"));
+            assert!(ej >= e_centre && ej <= e_l1, "{name}: E_J {ej} outside [{e_centre}, {e_l1}]");
+            assert!(x0.abs() > 0.0 && x0.abs() < 6.5, "{name}: x0 {x0} kpc outside L1");
+            // Bar-frame periods of orbits inside corotation: longer than a radial period at the
+            // centre, far shorter than a Hubble time; in Gyr, not in kpc/(km/s) (factor 0.978).
+            assert!(period > 1e-3 && period < 2.0, "{name}: period {period} Gyr");
+            assert_eq!(o["stable"].as_bool(), Some(k.abs() < 1.0), "{name}: stable flag vs k = {k}");
+        }
+    }
+    // The 4/1 family lives near the 4:1 (ultraharmonic) resonance and is traced as densely.
+    let res = json_of(&["resonances", "data/models/S.toml", "--json"]);
+    let uhr = res["uhr"][0].as_f64().expect("S has a UHR");
+    let four = family(&j, "4/1").expect("S has a 4/1 family")["orbits"].as_array().unwrap();
+    assert!(four.len() >= 200, "4/1: only {} orbits", four.len());
+    for o in four {
+        assert!((f(o, "x0") - uhr).abs() < 1.0, "4/1 member at x0 {} far from the UHR at {uhr}", f(o, "x0"));
+    }
+    // x2 and x3 are born together, x2 mostly stable and x3 mostly unstable.
+    let stable_frac = |name: &str| {
+        let o = family(&j, name).unwrap()["orbits"].as_array().unwrap();
+        o.iter().filter(|o| o["stable"] == true).count() as f64 / o.len() as f64
+    };
+    assert!(stable_frac("x2") > 0.5 && stable_frac("x3") < 0.5);
+    let born = |name: &str| f(family(&j, name).unwrap(), "ej_min");
+    assert!((born("x2") - born("x3")).abs() < 1e-3 * (e_l1 - e_centre), "x2 at {}, x3 at {}", born("x2"), born("x3"));
+    // The closed x2/x3 loop is written once: no two records of a family repeat an orbit.
+    for name in ["x2", "x3"] {
+        let o = family(&j, name).unwrap()["orbits"].as_array().unwrap();
+        let mut keys: Vec<(i64, i64)> =
+            o.iter().map(|o| ((f(o, "ej") * 10.0) as i64, (f(o, "x0") * 1e6) as i64)).collect();
+        keys.sort();
+        let n = keys.len();
+        keys.dedup();
+        assert!(keys.len() + 2 >= n, "{name}: {} of {n} records repeat", n - keys.len());
+    }
+    // The files: the same JSON, and real PNGs of a useful size.
+    let written: Value = serde_json::from_slice(&std::fs::read(dir.join("families.json")).unwrap()).unwrap();
+    assert_eq!(written["families"].as_array().unwrap().len(), j["families"].as_array().unwrap().len());
+    for png in ["characteristic.png", "orbits.png"] {
+        let bytes = std::fs::read(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png} is not a PNG");
+        let (w, h) = (
+            u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+            u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+        );
+        assert!(w >= 400 && h >= 300, "{png}: {w}x{h}");
+        assert!(bytes.len() > 10_000, "{png}: only {} bytes (blank?)", bytes.len());
+    }
+
+    // A closed x2 orbit from `barflow orbit` at an E_J inside the family: it closes after one
+    // period, is symmetric under (x, y) → (−x, −y) half a period later, stays inside the outer
+    // ILR and matches the diagram's period there.
+    let x2 = family(&j, "x2").unwrap();
+    let (lo, hi) = (f(x2, "ej_min"), f(x2, "ej_max"));
+    let ej = lo + 0.4 * (hi - lo);
+    let c = closed_orbit("data/models/S.toml", "x2", ej);
+    let info = &c["closed_orbit"];
+    assert_eq!(info["family"], "x2");
+    assert!((f(info, "ej") - ej).abs() < 1e-6 * ej.abs(), "closed orbit at E_J {} not {ej}", f(info, "ej"));
+    assert!(f(&c, "ej_max_relative_drift") < 1e-9);
+    let s = c["samples"].as_array().unwrap();
+    let (first, last, mid) = (&s[0], &s[s.len() - 1], &s[(s.len() - 1) / 2]);
+    let size = s.iter().map(|p| f(p, "x").hypot(f(p, "y"))).fold(0.0, f64::max);
+    let vel = f(first, "vx").hypot(f(first, "vy"));
+    for k in ["x", "y"] {
+        assert!((f(last, k) - f(first, k)).abs() < 1e-7 * size, "x2 orbit does not close in {k}: {c}");
+        assert!((f(mid, k) + f(first, k)).abs() < 1e-7 * size, "x2 orbit is not point-symmetric in {k}");
+    }
+    for k in ["vx", "vy"] {
+        assert!((f(last, k) - f(first, k)).abs() < 1e-7 * vel, "x2 orbit does not close in {k}");
+    }
+    assert!((f(last, "t") - f(info, "period")).abs() < 1e-9, "the samples span one period");
+    let ilr = res["ilr"].as_array().unwrap().last().unwrap().as_f64();
+    assert!(size < ilr.unwrap(), "x2 orbit reaches {size} kpc, beyond the outer ILR");
+    // Elongated perpendicular to the bar (y), prograde.
+    let (mx, my) = s.iter().fold((0.0f64, 0.0f64), |(a, b), p| (a.max(f(p, "x").abs()), b.max(f(p, "y").abs())));
+    assert!(my > mx, "x2 is elongated along y: |x| ≤ {mx}, |y| ≤ {my}");
+    let lz = f(first, "x") * f(first, "vy") - f(first, "y") * f(first, "vx");
+    assert!(lz > 0.0, "x2 is prograde in the bar frame");
+
+    // Outside the family's range: exit status 2 and a message giving the range.
+    let out =
+        barflow(&["orbit", "data/models/S.toml", "--family", "x2", "--ej", &format!("{}", hi + 0.1 * (e_l1 - hi))]);
+    assert_eq!(out.status.code(), Some(2), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let msg = String::from_utf8_lossy(&out.stderr);
+    // "... it spans E_J = LO to HI (km/s)^2": the family's range (traced here at fewer points).
+    let span = msg.split("spans E_J = ").nth(1).unwrap_or_else(|| panic!("no range in: {msg}"));
+    let nums: Vec<f64> =
+        span.split(" (km/s)").next().unwrap().split(" to ").map(|v| v.trim().parse().unwrap()).collect();
+    let tol = 1e-3 * (e_l1 - e_centre);
+    assert!((nums[0] - lo).abs() < tol && (nums[1] - hi).abs() < tol, "{msg} vs the diagram's {lo} .. {hi}");
+}
+
+#[test]
+fn plain_orbit_conserves_the_jacobi_integral() {
+    // A non-circular orbit of model A for 2 Gyr (~10 bar periods), through the bar.
+    let j = json_of(&[
+        "orbit",
+        "data/models/A.toml",
+        "--x",
+        "2.5",
+        "--y",
+        "0.3",
+        "--vx",
+        "-20",
+        "--vy",
+        "140",
+        "--t",
+        "2",
+        "--samples",
+        "500",
+        "--json",
+    ]);
+    let drift = f(&j, "ej_max_relative_drift");
+    assert!(drift < 1e-9, "E_J drift {drift:e}");
+    let s = j["samples"].as_array().unwrap();
+    assert_eq!(s.len(), 501);
+    assert_eq!(f(&s[0], "x"), 2.5);
+    assert!((f(&s[500], "t") - 2.0).abs() < 1e-12);
+    // The orbit moves: it is not stuck at the start, and stays bound inside L1 (E_J < E_J(L1)).
+    let r: Vec<f64> = s.iter().map(|p| f(p, "x").hypot(f(p, "y"))).collect();
+    let (rmin, rmax) = r.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(rmax - rmin > 0.1, "r in [{rmin}, {rmax}]");
+    let l1 = json_of(&["resonances", "data/models/A.toml", "--json"])["lagrange"]["L1"]["ej"].as_f64().unwrap();
+    if f(&j, "ej") < l1 {
+        assert!(rmax < 6.5, "bound orbit leaves L1: r_max {rmax}");
+    }
+    // Missing arguments are input errors (exit 2).
+    assert_eq!(barflow(&["orbit", "data/models/A.toml", "--x", "1"]).status.code(), Some(2));
+}
+
+#[test]
+fn a_model_without_bulge_has_no_ilr_and_no_x2() {
+    let dir = scratch("nobulge");
+    let s = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+    // Drop the [bulge] table (up to the next table).
+    let mut keep = Vec::new();
+    let mut in_bulge = false;
+    for line in s.lines() {
+        if line.trim_start().starts_with('[') {
+            in_bulge = line.trim_start().starts_with("[bulge]");
+        }
+        if !in_bulge {
+            keep.push(line.replace("name = \"S\"", "name = \"S-nobulge\""));
+        }
+    }
+    let path = dir.join("nobulge.toml");
+    std::fs::write(&path, keep.join("\n") + "\n").unwrap();
+    let p = path.to_str().unwrap();
+    let r = json_of(&["resonances", p, "--json"]);
+    assert!(r["ilr"].as_array().unwrap().is_empty(), "the check needs a model without ILR: {}", r["ilr"]);
+    let j = json_of(&["families", p, "--json", "--points", "60"]);
+    assert!(family(&j, "x2").is_none(), "x2 without an ILR");
+    assert!(family(&j, "x3").is_none(), "x3 without an ILR");
+    assert!(family(&j, "x1").is_some(), "x1 exists without a bulge");
+    // And `barflow orbit --family x2` says there is no such family (exit 2).
+    let out = barflow(&["orbit", p, "--family", "x2", "--ej", "-90000"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no x2 family"));
+}
