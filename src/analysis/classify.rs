@@ -5,8 +5,9 @@
 //!   to the bar, fed through offset cusped-orbit shocks on the leading edges of the bar.
 //! - **on-axis**: no gas on x2 orbits; the central disc is made of x1 orbits, elongated along
 //!   the bar, and the shocks lie near the major axis.
-//! - **unsettled**: the run is too young, too little gas sits in the centre, or the two
-//!   independent pieces of evidence (orbit occupation and disc orientation) disagree.
+//! - **unsettled**: the run is too young, too little gas sits in the centre, or the
+//!   independent pieces of evidence (orbit occupation, disc orientation, shock position) give
+//!   no majority.
 //!
 //! The inner region is the disc inside the outer ILR of the run's own model (where x2 orbits
 //! can exist); where the model has no ILR there can be no x2 orbits and the flow can only be
@@ -33,8 +34,10 @@ pub struct Evidence {
     pub x1_inner_mass_fraction: f64,
     /// Position angle of the inner gas disc's major axis from the bar's, degrees in [0, 90].
     pub inner_disk_orientation_deg: f64,
-    /// Median distance of the shocked gas from the bar major axis inside the bar, kpc.
+    /// Median distance of the cusped-orbit shock's gas from the bar major axis, kpc.
     pub shock_offset_kpc: Option<f64>,
+    /// Median smoothing length of that gas, kpc.
+    pub shock_h_kpc: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
@@ -48,9 +51,9 @@ pub enum Mode {
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum Confidence {
-    /// Occupation and orientation agree, each far from its dividing line.
+    /// Every vote agrees, occupation and orientation far from their dividing lines.
     Clear,
-    /// They agree, but at least one is near its dividing line.
+    /// A majority agrees, or all agree but near a dividing line.
     Marginal,
     /// Not judged (unsettled).
     None,
@@ -70,11 +73,18 @@ pub const SETTLING_PERIODS: f64 = 1.0;
 /// Fewest inner particles for the occupation and orientation to mean anything.
 pub const MIN_INNER_PARTICLES: usize = 50;
 
-/// Decide the mode. The two votes are physical dividing lines:
-/// - occupation: the majority of the inner gas is on x2 (off-axis) or on x1 (on-axis) orbits;
-/// - orientation: the inner disc's long axis is nearer the minor (> 45°) or the major (< 45°) axis.
+/// Farther from the major axis than this many smoothing lengths, a shock is resolved as off the
+/// axis; within it SPH cannot tell it from an on-axis shock.
+pub const SHOCK_OFFSET_H: f64 = 2.0;
+
+/// Decide the mode by majority of three votes, each a physical dividing line:
+/// - occupation: more of the inner gas is on x2 (off-axis) than on x1 (on-axis) orbits;
+/// - orientation: the inner disc's long axis is nearer the minor (> 45°) or the major (< 45°) axis;
+/// - shock position: the cusped-orbit shock lies more (off-axis) or less (on-axis) than
+///   `SHOCK_OFFSET_H` smoothing lengths from the major axis (no vote without shocked gas).
 ///
-/// "Clear" needs a two-thirds majority and an angle at least 15° from 45°.
+/// "Clear" needs every vote to agree, a two-thirds majority in the occupation and an angle at
+/// least 15° from 45°; a 2–1 majority is "marginal"; no majority is "unsettled".
 pub fn decide(e: &Evidence) -> Verdict {
     let mut reasons = Vec::new();
     let settled_at = e.bar_full_at_gyr + SETTLING_PERIODS * e.bar_period_gyr;
@@ -114,18 +124,41 @@ pub fn decide(e: &Evidence) -> Verdict {
         "the central disc's long axis is {ang:.0}° from the bar's ({})",
         if ang > 45.0 { "perpendicular: x2-like" } else { "along it: x1-like" }
     ));
-    if let Some(off) = e.shock_offset_kpc {
-        reasons.push(format!("shocked gas in the bar lies a median {off:.2} kpc from the major axis"));
-    }
-    if occupation_vote != orientation_vote {
-        reasons.push("occupation and orientation disagree".into());
+    let shock_vote = match (e.shock_offset_kpc, e.shock_h_kpc) {
+        (Some(off), Some(h)) => {
+            let v = if off > SHOCK_OFFSET_H * h { Mode::OffAxis } else { Mode::OnAxis };
+            reasons.push(format!(
+                "the cusped-orbit shock lies a median {off:.2} kpc from the major axis, {:.1} smoothing lengths ({})",
+                off / h,
+                if v == Mode::OffAxis { "off the axis" } else { "on it" }
+            ));
+            Some(v)
+        }
+        _ => {
+            reasons.push("no shocked gas inside the bar: the shock position does not vote".into());
+            None
+        }
+    };
+    let votes = [Some(occupation_vote), Some(orientation_vote), shock_vote];
+    let count = |m: Mode| votes.iter().filter(|v| **v == Some(m)).count();
+    let (off, on) = (count(Mode::OffAxis), count(Mode::OnAxis));
+    if off == on {
+        reasons.push("the evidence is split evenly".into());
         return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
     }
+    let mode = if off > on { Mode::OffAxis } else { Mode::OnAxis };
+    let unanimous = off.min(on) == 0;
     let total = (x1 + x2).max(1e-12);
     let majority = x1.max(x2) / total;
-    let confidence =
-        if majority >= 2.0 / 3.0 && (ang - 45.0).abs() >= 15.0 { Confidence::Clear } else { Confidence::Marginal };
-    Verdict { mode: occupation_vote, confidence, reasons }
+    let confidence = if unanimous && majority >= 2.0 / 3.0 && (ang - 45.0).abs() >= 15.0 {
+        Confidence::Clear
+    } else {
+        Confidence::Marginal
+    };
+    if !unanimous {
+        reasons.push(format!("{} of {} votes agree", off.max(on), off + on));
+    }
+    Verdict { mode, confidence, reasons }
 }
 
 /// Position angle of the major axis of a mass distribution, from its second moments, folded to
@@ -165,6 +198,7 @@ mod tests {
             x1_inner_mass_fraction: 0.1,
             inner_disk_orientation_deg: 85.0,
             shock_offset_kpc: Some(0.8),
+            shock_h_kpc: Some(0.1),
         }
     }
 
@@ -186,9 +220,17 @@ mod tests {
     }
 
     #[test]
-    fn disagreement_and_youth_are_unsettled() {
+    fn a_two_to_one_majority_is_marginal_and_a_split_is_unsettled() {
         let e = Evidence { inner_disk_orientation_deg: 10.0, ..settled() };
+        assert_eq!((decide(&e).mode, decide(&e).confidence), (Mode::OffAxis, Confidence::Marginal));
+        let e = Evidence { inner_disk_orientation_deg: 10.0, shock_offset_kpc: Some(0.1), ..settled() };
+        assert_eq!((decide(&e).mode, decide(&e).confidence), (Mode::OnAxis, Confidence::Marginal));
+        let e = Evidence { inner_disk_orientation_deg: 10.0, shock_offset_kpc: None, ..settled() };
         assert_eq!(decide(&e).mode, Mode::Unsettled);
+    }
+
+    #[test]
+    fn youth_and_an_empty_centre_are_unsettled() {
         let e = Evidence { t_gyr: 0.0, ..settled() };
         let v = decide(&e);
         assert_eq!(v.mode, Mode::Unsettled);

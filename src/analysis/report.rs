@@ -111,6 +111,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         x1_inner_mass_fraction: x1,
         inner_disk_orientation_deg: orientation,
         shock_offset_kpc: shocks.cusped.as_ref().map(|c| c.median_offset_kpc),
+        shock_h_kpc: shocks.cusped.as_ref().map(|c| c.median_h_kpc),
     };
     let verdict = decide(&evidence);
     FlowReport {

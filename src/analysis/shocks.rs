@@ -25,6 +25,8 @@ pub struct ShockLocus {
     pub start_on_major_axis_kpc: Option<f64>,
     /// Median distance from the major axis, kpc.
     pub median_offset_kpc: f64,
+    /// Median smoothing length of its particles, kpc: the resolution the offset is judged by.
+    pub median_h_kpc: f64,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -47,11 +49,13 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
     let n_shocked = shocked.iter().filter(|s| **s).count();
     let locus = |lo: f64, hi: f64, outermost: bool| {
         let mut pts: Vec<([f64; 2], f64)> = Vec::new();
+        let mut hs: Vec<f64> = Vec::new();
         for (i, &[x, y]) in snap.pos.iter().enumerate() {
             let r = x.hypot(y);
             if shocked[i] && r >= lo && r < hi {
                 let p = if x < 0.0 { [-x, -y] } else { [x, y] };
                 pts.push((p, snap.mass[i]));
+                hs.push(snap.h[i]);
             }
         }
         if pts.is_empty() {
@@ -69,6 +73,10 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
             mass: pts.iter().map(|(_, m)| m).sum(),
             start_on_major_axis_kpc: start,
             median_offset_kpc: offs[offs.len() / 2],
+            median_h_kpc: {
+                hs.sort_by(f64::total_cmp);
+                hs[hs.len() / 2]
+            },
         })
     };
     Shocks {
