@@ -62,14 +62,16 @@ fn families_of_s_json_and_figures() {
             assert_eq!(o["stable"].as_bool(), Some(k.abs() < 1.0), "{name}: stable flag vs k = {k}");
         }
     }
-    // The 4/1 family lives near the 4:1 (ultraharmonic) resonance and is traced as densely.
+    // The 4/1 family lives near the 4:1 (ultraharmonic) resonance, between the outer ILR and
+    // corotation, and is traced as densely as the others.
     let res = json_of(&["resonances", "data/models/S.toml", "--json"]);
     let uhr = res["uhr"][0].as_f64().expect("S has a UHR");
+    let (ilr_out, cr) = (res["ilr"][1].as_f64().unwrap(), f(&res, "corotation"));
     let four = family(&j, "4/1").expect("S has a 4/1 family")["orbits"].as_array().unwrap();
     assert!(four.len() >= 200, "4/1: only {} orbits", four.len());
-    for o in four {
-        assert!((f(o, "x0") - uhr).abs() < 1.0, "4/1 member at x0 {} far from the UHR at {uhr}", f(o, "x0"));
-    }
+    assert!(four.iter().all(|o| f(o, "x0") > ilr_out && f(o, "x0") < cr), "4/1 outside [ILR, CR]");
+    let nearest = four.iter().map(|o| (f(o, "x0") - uhr).abs()).fold(f64::INFINITY, f64::min);
+    assert!(nearest < 0.3, "no 4/1 member within 0.3 kpc of the UHR at {uhr} kpc");
     // x2 and x3 are born together, x2 mostly stable and x3 mostly unstable.
     let stable_frac = |name: &str| {
         let o = family(&j, name).unwrap()["orbits"].as_array().unwrap();

@@ -202,11 +202,15 @@ impl Families {
         let clock = std::time::Instant::now();
         let debug = std::env::var_os("BARFLOW_DEBUG").is_some();
         // 1. Seeds.
-        let jobs: Vec<(usize, bool)> = (0..o.scan_levels).flat_map(|i| [(i, true), (i, false)]).collect();
+        // Evenly spaced levels, plus a few just below E_J(L1), where the 4/1 family and the
+        // resonant ends of x1 crowd into the last per cent of the range.
+        let mut levels: Vec<f64> = (0..o.scan_levels).map(|i| (i as f64 + 0.5) / o.scan_levels as f64).collect();
+        levels.extend([0.985, 0.993, 0.998]);
+        let jobs: Vec<(f64, bool)> = levels.iter().flat_map(|&q| [(q, true), (q, false)]).collect();
         let mut seeds: Vec<CurvePoint> = jobs
             .par_iter()
-            .flat_map_iter(|&(i, prograde)| {
-                let ej = ej_centre + range * (i as f64 + 0.5) / o.scan_levels as f64;
+            .flat_map_iter(|&(q, prograde)| {
+                let ej = ej_centre + range * q;
                 let mut found = Vec::new();
                 let Some(ymax) = minor_axis_turning_point(&fr, ej, y_top) else { return found };
                 let pt = |y: f64| {
@@ -268,6 +272,14 @@ impl Families {
                 continue;
             }
             if let Some(c) = continue_curve(&fr, s, ej_centre, ej_l1, &opts) {
+                // A seed just beyond a traced curve's last point leads back along that curve:
+                // keep whichever trace of the two is longer.
+                if let Some(i) = curves.iter().position(|old| same_curve(old, &c) || same_curve(&c, old)) {
+                    if arclength(&c).last() > arclength(&curves[i]).last() {
+                        curves[i] = c;
+                    }
+                    continue;
+                }
                 if std::env::var_os("BARFLOW_DEBUG").is_some() {
                     eprintln!("curve from seed {:?}: {} points, [{}] .. [{}]", s.p, c.points.len(), c.start, c.end);
                 }
@@ -447,6 +459,12 @@ fn covers(c: &Curve, s: &CurvePoint) -> bool {
         let q = [a.p[0] + t * d[0] - s.p[0], a.p[1] + t * d[1] - s.p[1]];
         (q[0] * q[0] + q[1] * q[1]).sqrt() < 1e-2
     })
+}
+
+/// Do most probe points of `b` lie on `a`?
+fn same_curve(a: &Curve, b: &Curve) -> bool {
+    let n = b.points.len();
+    [n / 4, n / 2, (3 * n) / 4].iter().filter(|&&k| covers(a, &b.points[k])).count() >= 2
 }
 
 fn arclength(c: &Curve) -> Vec<f64> {
@@ -879,6 +897,13 @@ mod tests {
             let far = x1.orbits().map(|o| o.x0).fold(0.0, f64::max);
             let a = m.bar.as_ref().unwrap().a;
             assert!(far > 0.7 * a, "{name}: x1 reaches only {far} kpc");
+            // A 4/1 family near the 4:1 (ultraharmonic) resonance, inside corotation.
+            let uhr = res.uhr[0];
+            let four = f.get(FamilyName::FourOne).expect("4/1 exists");
+            let nearest = four.orbits().map(|o| (o.x0 - uhr).abs()).fold(f64::INFINITY, f64::min);
+            assert!(nearest < 0.3, "{name}: no 4/1 orbit within 0.3 kpc of the UHR at {uhr}");
+            let cr = res.corotation.unwrap();
+            assert!(four.orbits().all(|o| o.x0 < cr), "{name}: 4/1 beyond corotation at {cr}");
             // Every orbit closes and is point-symmetric.
             let fr = Frame::new(&m);
             for fam in &f.families {
