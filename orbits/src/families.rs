@@ -295,7 +295,8 @@ impl Families {
             .iter()
             .enumerate()
             .flat_map(|(ci, c)| {
-                let n = o.min_points.max(c.points.len());
+                // Short curves (resonant fragments) start coarse; step 5 densifies named arcs.
+                let n = o.min_points.min(4 * c.points.len()).max(c.points.len());
                 let len = arclength(c).last().copied().unwrap_or(0.0);
                 (0..n).map(move |k| (ci, k, len * k as f64 / (n - 1).max(1) as f64))
             })
