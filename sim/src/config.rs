@@ -16,32 +16,11 @@
 //! file, the key and the value.
 
 use crate::snapshot::ParamValue;
-use std::fmt;
 use std::path::{Path, PathBuf};
 
-/// A bad run file or override: which file, which key, what value, and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ConfigError {
-    pub file: String,
-    pub key: Option<String>,
-    pub value: Option<String>,
-    pub message: String,
-}
-
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if let Some(k) = &self.key {
-            write!(f, ": key `{k}`")?;
-        }
-        if let Some(v) = &self.value {
-            write!(f, " = {v}")?;
-        }
-        write!(f, ": {}", self.message)
-    }
-}
-
-impl std::error::Error for ConfigError {}
+/// A bad run file or override: which file, which key, what value, and why. The same error as
+/// a bad model file's, so both read alike.
+pub type ConfigError = orbits::ModelError;
 
 /// Artificial viscosity, eqs. (14)–(17).
 #[derive(Clone, Debug, PartialEq)]

@@ -41,10 +41,9 @@ use std::time::Instant;
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
+    /// A bad run file, override or model file.
     #[error("{0}")]
     Config(#[from] ConfigError),
-    #[error("{0}")]
-    Model(#[from] orbits::ModelError),
     /// Something the user can fix (e.g. a restart that does not fit the parameters).
     #[error("{0}")]
     Input(String),
@@ -64,7 +63,7 @@ pub enum SimError {
 impl SimError {
     /// True for errors in the user's input (the CLI exits with code 2).
     pub fn is_input(&self) -> bool {
-        matches!(self, SimError::Config(_) | SimError::Model(_) | SimError::Input(_))
+        matches!(self, SimError::Config(_) | SimError::Input(_))
     }
 }
 

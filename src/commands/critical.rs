@@ -2,12 +2,14 @@
 //! off-axis from the on-axis flow (Section 4.2), by bisection on c_s, each step a full run plus
 //! `classify`.
 //!
-//! Each step is decided by the occupation of the inner region, the classifier's first vote:
-//! off-axis when more of the gas inside the outer ILR is on x2 than on x1 orbits. The
-//! transition is called *sharp* when the x2 fraction falls from above 2/3 to below 1/3 across the
-//! final bracket, and *gradual* otherwise (the paper's SPH found it "more or less continuous";
-//! Athanassoula's grid code a sharp step at 16.4 km/s for Model A).
+//! Each step is decided by `classify`: off-axis, or not (on-axis or unsettled). The transition
+//! is called *sharp* when the final bracket goes from a clear off-axis flow straight to a clear
+//! on-axis one (every piece of evidence flips within the bracket), and *gradual* when a step in
+//! it is marginal or unsettled, i.e. the evidence changes piece by piece (the paper's SPH found
+//! the transition "more or less continuous"; Athanassoula's grid code a sharp step at
+//! 16.4 km/s for Model A).
 
+use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
 use serde::Serialize;
@@ -50,6 +52,7 @@ const STANDARD_RUN: &str =
 pub struct Step {
     pub sound_speed: f64,
     pub off_axis: bool,
+    pub clear: bool,
     pub x2_mass_fraction: f64,
     pub x1_inner_mass_fraction: f64,
     pub report: FlowReport,
@@ -90,17 +93,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let t0 = std::time::Instant::now();
         sim.run(&out, &mut |_| {}).map_err(|e| anyhow::anyhow!("{e}"))?;
         let report = analyse(&sim.snapshot(), &config, &ctx);
-        let off = report.x2_mass_fraction > report.x1_inner_mass_fraction;
+        let off = report.mode == Mode::OffAxis;
+        let clear = report.confidence == Confidence::Clear;
         eprintln!(
-            "  c_s = {cs:6.3} km/s: x2 {:.2}, x1 {:.2} → {} ({:.0} s)",
+            "  c_s = {cs:6.3} km/s: x2 {:.2}, x1 {:.2}, disc {:.0}° → {} ({}) ({:.0} s)",
             report.x2_mass_fraction,
             report.x1_inner_mass_fraction,
-            if off { "off-axis" } else { "on-axis" },
+            report.inner_disk_orientation_deg,
+            serde_json::to_value(report.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            if clear { "clear" } else { "marginal" },
             t0.elapsed().as_secs_f64()
         );
         steps.push(Step {
             sound_speed: cs,
             off_axis: off,
+            clear,
             x2_mass_fraction: report.x2_mass_fraction,
             x1_inner_mass_fraction: report.x1_inner_mass_fraction,
             report,
@@ -120,10 +127,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
     }
-    let x2_at = |cs: f64| steps.iter().find(|s| s.sound_speed == cs).map_or(0.0, |s| s.x2_mass_fraction);
+    let clear_at = |cs: f64| steps.iter().any(|s| s.sound_speed == cs && s.clear);
     let transition = if !bracketed {
         "not bracketed"
-    } else if x2_at(lo) > 2.0 / 3.0 && x2_at(hi) < 1.0 / 3.0 {
+    } else if clear_at(lo) && clear_at(hi) {
         "sharp"
     } else {
         "gradual"
