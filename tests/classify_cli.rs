@@ -1,23 +1,14 @@
 //! End-to-end checks of `barflow classify`: bad snapshots are refused with exit code 2, a
 //! snapshot at t = 0 is unsettled, and small fast runs reach both of the paper's flow modes.
 
+mod common;
+
+use common::barflow;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn barflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run barflow")
-}
 
 fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("classify").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::fresh_scratch(&format!("classify/{name}"))
 }
 
 /// Run `runfile` with overrides into a fresh folder; return the folder.

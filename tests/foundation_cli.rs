@@ -1,24 +1,10 @@
 //! End-to-end checks of the foundation: the paper's Section 2.1 numbers and Fig. 1 from the
 //! `barflow` binary, and the model-file error cases.
 
+mod common;
+
 use barflow::reference::number;
-use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn barflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run barflow")
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = barflow(args);
-    assert!(out.status.success(), "barflow {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
+use common::{barflow, json_of, scratch};
 
 const MODELS: [&str; 2] = ["data/models/S.toml", "data/models/A.toml"];
 
@@ -121,12 +107,6 @@ fn fig1_is_written_as_a_png() {
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
     assert!(bytes.len() > 20_000, "a figure with curves and text, not a blank canvas");
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 const S_TEXT: &str = include_str!("../data/models/S.toml");

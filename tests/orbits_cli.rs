@@ -1,29 +1,13 @@
 //! End-to-end checks of `barflow families` and `barflow orbit`: the characteristic diagram's
 //! JSON and figures, closed orbits of a family, plain integration, and a model without ILR.
 
+mod common;
+
+use common::{barflow, json_of};
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn barflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run barflow")
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = barflow(args);
-    assert!(out.status.success(), "barflow {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("orbits_cli-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::fresh_scratch(&format!("orbits_cli-{name}"))
 }
 
 fn f(v: &Value, key: &str) -> f64 {

@@ -2,16 +2,11 @@
 //! exits with code 2 naming the key and value, and a restart from a snapshot reproduces the
 //! uninterrupted run byte for byte.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn barflow(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run barflow")
-}
+use common::barflow;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("barflow-run-cli-{}-{name}", std::process::id()));
