@@ -65,6 +65,12 @@ impl Field {
         v
     }
 
+    /// Call `f(i, dx, dy, r²)` for every particle i (its index in the arrays given to
+    /// [`Field::new`]) whose kernel covers p, |p − r_i| < 2h_i, with (dx, dy) = p − r_i.
+    pub fn for_each_covering(&self, p: [f64; 2], mut f: impl FnMut(usize, f64, f64, f64)) {
+        self.tree.for_each_neighbour(p, 0.0, |j, dx, dy, r2| f(self.tree.order[j] as usize, dx, dy, r2));
+    }
+
     /// [`Field::sample`] at many points, in parallel (results in the order of the points).
     pub fn sample_many(&self, points: &[[f64; 2]]) -> Vec<FieldValue> {
         points.par_iter().map(|&p| self.sample(p)).collect()
