@@ -283,6 +283,48 @@ mod tests {
     }
 
     #[test]
+    fn a_closed_x2_orbit_of_the_orbits_crate_stays_closed_as_free_particles() {
+        // The two crates must agree on the potential and the frame: a stable x2 orbit found by
+        // `orbits::families`, launched as a free particle (and its point-symmetric partner) with
+        // the bar fully on, stays on its closed curve for a period with E_J conserved.
+        use orbits::families::{Families, FamilyName, FamilyOptions};
+        let m = model("S");
+        let fams = Families::trace(&m, &FamilyOptions::default());
+        let stable: Vec<_> = fams.get(FamilyName::X2).expect("model S has x2").orbits().filter(|o| o.stable).collect();
+        let o = stable[stable.len() / 2];
+        let om = m.pattern_speed;
+        let curve = o.sample(&orbits::Frame::new(&m), 4000, 1e-11).unwrap();
+        // 100 particles spread along the orbit in time; at t = 0 the frames coincide, so the
+        // inertial velocity is v_bar + Ω ẑ × r.
+        let starts: Vec<[f64; 4]> = curve.iter().step_by(40).map(|(_, z)| *z).collect();
+        let pos: Vec<[f64; 2]> = starts.iter().map(|z| [z[0], z[1]]).collect();
+        let vel: Vec<[f64; 2]> = starts.iter().map(|z| [z[2] - om * z[1], z[3] + om * z[0]]).collect();
+        let period = o.period_gyr();
+        let cfg = free_config(&["tau_on=0", "output.every=0.05", "t_end=0.4", "orbit_factor=0.02"]);
+        let n = pos.len();
+        let mut sim = Simulation::with_state(cfg, m.clone(), pos, vel, vec![1.0; n]).unwrap();
+        sim.advance_to(period).unwrap();
+        let s1 = sim.snapshot();
+        let size = curve.iter().fold(0.0f64, |a, (_, q)| a.max(q[0].hypot(q[1])));
+        let (mut worst_off, mut worst_ej) = (0.0f64, 0.0f64);
+        for (p, v) in s1.pos.iter().zip(&s1.vel) {
+            let off = curve.iter().fold(f64::INFINITY, |a, (_, q)| a.min((q[0] - p[0]).hypot(q[1] - p[1])));
+            worst_off = worst_off.max(off / size);
+            let e1 = m.jacobi_energy(p[0], p[1], v[0], v[1]);
+            worst_ej = worst_ej.max(((e1 - o.ej) / o.ej).abs());
+        }
+        eprintln!(
+            "x2 orbit (E_J = {:.0}, period {period:.4} Gyr), {} free particles to t = {:.4} Gyr: at most {worst_off:.2e} of its size off the curve, |ΔE_J/E_J| ≤ {worst_ej:.2e}",
+            o.ej,
+            s1.pos.len(),
+            s1.time_gyr
+        );
+        assert!((s1.time_gyr - period).abs() < 0.01 * period, "ran to {} for a period {period}", s1.time_gyr);
+        assert!(worst_off < 1e-3, "particles left the closed orbit by {worst_off} of its size");
+        assert!(worst_ej < 1e-4, "E_J drift {worst_ej}");
+    }
+
+    #[test]
     fn free_particles_stay_on_circular_orbits_without_bar() {
         let m = model("S").without_bar();
         let cfg = free_config(&["output.every=0.1", "t_end=0.2", "orbit_factor=0.02"]);
