@@ -3,9 +3,9 @@
 //! `classify`.
 //!
 //! Each step is decided by `classify`: off-axis, or not (on-axis or unsettled). The transition
-//! is called *sharp* when the final bracket goes from a clear off-axis flow straight to a clear
-//! on-axis one (every piece of evidence flips within the bracket), and *gradual* when a step in
-//! it is marginal or unsettled, i.e. the evidence changes piece by piece (the paper's SPH found
+//! is called *sharp* when the x2 occupation of the inner region drops by more than half of its
+//! full scale (from x2-dominated to x1-dominated) within the final bracket, and *gradual* when
+//! it changes by less there, i.e. it spreads over a wider range of c_s (the paper's SPH found
 //! the transition "more or less continuous"; Athanassoula's grid code a sharp step at
 //! 16.4 km/s for Model A).
 
@@ -43,6 +43,9 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
 }
+
+/// A drop of the x2 fraction larger than this within the final bracket makes the transition sharp.
+pub const SHARP_DROP: f64 = 0.5;
 
 /// The standard run of Table 1 (as S-2 without its model and sound speed).
 const STANDARD_RUN: &str =
@@ -127,10 +130,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
     }
-    let clear_at = |cs: f64| steps.iter().any(|s| s.sound_speed == cs && s.clear);
+    let x2_at = |cs: f64| steps.iter().find(|s| s.sound_speed == cs).map_or(0.0, |s| s.x2_mass_fraction);
     let transition = if !bracketed {
         "not bracketed"
-    } else if clear_at(lo) && clear_at(hi) {
+    } else if x2_at(lo) - x2_at(hi) > SHARP_DROP {
         "sharp"
     } else {
         "gradual"
