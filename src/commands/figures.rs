@@ -193,10 +193,10 @@ fn slits(
     let x1 = 0.5 * (r_in + r_uhr);
     let y_shock = rep.shocks.cusped.as_ref().map_or(0.5, |c| c.median_offset_kpc);
     let slit1 = Slit { start: [x1, y_shock - 1.0], end: [x1, y_shock + 1.0] };
-    let frame = if inertial { "inertial-frame velocities" } else { "bar frame" };
+    let frame = if inertial { "inertial velocities" } else { "bar frame" };
     let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
     let f1 = out.join(format!("fig{}.png", figs[0]));
-    slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock at x = {x1:.2} kpc ({frame})"), &f1)?;
+    slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock, x = {x1:.2} kpc ({frame})"), &f1)?;
     eprintln!("wrote {}", f1.display());
     if figs[1] != 0 {
         let x4 = rep.shocks.four_one.as_ref().and_then(|s| s.start_on_major_axis_kpc).unwrap_or(r_uhr);

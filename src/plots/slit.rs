@@ -2,7 +2,7 @@
 //! the smoothed Σ along the slit (line), (b) v∥ and (c) v⊥; filled symbols are shocked
 //! particles, −h∇·v > c_s.
 
-use super::style::{write_png_atomic, FONT, LABEL_SIZE, TICK_SIZE, TITLE_SIZE};
+use super::style::{write_png_atomic, FONT, LABEL_SIZE, TICK_SIZE};
 use crate::analysis::slits::SlitProfile;
 use plotters::prelude::*;
 use std::path::Path;
@@ -13,7 +13,7 @@ pub fn draw(profile: &SlitProfile, title: &str, out: &Path) -> anyhow::Result<()
     write_png_atomic(out, (800, 1100), |path, size| {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         root.fill(&WHITE)?;
-        let root = root.titled(title, (FONT, TITLE_SIZE))?;
+        let root = root.titled(title, (FONT, LABEL_SIZE))?;
         let panels = root.split_evenly((3, 1));
         let range = |vals: Vec<f64>| {
             let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
