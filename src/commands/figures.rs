@@ -125,7 +125,7 @@ fn three_panel(snap: &Snapshot, model: &Model, families: &Families, caption: &st
         let cols = root.split_evenly((1, 3));
         particles::panel(&cols[0], snap, model, 6.0, "(a) particles")?;
         velocity_field::panel(&cols[1], &field, model, 200.0, "(b) velocity field, bar frame")?;
-        orbit_panel::panel(&cols[2], families, 6.0, "(c) closed orbits")?;
+        orbit_panel::panel(&cols[2], families, &orbit_panel::GAS_FAMILIES, 6.0, "(c) closed orbits")?;
         root.present()?;
         Ok(())
     })?;
@@ -149,6 +149,7 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
                 orbit_panel::panel(
                     &areas[panels.len()],
                     &Families::trace(m, &FamilyOptions::default()),
+                    &orbit_panel::GAS_FAMILIES,
                     6.0,
                     "closed orbits",
                 )?;

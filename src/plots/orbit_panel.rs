@@ -11,9 +11,14 @@ use plotters::prelude::*;
 /// Members drawn per family.
 const PER_FAMILY: usize = 6;
 
+/// The families the gas follows (Section 4.1): x1, x2 and the 4/1 family.
+pub const GAS_FAMILIES: [FamilyName; 3] = [FamilyName::X1, FamilyName::X2, FamilyName::FourOne];
+
+/// Draw `which` families of `families` on `area`.
 pub fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     families: &Families,
+    which: &[FamilyName],
     extent: f64,
     caption: &str,
 ) -> anyhow::Result<()>
@@ -24,14 +29,16 @@ where
     let model = &families.model;
     let mut chart = bar_frame::chart(area, extent, caption)?;
     let frame = Frame::new(model);
-    // The families the gas follows (Section 4.1): x1, x2 and the 4/1 family.
-    for (k, name) in [FamilyName::X1, FamilyName::X2, FamilyName::FourOne].into_iter().enumerate() {
+    for &name in which {
         let Some(fam) = families.get(name) else { continue };
-        let members: Vec<_> = fam.orbits().collect();
+        // Stable members where the family has any (x3 has none: it is drawn whole).
+        let stable: Vec<_> = fam.orbits().filter(|o| o.stable).collect();
+        let members: Vec<_> = if stable.is_empty() { fam.orbits().collect() } else { stable };
         if members.is_empty() {
             continue;
         }
-        let color = PALETTE[[0, 4, 5][k]];
+        let k = FamilyName::ALL.iter().position(|f| *f == name).unwrap_or(0);
+        let color = PALETTE[[0, 4, 2, 3, 5][k]];
         let step = (members.len() / PER_FAMILY).max(1);
         let mut first = true;
         for o in members.iter().step_by(step) {
