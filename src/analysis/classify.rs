@@ -32,7 +32,8 @@ pub struct Evidence {
     pub x2_mass_fraction: f64,
     /// Fraction of the inner gas mass on x1 orbits.
     pub x1_inner_mass_fraction: f64,
-    /// Position angle of the inner gas disc's major axis from the bar's, degrees in [0, 90].
+    /// Position angle of the inner gas disc's major axis from the bar's, degrees in [0, 90]
+    /// (second moments weighted by m_i Σ_i, so the dense disc dominates).
     pub inner_disk_orientation_deg: f64,
     /// Median distance of the cusped-orbit shock's gas from the bar major axis, kpc.
     pub shock_offset_kpc: Option<f64>,

@@ -86,18 +86,13 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let r_in = ctx.inner_radius();
     let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), ctx.four_one_radius(), r_cr);
     let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r));
-    let inner: Vec<([f64; 2], f64)> = match r_in {
-        Some(r) => {
-            snap.pos.iter().zip(&snap.mass).filter(|(p, _)| p[0].hypot(p[1]) < r).map(|(p, m)| (*p, *m)).collect()
-        }
-        None => snap
-            .pos
-            .iter()
-            .zip(&snap.mass)
-            .filter(|(p, _)| p[0].hypot(p[1]) < INFLOW_RADIUS)
-            .map(|(p, m)| (*p, *m))
-            .collect(),
-    };
+    // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
+    // that the dense disc, not the diffuse gas around it, sets the orientation.
+    let r_disc = r_in.unwrap_or(INFLOW_RADIUS);
+    let inner: Vec<([f64; 2], f64)> = (0..snap.pos.len())
+        .filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc)
+        .map(|i| (snap.pos[i], snap.mass[i] * snap.density[i]))
+        .collect();
     let orientation = orientation_deg(inner.iter().copied());
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
     let tau_on = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
