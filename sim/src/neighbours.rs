@@ -149,39 +149,18 @@ impl Tree {
     /// in slot order.
     #[inline]
     pub fn for_each_neighbour(&self, p: [f64; 2], h: f64, mut f: impl FnMut(usize, f64, f64, f64)) {
-        let nl = self.n_leaves;
-        let mut stack = [0usize; 64];
-        let mut sp = 1;
-        stack[0] = 1;
-        while sp > 0 {
-            sp -= 1;
-            let k = stack[sp];
-            let node = &self.nodes[k];
-            let dx = fmax(fmax(node.lo[0] - p[0], p[0] - node.hi[0]), 0.0);
-            let dy = fmax(fmax(node.lo[1] - p[1], p[1] - node.hi[1]), 0.0);
-            let reach = 2.0 * fmax(h, node.hmax);
-            if dx * dx + dy * dy >= reach * reach {
-                continue;
-            }
-            if k >= nl {
-                let l = k - nl;
-                let s0 = self.leaf_start(l);
-                for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
-                    let ddx = p[0] - o[0];
-                    let ddy = p[1] - o[1];
-                    let r = 2.0 * fmax(h, o[2]);
-                    let r2 = ddx * ddx + ddy * ddy;
-                    if r2 < r * r {
-                        f(s, ddx, ddy, r2);
-                    }
+        self.walk_leaves(p, p, h, |l| {
+            let s0 = self.leaf_start(l);
+            for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+                let ddx = p[0] - o[0];
+                let ddy = p[1] - o[1];
+                let r = 2.0 * fmax(h, o[2]);
+                let r2 = ddx * ddx + ddy * ddy;
+                if r2 < r * r {
+                    f(s, ddx, ddy, r2);
                 }
-            } else {
-                // Left child popped first, so leaves are visited in slot order.
-                stack[sp] = 2 * k + 1;
-                stack[sp + 1] = 2 * k;
-                sp += 2;
             }
-        }
+        });
     }
 
     /// The leaf holding slot s.
@@ -200,6 +179,13 @@ impl Tree {
     /// The leaves (in slot order) that can hold a neighbour of any point in the box [lo, hi]
     /// whose smoothing length is at most `h`: one tree walk shared by a group of particles.
     pub fn candidate_leaves(&self, lo: [f64; 2], hi: [f64; 2], h: f64, out: &mut Vec<u32>) {
+        self.walk_leaves(lo, hi, h, |l| out.push(l as u32));
+    }
+
+    /// Visit, in slot order, every leaf whose box lies within 2 max(h, h_max of the node) of the
+    /// box [lo, hi] (a point when lo = hi): the one tree walk behind both queries.
+    #[inline]
+    fn walk_leaves(&self, lo: [f64; 2], hi: [f64; 2], h: f64, mut leaf: impl FnMut(usize)) {
         let nl = self.n_leaves;
         let mut stack = [0usize; 64];
         let mut sp = 1;
@@ -215,8 +201,9 @@ impl Tree {
                 continue;
             }
             if k >= nl {
-                out.push((k - nl) as u32);
+                leaf(k - nl);
             } else {
+                // Left child popped first, so leaves are visited in slot order.
                 stack[sp] = 2 * k + 1;
                 stack[sp + 1] = 2 * k;
                 sp += 2;
