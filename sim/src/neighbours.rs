@@ -149,18 +149,22 @@ impl Tree {
     /// in slot order.
     #[inline]
     pub fn for_each_neighbour(&self, p: [f64; 2], h: f64, mut f: impl FnMut(usize, f64, f64, f64)) {
-        self.walk_leaves(p, p, h, |l| {
-            let s0 = self.leaf_start(l);
-            for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
-                let ddx = p[0] - o[0];
-                let ddy = p[1] - o[1];
-                let r = 2.0 * fmax(h, o[2]);
-                let r2 = ddx * ddx + ddy * ddy;
-                if r2 < r * r {
-                    f(s, ddx, ddy, r2);
-                }
+        self.walk_leaves(p, p, h, |l| self.scan_leaf(l, p, h, &mut f));
+    }
+
+    /// `f(slot, dx, dy, r²)` for the slots of leaf `l` within 2 max(h, h_j) of p, in slot order.
+    #[inline]
+    fn scan_leaf(&self, l: usize, p: [f64; 2], h: f64, f: &mut impl FnMut(usize, f64, f64, f64)) {
+        let s0 = self.leaf_start(l);
+        for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+            let ddx = p[0] - o[0];
+            let ddy = p[1] - o[1];
+            let r = 2.0 * fmax(h, o[2]);
+            let r2 = ddx * ddx + ddy * ddy;
+            if r2 < r * r {
+                f(s, ddx, ddy, r2);
             }
-        });
+        }
     }
 
     /// The leaf holding slot s.
@@ -227,16 +231,7 @@ impl Tree {
             if dx * dx + dy * dy >= reach * reach {
                 continue;
             }
-            let s0 = self.leaf_start(l);
-            for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
-                let ddx = p[0] - o[0];
-                let ddy = p[1] - o[1];
-                let r = 2.0 * fmax(h, o[2]);
-                let r2 = ddx * ddx + ddy * ddy;
-                if r2 < r * r {
-                    f(s, ddx, ddy, r2);
-                }
-            }
+            self.scan_leaf(l, p, h, &mut f);
         }
     }
 
