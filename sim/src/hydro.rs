@@ -10,6 +10,16 @@
 
 use crate::kernel::w_and_grad;
 
+/// min without NaN handling (a single instruction).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// One slot of the neighbour tree: what a neighbour contributes, in one 64-byte cache line
 /// (point-symmetric partners have their own slots).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -204,21 +214,21 @@ pub fn force(
         if visc {
             let dvx = vi[0] - o.vel[0];
             let dvy = vi[1] - o.vel[1];
-            let vr = dx * dvx + dy * dvy;
-            // eq. (14): viscosity only for approaching pairs, (r_i − r_j)·(v_i − v_j) ≤ 0.
-            if vr < 0.0 {
-                let hij = 0.5 * (hi + hj);
-                // eq. (15): μ_ij = h_ij r_ij·v_ij / (r_ij² + η²), η = 0.1 h_ij.
-                let mu = hij * vr / (r2 + eta2 * hij * hij);
-                let sij = 0.5 * (si + sj);
-                let mut q = (-p.alpha * p.cs * mu + p.beta * mu * mu) / sij;
-                if let Some(f) = fbal {
-                    // eq. (16)
-                    q *= 0.5 * (fi + f[j as usize]);
-                }
-                term += q;
-                mu_max = mu_max.max(-mu);
+            // eq. (14): viscosity only for approaching pairs, (r_i − r_j)·(v_i − v_j) ≤ 0; μ is
+            // computed for every pair and clamped, as half of the pairs approach and a branch
+            // would mispredict.
+            let vr = fmin(dx * dvx + dy * dvy, 0.0);
+            let hij = 0.5 * (hi + hj);
+            // eq. (15): μ_ij = h_ij r_ij·v_ij / (r_ij² + η²), η = 0.1 h_ij.
+            let mu = hij * vr / (r2 + eta2 * hij * hij);
+            let sij = 0.5 * (si + sj);
+            let mut q = (-p.alpha * p.cs * mu + p.beta * mu * mu) / sij;
+            if let Some(f) = fbal {
+                // eq. (16)
+                q *= 0.5 * (fi + f[j as usize]);
             }
+            term += q;
+            mu_max = mu_max.max(-mu);
         }
         let gk = match grads {
             Some(g) => g[k],

@@ -8,6 +8,7 @@ pub mod ic;
 pub mod kernel;
 pub mod neighbours;
 pub mod particles;
+pub mod prediction;
 pub mod recycling;
 pub mod run;
 pub mod snapshot;

@@ -45,6 +45,20 @@ struct Node {
 
 const EMPTY: Node = Node { lo: [f64::INFINITY; 2], hi: [f64::NEG_INFINITY; 2], hmax: 0.0 };
 
+/// Bounding box and largest h of a leaf's slots.
+#[inline]
+fn leaf_box(sl: &[Slot]) -> Node {
+    let mut node = EMPTY;
+    for o in sl {
+        for d in 0..2 {
+            node.lo[d] = fmin(node.lo[d], o.pos[d]);
+            node.hi[d] = fmax(node.hi[d], o.pos[d]);
+        }
+        node.hmax = fmax(node.hmax, o.h);
+    }
+    node
+}
+
 /// The tree. `order[slot]` is the particle index of a slot; `slot_of` is its inverse.
 #[derive(Clone, Debug, Default)]
 pub struct Tree {
@@ -57,20 +71,72 @@ pub struct Tree {
     cand: Vec<[f64; 3]>,
 }
 
-impl Tree {
+/// The sizes that fix every node's slot range.
+#[derive(Clone, Copy)]
+struct Shape {
+    n: usize,
+    depth: u32,
+    n_leaves: usize,
+}
+
+impl Shape {
     /// First slot of leaf l (leaves share the slots as evenly as possible).
     #[inline]
-    fn leaf_start(&self, l: usize) -> usize {
-        (l * self.order.len()) >> self.depth
+    fn leaf_start(self, l: usize) -> usize {
+        (l * self.n) >> self.depth
     }
 
     /// Slot range of node k.
     #[inline]
-    fn range(&self, k: usize) -> (usize, usize) {
+    fn range(self, k: usize) -> (usize, usize) {
         let d = usize::BITS - 1 - k.leading_zeros();
         let span = 1usize << (self.depth - d);
         let first = (k - (1 << d)) * span;
         (self.leaf_start(first), self.leaf_start(first + span))
+    }
+}
+
+/// Order the slots of node k (`order` holds exactly its range) by a median split along the
+/// longer side of its bounding box, then its children; large nodes split their children in
+/// parallel (the result does not depend on it).
+fn split_node(shape: Shape, pos: &[[f64; 2]], order: &mut [u32], k: usize) {
+    if k >= shape.n_leaves {
+        return;
+    }
+    let (a, b) = shape.range(k);
+    let (_, mid) = shape.range(2 * k);
+    if b - a >= 2 && mid != a && mid != b {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for &i in order.iter() {
+            let p = pos[i as usize];
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let axis = usize::from(hi[1] - lo[1] > hi[0] - lo[0]);
+        order.select_nth_unstable_by(mid - a, |&i, &j| {
+            pos[i as usize][axis].total_cmp(&pos[j as usize][axis]).then(i.cmp(&j))
+        });
+    }
+    let (left, right) = order.split_at_mut(mid - a);
+    if b - a > 4096 {
+        rayon::join(|| split_node(shape, pos, left, 2 * k), || split_node(shape, pos, right, 2 * k + 1));
+    } else {
+        split_node(shape, pos, left, 2 * k);
+        split_node(shape, pos, right, 2 * k + 1);
+    }
+}
+
+impl Tree {
+    fn shape(&self) -> Shape {
+        Shape { n: self.order.len(), depth: self.depth, n_leaves: self.n_leaves }
+    }
+
+    /// First slot of leaf l.
+    #[inline]
+    fn leaf_start(&self, l: usize) -> usize {
+        self.shape().leaf_start(l)
     }
 
     /// Build the tree for these positions (the order of slots).
@@ -80,31 +146,8 @@ impl Tree {
         self.depth = self.n_leaves.trailing_zeros();
         self.order = (0..n as u32).collect();
         self.nodes = vec![EMPTY; 2 * self.n_leaves];
-        let mut stack = vec![1usize];
-        while let Some(k) = stack.pop() {
-            if k >= self.n_leaves {
-                continue;
-            }
-            let (a, b) = self.range(k);
-            let (_, mid) = self.range(2 * k);
-            if b - a < 2 || mid == a || mid == b {
-                stack.extend([2 * k, 2 * k + 1]);
-                continue;
-            }
-            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            for &i in &self.order[a..b] {
-                let p = pos[i as usize];
-                for d in 0..2 {
-                    lo[d] = lo[d].min(p[d]);
-                    hi[d] = hi[d].max(p[d]);
-                }
-            }
-            let axis = usize::from(hi[1] - lo[1] > hi[0] - lo[0]);
-            self.order[a..b].select_nth_unstable_by(mid - a, |&i, &j| {
-                pos[i as usize][axis].total_cmp(&pos[j as usize][axis]).then(i.cmp(&j))
-            });
-            stack.extend([2 * k, 2 * k + 1]);
-        }
+        let shape = Shape { n, depth: self.depth, n_leaves: self.n_leaves };
+        split_node(shape, pos, &mut self.order, 1);
         self.slot_of = vec![0; n];
         for (s, &i) in self.order.iter().enumerate() {
             self.slot_of[i as usize] = s as u32;
@@ -116,26 +159,69 @@ impl Tree {
     pub fn refit(&mut self, sl: &[Slot]) {
         let nl = self.n_leaves;
         self.cand.resize(sl.len(), [0.0; 3]);
-        self.cand.par_iter_mut().zip(sl.par_iter()).with_min_len(4096).for_each(|(c, o)| {
-            *c = [o.pos[0], o.pos[1], o.h];
-        });
-        let (n, depth) = (self.order.len(), self.depth);
-        let start = move |l: usize| (l * n) >> depth;
+        let shape = self.shape();
+        let start = move |l: usize| shape.leaf_start(l);
         self.nodes[nl..].par_chunks_mut(256).enumerate().for_each(|(c, chunk)| {
             for (k, leaf) in chunk.iter_mut().enumerate() {
                 let l = c * 256 + k;
-                let mut node = EMPTY;
-                for o in &sl[start(l)..start(l + 1)] {
-                    for d in 0..2 {
-                        node.lo[d] = fmin(node.lo[d], o.pos[d]);
-                        node.hi[d] = fmax(node.hi[d], o.pos[d]);
-                    }
-                    node.hmax = fmax(node.hmax, o.h);
-                }
-                *leaf = node;
+                *leaf = leaf_box(&sl[start(l)..start(l + 1)]);
             }
         });
-        for k in (1..nl).rev() {
+        self.cand.par_iter_mut().zip(sl.par_iter()).with_min_len(4096).for_each(|(c, o)| {
+            *c = [o.pos[0], o.pos[1], o.h];
+        });
+        self.refit_upper();
+    }
+
+    /// `update(point index, slot, extra)` for every slot (the point index is `order[slot]`) (with `extra` a slot-ordered array of the
+    /// caller's), then [`Tree::refit`], in one parallel pass over groups of leaves (the slots of
+    /// a leaf are updated, packed and boxed while in cache).
+    pub fn update_and_refit<T: Send>(
+        &mut self,
+        sl: &mut [Slot],
+        extra: &mut [T],
+        update: impl Fn(usize, &mut Slot, &mut T) + Sync,
+    ) {
+        const GROUP: usize = 64;
+        let nl = self.n_leaves;
+        self.cand.resize(sl.len(), [0.0; 3]);
+        let shape = self.shape();
+        let start = move |l: usize| shape.leaf_start(l);
+        let order = &self.order;
+        // Disjoint pieces (leaves, their slots, their packed copies) for each group of leaves.
+        let mut pieces = Vec::with_capacity(nl.div_ceil(GROUP));
+        let (mut leaves, mut slots, mut cand, mut extra) = (&mut self.nodes[nl..], sl, &mut self.cand[..], extra);
+        let mut l0 = 0;
+        while l0 < nl {
+            let l1 = (l0 + GROUP).min(nl);
+            let len = start(l1) - start(l0);
+            let (a, b) = std::mem::take(&mut leaves).split_at_mut(l1 - l0);
+            let (c, d) = std::mem::take(&mut slots).split_at_mut(len);
+            let (e, f) = std::mem::take(&mut cand).split_at_mut(len);
+            let (g, h) = std::mem::take(&mut extra).split_at_mut(len);
+            pieces.push((l0, a, c, e, g));
+            (leaves, slots, cand, extra) = (b, d, f, h);
+            l0 = l1;
+        }
+        pieces.into_par_iter().for_each(|(l0, leaves, slots, cand, extra)| {
+            let s0 = start(l0);
+            for (k, leaf) in leaves.iter_mut().enumerate() {
+                let (a, b) = (start(l0 + k) - s0, start(l0 + k + 1) - s0);
+                for (s, (o, e)) in slots[a..b].iter_mut().zip(&mut extra[a..b]).enumerate() {
+                    update(order[s0 + a + s] as usize, o, e);
+                }
+                *leaf = leaf_box(&slots[a..b]);
+                for (c, o) in cand[a..b].iter_mut().zip(&slots[a..b]) {
+                    *c = [o.pos[0], o.pos[1], o.h];
+                }
+            }
+        });
+        self.refit_upper();
+    }
+
+    /// The inner nodes from the leaves.
+    fn refit_upper(&mut self) {
+        for k in (1..self.n_leaves).rev() {
             let (a, b) = (self.nodes[2 * k], self.nodes[2 * k + 1]);
             self.nodes[k] = Node {
                 lo: [a.lo[0].min(b.lo[0]), a.lo[1].min(b.lo[1])],
@@ -153,17 +239,25 @@ impl Tree {
     }
 
     /// `f(slot, dx, dy, r²)` for the slots of leaf `l` within 2 max(h, h_j) of p, in slot order.
+    /// The distance tests run first without branches (about a third of them pass, so a branch
+    /// per candidate would mispredict often), then `f` runs on the hits.
     #[inline]
     fn scan_leaf(&self, l: usize, p: [f64; 2], h: f64, f: &mut impl FnMut(usize, f64, f64, f64)) {
         let s0 = self.leaf_start(l);
-        for (s, o) in self.cand[s0..self.leaf_start(l + 1)].iter().enumerate().map(|(k, o)| (s0 + k, o)) {
+        let cand = &self.cand[s0..self.leaf_start(l + 1)];
+        debug_assert!(cand.len() <= LEAF, "leaves hold at most LEAF slots (n_leaves ≥ n/LEAF)");
+        let (mut hit, mut dx, mut dy, mut r2s) = ([0u8; LEAF], [0.0; LEAF], [0.0; LEAF], [0.0; LEAF]);
+        let mut m = 0;
+        for (k, o) in cand.iter().enumerate() {
             let ddx = p[0] - o[0];
             let ddy = p[1] - o[1];
             let r = 2.0 * fmax(h, o[2]);
             let r2 = ddx * ddx + ddy * ddy;
-            if r2 < r * r {
-                f(s, ddx, ddy, r2);
-            }
+            (hit[m], dx[m], dy[m], r2s[m]) = (k as u8, ddx, ddy, r2);
+            m += usize::from(r2 < r * r);
+        }
+        for q in 0..m {
+            f(s0 + usize::from(hit[q]), dx[q], dy[q], r2s[q]);
         }
     }
 

@@ -28,6 +28,7 @@ use crate::hydro::{self, DensityOut, ForceOut, HydroParams, Slot, Slots};
 use crate::ic;
 use crate::neighbours::Tree;
 use crate::particles::Particles;
+use crate::prediction::{self, Clock, Kin};
 use crate::recycling;
 use crate::snapshot::{self, ParamValue, Snapshot};
 use crate::timestep::{self, TimeLine, MAX_BIN};
@@ -116,10 +117,12 @@ pub struct Simulation {
     end_tick: u64,
     tree: Tree,
     slots: Slots,
+    /// Kick state of each slot's particle; valid unless the tree was rebuilt or the particles
+    /// were changed from outside since the last full gather.
+    kin: Vec<Kin>,
+    kin_valid: bool,
     /// Balsara factors by slot (only with the switch on).
     slot_fbal: Vec<f64>,
-    /// Position of a particle in the current active list (u32::MAX if inactive).
-    active_pos: Vec<u32>,
     hp: HydroParams,
     n0: f64,
     sigma0: f64,
@@ -138,6 +141,10 @@ pub struct Simulation {
 }
 
 const ACTIVE_CHUNK: usize = 32;
+/// Parallel loops over the active particles split into pieces of at least this many chunks:
+/// below that, waking a second thread costs more than it saves (many steps move only the few
+/// particles of the smallest time bins).
+const MIN_CHUNKS: usize = 4;
 const R_FLUX: f64 = 1.0;
 
 /// Per-chunk neighbour lists and density results.
@@ -253,8 +260,9 @@ impl Simulation {
             end_tick,
             tree: Tree::default(),
             slots: Slots::default(),
+            kin: Vec::new(),
+            kin_valid: false,
             slot_fbal: Vec::new(),
-            active_pos: Vec::new(),
             hp,
             n0,
             sigma0,
@@ -404,6 +412,7 @@ impl Simulation {
     /// Mutable access to the integrated particles, for experiments that change the state by hand
     /// (e.g. removing the central disc, Section 4.3). Partners follow automatically.
     pub fn particles_mut(&mut self) -> &mut Particles {
+        self.kin_valid = false;
         &mut self.p
     }
 
@@ -438,6 +447,7 @@ impl Simulation {
     fn sort_tree(&mut self) {
         let pos = self.full_positions();
         self.tree.sort(&pos);
+        self.kin_valid = false;
     }
 
     /// Velocity of particle i predicted to the current tick.
@@ -448,8 +458,8 @@ impl Simulation {
         [self.p.vel[i][0] + self.p.acc[i][0] * dt, self.p.vel[i][1] + self.p.acc[i][1] * dt]
     }
 
-    /// Fill the slot arrays from the particles and refit the tree. `all` marks every particle
-    /// active (initialisation).
+    /// Fill the slot arrays (and their kick states) from the particles and refit the tree. `all`
+    /// marks every particle active (initialisation).
     fn prepare_step(&mut self, all: bool) {
         if all {
             for i in 0..self.p.len() {
@@ -459,22 +469,15 @@ impl Simulation {
         let n = self.p.len();
         let n_all = self.n_all();
         self.slots.resize(n_all, Slot::default());
+        self.kin.resize(n_all, Kin::default());
         let (p, order) = (&self.p, &self.tree.order);
-        let (tick, tl_tick) = (self.tick as f64, self.tl.tick);
-        self.slots.par_chunks_mut(1024).enumerate().for_each(|(c, chunk)| {
-            for (k, slot) in chunk.iter_mut().enumerate() {
+        let clock = Clock { tick: self.tick as f64, tick_time: self.tl.tick };
+        self.slots.par_chunks_mut(1024).zip(self.kin.par_chunks_mut(1024)).enumerate().for_each(|(c, (sl, kn))| {
+            for (k, (slot, kin)) in sl.iter_mut().zip(kn.iter_mut()).enumerate() {
                 let kk = order[c * 1024 + k] as usize;
                 let (i, sg) = if kk >= n { (kk - n, -1.0) } else { (kk, 1.0) };
-                let mid = 0.5 * (p.t_begin[i] as f64 + p.t_end[i] as f64);
-                let dt = (tick - mid) * tl_tick;
-                let v = [p.vel[i][0] + p.acc[i][0] * dt, p.vel[i][1] + p.acc[i][1] * dt];
-                *slot = Slot::new(
-                    [sg * p.pos[i][0], sg * p.pos[i][1]],
-                    [sg * v[0], sg * v[1]],
-                    p.h[i],
-                    p.mass[i],
-                    p.sigma[i],
-                );
+                *kin = Kin::of(p, i, sg);
+                *slot = prediction::slot_of_particle(p, i, sg, kin, clock);
             }
         });
         if self.hp.balsara {
@@ -484,6 +487,34 @@ impl Simulation {
             }
         }
         self.tree.refit(&self.slots);
+        self.kin_valid = true;
+    }
+
+    /// Drift the slots by `dt` to the current tick and refit the tree: one sequential pass, from
+    /// the kick states the slots keep (a full [`Simulation::prepare_step`] after a rebuild).
+    fn advance_slots(&mut self, dt: f64) {
+        if !self.kin_valid {
+            return self.prepare_step(false);
+        }
+        let (p, n) = (&self.p, self.p.len());
+        let clock = Clock { tick: self.tick as f64, tick_time: self.tl.tick };
+        self.tree.update_and_refit(&mut self.slots, &mut self.kin, |kk, slot, kin| {
+            let (i, sg) = if kk >= n { (kk - n, -1.0) } else { (kk, 1.0) };
+            prediction::advance_slot(slot, kin, p, i, sg, dt, clock);
+        });
+    }
+
+    /// Mark the slots (partners included) of particles whose kick state, h, mass or position
+    /// changed in this step, for [`Simulation::advance_slots`] to rebuild.
+    fn mark_stale(&mut self, particles: impl Iterator<Item = usize>) {
+        let n = self.p.len();
+        let ps = self.config.point_symmetry;
+        for i in particles {
+            self.kin[self.tree.slot_of[i] as usize].stale = true;
+            if ps {
+                self.kin[self.tree.slot_of[i + n] as usize].stale = true;
+            }
+        }
     }
 
     /// Active particles (index, slot) in slot order.
@@ -507,6 +538,7 @@ impl Simulation {
         let (tree, sl) = (&self.tree, &self.slots);
         active
             .par_chunks(ACTIVE_CHUNK)
+            .with_min_len(MIN_CHUNKS)
             .map(|chunk| {
                 let mut c = DensityChunk {
                     offsets: vec![0],
@@ -590,6 +622,7 @@ impl Simulation {
             let fbal = if hp.balsara { Some(&self.slot_fbal[..]) } else { None };
             dens.par_iter()
                 .zip(active.par_chunks(ACTIVE_CHUNK))
+                .with_min_len(MIN_CHUNKS)
                 .map(|(c, chunk)| {
                     chunk
                         .iter()
@@ -625,7 +658,7 @@ impl Simulation {
             let this = &*self;
             (0..active.len())
                 .into_par_iter()
-                .with_min_len(ACTIVE_CHUNK)
+                .with_min_len(MIN_CHUNKS * ACTIVE_CHUNK)
                 .map(|k| {
                     let i = active[k].0;
                     let p = &this.p;
@@ -684,37 +717,30 @@ impl Simulation {
             self.p.mu_max[i] = f.mu_max;
             want[k] = c.want;
         }
-        // Saitoh–Makino limiter, serial: new bins from the wanted bins of active neighbours and
-        // the current bins of inactive ones.
-        self.active_pos.resize(n, u32::MAX);
-        for (k, &(i, _)) in active.iter().enumerate() {
-            self.active_pos[i] = k as u32;
+        // Saitoh–Makino limiter: new bins from the wanted bins of active neighbours and the
+        // current bins of inactive ones, read from the slot-ordered bins (active slots, partners
+        // included, carry their wanted bins for the moment).
+        for (k, &(i, s)) in active.iter().enumerate() {
+            self.kin[s].bin = want[k];
+            if ps {
+                self.kin[self.tree.slot_of[i + n] as usize].bin = want[k];
+            }
         }
         let diff = self.config.max_bin_diff;
         let new_bin: Vec<u32> = {
-            let (this, want) = (&*self, &want);
+            let (kin, tick) = (&self.kin, self.tick);
             (0..active.len())
                 .into_par_iter()
-                .with_min_len(ACTIVE_CHUNK)
+                .with_min_len(MIN_CHUNKS * ACTIVE_CHUNK)
                 .map(|k| {
                     let c = &dens[k / ACTIVE_CHUNK];
                     let kk = k % ACTIVE_CHUNK;
-                    let mut b = want[k];
-                    for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
-                        let j = real_index(this.tree.order[s as usize] as usize, n);
-                        let bj = match this.active_pos[j] {
-                            u32::MAX => this.bin_of(j),
-                            a => want[a as usize],
-                        };
-                        b = b.min(bj + diff);
-                    }
-                    timestep::aligned_bin(this.tick, b.min(MAX_BIN))
+                    let ngb = &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize];
+                    let b = ngb.iter().fold(want[k], |b, &s| b.min(kin[s as usize].bin + diff));
+                    timestep::aligned_bin(tick, b.min(MAX_BIN))
                 })
                 .collect()
         };
-        for &(i, _) in &active {
-            self.active_pos[i] = u32::MAX;
-        }
         // Open the new steps.
         for (k, &(i, _)) in active.iter().enumerate() {
             let b = new_bin[k];
@@ -727,6 +753,7 @@ impl Simulation {
         let t3 = Instant::now();
         self.prof[5] += (t3 - t2).as_secs_f64();
         // Wake up inactive neighbours whose steps are too long.
+        let mut woken = Vec::new();
         for (k, &(_, _)) in active.iter().enumerate() {
             let c = &dens[k / ACTIVE_CHUNK];
             let kk = k % ACTIVE_CHUNK;
@@ -735,6 +762,11 @@ impl Simulation {
                 continue;
             }
             for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
+                // The slot's bin is the one before this loop woke anything: waking only shortens
+                // steps, so a bin within the limit there is within it now.
+                if self.kin[s as usize].bin <= limit {
+                    continue;
+                }
                 let j = real_index(self.tree.order[s as usize] as usize, n);
                 if self.p.t_begin[j] == self.tick || self.bin_of(j) <= limit {
                     continue;
@@ -753,8 +785,10 @@ impl Simulation {
                 self.p.pos[j][0] += a[0] * c * since;
                 self.p.pos[j][1] += a[1] * c * since;
                 self.p.t_end[j] = end;
+                woken.push(j);
             }
         }
+        self.mark_stale(active.iter().map(|&(i, _)| i).chain(woken));
         self.prof[6] += t3.elapsed().as_secs_f64();
         Ok(())
     }
@@ -767,12 +801,7 @@ impl Simulation {
 
     /// The nominal bin of particle i's current step (floor of log2 of its length).
     fn bin_of(&self, i: usize) -> u32 {
-        let len = self.p.t_end[i] - self.p.t_begin[i];
-        if len == 0 {
-            MAX_BIN
-        } else {
-            63 - len.leading_zeros()
-        }
+        prediction::bin_of(&self.p, i)
     }
 
     fn check_finite(&self, i: usize, f: &ForceOut) -> Result<(), SimError> {
@@ -801,16 +830,13 @@ impl Simulation {
     /// Advance to the next sync point. Returns the number of particles that were active.
     pub fn step(&mut self) -> Result<usize, SimError> {
         let t0 = Instant::now();
-        let next = self.p.t_end.par_iter().with_min_len(4096).copied().min().unwrap_or(self.end_tick);
+        // Serial: for the 1e4 particles of a Table 1 run a parallel loop costs more in start-up.
+        let next = self.p.t_end.iter().copied().min().unwrap_or(self.end_tick);
         let dt = self.tl.time(next - self.tick);
-        let vel = &self.p.vel;
-        self.p.pos.par_chunks_mut(2048).enumerate().for_each(|(c, chunk)| {
-            for (k, q) in chunk.iter_mut().enumerate() {
-                let v = vel[c * 2048 + k];
-                q[0] += v[0] * dt;
-                q[1] += v[1] * dt;
-            }
-        });
+        for (q, v) in self.p.pos.iter_mut().zip(&self.p.vel) {
+            q[0] += v[0] * dt;
+            q[1] += v[1] * dt;
+        }
         self.tick = next;
         let t1 = Instant::now();
         self.prof[0] += (t1 - t0).as_secs_f64();
@@ -821,7 +847,7 @@ impl Simulation {
         }
         let t2 = Instant::now();
         self.prof[1] += (t2 - t1).as_secs_f64();
-        self.prepare_step(false);
+        self.advance_slots(dt);
         self.prof[2] += t2.elapsed().as_secs_f64();
         self.compute(false)?;
         self.steps += 1;
