@@ -14,6 +14,7 @@ pub mod periodic;
 pub mod potential;
 pub mod resonances;
 pub mod roots;
+pub mod toml_reader;
 pub mod units;
 
 pub use families::{Families, Family, FamilyName};
@@ -23,3 +24,4 @@ pub use model::{Component, Model, ModelError};
 pub use periodic::PeriodicOrbit;
 pub use potential::Potential;
 pub use resonances::Resonances;
+pub use toml_reader::TomlReader;

@@ -17,6 +17,7 @@
 //! Every component is optional. Errors name the file, the key and the value.
 
 use crate::potential::{FerrersBar, HubbleBulge, KuzminDisk, Mat3, Potential, Vec3};
+use crate::toml_reader::TomlReader;
 use crate::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC3};
 use std::f64::consts::PI;
 use std::fmt;
@@ -86,12 +87,7 @@ impl Model {
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-            file: file.clone(),
-            key: None,
-            value: None,
-            message: format!("cannot read model file: {e}"),
-        })?;
+        let text = TomlReader::new(&file).read(path, "model file")?;
         let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         Self::from_toml_str(&text, &file, &stem)
     }
@@ -99,37 +95,35 @@ impl Model {
     /// Parse a model from TOML text; `file` names the source in errors and `default_name`
     /// is used when the text has no `name`.
     pub fn from_toml_str(text: &str, file: &str, default_name: &str) -> Result<Self, ModelError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ModelError {
-            file: file.to_string(),
-            key: None,
-            value: None,
-            message: format!("not valid TOML: {}", e.message().trim()),
-        })?;
-        let r = Reader { file };
+        let r = TomlReader::new(file);
+        let table = r.parse(text)?;
         r.check_keys(&table, "", TOP_KEYS)?;
         let name = match table.get("name") {
             None => default_name.to_string(),
             Some(toml::Value::String(s)) => s.clone(),
             Some(v) => return Err(r.err("name", Some(v), "must be a string")),
         };
-        let pattern_speed = r.positive(&table, "", "pattern_speed")?;
+        let pattern_speed = r.required_positive(&table, "", "pattern_speed")?;
         let bulge = match r.section(&table, "bulge", BULGE_KEYS)? {
             None => None,
             Some(t) => Some(HubbleBulge::new(
-                r.positive(t, "bulge.", "rho0")? * MSUN_PER_PC3,
-                r.positive(t, "bulge.", "r_core")?,
+                r.required_positive(t, "bulge.", "rho0")? * MSUN_PER_PC3,
+                r.required_positive(t, "bulge.", "r_core")?,
             )),
         };
         let disk = match r.section(&table, "disk", DISK_KEYS)? {
             None => None,
-            Some(t) => Some(KuzminDisk::new(r.positive(t, "disk.", "mass")?, r.positive(t, "disk.", "scale")?)),
+            Some(t) => Some(KuzminDisk::new(
+                r.required_positive(t, "disk.", "mass")?,
+                r.required_positive(t, "disk.", "scale")?,
+            )),
         };
         let bar = match r.section(&table, "bar", BAR_KEYS)? {
             None => None,
             Some(t) => {
-                let rho0 = r.positive(t, "bar.", "rho0")?;
-                let a = r.positive(t, "bar.", "a")?;
-                let b = r.positive(t, "bar.", "b")?;
+                let rho0 = r.required_positive(t, "bar.", "rho0")?;
+                let a = r.required_positive(t, "bar.", "a")?;
+                let b = r.required_positive(t, "bar.", "b")?;
                 if b > a {
                     return Err(r.err(
                         "bar.b",
@@ -248,62 +242,6 @@ impl Potential for Model {
 
     fn total_mass(&self) -> Option<f64> {
         self.components().map(|(_, c)| c.total_mass()).sum()
-    }
-}
-
-/// Reads keys from a TOML table with errors that name the file, key and value.
-struct Reader<'a> {
-    file: &'a str,
-}
-
-impl Reader<'_> {
-    fn err(&self, key: &str, value: Option<&toml::Value>, message: &str) -> ModelError {
-        ModelError {
-            file: self.file.to_string(),
-            key: Some(key.to_string()),
-            value: value.map(|v| v.to_string()),
-            message: message.to_string(),
-        }
-    }
-
-    fn check_keys(&self, t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), ModelError> {
-        for (k, v) in t {
-            if !allowed.contains(&k.as_str()) {
-                let msg = format!("unknown key (allowed here: {})", allowed.join(", "));
-                return Err(self.err(&format!("{prefix}{k}"), Some(v), &msg));
-            }
-        }
-        Ok(())
-    }
-
-    fn section<'t>(
-        &self,
-        t: &'t toml::Table,
-        name: &str,
-        keys: &[&str],
-    ) -> Result<Option<&'t toml::Table>, ModelError> {
-        match t.get(name) {
-            None => Ok(None),
-            Some(toml::Value::Table(s)) => {
-                self.check_keys(s, &format!("{name}."), keys)?;
-                Ok(Some(s))
-            }
-            Some(v) => Err(self.err(name, Some(v), "must be a table ([section])")),
-        }
-    }
-
-    fn positive(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<f64, ModelError> {
-        let full = format!("{prefix}{key}");
-        let v = t.get(key).ok_or_else(|| self.err(&full, None, "missing required key"))?;
-        let x = match v {
-            toml::Value::Float(f) => *f,
-            toml::Value::Integer(i) => *i as f64,
-            _ => return Err(self.err(&full, Some(v), "must be a number")),
-        };
-        if !(x.is_finite() && x > 0.0) {
-            return Err(self.err(&full, Some(v), "must be positive and finite"));
-        }
-        Ok(x)
     }
 }
 

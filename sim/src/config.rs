@@ -16,6 +16,7 @@
 //! file, the key and the value.
 
 use crate::snapshot::ParamValue;
+use orbits::TomlReader;
 use std::path::{Path, PathBuf};
 
 /// A bad run file or override: which file, which key, what value, and why. The same error as
@@ -151,107 +152,6 @@ const VISC_KEYS: &[&str] = &["alpha", "beta", "eta", "balsara"];
 const RECYC_KEYS: &[&str] = &["enabled", "alpha", "mass_floor"];
 const OUTPUT_KEYS: &[&str] = &["every"];
 
-struct Reader<'a> {
-    file: &'a str,
-}
-
-impl Reader<'_> {
-    fn err(&self, key: &str, v: Option<&toml::Value>, msg: &str) -> ConfigError {
-        ConfigError {
-            file: self.file.to_string(),
-            key: Some(key.to_string()),
-            value: v.map(|v| v.to_string()),
-            message: msg.to_string(),
-        }
-    }
-
-    fn check_keys(&self, t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), ConfigError> {
-        for (k, v) in t {
-            if !allowed.contains(&k.as_str()) {
-                return Err(self.err(
-                    &format!("{prefix}{k}"),
-                    Some(v),
-                    &format!("unknown key (expected one of: {})", allowed.join(", ")),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn float(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
-        match t.get(key) {
-            None => Ok(default),
-            Some(v) => {
-                let x = match v {
-                    toml::Value::Float(x) => *x,
-                    toml::Value::Integer(i) => *i as f64,
-                    _ => return Err(self.err(&format!("{prefix}{key}"), Some(v), "must be a number")),
-                };
-                if !x.is_finite() {
-                    return Err(self.err(&format!("{prefix}{key}"), Some(v), "must be finite"));
-                }
-                Ok(x)
-            }
-        }
-    }
-
-    fn positive(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
-        let x = self.float(t, prefix, key, default)?;
-        if x <= 0.0 {
-            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be > 0"));
-        }
-        Ok(x)
-    }
-
-    fn non_negative(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ConfigError> {
-        let x = self.float(t, prefix, key, default)?;
-        if x < 0.0 {
-            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be >= 0"));
-        }
-        Ok(x)
-    }
-
-    fn opt_positive(&self, t: &toml::Table, key: &str) -> Result<Option<f64>, ConfigError> {
-        match t.get(key) {
-            None => Ok(None),
-            Some(_) => self.positive(t, "", key, 1.0).map(Some),
-        }
-    }
-
-    fn boolean(&self, t: &toml::Table, prefix: &str, key: &str, default: bool) -> Result<bool, ConfigError> {
-        match t.get(key) {
-            None => Ok(default),
-            Some(toml::Value::Boolean(b)) => Ok(*b),
-            Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be true or false")),
-        }
-    }
-
-    fn integer(&self, t: &toml::Table, key: &str, default: i64) -> Result<i64, ConfigError> {
-        match t.get(key) {
-            None => Ok(default),
-            Some(toml::Value::Integer(i)) => Ok(*i),
-            Some(toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 1e15 => Ok(*x as i64),
-            Some(v) => Err(self.err(key, Some(v), "must be an integer")),
-        }
-    }
-
-    fn section<'t>(
-        &self,
-        t: &'t toml::Table,
-        key: &str,
-        allowed: &[&str],
-    ) -> Result<Option<&'t toml::Table>, ConfigError> {
-        match t.get(key) {
-            None => Ok(None),
-            Some(toml::Value::Table(s)) => {
-                self.check_keys(s, &format!("{key}."), allowed)?;
-                Ok(Some(s))
-            }
-            Some(v) => Err(self.err(key, Some(v), "must be a table")),
-        }
-    }
-}
-
 /// Parse the value of a `--set key=value`: TOML if it parses as one, else a plain string.
 fn parse_override_value(s: &str) -> toml::Value {
     let doc = format!("v = {s}");
@@ -311,12 +211,7 @@ impl RunConfig {
     pub fn from_file(path: impl AsRef<Path>, overrides: &[String]) -> Result<Self, ConfigError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
-            file: file.clone(),
-            key: None,
-            value: None,
-            message: format!("cannot read run file: {e}"),
-        })?;
+        let text = TomlReader::new(&file).read(path, "run file")?;
         let mut cfg = Self::from_toml_str(&text, &file, overrides)?;
         let m = PathBuf::from(&cfg.model);
         if m.is_relative() {
@@ -329,19 +224,14 @@ impl RunConfig {
     /// Parse run-file TOML text (with overrides); `file` names the source in errors. The model
     /// path is kept as written.
     pub fn from_toml_str(text: &str, file: &str, overrides: &[String]) -> Result<Self, ConfigError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| ConfigError {
-            file: file.to_string(),
-            key: None,
-            value: None,
-            message: format!("not valid TOML: {}", e.message().trim()),
-        })?;
+        let mut table = TomlReader::new(file).parse(text)?;
         apply_overrides(&mut table, overrides)?;
         let label = if overrides.is_empty() { file.to_string() } else { format!("{file} (with --set)") };
         Self::from_table(&table, &label)
     }
 
     fn from_table(t: &toml::Table, file: &str) -> Result<Self, ConfigError> {
-        let r = Reader { file };
+        let r = TomlReader::new(file);
         let d = RunConfig::default();
         r.check_keys(t, "", TOP_KEYS)?;
         let model = match t.get("model") {
@@ -349,7 +239,7 @@ impl RunConfig {
             Some(v) => return Err(r.err("model", Some(v), "must be a string (a model file path)")),
             None => return Err(r.err("model", None, "missing: the galaxy model file")),
         };
-        let particles = r.integer(t, "particles", d.particles as i64)?;
+        let particles = r.integer(t, "", "particles", d.particles as i64)?;
         let point_symmetry = r.boolean(t, "", "point_symmetry", d.point_symmetry)?;
         if !(2..=100_000_000).contains(&particles) {
             return Err(r.err("particles", t.get("particles"), "must be between 2 and 1e8"));
@@ -357,7 +247,7 @@ impl RunConfig {
         if point_symmetry && particles % 2 != 0 {
             return Err(r.err("particles", t.get("particles"), "must be even with point_symmetry = true"));
         }
-        let max_bin_diff = r.integer(t, "max_bin_diff", d.max_bin_diff as i64)?;
+        let max_bin_diff = r.integer(t, "", "max_bin_diff", d.max_bin_diff as i64)?;
         if !(1..=10).contains(&max_bin_diff) {
             return Err(r.err("max_bin_diff", t.get("max_bin_diff"), "must be between 1 and 10"));
         }
@@ -395,7 +285,7 @@ impl RunConfig {
             point_symmetry,
             t_end: r.positive(t, "", "t_end", d.t_end)?,
             r_disk: r.positive(t, "", "r_disk", d.r_disk)?,
-            r_cut: r.opt_positive(t, "r_cut")?,
+            r_cut: r.opt_positive(t, "", "r_cut")?,
             sigma0: r.positive(t, "", "sigma0", d.sigma0)?,
             tau_on: match t.get("tau_on") {
                 None => None,

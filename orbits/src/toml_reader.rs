@@ -1,0 +1,193 @@
+//! [`TomlReader`]: typed, validated reads of keys from a TOML table, shared by the model file
+//! (this crate) and the run file (`sim`).
+
+use crate::model::ModelError;
+use std::path::Path;
+
+/// Reads keys from a parsed TOML file and checks them: unknown keys, sections, numbers
+/// (required or with a default), integers and booleans. Every error is a [`ModelError`] naming
+/// the file, the full (dotted) key and the value as written, so a model file and a run file
+/// report bad input alike.
+///
+/// `prefix` arguments are the section the table came from, with its dot (`"bar."`), or `""` at
+/// the top level; they only build the key named in errors.
+#[derive(Clone, Copy, Debug)]
+pub struct TomlReader<'a> {
+    file: &'a str,
+}
+
+impl<'a> TomlReader<'a> {
+    /// A reader whose errors name `file`.
+    pub fn new(file: &'a str) -> Self {
+        TomlReader { file }
+    }
+
+    /// The text of the file at `path` (`what` says which kind of file in the error, e.g.
+    /// `"model file"`); an I/O error names the file only.
+    pub fn read(&self, path: &Path, what: &str) -> Result<String, ModelError> {
+        std::fs::read_to_string(path).map_err(|e| ModelError {
+            file: self.file.to_string(),
+            key: None,
+            value: None,
+            message: format!("cannot read {what}: {e}"),
+        })
+    }
+
+    /// Parse TOML text into a table; a syntax error names the file only.
+    pub fn parse(&self, text: &str) -> Result<toml::Table, ModelError> {
+        text.parse().map_err(|e: toml::de::Error| ModelError {
+            file: self.file.to_string(),
+            key: None,
+            value: None,
+            message: format!("not valid TOML: {}", e.message().trim()),
+        })
+    }
+
+    /// An error about `key` (full dotted name) and its value, if it has one.
+    pub fn err(&self, key: &str, value: Option<&toml::Value>, message: &str) -> ModelError {
+        ModelError {
+            file: self.file.to_string(),
+            key: Some(key.to_string()),
+            value: value.map(|v| v.to_string()),
+            message: message.to_string(),
+        }
+    }
+
+    /// Refuse any key of `t` not in `allowed`.
+    pub fn check_keys(&self, t: &toml::Table, prefix: &str, allowed: &[&str]) -> Result<(), ModelError> {
+        for (k, v) in t {
+            if !allowed.contains(&k.as_str()) {
+                let msg = format!("unknown key (allowed here: {})", allowed.join(", "));
+                return Err(self.err(&format!("{prefix}{k}"), Some(v), &msg));
+            }
+        }
+        Ok(())
+    }
+
+    /// The optional top-level section `[name]`, its keys checked against `keys`.
+    pub fn section<'t>(
+        &self,
+        t: &'t toml::Table,
+        name: &str,
+        keys: &[&str],
+    ) -> Result<Option<&'t toml::Table>, ModelError> {
+        match t.get(name) {
+            None => Ok(None),
+            Some(toml::Value::Table(s)) => {
+                self.check_keys(s, &format!("{name}."), keys)?;
+                Ok(Some(s))
+            }
+            Some(v) => Err(self.err(name, Some(v), "must be a table ([section])")),
+        }
+    }
+
+    /// `key` as a number (float or integer), `None` if absent; not yet checked for finiteness.
+    fn number(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<Option<f64>, ModelError> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Float(x)) => Ok(Some(*x)),
+            Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+            Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be a number")),
+        }
+    }
+
+    /// A required number that must be positive and finite.
+    pub fn required_positive(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<f64, ModelError> {
+        let full = format!("{prefix}{key}");
+        let x = self.number(t, prefix, key)?.ok_or_else(|| self.err(&full, None, "missing required key"))?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(self.err(&full, t.get(key), "must be positive and finite"));
+        }
+        Ok(x)
+    }
+
+    /// A finite number, `default` if absent.
+    pub fn float(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ModelError> {
+        match self.number(t, prefix, key)? {
+            None => Ok(default),
+            Some(x) if !x.is_finite() => Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be finite")),
+            Some(x) => Ok(x),
+        }
+    }
+
+    /// A finite number > 0, `default` if absent.
+    pub fn positive(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ModelError> {
+        let x = self.float(t, prefix, key, default)?;
+        if x <= 0.0 {
+            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be > 0"));
+        }
+        Ok(x)
+    }
+
+    /// A finite number ≥ 0, `default` if absent.
+    pub fn non_negative(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ModelError> {
+        let x = self.float(t, prefix, key, default)?;
+        if x < 0.0 {
+            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be >= 0"));
+        }
+        Ok(x)
+    }
+
+    /// A finite number > 0, `None` if absent.
+    pub fn opt_positive(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<Option<f64>, ModelError> {
+        match t.get(key) {
+            None => Ok(None),
+            Some(_) => self.positive(t, prefix, key, 1.0).map(Some),
+        }
+    }
+
+    /// A boolean, `default` if absent.
+    pub fn boolean(&self, t: &toml::Table, prefix: &str, key: &str, default: bool) -> Result<bool, ModelError> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Boolean(b)) => Ok(*b),
+            Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be true or false")),
+        }
+    }
+
+    /// An integer (a whole float below 1e15 in magnitude counts), `default` if absent.
+    pub fn integer(&self, t: &toml::Table, prefix: &str, key: &str, default: i64) -> Result<i64, ModelError> {
+        match t.get(key) {
+            None => Ok(default),
+            Some(toml::Value::Integer(i)) => Ok(*i),
+            Some(toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 1e15 => Ok(*x as i64),
+            Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be an integer")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        TomlReader::new("t.toml").parse(text).unwrap()
+    }
+
+    #[test]
+    fn defaults_apply_only_to_absent_keys() {
+        let r = TomlReader::new("t.toml");
+        let t = table("x = 2\nb = true\nn = 3.0\n");
+        assert_eq!(r.positive(&t, "", "x", 9.0).unwrap(), 2.0);
+        assert_eq!(r.positive(&t, "", "y", 9.0).unwrap(), 9.0);
+        assert_eq!(r.opt_positive(&t, "", "y").unwrap(), None);
+        assert!(r.boolean(&t, "", "b", false).unwrap());
+        assert_eq!(r.integer(&t, "", "n", 0).unwrap(), 3);
+        let e = r.required_positive(&t, "s.", "y").unwrap_err();
+        assert_eq!((e.key.as_deref(), e.message.as_str()), (Some("s.y"), "missing required key"));
+    }
+
+    #[test]
+    fn errors_name_file_full_key_and_value() {
+        let r = TomlReader::new("t.toml");
+        let t = table("[s]\nx = -1\nz = \"a\"\n");
+        let s = r.section(&t, "s", &["x", "z"]).unwrap().unwrap();
+        let e = r.positive(s, "s.", "x", 1.0).unwrap_err();
+        assert_eq!(e.to_string(), "t.toml: key `s.x` = -1: must be > 0");
+        let e = r.required_positive(s, "s.", "z").unwrap_err();
+        assert_eq!(e.to_string(), "t.toml: key `s.z` = \"a\": must be a number");
+        let e = r.section(&t, "s", &["x"]).unwrap_err();
+        assert_eq!(e.to_string(), "t.toml: key `s.z` = \"a\": unknown key (allowed here: x)");
+        assert!(r.parse("x = = 1").unwrap_err().message.starts_with("not valid TOML"));
+    }
+}
