@@ -28,6 +28,8 @@ enum Command {
     Run(commands::run::Args),
     /// Call a snapshot's flow off-axis, on-axis or unsettled, with the evidence.
     Classify(commands::classify::Args),
+    /// Mass accretion rate through R = 1 kpc over time windows of a run (from its log).
+    Inflow(commands::inflow::Args),
     /// Run the ten runs of the paper's Table 1 and classify each.
     Table1(commands::table1::Args),
     /// Bisect on the sound speed for the off-axis / on-axis transition.
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Families(a) => commands::families::run(a),
         Command::Run(a) => commands::run::run(a),
         Command::Classify(a) => commands::classify::run(a),
+        Command::Inflow(a) => commands::inflow::run(a),
         Command::Table1(a) => commands::table1::run(a),
         Command::Critical(a) => commands::critical::run(a),
         Command::Figures(a) => commands::figures::run(a),

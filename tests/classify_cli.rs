@@ -69,19 +69,56 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     let no_coords = bad.join("no_coordinates.hdf5");
     std::fs::write(&no_coords, b.finish().unwrap()).unwrap();
     expect_bad_snapshot(&no_coords, "missing dataset");
+
+    // `inflow` refuses a folder without a log and a log with a broken number, naming them.
+    let out = barflow(&["inflow", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("log.csv"), "{err}");
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let broken = bad.join("broken_log.csv");
+    std::fs::write(&broken, log.replacen("\n0.0", "\nzero", 1)).unwrap();
+    let out = barflow(&["inflow", broken.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("broken_log.csv") && err.contains("time_gyr") && err.contains("line 2"), "{err}");
 }
 
 /// A reduced Table 1 run of Model S (8000 particles, 0.4 Gyr: two bar periods after the bar is
 /// fully on) at sound speed `cs`, classified at its end.
-fn small_run_mode(cs: &str) -> Value {
+fn small_run_mode(cs: &str) -> (Value, PathBuf) {
     let dir =
         run(&format!("cs{cs}"), "data/runs/S-2.toml", &["particles=8000", "t_end=0.4", &format!("sound_speed={cs}")]);
-    classify(&dir.join("snapshot_0008.hdf5"))
+    (classify(&dir.join("snapshot_0008.hdf5")), dir)
+}
+
+/// Without recycling or a sink, the net inflow through 1 kpc that `inflow` reports for each
+/// window (from particles crossing the circle) equals the change of the mass inside 1 kpc (from
+/// positions): mass conservation, checked window by window.
+fn inflow_conserves_mass(dir: &Path) {
+    let out = barflow(&["inflow", dir.to_str().unwrap(), "--window", "0.1", "--json"]);
+    assert!(out.status.success(), "inflow: {}", String::from_utf8_lossy(&out.stderr));
+    let w: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(w.len(), 4, "{w:?}");
+    let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    for p in w.windows(2) {
+        let dt = f(&p[1], "t_to_gyr") - f(&p[0], "t_to_gyr");
+        let dm = f(&p[1], "mass_inside_1kpc") - f(&p[0], "mass_inside_1kpc");
+        let flux = f(&p[1], "mdot_msun_per_gyr") * dt;
+        assert!(
+            (flux - dm).abs() < 1e-6 * f(&p[1], "mass_inside_1kpc"),
+            "window {:?}: Ṁ dt = {flux:.6e}, ΔM = {dm:.6e}",
+            p[1]
+        );
+    }
+    // The first 0.1 Gyr, while the bar grows and the gas first falls in, carry net inflow.
+    assert!(f(&w[0], "mdot_msun_per_gyr") > 0.0, "{w:?}");
 }
 
 #[test]
 fn cold_gas_settles_on_x2_orbits_off_axis() {
-    let v = small_run_mode("10");
+    let (v, dir) = small_run_mode("10");
+    inflow_conserves_mass(&dir);
     assert_eq!(v["mode"], "off-axis", "{v}");
     assert!(v["x2_mass_fraction"].as_f64().unwrap() > v["x1_inner_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() > 45.0, "{v}");
@@ -89,7 +126,7 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
 
 #[test]
 fn hot_gas_forms_an_x1_disc_on_axis() {
-    let v = small_run_mode("30");
+    let (v, _) = small_run_mode("30");
     assert_eq!(v["mode"], "on-axis", "{v}");
     assert!(v["x1_inner_mass_fraction"].as_f64().unwrap() > v["x2_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() < 45.0, "{v}");

@@ -932,7 +932,7 @@ impl Simulation {
         let mdot = if dt > 0.0 { w * crossed / dt } else { 0.0 };
         self.log_tick = self.tick;
         format!(
-            "{:.6},{},{},{},{:.4e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.4e},{:.4e},{:.4e},{:.4e},{:.3}",
+            "{:.9},{},{},{},{:.4e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.4e},{:.4e},{:.4e},{:.3}",
             self.time_gyr(),
             self.steps,
             self.updates,

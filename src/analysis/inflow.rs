@@ -1,6 +1,8 @@
-//! The mass accretion rate through a circle (Section 2.4: about 7.6e6 M☉/Gyr at 1 kpc in S-1).
+//! The mass accretion rate through a circle (Section 2.4: about 7.6e6 M☉/Gyr at 1 kpc in S-1):
+//! from one snapshot's particles, and over time windows from a run's log.
 
 use orbits::units::GYR_PER_TIME_UNIT;
+use serde::Serialize;
 use sim::snapshot::Snapshot;
 
 /// Inward mass flux through the circle R = `radius`, M☉/Gyr, from the particles in the annulus
@@ -23,4 +25,91 @@ pub fn accretion_rate(snap: &Snapshot, radius: f64, width: f64) -> f64 {
 /// Gas mass inside `radius`, M☉.
 pub fn mass_inside(snap: &Snapshot, radius: f64) -> f64 {
     snap.pos.iter().zip(&snap.mass).filter(|(p, _)| p[0].hypot(p[1]) < radius).map(|(_, m)| m).sum()
+}
+
+/// One row of a run's `log.csv` as far as inflow is concerned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LogRow {
+    pub t_gyr: f64,
+    /// Net mass that crossed R = 1 kpc inward since the previous row, per Gyr.
+    pub mdot: f64,
+    /// Gas mass inside 1 kpc, M☉.
+    pub mass_inside: f64,
+}
+
+/// The time, Ṁ(1 kpc) and mass-inside-1-kpc columns of a run's `log.csv` (written by
+/// `sim::run`). Errors name the file, and the column or line at fault.
+pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read the run log: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("{}: no column `{name}` in the header", path.display()))
+    };
+    let (it, im, iin) = (column("time_gyr")?, column("mdot_in_1kpc_msun_per_gyr")?, column("mass_in_1kpc")?);
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |i: usize, name: &str| -> Result<f64, String> {
+            let v = f.get(i).copied().unwrap_or("");
+            v.trim()
+                .parse()
+                .map_err(|_| format!("{}: line {}: `{name}` = {v:?} is not a number", path.display(), k + 2))
+        };
+        rows.push(LogRow {
+            t_gyr: get(it, "time_gyr")?,
+            mdot: get(im, "mdot_in_1kpc_msun_per_gyr")?,
+            mass_inside: get(iin, "mass_in_1kpc")?,
+        });
+    }
+    Ok(rows)
+}
+
+/// Ṁ(1 kpc) averaged over a time window of a run's log.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InflowWindow {
+    pub t_from_gyr: f64,
+    pub t_to_gyr: f64,
+    /// Net inflow over the window divided by its length, M☉/Gyr.
+    pub mdot_msun_per_gyr: f64,
+    /// Gas mass inside 1 kpc at the window's end, M☉.
+    pub mass_inside_1kpc: f64,
+}
+
+/// The time-weighted mean of Ṁ over the rows with t_from < t ≤ t_to (each row's Ṁ holds since
+/// the previous row), i.e. the net mass that crossed 1 kpc in the window per unit time.
+pub fn mean_inflow(rows: &[LogRow], t_from: f64, t_to: f64) -> Option<InflowWindow> {
+    let (mut mass, mut time, mut last) = (0.0, 0.0, None);
+    for w in rows.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b.t_gyr > t_from + 1e-9 && b.t_gyr <= t_to + 1e-9 {
+            let dt = b.t_gyr - a.t_gyr;
+            mass += b.mdot * dt;
+            time += dt;
+            last = Some(b);
+        }
+    }
+    let last = last?;
+    Some(InflowWindow {
+        t_from_gyr: t_from,
+        t_to_gyr: last.t_gyr,
+        mdot_msun_per_gyr: mass / time,
+        mass_inside_1kpc: last.mass_inside,
+    })
+}
+
+/// Consecutive windows of `width` Gyr from the first row to the last.
+pub fn inflow_windows(rows: &[LogRow], width: f64) -> Vec<InflowWindow> {
+    let (Some(first), Some(end)) = (rows.first(), rows.last()) else { return Vec::new() };
+    let mut out = Vec::new();
+    let mut t = first.t_gyr;
+    while t < end.t_gyr - 1e-9 {
+        out.extend(mean_inflow(rows, t, t + width));
+        t += width;
+    }
+    out
 }

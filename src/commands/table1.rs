@@ -76,22 +76,11 @@ pub fn run_to_end(runfile: &Path, set: &[String], out: &Path, reuse: bool) -> an
     Ok((last, t0.elapsed().as_secs_f64()))
 }
 
-/// The mean of the log's `mdot_in_1kpc_msun_per_gyr` over rows with t ≥ t_end/2.
+/// Ṁ(1 kpc) from the run's log, averaged over the second half of the run.
 pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
-    let text = std::fs::read_to_string(run_dir.join("log.csv")).ok()?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next()?.split(',').collect();
-    let (it, im) =
-        (header.iter().position(|h| *h == "time_gyr")?, header.iter().position(|h| *h == "mdot_in_1kpc_msun_per_gyr")?);
-    let rows: Vec<(f64, f64)> = lines
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Some((f.get(it)?.parse().ok()?, f.get(im)?.parse().ok()?))
-        })
-        .collect();
-    let t_end = rows.last()?.0;
-    let tail: Vec<f64> = rows.iter().filter(|r| r.0 >= 0.5 * t_end).map(|r| r.1).collect();
-    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
+    let rows = crate::analysis::inflow::read_log(&run_dir.join("log.csv")).ok()?;
+    let t_end = rows.last()?.t_gyr;
+    crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
 /// The highest-numbered snapshot_NNNN.hdf5 in a folder.

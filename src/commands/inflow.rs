@@ -1,0 +1,44 @@
+//! `barflow inflow RUN [--window 0.3] [--json]`: the mass accretion rate through R = 1 kpc over
+//! time windows of a run, from its log (Section 2.4). The rate of a run falls as its inflow
+//! settles, so which window is compared with the paper's numbers matters (see the README).
+
+use super::print_json;
+use crate::analysis::inflow::{inflow_windows, read_log};
+use crate::error::input_error;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A run's output folder (with log.csv) or the log file itself.
+    pub run: PathBuf,
+    /// Window length, Gyr.
+    #[arg(long, default_value_t = 0.3)]
+    pub window: f64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !(args.window.is_finite() && args.window > 0.0) {
+        return Err(input_error(format!("--window {}: must be a positive number of Gyr", args.window)));
+    }
+    let log = if args.run.is_dir() { args.run.join("log.csv") } else { args.run.clone() };
+    let rows = read_log(&log).map_err(input_error)?;
+    if rows.len() < 2 {
+        return Err(input_error(format!("{}: fewer than two rows, no interval to measure", log.display())));
+    }
+    let windows = inflow_windows(&rows, args.window);
+    if args.json {
+        return print_json(&windows);
+    }
+    println!("{}: net inflow through R = 1 kpc", log.display());
+    println!("{:>8} {:>8} {:>16} {:>18}", "from", "to", "Ṁ [M☉/Gyr]", "M(<1 kpc) [M☉]");
+    for w in &windows {
+        println!(
+            "{:>8.3} {:>8.3} {:>16.3e} {:>18.3e}",
+            w.t_from_gyr, w.t_to_gyr, w.mdot_msun_per_gyr, w.mass_inside_1kpc
+        );
+    }
+    Ok(())
+}
