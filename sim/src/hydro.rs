@@ -8,17 +8,8 @@
 //! particles. Each result depends only on its inputs, in a fixed neighbour order, so results do
 //! not depend on the number of threads.
 
+use crate::float::fmin;
 use crate::kernel::w_and_grad;
-
-/// min without NaN handling (a single instruction).
-#[inline(always)]
-fn fmin(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
 
 /// One slot of the neighbour tree: what a neighbour contributes, in one 64-byte cache line
 /// (point-symmetric partners have their own slots).

@@ -1,5 +1,6 @@
 //! The M4 cubic-spline kernel in 2D, eqs. (8)–(9), and its symmetrized form, eq. (11).
 
+use crate::float::fmax;
 use std::f64::consts::PI;
 
 /// W0 = 10/(7π): the 2D normalisation of eq. (8) from eq. (9), ∫ W d²x = 1.
@@ -86,15 +87,6 @@ pub fn w_and_grad(r: f64, rinv: f64, hinv: f64) -> (f64, f64) {
     let q = fmax(1.0 - u, 0.0);
     let h2 = W0 * hinv * hinv;
     (h2 * (0.25 * t * t * t - q * q * q), h2 * hinv * (3.0 * q * q - 0.75 * t * t) * rinv)
-}
-
-#[inline(always)]
-fn fmax(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
 }
 
 #[cfg(test)]

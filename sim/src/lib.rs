@@ -3,6 +3,7 @@
 pub mod config;
 pub mod external;
 pub mod field;
+mod float;
 pub mod hydro;
 pub mod ic;
 pub mod kernel;

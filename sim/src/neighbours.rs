@@ -11,27 +11,9 @@
 //! O(log N + neighbours) however non-uniform h is, since the boxes follow the particle density
 //! instead of a fixed cell size. The build is a deterministic function of the positions.
 
+use crate::float::{fmax, fmin};
 use crate::hydro::Slot;
 use rayon::prelude::*;
-
-/// max without NaN handling (a single instruction; positions and h are finite).
-#[inline(always)]
-fn fmax(a: f64, b: f64) -> f64 {
-    if a > b {
-        a
-    } else {
-        b
-    }
-}
-
-#[inline(always)]
-fn fmin(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
 
 /// Largest number of slots per leaf.
 pub const LEAF: usize = 16;
