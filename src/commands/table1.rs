@@ -153,14 +153,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 pub fn print_table(table: &[Row]) {
     println!(
-        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<10} {:>5} {:>5} {:>6} {:>7} {:>10}",
+        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>7} {:>10}",
         "run", "c_s", "recyc", "ζ", "t", "paper", "barflow", "x2", "x1", "angle", "shock", "Ṁ(1kpc)"
     );
     for r in table {
         let p = &r.report;
-        let mode = serde_json::to_value(p.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+        let name = |v: serde_json::Result<serde_json::Value>| {
+            v.ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
+        };
+        let mode = format!("{} ({})", name(serde_json::to_value(p.mode)), name(serde_json::to_value(p.confidence)));
         println!(
-            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<10} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>10.3e}",
+            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>10.3e}",
             r.run,
             p.sound_speed,
             if p.recycling { "yes" } else { "no" },
