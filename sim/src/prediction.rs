@@ -4,7 +4,7 @@
 //! its drifted position and predicted velocity (see `particles.rs`). Gathering those from the
 //! particle arrays through the tree's permutation at every step costs a cache miss per slot;
 //! instead each slot keeps the kick state of its particle ([`Kin`], signed like the slot for
-//! point-symmetric partners), so the per-step update is one sequential pass fused with the tree
+//! point-symmetric partners), so the per-step update is one pass in slot order fused with the tree
 //! refit. When a particle is kicked or woken up its slots are marked `stale`, and the next pass
 //! rebuilds them from the particle arrays instead of drifting them.
 //!
