@@ -45,7 +45,19 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     assert_eq!(v["mode"], "unsettled", "{v}");
     assert!(v["reasons"][0].as_str().unwrap().contains("too young"), "{v}");
 
+    // A run folder: every snapshot in time order, each with the evidence a single call gives.
+    let out = barflow(&["classify", dir.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let all: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(all.len(), 2, "snapshots at t = 0 and 0.05 Gyr");
+    assert!(all[0]["time_gyr"].as_f64() < all[1]["time_gyr"].as_f64());
+    for key in ["mode", "x2_mass_fraction", "inner_disk_orientation_deg", "reasons"] {
+        assert_eq!(all[0][key], v[key], "{key}");
+    }
+
     let bad = scratch("bad");
+    let out = barflow(&["classify", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "a folder without snapshots: {}", String::from_utf8_lossy(&out.stderr));
     let text = bad.join("text.hdf5");
     std::fs::write(&text, "this is not HDF5\n").unwrap();
     expect_bad_snapshot(&text, "not HDF5");

@@ -141,6 +141,22 @@ pub fn snapshot_path(dir: &Path, index: usize) -> PathBuf {
     dir.join(format!("snapshot_{index:04}.hdf5"))
 }
 
+/// The `snapshot_NNNN.hdf5` files of a folder in time order (by their number, so that 10000
+/// follows 9999); empty if the folder cannot be read.
+pub fn list_snapshots(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut v: Vec<(u64, PathBuf)> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let name = p.file_name()?.to_str()?;
+            let index = name.strip_prefix("snapshot_")?.strip_suffix(".hdf5")?.parse().ok()?;
+            Some((index, p))
+        })
+        .collect();
+    v.sort();
+    v.into_iter().map(|(_, p)| p).collect()
+}
+
 /// Names of the fixed datasets in /PartType0; `extra` datasets may not use them.
 const STANDARD_DATASETS: [&str; 6] =
     ["Coordinates", "Velocities", "Masses", "SmoothingLength", "Density", "ParticleIDs"];
@@ -737,6 +753,19 @@ mod tests {
         fn drop(&mut self) {
             let _ = fs::remove_dir_all(&self.0);
         }
+    }
+
+    #[test]
+    fn snapshots_are_listed_by_number() {
+        let d = Scratch::new("list");
+        for name in ["snapshot_10000.hdf5", "snapshot_9999.hdf5", "snapshot_0002.hdf5", "log.csv", "snapshot_x.hdf5"] {
+            fs::write(d.0.join(name), "").unwrap();
+        }
+        let names: Vec<String> =
+            list_snapshots(&d.0).iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, ["snapshot_0002.hdf5", "snapshot_9999.hdf5", "snapshot_10000.hdf5"]);
+        assert_eq!(snapshot_path(&d.0, 10000), d.0.join("snapshot_10000.hdf5"));
+        assert!(list_snapshots(&d.0.join("missing")).is_empty());
     }
 
     /// xorshift64*: reproducible random bits without a dependency.

@@ -1,5 +1,7 @@
-//! `barflow classify SNAPSHOT [--json]`: off-axis, on-axis or unsettled, with the evidence.
-//! The snapshot alone suffices: its /Parameters hold the model and the run parameters.
+//! `barflow classify SNAPSHOT|RUN_DIR [--json]`: off-axis, on-axis or unsettled, with the
+//! evidence. The snapshot alone suffices: its /Parameters hold the model and the run parameters.
+//! Given a run's folder, every snapshot is classified in time order, so that one sees whether
+//! and when the flow settles.
 
 use super::print_json;
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
@@ -8,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A snapshot written by `barflow run` (snapshot_NNNN.hdf5).
+    /// A snapshot written by `barflow run` (snapshot_NNNN.hdf5), or a run's output folder
+    /// (every snapshot in it, in time order).
     pub snapshot: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -28,21 +31,78 @@ pub fn classify_file(path: &Path) -> anyhow::Result<FlowReport> {
     Ok(analyse(&snap, &config, &ModelContext::new(&model)))
 }
 
+/// Every snapshot of a run folder, in time order; the orbit families are traced once per model.
+pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
+    let paths = sim::snapshot::list_snapshots(dir);
+    if paths.is_empty() {
+        return Err(input_error(format!("{}: no snapshot_NNNN.hdf5 in this folder", dir.display())));
+    }
+    let mut ctx: Option<(String, ModelContext)> = None;
+    let mut out = Vec::with_capacity(paths.len());
+    for path in paths {
+        let (snap, model, config) = load(&path)?;
+        if ctx.as_ref().is_none_or(|(toml, _)| *toml != snap.model_toml) {
+            ctx = Some((snap.model_toml.clone(), ModelContext::new(&model)));
+        }
+        let rep = analyse(&snap, &config, &ctx.as_ref().expect("set above").1);
+        out.push((path, rep));
+    }
+    Ok(out)
+}
+
+fn name_of(v: impl serde::Serialize) -> String {
+    serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
+}
+
+fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
+    println!("{}: model {}, c_s = {} km/s", dir.display(), reps[0].1.model, reps[0].1.sound_speed);
+    println!(
+        "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>7} {:>12}",
+        "t [Gyr]", "mode", "x2", "x1", "angle", "shock", "M(<1 kpc)"
+    );
+    for (_, r) in reps {
+        println!(
+            "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>12.3e}",
+            r.time_gyr,
+            format!("{} ({})", name_of(r.mode), name_of(r.confidence)),
+            r.x2_mass_fraction,
+            r.x1_inner_mass_fraction,
+            r.inner_disk_orientation_deg,
+            r.shock_offset_kpc.map_or("-".to_string(), |o| format!("{o:.2}")),
+            r.mass_inside_1kpc
+        );
+    }
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.snapshot.is_dir() {
+        let reps = classify_run(&args.snapshot)?;
+        if args.json {
+            let v: Vec<serde_json::Value> = reps
+                .iter()
+                .map(|(p, r)| {
+                    let mut v = serde_json::to_value(r).unwrap_or_default();
+                    v["snapshot"] = serde_json::Value::String(p.display().to_string());
+                    v
+                })
+                .collect();
+            return print_json(&v);
+        }
+        print_run(&args.snapshot, &reps);
+        return Ok(());
+    }
     let rep = classify_file(&args.snapshot)?;
     if args.json {
         return print_json(&rep);
     }
-    let mode = serde_json::to_value(rep.mode)?;
-    let conf = serde_json::to_value(rep.confidence)?;
     println!(
         "{}: model {}, c_s = {} km/s, t = {:.3} Gyr: {} ({})",
         args.snapshot.display(),
         rep.model,
         rep.sound_speed,
         rep.time_gyr,
-        mode.as_str().unwrap_or("?"),
-        conf.as_str().unwrap_or("?")
+        name_of(rep.mode),
+        name_of(rep.confidence)
     );
     for r in &rep.reasons {
         println!("  - {r}");

@@ -85,15 +85,7 @@ pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
 
 /// The highest-numbered snapshot_NNNN.hdf5 in a folder.
 pub fn last_snapshot(dir: &Path) -> Option<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("snapshot_") && n.ends_with(".hdf5"))
-        })
-        .collect();
-    v.sort();
-    v.pop()
+    sim::snapshot::list_snapshots(dir).pop()
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
