@@ -18,7 +18,7 @@ use rayon::prelude::*;
 /// Largest number of slots per leaf.
 pub const LEAF: usize = 16;
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Node {
     lo: [f64; 2],
     hi: [f64; 2],
@@ -428,6 +428,47 @@ mod tests {
                 .filter(|q| (moved[i][0] - q[0]).powi(2) + (moved[i][1] - q[1]).powi(2) < 0.08f64.powi(2))
                 .count();
             assert_eq!(out.len(), n_brute);
+        }
+    }
+
+    #[test]
+    fn update_and_refit_equals_updating_then_refitting() {
+        // 3001 points (leaves of unequal size) drifted by a per-point velocity and given new h
+        // inside the fused pass, against the same update done first and a plain refit after:
+        // the same slots, the same boxes, hence the same neighbours in the same order.
+        let mut seed = 5;
+        let n = 3001;
+        let pos: Vec<[f64; 2]> = (0..n).map(|_| [4.0 * rng(&mut seed) - 2.0, 4.0 * rng(&mut seed) - 2.0]).collect();
+        let vel: Vec<[f64; 2]> = (0..n).map(|_| [rng(&mut seed) - 0.5, rng(&mut seed) - 0.5]).collect();
+        let mut fused = Tree::default();
+        fused.sort(&pos);
+        let mut plain = fused.clone();
+        let mut sl: Vec<Slot> =
+            fused.order.iter().map(|&i| Slot::new(pos[i as usize], vel[i as usize], 0.05, 1.0, 1.0)).collect();
+        let mut sl_plain = sl.clone();
+        let update = |i: usize, o: &mut Slot, visits: &mut u32| {
+            o.pos = [o.pos[0] + 0.2 * vel[i][0], o.pos[1] + 0.2 * vel[i][1]];
+            o.h = 0.02 + 0.01 * (i % 7) as f64;
+            *visits += 1;
+        };
+        let mut visits = vec![0u32; n];
+        fused.update_and_refit(&mut sl, &mut visits, update);
+        assert!(visits.iter().all(|&v| v == 1), "every slot updated exactly once");
+        for (s, o) in sl_plain.iter_mut().enumerate() {
+            update(plain.order[s] as usize, o, &mut 0);
+        }
+        plain.refit(&sl_plain);
+        assert_eq!(sl, sl_plain);
+        assert_eq!(fused.nodes, plain.nodes);
+        assert_eq!(fused.cand, plain.cand);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for o in sl.iter().step_by(7) {
+            a.clear();
+            b.clear();
+            fused.query(o.pos, o.h, &mut a);
+            plain.query(o.pos, o.h, &mut b);
+            assert_eq!(a, b);
+            assert!(!a.is_empty());
         }
     }
 }
