@@ -104,7 +104,8 @@ pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model,
     Ok((model, config))
 }
 
-/// An SPH simulation in progress.
+/// An SPH simulation in progress (cloning it branches the run).
+#[derive(Clone)]
 pub struct Simulation {
     pub config: RunConfig,
     pub model: Model,
@@ -1156,4 +1157,56 @@ fn real_index(k: usize, n: usize) -> usize {
 fn chunk_get(d: &[DensityChunk], k: usize) -> (usize, usize, DensityOut) {
     let (c, i) = (k / ACTIVE_CHUNK, k % ACTIVE_CHUNK);
     (c, i, d[c].out[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The slots drifted incrementally from their kick states (with stale ones rebuilt) hold, at
+    /// every step, exactly what a full gather from the particle arrays gives: through kicks,
+    /// wake-ups, recycling, and after each tree rebuild. (To 0.15 Gyr, so that the limiter wakes
+    /// particles up in about 160 steps; leaving woken particles unmarked fails this test.)
+    #[test]
+    fn incremental_slots_equal_a_full_gather_at_every_step() {
+        let over: Vec<String> = [
+            "particles=2000",
+            "t_end=0.15",
+            "output.every=0.05",
+            "tau_on=0.01",
+            "recycling.alpha=3",
+            "viscosity.balsara=true",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let cfg = RunConfig::from_toml_str("model = \"unused\"\n[recycling]\n", "test", &over).unwrap();
+        let model = Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml")).unwrap();
+        let mut sim = Simulation::with_model(cfg, model).unwrap();
+        let mut passes = 0;
+        while sim.tick < sim.end_tick {
+            sim.step().unwrap();
+            // What the next step's pass will see, both ways.
+            let next = sim.p.t_end.iter().copied().min().unwrap();
+            let dt = sim.tl.time(next - sim.tick);
+            let (mut a, mut b) = (sim.clone(), sim.clone());
+            for s in [&mut a, &mut b] {
+                for (q, v) in s.p.pos.iter_mut().zip(&s.p.vel) {
+                    q[0] += v[0] * dt;
+                    q[1] += v[1] * dt;
+                }
+                s.tick = next;
+            }
+            assert!(a.kin_valid, "the emulated pass is the incremental one");
+            passes += 1;
+            a.advance_slots(dt);
+            b.prepare_step(false);
+            assert_eq!(a.slots, b.slots, "step {}", sim.steps);
+            let bins: Vec<u32> = b.tree.order.iter().map(|&k| b.bin_of(k as usize % b.p.len())).collect();
+            assert_eq!(a.kin.iter().map(|k| k.bin).collect::<Vec<_>>(), bins, "bins, step {}", sim.steps);
+        }
+        // The run also rebuilt its tree (inside `step`) every dt_max, so passes follow rebuilds.
+        let rebuilds = sim.end_tick / sim.tl.dt_max_ticks();
+        assert!(passes > 100 && rebuilds >= 10, "{passes} passes, {rebuilds} rebuilds");
+    }
 }
