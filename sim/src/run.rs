@@ -1207,6 +1207,7 @@ mod tests {
         }
         // The run also rebuilt its tree (inside `step`) every dt_max, so passes follow rebuilds.
         let rebuilds = sim.end_tick / sim.tl.dt_max_ticks();
+        eprintln!("{passes} passes, {rebuilds} rebuilds");
         assert!(passes > 100 && rebuilds >= 10, "{passes} passes, {rebuilds} rebuilds");
     }
 }
