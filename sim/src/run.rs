@@ -492,7 +492,8 @@ impl Simulation {
     }
 
     /// Drift the slots by `dt` to the current tick and refit the tree: one pass in slot order
-    /// (parallel over groups of leaves), from the kick states the slots keep (a full [`Simulation::prepare_step`] after a rebuild).
+    /// (parallel over groups of leaves) from the kick states the slots keep; a full
+    /// [`Simulation::prepare_step`] after a rebuild.
     fn advance_slots(&mut self, dt: f64) {
         if !self.kin_valid {
             return self.prepare_step(false);
