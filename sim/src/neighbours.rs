@@ -155,9 +155,9 @@ impl Tree {
         self.refit_upper();
     }
 
-    /// `update(point index, slot, extra)` for every slot (the point index is `order[slot]`) (with `extra` a slot-ordered array of the
-    /// caller's), then [`Tree::refit`], in one parallel pass over groups of leaves (the slots of
-    /// a leaf are updated, packed and boxed while in cache).
+    /// `update(order[slot], slot, extra[slot])` for every slot, with `extra` a slot-ordered
+    /// array of the caller's, then [`Tree::refit`]: one parallel pass over groups of leaves, in
+    /// which each leaf's slots are updated, packed and boxed while in cache.
     pub fn update_and_refit<T: Send>(
         &mut self,
         sl: &mut [Slot],
