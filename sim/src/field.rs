@@ -33,7 +33,7 @@ impl Field {
     pub fn new(pos: &[[f64; 2]], vel: &[[f64; 2]], mass: &[f64], h: &[f64], sigma: &[f64]) -> Self {
         let mut tree = Tree::default();
         tree.sort(pos);
-        let slots: Vec<Slot> = tree
+        let mut slots: Vec<Slot> = tree
             .order
             .iter()
             .map(|&i| {
@@ -41,7 +41,7 @@ impl Field {
                 Slot::new(pos[i], vel[i], h[i], mass[i], sigma[i])
             })
             .collect();
-        tree.refit(&slots);
+        tree.refit(&mut slots);
         Field { tree, slots }
     }
 

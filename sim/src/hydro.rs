@@ -258,8 +258,8 @@ mod tests {
         let pos: Vec<[f64; 2]> = sl.iter().map(|o| o.pos).collect();
         t.sort(&pos);
         // The tree works in slot order: a permuted copy.
-        let ps: Slots = t.order.iter().map(|&i| sl[i as usize]).collect();
-        t.refit(&ps);
+        let mut ps: Slots = t.order.iter().map(|&i| sl[i as usize]).collect();
+        t.refit(&mut ps);
         let lists = (0..sl.len())
             .map(|i| {
                 let mut out = Vec::new();

@@ -138,21 +138,8 @@ impl Tree {
 
     /// Recompute boxes and h_max from the slot-ordered particles, and keep their (x, y, h) packed
     /// for the queries, which see the particles as they were at the last refit.
-    pub fn refit(&mut self, sl: &[Slot]) {
-        let nl = self.n_leaves;
-        self.cand.resize(sl.len(), [0.0; 3]);
-        let shape = self.shape();
-        let start = move |l: usize| shape.leaf_start(l);
-        self.nodes[nl..].par_chunks_mut(256).enumerate().for_each(|(c, chunk)| {
-            for (k, leaf) in chunk.iter_mut().enumerate() {
-                let l = c * 256 + k;
-                *leaf = leaf_box(&sl[start(l)..start(l + 1)]);
-            }
-        });
-        self.cand.par_iter_mut().zip(sl.par_iter()).with_min_len(4096).for_each(|(c, o)| {
-            *c = [o.pos[0], o.pos[1], o.h];
-        });
-        self.refit_upper();
+    pub fn refit(&mut self, sl: &mut [Slot]) {
+        self.update_and_refit(sl, &mut vec![(); sl.len()], |_, _, _| {});
     }
 
     /// `update(order[slot], slot, extra[slot])` for every slot, with `extra` a slot-ordered
@@ -342,9 +329,9 @@ mod tests {
         }
         let mut tree = Tree::default();
         tree.sort(&pos);
-        let sl: Vec<Slot> =
+        let mut sl: Vec<Slot> =
             tree.order.iter().map(|&i| Slot::new(pos[i as usize], [0.0; 2], h[i as usize], 1.0, 1.0)).collect();
-        tree.refit(&sl);
+        tree.refit(&mut sl);
         let mut total = 0;
         let mut out = Vec::new();
         for i in 0..n {
@@ -380,9 +367,9 @@ mod tests {
         let h: Vec<f64> = pos.iter().map(|p| 0.01 + 0.05 * p[0].hypot(p[1]) * (0.5 + rng(&mut seed))).collect();
         let mut tree = Tree::default();
         tree.sort(&pos);
-        let sl: Vec<Slot> =
+        let mut sl: Vec<Slot> =
             tree.order.iter().map(|&i| Slot::new(pos[i as usize], [0.0; 2], h[i as usize], 1.0, 1.0)).collect();
-        tree.refit(&sl);
+        tree.refit(&mut sl);
         for l in 0..tree.n_leaves {
             let (a, b) = (tree.leaf_start(l), tree.leaf_start(l + 1));
             if a == b {
@@ -416,9 +403,9 @@ mod tests {
         tree.sort(&pos);
         // Drift everything by a shear, without re-sorting.
         let moved: Vec<[f64; 2]> = pos.iter().map(|p| [p[0] + 0.3 * p[1], p[1] - 0.1 * p[0]]).collect();
-        let sl: Vec<Slot> =
+        let mut sl: Vec<Slot> =
             tree.order.iter().map(|&i| Slot::new(moved[i as usize], [0.0; 2], 0.04, 1.0, 1.0)).collect();
-        tree.refit(&sl);
+        tree.refit(&mut sl);
         let mut out = Vec::new();
         for i in 0..500 {
             out.clear();
@@ -434,8 +421,9 @@ mod tests {
     #[test]
     fn update_and_refit_equals_updating_then_refitting() {
         // 3001 points (leaves of unequal size) drifted by a per-point velocity and given new h
-        // inside the fused pass, against the same update done first and a plain refit after:
-        // the same slots, the same boxes, hence the same neighbours in the same order.
+        // inside the fused pass, against the same update applied slot by slot through `order`
+        // and a plain refit after: each slot is updated once, as its own point, and the boxes
+        // and packed copies follow the updated slots, hence the same neighbours in the same order.
         let mut seed = 5;
         let n = 3001;
         let pos: Vec<[f64; 2]> = (0..n).map(|_| [4.0 * rng(&mut seed) - 2.0, 4.0 * rng(&mut seed) - 2.0]).collect();
@@ -457,7 +445,7 @@ mod tests {
         for (s, o) in sl_plain.iter_mut().enumerate() {
             update(plain.order[s] as usize, o, &mut 0);
         }
-        plain.refit(&sl_plain);
+        plain.refit(&mut sl_plain);
         assert_eq!(sl, sl_plain);
         assert_eq!(fused.nodes, plain.nodes);
         assert_eq!(fused.cand, plain.cand);

@@ -451,14 +451,6 @@ impl Simulation {
         self.kin_valid = false;
     }
 
-    /// Velocity of particle i predicted to the current tick.
-    #[inline]
-    fn vpred(&self, i: usize) -> [f64; 2] {
-        let mid = 0.5 * (self.p.t_begin[i] as f64 + self.p.t_end[i] as f64);
-        let dt = (self.tick as f64 - mid) * self.tl.tick;
-        [self.p.vel[i][0] + self.p.acc[i][0] * dt, self.p.vel[i][1] + self.p.acc[i][1] * dt]
-    }
-
     /// Fill the slot arrays (and their kick states) from the particles and refit the tree. `all`
     /// marks every particle active (initialisation).
     fn prepare_step(&mut self, all: bool) {
@@ -487,7 +479,7 @@ impl Simulation {
                 *f = self.p.fbal[k as usize % n];
             }
         }
-        self.tree.refit(&self.slots);
+        self.tree.refit(&mut self.slots);
         self.kin_valid = true;
     }
 
@@ -829,10 +821,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advance to the next sync point. Returns the number of particles that were active.
-    pub fn step(&mut self) -> Result<usize, SimError> {
-        let t0 = Instant::now();
-        // Serial: for the 1e4 particles of a Table 1 run a parallel loop costs more in start-up.
+    /// Drift every particle to the next tick at which a step ends, and make it the current one;
+    /// returns the drift time. Serial: for the 1e4 particles of a Table 1 run a parallel loop
+    /// costs more in start-up than it saves.
+    fn drift_to_next_sync(&mut self) -> f64 {
         let next = self.p.t_end.iter().copied().min().unwrap_or(self.end_tick);
         let dt = self.tl.time(next - self.tick);
         for (q, v) in self.p.pos.iter_mut().zip(&self.p.vel) {
@@ -840,6 +832,13 @@ impl Simulation {
             q[1] += v[1] * dt;
         }
         self.tick = next;
+        dt
+    }
+
+    /// Advance to the next sync point. Returns the number of particles that were active.
+    pub fn step(&mut self) -> Result<usize, SimError> {
+        let t0 = Instant::now();
+        let dt = self.drift_to_next_sync();
         let t1 = Instant::now();
         self.prof[0] += (t1 - t0).as_secs_f64();
         // Rebuild the tree at every largest step (a function of the tick alone, so restarts, which
@@ -890,9 +889,10 @@ impl Simulation {
         self.log_tick = self.tick;
     }
 
-    /// Physical (synchronised) inertial velocity of particle i at the current tick.
+    /// Inertial velocity of particle i predicted to the current tick (its physical velocity at
+    /// the sync points where logs and snapshots are written).
     fn v_now(&self, i: usize) -> [f64; 2] {
-        self.vpred(i)
+        Kin::of(&self.p, i, 1.0).predict(Clock { tick: self.tick as f64, tick_time: self.tl.tick })
     }
 
     /// Log columns at the current (synchronous) time.
@@ -1184,20 +1184,16 @@ mod tests {
         let cfg = RunConfig::from_toml_str("model = \"unused\"\n[recycling]\n", "test", &over).unwrap();
         let model = Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml")).unwrap();
         let mut sim = Simulation::with_model(cfg, model).unwrap();
-        let mut passes = 0;
+        let (mut passes, mut after_rebuild) = (0, 0);
         while sim.tick < sim.end_tick {
             sim.step().unwrap();
-            // What the next step's pass will see, both ways.
-            let next = sim.p.t_end.iter().copied().min().unwrap();
-            let dt = sim.tl.time(next - sim.tick);
-            let (mut a, mut b) = (sim.clone(), sim.clone());
-            for s in [&mut a, &mut b] {
-                for (q, v) in s.p.pos.iter_mut().zip(&s.p.vel) {
-                    q[0] += v[0] * dt;
-                    q[1] += v[1] * dt;
-                }
-                s.tick = next;
+            if sim.tick.is_multiple_of(sim.tl.dt_max_ticks()) {
+                after_rebuild += 1;
             }
+            // What the next step's pass will see, both ways.
+            let (mut a, mut b) = (sim.clone(), sim.clone());
+            let dt = a.drift_to_next_sync();
+            assert_eq!(b.drift_to_next_sync(), dt);
             assert!(a.kin_valid, "the emulated pass is the incremental one");
             passes += 1;
             a.advance_slots(dt);
@@ -1206,9 +1202,9 @@ mod tests {
             let bins: Vec<u32> = b.tree.order.iter().map(|&k| b.bin_of(k as usize % b.p.len())).collect();
             assert_eq!(a.kin.iter().map(|k| k.bin).collect::<Vec<_>>(), bins, "bins, step {}", sim.steps);
         }
-        // The run also rebuilt its tree (inside `step`) every dt_max, so passes follow rebuilds.
-        let rebuilds = sim.end_tick / sim.tl.dt_max_ticks();
-        eprintln!("{passes} passes, {rebuilds} rebuilds");
-        assert!(passes > 100 && rebuilds >= 10, "{passes} passes, {rebuilds} rebuilds");
+        // Steps that ended on a multiple of dt_max rebuilt the tree inside `step`: the passes
+        // after them start from a full gather.
+        eprintln!("{passes} passes, {after_rebuild} after a tree rebuild");
+        assert!(passes > 100 && after_rebuild >= 10, "{passes} passes, {after_rebuild} after a rebuild");
     }
 }

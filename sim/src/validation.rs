@@ -121,7 +121,7 @@ mod tests {
             let p: Vec<[f64; 2]> = sl.iter().map(|o| o.pos).collect();
             tree.sort(&p);
             let mut slots: Vec<Slot> = tree.order.iter().map(|&k| sl[k as usize]).collect();
-            tree.refit(&slots);
+            tree.refit(&mut slots);
             let real: Vec<usize> = (0..slots.len()).filter(|&s| owner[tree.order[s] as usize].1).collect();
             let mut lists = vec![Vec::new(); slots.len()];
             let mut sig = vec![0.0; pos.len()];

@@ -50,7 +50,8 @@ pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
     Ok(out)
 }
 
-fn name_of(v: impl serde::Serialize) -> String {
+/// The kebab-case name a mode or confidence has in JSON (`off-axis`, `marginal`, ...).
+pub fn name_of(v: impl serde::Serialize) -> String {
     serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
 }
 

@@ -9,6 +9,7 @@
 //! the transition "more or less continuous"; Athanassoula's grid code a sharp step at
 //! 16.4 km/s for Model A).
 
+use super::classify::name_of;
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
@@ -103,7 +104,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report.x2_mass_fraction,
             report.x1_inner_mass_fraction,
             report.inner_disk_orientation_deg,
-            serde_json::to_value(report.mode).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            name_of(report.mode),
             if clear { "clear" } else { "marginal" },
             t0.elapsed().as_secs_f64()
         );

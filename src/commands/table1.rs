@@ -1,6 +1,7 @@
 //! `barflow table1 [--out DIR]`: all ten runs of the paper's Table 1 in parallel, each
 //! classified at its final time, beside the mode the paper reports.
 
+use super::classify::name_of;
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
 use rayon::prelude::*;
@@ -120,7 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let key = model.to_toml_string();
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::new(&model));
         let report = analyse(&snap, &config, ctx);
-        let mode = serde_json::to_value(report.mode)?.as_str().unwrap_or("").to_string();
+        let mode = name_of(report.mode);
         let mean_accretion_rate_1kpc = snap_path.parent().and_then(mean_accretion_from_log);
         table.push(Row {
             agrees: mode == paper_mode,
@@ -150,10 +151,7 @@ pub fn print_table(table: &[Row]) {
     );
     for r in table {
         let p = &r.report;
-        let name = |v: serde_json::Result<serde_json::Value>| {
-            v.ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
-        };
-        let mode = format!("{} ({})", name(serde_json::to_value(p.mode)), name(serde_json::to_value(p.confidence)));
+        let mode = format!("{} ({})", name_of(p.mode), name_of(p.confidence));
         println!(
             "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>10.3e}",
             r.run,
