@@ -3,13 +3,18 @@
 //! spiral shock near its end.
 //!
 //! The flow is point-symmetric, so particles are folded onto x ≥ 0 by (x, y) → (−x, −y).
-//! Both shocks start on the major axis where the x1 family meets the 4/1 family (Section 4.1),
-//! at R_41 = the smallest major-axis crossing of the model's 4/1 orbits (the inner 4:1
-//! resonance if the model has no 4/1 family). The cusped-orbit shock is the shocked gas between
-//! the outer ILR and R_41, running inward from the axis; the 4/1 spiral shock is the shocked gas
-//! between R_41 and corotation, running outward. Each is summarised by where it meets the major
-//! axis (the outermost, resp. innermost, folded x of its gas near the axis) and its distance
-//! from the axis (median |y| of its gas).
+//!
+//! Both shocks start at one point on the major axis, where the x1 family meets the 4/1 family
+//! (Section 4.1: ≈ 3.7 kpc in S-2): the cusped-orbit shock runs inward from it, away from the
+//! axis, and the 4/1 spiral shock outward. That point is measured from the gas alone, as the
+//! outer edge of the shocked gas lying on the axis between the outer ILR and corotation
+//! ([`major_axis_start`]), so that no model radius bounds it.
+//!
+//! The two loci are told apart at R_41, the smallest major-axis crossing of the model's 4/1
+//! orbits (the inner 4:1 resonance if the model has no 4/1 family): the cusped-orbit shock is
+//! the shocked gas between the outer ILR and R_41, the 4/1 spiral shock the shocked gas between
+//! R_41 and corotation. Each is summarised by its mass and its distance from the axis (median
+//! |y| of its gas), which `classify` weighs.
 
 use serde::Serialize;
 use sim::snapshot::Snapshot;
@@ -20,9 +25,6 @@ pub struct ShockLocus {
     pub particles: usize,
     /// Their mass, M☉.
     pub mass: f64,
-    /// Where the locus meets the bar major axis, kpc (largest |x| of its particles within
-    /// `AXIS_BAND` of the axis); None if none lies near the axis.
-    pub start_on_major_axis_kpc: Option<f64>,
     /// Median distance from the major axis, kpc.
     pub median_offset_kpc: f64,
     /// Median smoothing length of its particles, kpc: the resolution the offset is judged by.
@@ -35,6 +37,8 @@ pub struct Shocks {
     #[serde(skip)]
     pub shocked: Vec<bool>,
     pub shocked_fraction: f64,
+    /// Where the shocks start on the bar major axis, kpc ([`major_axis_start`]).
+    pub major_axis_start_kpc: Option<f64>,
     pub cusped: Option<ShockLocus>,
     pub four_one: Option<ShockLocus>,
 }
@@ -43,11 +47,36 @@ pub struct Shocks {
 /// paper's Fig. 2 resolution scale (h ≲ 0.1 kpc) times a few.
 pub const AXIS_BAND: f64 = 0.3;
 
+/// Fewest shocked particles on the axis for [`major_axis_start`] to be measured.
+pub const MIN_AXIS_PARTICLES: usize = 5;
+
+/// Where the shocks start on the major axis: the 95th percentile of the folded x of the shocked
+/// particles within [`AXIS_BAND`] of the axis with `r_in ≤ R < r_cr`. A percentile rather than
+/// the maximum, so that one stray shocked particle does not set it. Where the 4/1 shock leaves
+/// the axis at an angle θ, its gas stays in the band for AXIS_BAND / tan θ beyond the meeting
+/// point, which bounds the measure's outward bias. None with fewer than [`MIN_AXIS_PARTICLES`]
+/// such particles.
+pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64) -> Option<f64> {
+    let mut xs: Vec<f64> = snap
+        .pos
+        .iter()
+        .zip(shocked)
+        .filter(|&(&[x, y], &s)| s && y.abs() < AXIS_BAND && (r_in..r_cr).contains(&x.hypot(y)))
+        .map(|(&[x, _], _)| x.abs())
+        .collect();
+    if xs.len() < MIN_AXIS_PARTICLES {
+        return None;
+    }
+    xs.sort_by(f64::total_cmp);
+    let k = ((0.95 * xs.len() as f64).ceil() as usize).clamp(1, xs.len()) - 1;
+    Some(xs[k])
+}
+
 /// Shocked flags and the two loci. `div` is ∇·v per particle; radii are from the run's model.
 pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64, r_cr: f64) -> Shocks {
     let shocked: Vec<bool> = (0..snap.pos.len()).map(|i| -snap.h[i] * div[i] > c_s).collect();
     let n_shocked = shocked.iter().filter(|s| **s).count();
-    let locus = |lo: f64, hi: f64, outermost: bool| {
+    let locus = |lo: f64, hi: f64| {
         let mut pts: Vec<([f64; 2], f64)> = Vec::new();
         let mut hs: Vec<f64> = Vec::new();
         for (i, &[x, y]) in snap.pos.iter().enumerate() {
@@ -63,15 +92,9 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
         }
         let mut offs: Vec<f64> = pts.iter().map(|(p, _)| p[1].abs()).collect();
         offs.sort_by(f64::total_cmp);
-        let start = pts
-            .iter()
-            .filter(|(p, _)| p[1].abs() < AXIS_BAND)
-            .map(|(p, _)| p[0])
-            .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| if outermost { a.max(x) } else { a.min(x) })));
         Some(ShockLocus {
             particles: pts.len(),
             mass: pts.iter().map(|(_, m)| m).sum(),
-            start_on_major_axis_kpc: start,
             median_offset_kpc: offs[offs.len() / 2],
             median_h_kpc: {
                 hs.sort_by(f64::total_cmp);
@@ -81,8 +104,63 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
     };
     Shocks {
         shocked_fraction: n_shocked as f64 / snap.pos.len().max(1) as f64,
-        cusped: locus(r_ilr, r_41, true),
-        four_one: locus(r_41, r_cr, false),
+        major_axis_start_kpc: major_axis_start(snap, &shocked, r_ilr, r_cr),
+        cusped: locus(r_ilr, r_41),
+        four_one: locus(r_41, r_cr),
         shocked,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cusped shock running in from (x_start, 0) to (1.5, 0.8) and a 4/1 spiral running out
+    /// from (x_start, 0) to (4.8, 1.6), 0.02 kpc apart, each with its point-symmetric partner;
+    /// plus unshocked gas all along the major axis out to 5.5 kpc.
+    fn two_shocks(x_start: f64) -> (Snapshot, Vec<bool>) {
+        let mut snap = Snapshot::default();
+        let mut shocked = Vec::new();
+        let mut add = |p: [f64; 2], s: bool| {
+            for q in [p, [-p[0], -p[1]]] {
+                snap.pos.push(q);
+                shocked.push(s);
+            }
+        };
+        for (end, n) in [([1.5, 0.8], 120), ([4.8, 1.6], 100)] {
+            for k in 0..n {
+                let t = k as f64 / n as f64;
+                add([x_start + t * (end[0] - x_start), t * end[1]], true);
+            }
+        }
+        for k in 0..275 {
+            add([0.02 * k as f64, 0.05], false);
+        }
+        (snap, shocked)
+    }
+
+    #[test]
+    fn both_shocks_start_where_they_meet_on_the_axis() {
+        for x_start in [3.2, 3.7, 4.3] {
+            let (snap, shocked) = two_shocks(x_start);
+            let start = major_axis_start(&snap, &shocked, 1.0, 5.9).expect("shocked gas on the axis");
+            // The 4/1 spiral stays inside the axis band out to AXIS_BAND / slope beyond the
+            // meeting point: the measure's resolution. It must not fall short of the point.
+            let slope = 1.6 / (4.8 - x_start);
+            let hi = x_start + AXIS_BAND / slope;
+            assert!(start > x_start - 0.03 && start <= hi, "meeting point {x_start}: measured {start}, at most {hi}");
+        }
+    }
+
+    #[test]
+    fn one_stray_particle_does_not_move_the_start() {
+        let (mut snap, mut shocked) = two_shocks(3.7);
+        let before = major_axis_start(&snap, &shocked, 1.0, 5.9).unwrap();
+        snap.pos.push([5.5, 0.0]);
+        shocked.push(true);
+        let after = major_axis_start(&snap, &shocked, 1.0, 5.9).unwrap();
+        assert!((after - before).abs() < 0.03, "{before} → {after}: at most one step along the locus");
+        // Outside [r_in, r_cr) nothing counts.
+        assert_eq!(major_axis_start(&snap, &shocked, 4.5, 5.9), None);
     }
 }

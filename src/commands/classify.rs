@@ -55,21 +55,27 @@ pub fn name_of(v: impl serde::Serialize) -> String {
     serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
 }
 
+/// A length in kpc for the tables, or "-" if not measured.
+pub fn kpc_or_dash(v: Option<f64>) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.2}"))
+}
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     println!("{}: model {}, c_s = {} km/s", dir.display(), reps[0].1.model, reps[0].1.sound_speed);
     println!(
-        "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>7} {:>12}",
-        "t [Gyr]", "mode", "x2", "x1", "angle", "shock", "M(<1 kpc)"
+        "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>12}",
+        "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "M(<1 kpc)"
     );
     for (_, r) in reps {
         println!(
-            "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>12.3e}",
+            "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>12.3e}",
             r.time_gyr,
             format!("{} ({})", name_of(r.mode), name_of(r.confidence)),
             r.x2_mass_fraction,
             r.x1_inner_mass_fraction,
             r.inner_disk_orientation_deg,
-            r.shock_offset_kpc.map_or("-".to_string(), |o| format!("{o:.2}")),
+            kpc_or_dash(r.shock_offset_kpc),
+            kpc_or_dash(r.shocks.major_axis_start_kpc),
             r.mass_inside_1kpc
         );
     }
@@ -112,5 +118,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "  accretion through 1 kpc: {:.3e} M☉/Gyr; gas inside 1 kpc: {:.3e} M☉",
         rep.accretion_rate_1kpc, rep.mass_inside_1kpc
     );
+    if let Some(x) = rep.shocks.major_axis_start_kpc {
+        println!("  the shocks start on the major axis at {x:.2} kpc");
+    }
     Ok(())
 }

@@ -8,6 +8,10 @@
 //! it changes by less there, i.e. it spreads over a wider range of c_s (the paper's SPH found
 //! the transition "more or less continuous"; Athanassoula's grid code a sharp step at
 //! 16.4 km/s for Model A).
+//!
+//! Every step starts cold, from gas on circular orbits, as the paper's Table 1 runs do. The flow
+//! has a memory: once a central disc has formed it keeps its mode over a range of c_s (README,
+//! "Hysteresis"), so c_s,crit is the sound speed that divides the modes a cold start reaches.
 
 use super::classify::name_of;
 use crate::analysis::classify::{Confidence, Mode};

@@ -164,7 +164,7 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
 
 /// Figs. 3/4 (S-2) and 9: slits across the detected shocks. Slit 1 runs across the
 /// cusped-orbit shock at the middle of its radial extent, perpendicular to the bar; slit 2
-/// runs along the major axis through the start of the 4/1 shock.
+/// runs along the major axis through the point where the shocks start on it.
 #[allow(clippy::too_many_arguments)]
 fn slits(
     snap: &Snapshot,
@@ -200,7 +200,7 @@ fn slits(
     slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock, x = {x1:.2} kpc ({frame})"), &f1)?;
     eprintln!("wrote {}", f1.display());
     if figs[1] != 0 {
-        let x4 = rep.shocks.four_one.as_ref().and_then(|s| s.start_on_major_axis_kpc).unwrap_or(r_uhr);
+        let x4 = rep.shocks.major_axis_start_kpc.unwrap_or(r_uhr);
         let slit2 = Slit { start: [x4 - 1.0, 0.0], end: [x4 + 1.0, 0.0] };
         let p2 = slit2.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let f2 = out.join(format!("fig{}.png", figs[1]));

@@ -1,7 +1,7 @@
 //! `barflow table1 [--out DIR]`: all ten runs of the paper's Table 1 in parallel, each
 //! classified at its final time, beside the mode the paper reports.
 
-use super::classify::name_of;
+use super::classify::{kpc_or_dash, name_of};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
 use rayon::prelude::*;
@@ -146,14 +146,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 pub fn print_table(table: &[Row]) {
     println!(
-        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>7} {:>10}",
-        "run", "c_s", "recyc", "ζ", "t", "paper", "barflow", "x2", "x1", "angle", "shock", "Ṁ(1kpc)"
+        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>10}",
+        "run", "c_s", "recyc", "ζ", "t", "paper", "barflow", "x2", "x1", "angle", "offset", "start", "Ṁ(1kpc)"
     );
     for r in table {
         let p = &r.report;
         let mode = format!("{} ({})", name_of(p.mode), name_of(p.confidence));
         println!(
-            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>7} {:>10.3e}",
+            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>10.3e}",
             r.run,
             p.sound_speed,
             if p.recycling { "yes" } else { "no" },
@@ -164,7 +164,8 @@ pub fn print_table(table: &[Row]) {
             p.x2_mass_fraction,
             p.x1_inner_mass_fraction,
             p.inner_disk_orientation_deg,
-            p.shock_offset_kpc.map_or("-".to_string(), |o| format!("{o:.2}")),
+            kpc_or_dash(p.shock_offset_kpc),
+            kpc_or_dash(p.shocks.major_axis_start_kpc),
             r.mean_accretion_rate_1kpc.unwrap_or(p.accretion_rate_1kpc)
         );
     }
