@@ -6,6 +6,7 @@ mod common;
 use common::barflow;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 fn scratch(name: &str) -> PathBuf {
     common::fresh_scratch(&format!("classify/{name}"))
@@ -96,12 +97,24 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     assert!(err.contains("broken_log.csv") && err.contains("time_gyr") && err.contains("line 2"), "{err}");
 }
 
-/// A reduced Table 1 run of Model S (8000 particles, 0.4 Gyr: two bar periods after the bar is
-/// fully on) at sound speed `cs`, classified at its end.
-fn small_run_mode(cs: &str) -> (Value, PathBuf) {
-    let dir =
-        run(&format!("cs{cs}"), "data/runs/S-2.toml", &["particles=8000", "t_end=0.4", &format!("sound_speed={cs}")]);
-    (classify(&dir.join("snapshot_0008.hdf5")), dir)
+/// Reduced Table 1 runs of Model S (8000 particles, 0.4 Gyr: two bar periods after the bar is
+/// fully on) at c_s = 10 and 30 km/s, run once in parallel and shared by the tests below: for
+/// each, the folder and `classify --json` of every snapshot in time order.
+fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
+    static RUNS: OnceLock<[(PathBuf, Vec<Value>); 2]> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        let one = |cs: &str| {
+            let set = ["particles=8000", "t_end=0.4", &format!("sound_speed={cs}")];
+            let dir = run(&format!("cs{cs}"), "data/runs/S-2.toml", &set);
+            let series = classify(&dir);
+            (dir, series.as_array().expect("a run folder gives a list").clone())
+        };
+        std::thread::scope(|s| {
+            let cold = s.spawn(|| one("10"));
+            let hot = s.spawn(|| one("30"));
+            [cold.join().unwrap(), hot.join().unwrap()]
+        })
+    })
 }
 
 /// Without recycling or a sink, the net inflow through 1 kpc that `inflow` reports for each
@@ -129,8 +142,9 @@ fn inflow_conserves_mass(dir: &Path) {
 
 #[test]
 fn cold_gas_settles_on_x2_orbits_off_axis() {
-    let (v, dir) = small_run_mode("10");
-    inflow_conserves_mass(&dir);
+    let (dir, series) = &small_runs()[0];
+    inflow_conserves_mass(dir);
+    let v = series.last().unwrap();
     assert_eq!(v["mode"], "off-axis", "{v}");
     assert!(v["x2_mass_fraction"].as_f64().unwrap() > v["x1_inner_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() > 45.0, "{v}");
@@ -138,10 +152,31 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
 
 #[test]
 fn hot_gas_forms_an_x1_disc_on_axis() {
-    let (v, _) = small_run_mode("30");
+    let v = small_runs()[1].1.last().unwrap();
     assert_eq!(v["mode"], "on-axis", "{v}");
     assert!(v["x1_inner_mass_fraction"].as_f64().unwrap() > v["x2_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() < 45.0, "{v}");
+}
+
+/// Section 4.2: as c_s rises the shock front moves inwards, towards x1 orbits deeper in the
+/// potential. Where the shocks start on the major axis, averaged over the last two snapshots
+/// that have shocked gas on the axis, lies between the outer ILR (2.04 kpc) and corotation
+/// (5.90 kpc) in both runs, and at 10 km/s well beyond (by 0.2 kpc, about two smoothing
+/// lengths; the snapshots scatter by ±0.15 kpc) where it is at 30 km/s.
+#[test]
+fn shocks_start_farther_out_in_colder_gas() {
+    let start = |series: &[Value]| {
+        let s: Vec<f64> =
+            series.iter().filter_map(|v| v["shocks"]["major_axis_start_kpc"].as_f64()).rev().take(2).collect();
+        assert_eq!(s.len(), 2, "shocked gas on the axis in two snapshots");
+        0.5 * (s[0] + s[1])
+    };
+    let [(_, cold), (_, hot)] = small_runs();
+    let (x_cold, x_hot) = (start(cold), start(hot));
+    for x in [x_cold, x_hot] {
+        assert!(x > 2.04 && x < 5.9, "start {x} kpc");
+    }
+    assert!(x_cold > x_hot + 0.2, "10 km/s: {x_cold:.2} kpc, 30 km/s: {x_hot:.2} kpc");
 }
 
 /// The criteria are the model's, not Model S's: with the bulge made diffuse (core 2 kpc,
