@@ -2,7 +2,7 @@
 //! loci they trace in the bar: the cusped-orbit (dust-lane) shock inside the bar and the 4/1
 //! spiral shock near its end.
 //!
-//! The flow is point-symmetric, so particles are folded onto x ≥ 0 by (x, y) → (−x, −y).
+//! The flow is point-symmetric, so a particle at (x, y) counts as one at (|x|, ±y).
 //!
 //! Both shocks start at one point on the major axis, where the x1 family meets the 4/1 family
 //! (Section 4.1: ≈ 3.7 kpc in S-2): the cusped-orbit shock runs inward from it, away from the
@@ -77,29 +77,25 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
     let shocked: Vec<bool> = (0..snap.pos.len()).map(|i| -snap.h[i] * div[i] > c_s).collect();
     let n_shocked = shocked.iter().filter(|s| **s).count();
     let locus = |lo: f64, hi: f64| {
-        let mut pts: Vec<([f64; 2], f64)> = Vec::new();
-        let mut hs: Vec<f64> = Vec::new();
+        let (mut offs, mut hs, mut mass) = (Vec::new(), Vec::new(), 0.0);
         for (i, &[x, y]) in snap.pos.iter().enumerate() {
             let r = x.hypot(y);
             if shocked[i] && r >= lo && r < hi {
-                let p = if x < 0.0 { [-x, -y] } else { [x, y] };
-                pts.push((p, snap.mass[i]));
+                offs.push(y.abs());
                 hs.push(snap.h[i]);
+                mass += snap.mass[i];
             }
         }
-        if pts.is_empty() {
+        if offs.is_empty() {
             return None;
         }
-        let mut offs: Vec<f64> = pts.iter().map(|(p, _)| p[1].abs()).collect();
         offs.sort_by(f64::total_cmp);
+        hs.sort_by(f64::total_cmp);
         Some(ShockLocus {
-            particles: pts.len(),
-            mass: pts.iter().map(|(_, m)| m).sum(),
+            particles: offs.len(),
+            mass,
             median_offset_kpc: offs[offs.len() / 2],
-            median_h_kpc: {
-                hs.sort_by(f64::total_cmp);
-                hs[hs.len() / 2]
-            },
+            median_h_kpc: hs[hs.len() / 2],
         })
     };
     Shocks {
