@@ -179,41 +179,28 @@ fn shocks_start_farther_out_in_colder_gas() {
     assert!(x_cold > x_hot + 0.2, "10 km/s: {x_cold:.2} kpc, 30 km/s: {x_hot:.2} kpc");
 }
 
-/// The criteria are the model's, not Model S's: with the bulge made diffuse (core 2 kpc,
-/// ρ0 0.5 M☉/pc³) the same bar has no ILR, hence no x2 orbits, and the same cold gas that goes
-/// off-axis in Model S (above) must not: its central gas lines up with the bar.
+/// The criteria are the model's, not Model S's: `data/models/A-no-ILR.toml` (Model A with a
+/// less concentrated bulge) has no ILR, hence no x2 orbits, and the same cold gas that goes
+/// off-axis in Model S (above) must not: no snapshot is off-axis, and once settled the central
+/// gas forms a disc along the bar, elongated well beyond its shot noise.
 #[test]
 fn without_an_ilr_cold_gas_is_on_axis() {
-    let dir = scratch("no-ilr");
-    let model = std::fs::read_to_string("data/models/S.toml")
-        .unwrap()
-        .replace("name = \"S\"", "name = \"no-ILR\"")
-        .replace("rho0 = 23.6 ", "rho0 = 0.5  ")
-        .replace("r_core = 0.33 ", "r_core = 2.0  ");
-    assert!(model.contains("rho0 = 0.5 ") && model.contains("r_core = 2.0 "), "{model}");
-    std::fs::write(dir.join("N.toml"), model).unwrap();
-    let res = barflow(&["resonances", dir.join("N.toml").to_str().unwrap()]);
+    let model = "data/models/A-no-ILR.toml";
+    let res = barflow(&["resonances", model]);
     let text = String::from_utf8_lossy(&res.stdout);
     assert!(text.lines().any(|l| l.trim_start().starts_with("ILR") && l.contains("none")), "{text}");
-    let runfile = std::fs::read_to_string("data/runs/S-2.toml").unwrap().replace("../models/S.toml", "N.toml");
-    std::fs::write(dir.join("run.toml"), runfile).unwrap();
-    let out = dir.join("out");
-    let run = barflow(&[
-        "run",
-        dir.join("run.toml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--set",
-        "particles=8000",
-        "--set",
-        "t_end=0.4",
-        "--set",
-        "sound_speed=10",
-    ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let v = classify(&out.join("snapshot_0008.hdf5"));
-    assert_eq!(v["mode"], "on-axis", "{v}");
-    assert_eq!(v["x2_mass_fraction"].as_f64().unwrap(), 0.0, "{v}");
-    assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() < 45.0, "{v}");
+    let set = ["model=../models/A-no-ILR.toml", "particles=8000", "t_end=0.4", "sound_speed=10"];
+    let dir = run("no-ilr", "data/runs/S-2.toml", &set);
+    let series = classify(&dir);
+    let series = series.as_array().unwrap();
+    for v in series {
+        assert_ne!(v["mode"], "off-axis", "{v}");
+        assert_eq!(v["x2_mass_fraction"].as_f64().unwrap(), 0.0, "{v}");
+    }
+    for v in &series[series.len() - 2..] {
+        assert_eq!(v["mode"], "on-axis", "{v}");
+        let f = |k: &str| v[k].as_f64().unwrap();
+        assert!(f("inner_disk_orientation_deg") < 45.0, "{v}");
+        assert!(f("inner_disk_elongation") > 3.0 * f("inner_disk_elongation_noise"), "{v}");
+    }
 }

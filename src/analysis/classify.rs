@@ -35,6 +35,10 @@ pub struct Evidence {
     /// Position angle of the inner gas disc's major axis from the bar's, degrees in [0, 90]
     /// (second moments weighted by m_i Σ_i, so the dense disc dominates).
     pub inner_disk_orientation_deg: f64,
+    /// The disc's elongation and its shot noise ([`DiscShape`]): the angle means something only
+    /// when the elongation is well above the noise.
+    pub inner_disk_elongation: f64,
+    pub inner_disk_elongation_noise: f64,
     /// Median distance of the cusped-orbit shock's gas from the bar major axis, kpc.
     pub shock_offset_kpc: Option<f64>,
     /// Median smoothing length of that gas, kpc.
@@ -84,8 +88,11 @@ pub const SHOCK_OFFSET_H: f64 = 2.0;
 /// - shock position: the cusped-orbit shock lies more (off-axis) or less (on-axis) than
 ///   `SHOCK_OFFSET_H` smoothing lengths from the major axis (no vote without shocked gas).
 ///
-/// "Clear" needs every vote to agree, a two-thirds majority in the occupation and an angle at
-/// least 15° from 45°; a 2–1 majority is "marginal"; no majority is "unsettled".
+/// The orientation votes only when the central gas is elongated beyond its shot noise
+/// ([`ELONGATION_SIGMAS`]); the angle of round gas is chance.
+///
+/// "Clear" needs every vote to agree, a two-thirds majority in the occupation and an elongated
+/// disc at least 15° from 45°; a 2–1 majority is "marginal"; no majority is "unsettled".
 pub fn decide(e: &Evidence) -> Verdict {
     let mut reasons = Vec::new();
     let settled_at = e.bar_full_at_gyr + SETTLING_PERIODS * e.bar_period_gyr;
@@ -96,13 +103,26 @@ pub fn decide(e: &Evidence) -> Verdict {
         ));
         return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
     }
+    let ang = e.inner_disk_orientation_deg;
+    let elongated = DiscShape::is_elongated(e.inner_disk_elongation, e.inner_disk_elongation_noise);
+    let shape = format!(
+        "elongation {:.2}, {:.1} times its shot noise {:.3}",
+        e.inner_disk_elongation,
+        e.inner_disk_elongation / e.inner_disk_elongation_noise,
+        e.inner_disk_elongation_noise
+    );
     let Some(r_in) = e.inner_radius_kpc else {
         reasons.push("the model has no ILR, hence no x2 orbits".into());
-        return if e.inner_disk_orientation_deg < 45.0 && e.inner_particles >= MIN_INNER_PARTICLES {
-            reasons.push(format!("the central disc lies along the bar ({:.0}°)", e.inner_disk_orientation_deg));
-            Verdict { mode: Mode::OnAxis, confidence: Confidence::Clear, reasons }
+        return if elongated && ang < 45.0 && e.inner_particles >= MIN_INNER_PARTICLES {
+            reasons.push(format!("the central disc lies along the bar ({ang:.0}°; {shape})"));
+            let confidence = if ang <= 30.0 { Confidence::Clear } else { Confidence::Marginal };
+            Verdict { mode: Mode::OnAxis, confidence, reasons }
         } else {
-            reasons.push("and no central disc along the bar either".into());
+            reasons.push(if elongated {
+                format!("but the central gas lies across the bar ({ang:.0}°; {shape}), as no x1 orbits do")
+            } else {
+                format!("and the central gas is round ({shape}): no disc along the bar")
+            });
             Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons }
         };
     };
@@ -113,18 +133,23 @@ pub fn decide(e: &Evidence) -> Verdict {
         ));
         return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
     }
-    let (x2, x1, ang) = (e.x2_mass_fraction, e.x1_inner_mass_fraction, e.inner_disk_orientation_deg);
+    let (x2, x1) = (e.x2_mass_fraction, e.x1_inner_mass_fraction);
     let occupation_vote = if x2 > x1 { Mode::OffAxis } else { Mode::OnAxis };
-    let orientation_vote = if ang > 45.0 { Mode::OffAxis } else { Mode::OnAxis };
     reasons.push(format!(
         "inside the outer ILR ({r_in:.2} kpc): {:.0}% of the gas mass on x2 orbits, {:.0}% on x1",
         100.0 * x2,
         100.0 * x1
     ));
-    reasons.push(format!(
-        "the central disc's long axis is {ang:.0}° from the bar's ({})",
-        if ang > 45.0 { "perpendicular: x2-like" } else { "along it: x1-like" }
-    ));
+    let orientation_vote = if elongated {
+        reasons.push(format!(
+            "the central disc's long axis is {ang:.0}° from the bar's ({}; {shape})",
+            if ang > 45.0 { "perpendicular: x2-like" } else { "along it: x1-like" }
+        ));
+        Some(if ang > 45.0 { Mode::OffAxis } else { Mode::OnAxis })
+    } else {
+        reasons.push(format!("the central gas is round ({shape}): its orientation does not vote"));
+        None
+    };
     let shock_vote = match (e.shock_offset_kpc, e.shock_h_kpc) {
         (Some(off), Some(h)) => {
             let v = if off > SHOCK_OFFSET_H * h { Mode::OffAxis } else { Mode::OnAxis };
@@ -140,7 +165,7 @@ pub fn decide(e: &Evidence) -> Verdict {
             None
         }
     };
-    let votes = [Some(occupation_vote), Some(orientation_vote), shock_vote];
+    let votes = [Some(occupation_vote), orientation_vote, shock_vote];
     let count = |m: Mode| votes.iter().filter(|v| **v == Some(m)).count();
     let (off, on) = (count(Mode::OffAxis), count(Mode::OnAxis));
     if off == on {
@@ -151,7 +176,7 @@ pub fn decide(e: &Evidence) -> Verdict {
     let unanimous = off.min(on) == 0;
     let total = (x1 + x2).max(1e-12);
     let majority = x1.max(x2) / total;
-    let confidence = if unanimous && majority >= 2.0 / 3.0 && (ang - 45.0).abs() >= 15.0 {
+    let confidence = if unanimous && elongated && majority >= 2.0 / 3.0 && (ang - 45.0).abs() >= 15.0 {
         Confidence::Clear
     } else {
         Confidence::Marginal
@@ -162,25 +187,49 @@ pub fn decide(e: &Evidence) -> Verdict {
     Verdict { mode, confidence, reasons }
 }
 
-/// Position angle of the major axis of a mass distribution, from its second moments, folded to
-/// [0°, 90°] from the x axis (the bar). Returns 0 for fewer than two points.
-pub fn orientation_deg(points: impl Iterator<Item = ([f64; 2], f64)>) -> f64 {
-    let (mut sxx, mut syy, mut sxy, mut n) = (0.0, 0.0, 0.0, 0);
-    for (p, m) in points {
-        sxx += m * p[0] * p[0];
-        syy += m * p[1] * p[1];
-        sxy += m * p[0] * p[1];
-        n += 1;
+/// An elongation this many times its shot noise is real: an isotropic distribution reaches it
+/// by chance with probability e^(−9) ≈ 1e-4 (|Q| is then Rayleigh distributed with mean square
+/// noise²).
+pub const ELONGATION_SIGMAS: f64 = 3.0;
+
+/// The shape of a weighted point set from its second moments about the origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiscShape {
+    /// Position angle of the major axis, folded to [0°, 90°] from the x axis (the bar).
+    pub angle_deg: f64,
+    /// |Q| with Q = Σ w r² e^{2iφ} / Σ w r² = (λ1 − λ2)/(λ1 + λ2) of the moment tensor: 0 for a
+    /// round distribution, (1 − b²/a²)/(1 + b²/a²) for an ellipse of axis ratio b/a.
+    pub elongation: f64,
+    /// The r.m.s. |Q| of the same points at random angles, √(Σ w² r⁴) / Σ w r²: what a round
+    /// distribution shows by chance.
+    pub noise: f64,
+}
+
+impl DiscShape {
+    pub fn of(points: impl Iterator<Item = ([f64; 2], f64)>) -> Self {
+        let (mut sxx, mut syy, mut sxy, mut s4) = (0.0, 0.0, 0.0, 0.0);
+        for ([x, y], w) in points {
+            sxx += w * x * x;
+            syy += w * y * y;
+            sxy += w * x * y;
+            s4 += (w * (x * x + y * y)).powi(2);
+        }
+        let s2 = sxx + syy;
+        if s2 <= 0.0 {
+            return DiscShape { angle_deg: 0.0, elongation: 0.0, noise: 1.0 };
+        }
+        let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let deg = theta.to_degrees().abs();
+        DiscShape {
+            angle_deg: if deg > 90.0 { 180.0 - deg } else { deg },
+            elongation: (sxx - syy).hypot(2.0 * sxy) / s2,
+            noise: s4.sqrt() / s2,
+        }
     }
-    if n < 2 {
-        return 0.0;
-    }
-    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let deg = theta.to_degrees().abs();
-    if deg > 90.0 {
-        180.0 - deg
-    } else {
-        deg
+
+    /// Elongated beyond chance, so that its angle is evidence.
+    pub fn is_elongated(elongation: f64, noise: f64) -> bool {
+        elongation > ELONGATION_SIGMAS * noise
     }
 }
 
@@ -198,6 +247,8 @@ mod tests {
             x2_mass_fraction: 0.8,
             x1_inner_mass_fraction: 0.1,
             inner_disk_orientation_deg: 85.0,
+            inner_disk_elongation: 0.4,
+            inner_disk_elongation_noise: 0.02,
             shock_offset_kpc: Some(0.8),
             shock_h_kpc: Some(0.1),
         }
@@ -241,7 +292,8 @@ mod tests {
     }
 
     #[test]
-    fn orientation_of_elongated_clouds() {
+    fn shape_of_elongated_and_round_clouds() {
+        // Points on an ellipse of semi-axes 3 and 1: ⟨u²⟩ = 9/2, ⟨v²⟩ = 1/2, so |Q| = 0.8.
         let cloud = |angle: f64| {
             let (s, c) = angle.to_radians().sin_cos();
             (0..400).map(move |i| {
@@ -251,9 +303,40 @@ mod tests {
             })
         };
         for a in [0.0, 20.0, 70.0, 90.0, 110.0, 160.0] {
-            let got = orientation_deg(cloud(a));
+            let shape = DiscShape::of(cloud(a));
             let want = if a > 90.0 { 180.0 - a } else { a };
-            assert!((got - want).abs() < 1e-6, "{a}: {got}");
+            assert!((shape.angle_deg - want).abs() < 1e-6, "{a}: {shape:?}");
+            assert!((shape.elongation - 0.8).abs() < 1e-12, "{a}: {shape:?}");
         }
+        // n equal points on a circle: round, and the chance elongation of n random angles is 1/√n.
+        let n = 400;
+        let ring = (0..n).map(|i| {
+            let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+            ([2.0 * t.cos(), 2.0 * t.sin()], 1.0)
+        });
+        let shape = DiscShape::of(ring);
+        assert!(shape.elongation < 1e-12, "{shape:?}");
+        assert!((shape.noise - 1.0 / (n as f64).sqrt()).abs() < 1e-12, "{shape:?}");
+        assert!(!DiscShape::is_elongated(shape.elongation, shape.noise));
+    }
+
+    #[test]
+    fn the_angle_of_round_gas_does_not_vote() {
+        let round = Evidence { inner_disk_elongation: 0.03, inner_disk_elongation_noise: 0.02, ..settled() };
+        let v = decide(&round);
+        // Occupation and shock still agree, but without the orientation nothing is clear.
+        assert_eq!((v.mode, v.confidence), (Mode::OffAxis, Confidence::Marginal), "{v:?}");
+        assert!(v.reasons.iter().any(|r| r.contains("does not vote")), "{v:?}");
+        // Round gas at 10° from the bar does not pull the verdict towards on-axis either.
+        assert_eq!(decide(&Evidence { inner_disk_orientation_deg: 10.0, ..round.clone() }).mode, Mode::OffAxis);
+        // Without an ILR the orientation is all there is: round gas is unsettled, a disc along
+        // the bar on-axis, one across it (no x1 orbit is) unsettled.
+        let no_ilr =
+            Evidence { inner_radius_kpc: None, x2_mass_fraction: 0.0, x1_inner_mass_fraction: 0.0, ..settled() };
+        let along = Evidence { inner_disk_orientation_deg: 10.0, ..no_ilr.clone() };
+        assert_eq!((decide(&along).mode, decide(&along).confidence), (Mode::OnAxis, Confidence::Clear));
+        let round_no_ilr = Evidence { inner_disk_elongation: 0.03, ..along.clone() };
+        assert_eq!(decide(&round_no_ilr).mode, Mode::Unsettled);
+        assert_eq!(decide(&Evidence { inner_disk_orientation_deg: 80.0, ..no_ilr }).mode, Mode::Unsettled);
     }
 }

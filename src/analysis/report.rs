@@ -1,7 +1,7 @@
 //! Everything barflow measures on one snapshot, and the verdict: the library behind
 //! `barflow classify`, `table1`, `critical` and `figures`.
 
-use super::classify::{decide, orientation_deg, Confidence, Evidence, Mode};
+use super::classify::{decide, Confidence, DiscShape, Evidence, Mode};
 use super::inflow::{accretion_rate, mass_inside};
 use super::occupation::{occupation, Occupation};
 use super::shocks::{find_shocks, Shocks};
@@ -60,6 +60,9 @@ pub struct FlowReport {
     pub x1_inner_mass_fraction: f64,
     pub shock_offset_kpc: Option<f64>,
     pub inner_disk_orientation_deg: f64,
+    /// Elongation of the central gas and its shot noise (see `classify::DiscShape`).
+    pub inner_disk_elongation: f64,
+    pub inner_disk_elongation_noise: f64,
     pub confidence: Confidence,
     pub reasons: Vec<String>,
     pub model: String,
@@ -93,7 +96,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         .filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc)
         .map(|i| (snap.pos[i], snap.mass[i] * snap.density[i]))
         .collect();
-    let orientation = orientation_deg(inner.iter().copied());
+    let shape = DiscShape::of(inner.iter().copied());
+    let orientation = shape.angle_deg;
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
     let tau_on = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
     let evidence = Evidence {
@@ -105,6 +109,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         x2_mass_fraction: x2,
         x1_inner_mass_fraction: x1,
         inner_disk_orientation_deg: orientation,
+        inner_disk_elongation: shape.elongation,
+        inner_disk_elongation_noise: shape.noise,
         shock_offset_kpc: shocks.cusped.as_ref().map(|c| c.median_offset_kpc),
         shock_h_kpc: shocks.cusped.as_ref().map(|c| c.median_h_kpc),
     };
@@ -115,6 +121,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         x1_inner_mass_fraction: x1,
         shock_offset_kpc: evidence.shock_offset_kpc,
         inner_disk_orientation_deg: orientation,
+        inner_disk_elongation: shape.elongation,
+        inner_disk_elongation_noise: shape.noise,
         confidence: verdict.confidence,
         reasons: verdict.reasons,
         model: model.name.clone(),
