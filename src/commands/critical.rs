@@ -2,12 +2,13 @@
 //! off-axis from the on-axis flow (Section 4.2), by bisection on c_s, each step a full run plus
 //! `classify`.
 //!
-//! Each step is decided by `classify`: off-axis, or not (on-axis or unsettled). The transition
-//! is called *sharp* when the x2 occupation of the inner region drops by more than half of its
-//! full scale (from x2-dominated to x1-dominated) within the final bracket, and *gradual* when
-//! it changes by less there, i.e. it spreads over a wider range of c_s (the paper's SPH found
-//! the transition "more or less continuous"; Athanassoula's grid code a sharp step at
-//! 16.4 km/s for Model A).
+//! Each step is decided by `classify`: off-axis, or not (on-axis or unsettled). How abruptly
+//! the x2 occupation f of the inner region falls across the final bracket is measured by its
+//! local power of c_s, n = ln(f_lo / f_hi) / ln(c_hi / c_lo) (f ∝ c_s^−n): the transition is
+//! called *sharp* when n > [`SHARP_POWER`] and *gradual* otherwise (the paper's SPH found the
+//! transition "more or less continuous"; Athanassoula's grid code a sharp step at 16.4 km/s
+//! for Model A). A step in f gives an n that grows as the bracket shrinks; a continuous decline
+//! gives the same n whatever the bracket.
 //!
 //! Every step starts cold, from gas on circular orbits, as the paper's Table 1 runs do. The flow
 //! has a memory: once a central disc has formed it keeps its mode over a range of c_s (README,
@@ -49,8 +50,19 @@ pub struct Args {
     pub json: bool,
 }
 
-/// A drop of the x2 fraction larger than this within the final bracket makes the transition sharp.
-pub const SHARP_DROP: f64 = 0.5;
+/// Above this local power n (f ∝ c_s^−n across the final bracket) the transition is sharp. The
+/// paper's S sequence would, if continuous, take f from about 0.9 at 10 km/s to about 0.1 at
+/// 30 km/s, n ≈ 2 on average; a full step (0.6 → 0.1) inside a 1 km/s bracket at 25 km/s gives
+/// n ≈ 45. 10 lies between.
+pub const SHARP_POWER: f64 = 10.0;
+
+/// x2 fractions below this count as this in n (an empty x2 region would make n infinite).
+const F_FLOOR: f64 = 0.01;
+
+/// The local power n = ln(f_lo / f_hi) / ln(c_hi / c_lo) of the x2 fraction f across a bracket.
+pub fn local_power(c_lo: f64, f_lo: f64, c_hi: f64, f_hi: f64) -> f64 {
+    (f_lo.max(F_FLOOR) / f_hi.max(F_FLOOR)).ln() / (c_hi / c_lo).ln()
+}
 
 /// The standard run of Table 1 (as S-2 without its model and sound speed).
 const STANDARD_RUN: &str =
@@ -73,6 +85,8 @@ pub struct Critical {
     pub critical_sound_speed: Option<f64>,
     pub bracket: [f64; 2],
     pub transition: &'static str,
+    /// n of [`local_power`] across the final bracket; None when not bracketed.
+    pub x2_power: Option<f64>,
     pub steps: Vec<Step>,
 }
 
@@ -136,18 +150,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let x2_at = |cs: f64| steps.iter().find(|s| s.sound_speed == cs).map_or(0.0, |s| s.x2_mass_fraction);
-    let transition = if !bracketed {
-        "not bracketed"
-    } else if x2_at(lo) - x2_at(hi) > SHARP_DROP {
-        "sharp"
-    } else {
-        "gradual"
+    let (f_lo, f_hi) = (x2_at(lo), x2_at(hi));
+    let power = bracketed.then(|| local_power(lo, f_lo, hi, f_hi));
+    let transition = match power {
+        None => "not bracketed",
+        Some(n) if n > SHARP_POWER => "sharp",
+        Some(_) => "gradual",
     };
     let result = Critical {
         model: model.name.clone(),
         critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
         bracket: [lo, hi],
         transition,
+        x2_power: power,
         steps,
     };
     if args.json {
@@ -155,8 +170,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     match result.critical_sound_speed {
         Some(c) => println!(
-            "model {}: c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}] km/s; the transition is {transition}",
-            result.model
+            "model {}: c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}] km/s; the transition is {transition} \
+             (x2 {:.2} → {:.2} across the bracket: x2 ∝ c_s^-n with n = {:.0})",
+            result.model,
+            f_lo,
+            f_hi,
+            power.unwrap_or(0.0)
         ),
         None => println!(
             "model {}: [{}, {}] km/s does not bracket the transition (lo off-axis: {off_lo}, hi off-axis: {off_hi})",
@@ -164,4 +183,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn local_power_of_a_power_law_and_of_a_step() {
+        // f = 40 c^-1.5 gives n = 1.5 over any bracket: gradual.
+        let f = |c: f64| 40.0 * c.powf(-1.5);
+        for (lo, hi) in [(10.0, 30.0), (25.0, 26.25), (25.6, 25.8)] {
+            let n = local_power(lo, f(lo), hi, f(hi));
+            assert!((n - 1.5).abs() < 1e-12, "[{lo}, {hi}]: {n}");
+            assert!(n < SHARP_POWER);
+        }
+        // A step from 0.6 to 0.1 at 25.7 km/s: n grows as the bracket shrinks.
+        let step = |c: f64| if c < 25.7 { 0.6 } else { 0.1 };
+        let wide = local_power(20.0, step(20.0), 30.0, step(30.0));
+        let narrow = local_power(25.6, step(25.6), 25.8, step(25.8));
+        assert!(wide < SHARP_POWER && narrow > 10.0 * wide, "{wide} {narrow}");
+        // An empty x2 region counts as 1 %, not as an infinite n.
+        assert!(local_power(25.0, 0.5, 26.0, 0.0).is_finite());
+    }
 }
