@@ -111,11 +111,22 @@ pub fn decide(e: &Evidence) -> Verdict {
         e.inner_disk_elongation / e.inner_disk_elongation_noise,
         e.inner_disk_elongation_noise
     );
+    let (shock_vote, shock_reason) = shock_vote(e);
     let Some(r_in) = e.inner_radius_kpc else {
         reasons.push("the model has no ILR, hence no x2 orbits".into());
-        return if elongated && ang < 45.0 && e.inner_particles >= MIN_INNER_PARTICLES {
+        if e.inner_particles < MIN_INNER_PARTICLES {
+            reasons.push(format!(
+                "only {} particles in the centre: too few to judge (need {MIN_INNER_PARTICLES})",
+                e.inner_particles
+            ));
+            return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
+        }
+        return if elongated && ang < 45.0 {
             reasons.push(format!("the central disc lies along the bar ({ang:.0}°; {shape})"));
-            let confidence = if ang <= 30.0 { Confidence::Clear } else { Confidence::Marginal };
+            reasons.push(shock_reason);
+            // Off-axis needs x2 orbits; a shock off the axis only makes the verdict less certain.
+            let clear = ang <= 30.0 && shock_vote != Some(Mode::OffAxis);
+            let confidence = if clear { Confidence::Clear } else { Confidence::Marginal };
             Verdict { mode: Mode::OnAxis, confidence, reasons }
         } else {
             reasons.push(if elongated {
@@ -150,21 +161,7 @@ pub fn decide(e: &Evidence) -> Verdict {
         reasons.push(format!("the central gas is round ({shape}): its orientation does not vote"));
         None
     };
-    let shock_vote = match (e.shock_offset_kpc, e.shock_h_kpc) {
-        (Some(off), Some(h)) => {
-            let v = if off > SHOCK_OFFSET_H * h { Mode::OffAxis } else { Mode::OnAxis };
-            reasons.push(format!(
-                "the cusped-orbit shock lies a median {off:.2} kpc from the major axis, {:.1} smoothing lengths ({})",
-                off / h,
-                if v == Mode::OffAxis { "off the axis" } else { "on it" }
-            ));
-            Some(v)
-        }
-        _ => {
-            reasons.push("no shocked gas inside the bar: the shock position does not vote".into());
-            None
-        }
-    };
+    reasons.push(shock_reason);
     let votes = [Some(occupation_vote), orientation_vote, shock_vote];
     let count = |m: Mode| votes.iter().filter(|v| **v == Some(m)).count();
     let (off, on) = (count(Mode::OffAxis), count(Mode::OnAxis));
@@ -187,6 +184,24 @@ pub fn decide(e: &Evidence) -> Verdict {
     Verdict { mode, confidence, reasons }
 }
 
+/// The shock-position vote and its reason: the shock inside the bar more than `SHOCK_OFFSET_H`
+/// smoothing lengths from the major axis → off-axis, within it → on-axis; None without shocked
+/// gas.
+fn shock_vote(e: &Evidence) -> (Option<Mode>, String) {
+    match (e.shock_offset_kpc, e.shock_h_kpc) {
+        (Some(off), Some(h)) => {
+            let v = if off > SHOCK_OFFSET_H * h { Mode::OffAxis } else { Mode::OnAxis };
+            let why = format!(
+                "the shock inside the bar lies a median {off:.2} kpc from the major axis, {:.1} smoothing lengths ({})",
+                off / h,
+                if v == Mode::OffAxis { "off the axis" } else { "on it" }
+            );
+            (Some(v), why)
+        }
+        _ => (None, "no shocked gas inside the bar: the shock position does not vote".into()),
+    }
+}
+
 /// An elongation this many times its shot noise is real: an isotropic distribution reaches it
 /// by chance with probability e^(−9) ≈ 1e-4 (|Q| is then Rayleigh distributed with mean square
 /// noise²).
@@ -200,13 +215,16 @@ pub struct DiscShape {
     /// |Q| with Q = Σ w r² e^{2iφ} / Σ w r² = (λ1 − λ2)/(λ1 + λ2) of the moment tensor: 0 for a
     /// round distribution, (1 − b²/a²)/(1 + b²/a²) for an ellipse of axis ratio b/a.
     pub elongation: f64,
-    /// The r.m.s. |Q| of the same points at random angles, √(Σ w² r⁴) / Σ w r²: what a round
-    /// distribution shows by chance.
+    /// The r.m.s. |Q| of the same points at random angles, √(c Σ w² r⁴) / Σ w r²: what a round
+    /// distribution shows by chance. c is the number of identical copies of each independent
+    /// point: 2 with point symmetry, where a particle and its partner at −r add the same
+    /// r² e^{2iφ}, so that only half of the points are independent.
     pub noise: f64,
 }
 
 impl DiscShape {
-    pub fn of(points: impl Iterator<Item = ([f64; 2], f64)>) -> Self {
+    /// `copies`: 2 for a point-symmetric run, 1 otherwise.
+    pub fn of(points: impl Iterator<Item = ([f64; 2], f64)>, copies: f64) -> Self {
         let (mut sxx, mut syy, mut sxy, mut s4) = (0.0, 0.0, 0.0, 0.0);
         for ([x, y], w) in points {
             sxx += w * x * x;
@@ -223,7 +241,7 @@ impl DiscShape {
         DiscShape {
             angle_deg: if deg > 90.0 { 180.0 - deg } else { deg },
             elongation: (sxx - syy).hypot(2.0 * sxy) / s2,
-            noise: s4.sqrt() / s2,
+            noise: (copies * s4).sqrt() / s2,
         }
     }
 
@@ -303,7 +321,7 @@ mod tests {
             })
         };
         for a in [0.0, 20.0, 70.0, 90.0, 110.0, 160.0] {
-            let shape = DiscShape::of(cloud(a));
+            let shape = DiscShape::of(cloud(a), 1.0);
             let want = if a > 90.0 { 180.0 - a } else { a };
             assert!((shape.angle_deg - want).abs() < 1e-6, "{a}: {shape:?}");
             assert!((shape.elongation - 0.8).abs() < 1e-12, "{a}: {shape:?}");
@@ -314,10 +332,14 @@ mod tests {
             let t = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
             ([2.0 * t.cos(), 2.0 * t.sin()], 1.0)
         });
-        let shape = DiscShape::of(ring);
+        let shape = DiscShape::of(ring.clone(), 1.0);
         assert!(shape.elongation < 1e-12, "{shape:?}");
         assert!((shape.noise - 1.0 / (n as f64).sqrt()).abs() < 1e-12, "{shape:?}");
         assert!(!DiscShape::is_elongated(shape.elongation, shape.noise));
+        // The same ring as n/2 points and their partners at −r: n/2 independent points.
+        let half = ring.take(n / 2).flat_map(|(p, w)| [(p, w), ([-p[0], -p[1]], w)]);
+        let sym = DiscShape::of(half, 2.0);
+        assert!((sym.noise - 1.0 / (n as f64 / 2.0).sqrt()).abs() < 1e-12, "{sym:?}");
     }
 
     #[test]
@@ -327,16 +349,31 @@ mod tests {
         // Occupation and shock still agree, but without the orientation nothing is clear.
         assert_eq!((v.mode, v.confidence), (Mode::OffAxis, Confidence::Marginal), "{v:?}");
         assert!(v.reasons.iter().any(|r| r.contains("does not vote")), "{v:?}");
-        // Round gas at 10° from the bar does not pull the verdict towards on-axis either.
-        assert_eq!(decide(&Evidence { inner_disk_orientation_deg: 10.0, ..round.clone() }).mode, Mode::OffAxis);
+        // Occupation (off) against the shock (on): round gas at 10° from the bar must not break
+        // the tie towards on-axis.
+        let split = Evidence { inner_disk_orientation_deg: 10.0, shock_offset_kpc: Some(0.1), ..round.clone() };
+        assert_eq!(decide(&split).mode, Mode::Unsettled);
+        let elongated_split = Evidence { inner_disk_elongation: 0.4, ..split };
+        assert_eq!(decide(&elongated_split).mode, Mode::OnAxis);
         // Without an ILR the orientation is all there is: round gas is unsettled, a disc along
         // the bar on-axis, one across it (no x1 orbit is) unsettled.
         let no_ilr =
             Evidence { inner_radius_kpc: None, x2_mass_fraction: 0.0, x1_inner_mass_fraction: 0.0, ..settled() };
-        let along = Evidence { inner_disk_orientation_deg: 10.0, ..no_ilr.clone() };
+        let along = Evidence { inner_disk_orientation_deg: 10.0, shock_offset_kpc: Some(0.1), ..no_ilr.clone() };
         assert_eq!((decide(&along).mode, decide(&along).confidence), (Mode::OnAxis, Confidence::Clear));
         let round_no_ilr = Evidence { inner_disk_elongation: 0.03, ..along.clone() };
         assert_eq!(decide(&round_no_ilr).mode, Mode::Unsettled);
+        // A shock off the axis, or a disc 30–45° from the bar, leaves it on-axis but marginal.
+        for e in [
+            Evidence { shock_offset_kpc: Some(0.8), ..along.clone() },
+            Evidence { inner_disk_orientation_deg: 40.0, shock_offset_kpc: None, ..along.clone() },
+        ] {
+            assert_eq!((decide(&e).mode, decide(&e).confidence), (Mode::OnAxis, Confidence::Marginal), "{e:?}");
+        }
+        // Too few particles says so.
+        let few = decide(&Evidence { inner_particles: 10, ..along.clone() });
+        assert_eq!(few.mode, Mode::Unsettled);
+        assert!(few.reasons.iter().any(|r| r.contains("too few")), "{few:?}");
         assert_eq!(decide(&Evidence { inner_disk_orientation_deg: 80.0, ..no_ilr }).mode, Mode::Unsettled);
     }
 }

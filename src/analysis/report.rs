@@ -96,7 +96,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         .filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc)
         .map(|i| (snap.pos[i], snap.mass[i] * snap.density[i]))
         .collect();
-    let shape = DiscShape::of(inner.iter().copied());
+    let shape = DiscShape::of(inner.iter().copied(), if config.point_symmetry { 2.0 } else { 1.0 });
     let orientation = shape.angle_deg;
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
     let tau_on = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());

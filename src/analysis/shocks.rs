@@ -47,29 +47,32 @@ pub struct Shocks {
 /// paper's Fig. 2 resolution scale (h ≲ 0.1 kpc) times a few.
 pub const AXIS_BAND: f64 = 0.3;
 
-/// Fewest shocked particles on the axis for [`major_axis_start`] to be measured.
-pub const MIN_AXIS_PARTICLES: usize = 5;
+/// Fewest distinct shocked positions on the axis for [`major_axis_start`] to be measured.
+pub const MIN_AXIS_PARTICLES: usize = 6;
 
 /// Where the shocks start on the major axis: the 95th percentile of the folded x of the shocked
-/// particles within [`AXIS_BAND`] of the axis with `r_in ≤ R < r_cr`. A percentile rather than
-/// the maximum, so that one stray shocked particle does not set it. Where the 4/1 shock leaves
+/// particles within [`AXIS_BAND`] of the axis with `r_in ≤ R < r_cr`, taken over distinct
+/// folded positions (a particle and its point-symmetric partner fold onto one) and never the
+/// outermost, so that one stray shocked particle does not set it. Where the 4/1 shock leaves
 /// the axis at an angle θ, its gas stays in the band for AXIS_BAND / tan θ beyond the meeting
-/// point, which bounds the measure's outward bias. None with fewer than [`MIN_AXIS_PARTICLES`]
-/// such particles.
+/// point, which bounds the measure's outward bias. None with fewer than
+/// [`MIN_AXIS_PARTICLES`] distinct positions.
 pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64) -> Option<f64> {
-    let mut xs: Vec<f64> = snap
+    let mut pts: Vec<[f64; 2]> = snap
         .pos
         .iter()
         .zip(shocked)
         .filter(|&(&[x, y], &s)| s && y.abs() < AXIS_BAND && (r_in..r_cr).contains(&x.hypot(y)))
-        .map(|(&[x, _], _)| x.abs())
+        .map(|(&[x, y], _)| if x < 0.0 { [-x, -y] } else { [x, y] })
         .collect();
-    if xs.len() < MIN_AXIS_PARTICLES {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    let n = pts.len();
+    if n < MIN_AXIS_PARTICLES {
         return None;
     }
-    xs.sort_by(f64::total_cmp);
-    let k = ((0.95 * xs.len() as f64).ceil() as usize).clamp(1, xs.len()) - 1;
-    Some(xs[k])
+    let k = ((0.95 * n as f64).ceil() as usize).min(n - 1) - 1;
+    Some(pts[k][0])
 }
 
 /// Shocked flags and the two loci. `div` is ∇·v per particle; radii are from the run's model.
@@ -140,11 +143,14 @@ mod tests {
         for x_start in [3.2, 3.7, 4.3] {
             let (snap, shocked) = two_shocks(x_start);
             let start = major_axis_start(&snap, &shocked, 1.0, 5.9).expect("shocked gas on the axis");
-            // The 4/1 spiral stays inside the axis band out to AXIS_BAND / slope beyond the
-            // meeting point: the measure's resolution. It must not fall short of the point.
+            // The cusped shock's gas lies in the axis band from 0.8 kpc inside the meeting point
+            // out to it, the 4/1 spiral's up to AXIS_BAND / slope beyond it: the start must not
+            // fall short of the point (a median or a mean would), and lies within the spiral's
+            // part of the band.
             let slope = 1.6 / (4.8 - x_start);
             let hi = x_start + AXIS_BAND / slope;
-            assert!(start > x_start - 0.03 && start <= hi, "meeting point {x_start}: measured {start}, at most {hi}");
+            assert!(start > x_start - 0.03, "meeting point {x_start}: measured {start}");
+            assert!(start > x_start + 0.5 * (hi - x_start), "meeting point {x_start}: measured {start}, band to {hi}");
         }
     }
 

@@ -7,8 +7,8 @@
 //! local power of c_s, n = ln(f_lo / f_hi) / ln(c_hi / c_lo) (f ∝ c_s^−n): the transition is
 //! called *sharp* when n > [`SHARP_POWER`] and *gradual* otherwise (the paper's SPH found the
 //! transition "more or less continuous"; Athanassoula's grid code a sharp step at 16.4 km/s
-//! for Model A). A step in f gives an n that grows as the bracket shrinks; a continuous decline
-//! gives the same n whatever the bracket.
+//! for Model A). As the bracket shrinks, n of a step grows without bound while n of a
+//! continuous decline tends to its local slope c|f′|/f; a wide final bracket can hide a step.
 //!
 //! Every step starts cold, from gas on circular orbits, as the paper's Table 1 runs do. The flow
 //! has a memory: once a central disc has formed it keeps its mode over a range of c_s (README,
