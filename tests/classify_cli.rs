@@ -180,6 +180,44 @@ fn shocks_start_farther_out_in_colder_gas() {
     assert!(x_cold > x_hot + 0.2, "10 km/s: {x_cold:.2} kpc, 30 km/s: {x_hot:.2} kpc");
 }
 
+/// Section 4.3: "a massive disk set up previously is hard to perturb". At 15 km/s a cold start
+/// ends off-axis on x2 orbits, but the on-axis flow of the 30 km/s run, restarted at 15 km/s,
+/// keeps its x1 disc along the bar for a bar period: the mode depends on the history.
+#[test]
+fn an_x1_disc_keeps_the_flow_on_axis_when_cs_drops() {
+    let hot = &small_runs()[1].0;
+    let (cold, restarted) = std::thread::scope(|s| {
+        let cold = s.spawn(|| {
+            let dir = run("cs15", "data/runs/S-2.toml", &["particles=8000", "t_end=0.4", "sound_speed=15"]);
+            classify(&dir.join("snapshot_0008.hdf5"))
+        });
+        let restarted = s.spawn(|| {
+            let dir = scratch("cs30-to-15");
+            let snap = hot.join("snapshot_0008.hdf5");
+            let out = barflow(&[
+                "run",
+                "--restart",
+                snap.to_str().unwrap(),
+                "--set",
+                "sound_speed=15",
+                "--set",
+                "t_end=0.6",
+                "--out",
+                dir.to_str().unwrap(),
+                "--quiet",
+            ]);
+            assert!(out.status.success(), "restart: {}", String::from_utf8_lossy(&out.stderr));
+            classify(&dir.join("snapshot_0012.hdf5"))
+        });
+        (cold.join().unwrap(), restarted.join().unwrap())
+    });
+    let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    assert_eq!(cold["mode"], "off-axis", "{cold}");
+    assert_eq!(restarted["mode"], "on-axis", "{restarted}");
+    assert_eq!(restarted["sound_speed"], 15.0);
+    assert!(f(&restarted, "x1_inner_mass_fraction") > f(&restarted, "x2_mass_fraction"), "{restarted}");
+}
+
 /// The criteria are the model's, not Model S's: `data/models/A-no-ILR.toml` (Model A with a
 /// less concentrated bulge) has no ILR, hence no x2 orbits, and the same cold gas that goes
 /// off-axis in Model S (above) must not: no snapshot is off-axis, and once settled the central
