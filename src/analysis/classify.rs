@@ -112,15 +112,21 @@ pub fn decide(e: &Evidence) -> Verdict {
         e.inner_disk_elongation_noise
     );
     let (shock_vote, shock_reason) = shock_vote(e);
-    let Some(r_in) = e.inner_radius_kpc else {
-        reasons.push("the model has no ILR, hence no x2 orbits".into());
-        if e.inner_particles < MIN_INNER_PARTICLES {
-            reasons.push(format!(
-                "only {} particles in the centre: too few to judge (need {MIN_INNER_PARTICLES})",
-                e.inner_particles
-            ));
-            return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
+    let region = match e.inner_radius_kpc {
+        Some(r) => format!("inside the outer ILR ({r:.2} kpc)"),
+        None => {
+            reasons.push("the model has no ILR, hence no x2 orbits".into());
+            "in the centre".to_string()
         }
+    };
+    if e.inner_particles < MIN_INNER_PARTICLES {
+        reasons.push(format!(
+            "only {} particles {region}: too few to judge (need {MIN_INNER_PARTICLES})",
+            e.inner_particles
+        ));
+        return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
+    }
+    if e.inner_radius_kpc.is_none() {
         return if elongated && ang < 45.0 {
             reasons.push(format!("the central disc lies along the bar ({ang:.0}°; {shape})"));
             reasons.push(shock_reason);
@@ -136,21 +142,10 @@ pub fn decide(e: &Evidence) -> Verdict {
             });
             Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons }
         };
-    };
-    if e.inner_particles < MIN_INNER_PARTICLES {
-        reasons.push(format!(
-            "only {} particles inside the outer ILR ({r_in:.2} kpc): too few to judge (need {MIN_INNER_PARTICLES})",
-            e.inner_particles
-        ));
-        return Verdict { mode: Mode::Unsettled, confidence: Confidence::None, reasons };
     }
     let (x2, x1) = (e.x2_mass_fraction, e.x1_inner_mass_fraction);
     let occupation_vote = if x2 > x1 { Mode::OffAxis } else { Mode::OnAxis };
-    reasons.push(format!(
-        "inside the outer ILR ({r_in:.2} kpc): {:.0}% of the gas mass on x2 orbits, {:.0}% on x1",
-        100.0 * x2,
-        100.0 * x1
-    ));
+    reasons.push(format!("{region}: {:.0}% of the gas mass on x2 orbits, {:.0}% on x1", 100.0 * x2, 100.0 * x1));
     let orientation_vote = if elongated {
         reasons.push(format!(
             "the central disc's long axis is {ang:.0}° from the bar's ({}; {shape})",
