@@ -70,6 +70,9 @@ pub struct RunConfig {
     pub t_end: f64,
     /// Initial disc radius, kpc.
     pub r_disk: f64,
+    /// Inner radius of the initial disc, kpc: 0 (the paper) fills the centre; more leaves the
+    /// gas an annulus r_inner < R < r_disk.
+    pub r_inner: f64,
     /// Beyond r_cut the pressure force is zero (Section 2.2); default r_disk.
     pub r_cut: Option<f64>,
     /// Initial surface density Σ0, M☉/pc².
@@ -107,6 +110,7 @@ impl Default for RunConfig {
             point_symmetry: true,
             t_end: 0.6,
             r_disk: 6.0,
+            r_inner: 0.0,
             r_cut: None,
             sigma0: 1.0,
             tau_on: None,
@@ -133,6 +137,7 @@ const TOP_KEYS: &[&str] = &[
     "point_symmetry",
     "t_end",
     "r_disk",
+    "r_inner",
     "r_cut",
     "sigma0",
     "tau_on",
@@ -285,6 +290,7 @@ impl RunConfig {
             point_symmetry,
             t_end: r.positive(t, "", "t_end", d.t_end)?,
             r_disk: r.positive(t, "", "r_disk", d.r_disk)?,
+            r_inner: r.non_negative(t, "", "r_inner", d.r_inner)?,
             r_cut: r.opt_positive(t, "", "r_cut")?,
             sigma0: r.positive(t, "", "sigma0", d.sigma0)?,
             tau_on: match t.get("tau_on") {
@@ -305,6 +311,9 @@ impl RunConfig {
         };
         if cfg.courant > 1.0 {
             return Err(r.err("courant", t.get("courant"), "must not exceed 1"));
+        }
+        if cfg.r_inner >= cfg.r_disk {
+            return Err(r.err("r_inner", t.get("r_inner"), &format!("must be below r_disk = {}", cfg.r_disk)));
         }
         if cfg.zeta < 0.5 || cfg.zeta > 5.0 {
             return Err(r.err("zeta", t.get("zeta"), "must be between 0.5 and 5"));
@@ -335,6 +344,7 @@ impl RunConfig {
         s += &format!("point_symmetry = {}\n", self.point_symmetry);
         s += &format!("t_end = {:?}\n", self.t_end);
         s += &format!("r_disk = {:?}\n", self.r_disk);
+        s += &format!("r_inner = {:?}\n", self.r_inner);
         if let Some(r) = self.r_cut {
             s += &format!("r_cut = {r:?}\n");
         }
@@ -442,5 +452,8 @@ mod tests {
         assert!(e.to_string().contains("\"abc\""), "{e}");
         let e = RunConfig::from_toml_str("sound_speed = 3\n", "x.toml", &[]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("model"));
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["r_inner=6".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("r_inner"));
+        assert!(e.to_string().contains("r_disk"), "{e}");
     }
 }

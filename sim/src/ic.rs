@@ -1,10 +1,12 @@
 //! Initial conditions (Section 2.2): a uniform disc of surface density Σ0 out to r_disk, laid out
 //! as concentric rings of equal spacing Δ (a low-noise lattice, not random), on circular orbits.
+//! The paper's disc is full (r_inner = 0); an inner radius r_inner > 0 leaves the centre empty,
+//! for experiments on what the gas that starts there does to the flow.
 //!
-//! Ring k (k = 0..K−1) sits at R_k = (k + ½)Δ with n_k ≈ 2πR_k/Δ particles equally spaced in
-//! angle, each ring turned by the golden angle relative to the previous one so that no radial
-//! spokes form. The particles of ring k share the annulus [kΔ, (k+1)Δ], so their mass is
-//! m_k = Σ0 π((k+1)² − k²)Δ² / n_k and the ring-averaged density is exactly Σ0. With point
+//! Ring k (k = 0..K−1) sits at R_k = r_inner + (k + ½)Δ with n_k ≈ 2πR_k/Δ particles equally
+//! spaced in angle, each ring turned by the golden angle relative to the previous one so that no
+//! radial spokes form. The particles of ring k share the annulus [R_k − Δ/2, R_k + Δ/2], so their
+//! mass is m_k = 2πR_kΔ Σ0 / n_k and the ring-averaged density is exactly Σ0. With point
 //! symmetry every n_k is even and the second half of a ring is the exact negation of the first.
 
 use std::f64::consts::PI;
@@ -20,11 +22,12 @@ pub struct Lattice {
     pub spacing: f64,
 }
 
-/// The ring counts for K rings, adjusted at the outer rings to total exactly `n`.
-fn ring_counts(n: usize, k: usize, step: usize) -> Option<Vec<usize>> {
+/// The ring counts for K rings starting `inner` = r_inner/Δ spacings from the centre, adjusted at
+/// the outer rings to total exactly `n`.
+fn ring_counts(n: usize, k: usize, inner: f64, step: usize) -> Option<Vec<usize>> {
     let mut counts: Vec<usize> = (0..k)
         .map(|i| {
-            let want = 2.0 * PI * (i as f64 + 0.5) / step as f64;
+            let want = 2.0 * PI * (inner + i as f64 + 0.5) / step as f64;
             (want.round() as usize).max(1) * step
         })
         .collect();
@@ -48,19 +51,24 @@ fn ring_counts(n: usize, k: usize, step: usize) -> Option<Vec<usize>> {
 }
 
 /// A uniform disc of `n` particles (even if `point_symmetric`) and surface density `sigma0`
-/// (M☉/kpc²) out to `r_disk` (kpc).
-pub fn ring_lattice(n: usize, r_disk: f64, sigma0: f64, point_symmetric: bool) -> Lattice {
+/// (M☉/kpc²) between `r_inner` and `r_disk` (kpc; `r_inner` < `r_disk`).
+pub fn ring_lattice(n: usize, r_inner: f64, r_disk: f64, sigma0: f64, point_symmetric: bool) -> Lattice {
     let step = if point_symmetric { 2 } else { 1 };
-    let k = ((n as f64 / PI).sqrt().round() as usize).max(1);
-    let counts = ring_counts(n, k, step).expect("enough rings for the particle number");
-    let spacing = r_disk / k as f64;
+    // n ≈ π(r_disk² − r_inner²)/Δ² particles in K = (r_disk − r_inner)/Δ rings.
+    let width = r_disk - r_inner;
+    let k_ideal = (n as f64 * width / (PI * (r_disk + r_inner))).sqrt();
+    let k = (k_ideal.round() as usize).max(1);
+    let spacing = width / k as f64;
+    let counts = ring_counts(n, k, r_inner / spacing, step).expect("enough rings for the particle number");
     let golden = PI * (3.0 - 5f64.sqrt());
     let mut first = Vec::with_capacity(n);
     let mut second = Vec::with_capacity(n / 2);
     let mut m_first = Vec::with_capacity(n);
     for (i, &c) in counts.iter().enumerate() {
-        let r = (i as f64 + 0.5) * spacing;
-        let m = sigma0 * PI * (2 * i + 1) as f64 * spacing * spacing / c as f64;
+        let r = r_inner + (i as f64 + 0.5) * spacing;
+        // Σ0 π((j + 1)² − j²)Δ² / n_k with j = r_inner/Δ + k: the annulus area, written so that a
+        // full disc gives bitwise the masses it always had.
+        let m = sigma0 * PI * (2.0 * (r_inner / spacing + i as f64) + 1.0) * spacing * spacing / c as f64;
         let phase = golden * i as f64;
         let half = if point_symmetric { c / 2 } else { c };
         for j in 0..half {
@@ -88,7 +96,7 @@ mod tests {
     #[test]
     fn exact_count_mass_and_partners() {
         for (n, ps) in [(20000, true), (4000, true), (1001, false)] {
-            let l = ring_lattice(n, 6.0, 1e6, ps);
+            let l = ring_lattice(n, 0.0, 6.0, 1e6, ps);
             assert_eq!(l.pos.len(), n);
             let m: f64 = l.mass.iter().sum();
             let want = 1e6 * PI * 36.0;
@@ -101,6 +109,32 @@ mod tests {
                     assert_eq!(l.mass[i + h], l.mass[i]);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn an_annulus_holds_sigma0_between_its_radii() {
+        // Σ0 on average in every ring, nothing inside r_inner, and the particles spread evenly.
+        let (n, r_in, r_d) = (20000, 2.0, 6.0);
+        let l = ring_lattice(n, r_in, r_d, 1e6, true);
+        assert_eq!(l.pos.len(), n);
+        let m: f64 = l.mass.iter().sum();
+        let want = 1e6 * PI * (r_d * r_d - r_in * r_in);
+        assert!((m - want).abs() < 1e-9 * want, "{m} vs {want}");
+        let r: Vec<f64> = l.pos.iter().map(|p| p[0].hypot(p[1])).collect();
+        assert!(r.iter().all(|&r| r > r_in && r < r_d));
+        // One particle per Δ² of annulus, up to the rounding of the ring count K to a whole number.
+        let k = (r_d - r_in) / l.spacing;
+        let per_particle = l.spacing * l.spacing * n as f64 / (PI * (r_d * r_d - r_in * r_in));
+        assert!((per_particle - 1.0).abs() < 2.0 / k, "Δ² n / area = {per_particle}, K = {k}");
+        // Ring by ring: the mass in [R − Δ/2, R + Δ/2] is Σ0 times its area.
+        let mut radii: Vec<f64> = r.clone();
+        radii.sort_by(f64::total_cmp);
+        radii.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        for &rk in &radii {
+            let mk: f64 = r.iter().zip(&l.mass).filter(|(r, _)| (**r - rk).abs() < 1e-9).map(|(_, m)| m).sum();
+            let area = 2.0 * PI * rk * l.spacing;
+            assert!((mk / (1e6 * area) - 1.0).abs() < 1e-9, "ring at {rk}: {mk} vs {}", 1e6 * area);
         }
     }
 }

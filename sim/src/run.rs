@@ -168,7 +168,7 @@ impl Simulation {
     /// model (bulge + disc + the bar's m = 0 part), Section 2.2.
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
-        let lat = ic::ring_lattice(config.particles, config.r_disk, sigma0, config.point_symmetry);
+        let lat = ic::ring_lattice(config.particles, config.r_inner, config.r_disk, sigma0, config.point_symmetry);
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
         let mut vel = Vec::with_capacity(n);
         for &[x, y] in &lat.pos[..n] {
