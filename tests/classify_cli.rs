@@ -243,3 +243,31 @@ fn without_an_ilr_cold_gas_is_on_axis() {
         assert!(f("inner_disk_elongation") > 3.0 * f("inner_disk_elongation_noise"), "{v}");
     }
 }
+
+/// Where the x2 disc at intermediate sound speeds comes from: the gas that starts inside the
+/// outer ILR (2.04 kpc in Model S). At 27 km/s, within 0.4 Gyr at 8000 particles, the full disc
+/// of the paper keeps that gas on x2 orbits and ends off-axis, while the same run started as an
+/// annulus outside the outer ILR (`r_inner`) builds its central disc from gas that falls in
+/// and ends on-axis with an x1 disc along the bar.
+#[test]
+fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
+    let one = |name: &str, r_inner: &str| {
+        let set = ["particles=8000", "t_end=0.4", "sound_speed=27", r_inner];
+        let dir = run(name, "data/runs/S-2.toml", &set);
+        (classify(&dir.join("snapshot_0000.hdf5")), classify(&dir.join("snapshot_0008.hdf5")))
+    };
+    let ((full0, full), (annulus0, annulus)) = std::thread::scope(|s| {
+        let full = s.spawn(|| one("seed-full", "r_inner=0"));
+        let annulus = s.spawn(|| one("seed-annulus", "r_inner=2.04"));
+        (full.join().unwrap(), annulus.join().unwrap())
+    });
+    let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    assert!(f(&full0, "mass_inside_1kpc") > 0.0, "{full0}");
+    assert_eq!(f(&annulus0, "mass_inside_1kpc"), 0.0, "{annulus0}");
+    assert_eq!(full["mode"], "off-axis", "{full}");
+    assert!(f(&full, "x2_mass_fraction") > f(&full, "x1_inner_mass_fraction"), "{full}");
+    assert!(f(&full, "inner_disk_orientation_deg") > 45.0, "{full}");
+    assert_eq!(annulus["mode"], "on-axis", "{annulus}");
+    assert!(f(&annulus, "x1_inner_mass_fraction") > f(&annulus, "x2_mass_fraction"), "{annulus}");
+    assert!(f(&annulus, "inner_disk_orientation_deg") < 45.0, "{annulus}");
+}
