@@ -46,6 +46,25 @@ pub struct RecyclingConfig {
     pub mass_floor: f64,
 }
 
+/// How the bar is turned on over τ_on (Section 2.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BarGrowth {
+    /// The paper's words, "the non-axisymmetric part of the potential is turned on": the bar's
+    /// m = 0 part is there from t = 0 and the gas starts circular in bulge + disc + ⟨Φ_bar⟩.
+    NonAxisymmetric,
+    /// The whole bar is turned on, its mass with it: the gas starts circular in bulge + disc.
+    Whole,
+}
+
+impl BarGrowth {
+    pub fn name(self) -> &'static str {
+        match self {
+            BarGrowth::NonAxisymmetric => "non-axisymmetric",
+            BarGrowth::Whole => "whole",
+        }
+    }
+}
+
 /// Snapshot cadence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OutputConfig {
@@ -79,6 +98,8 @@ pub struct RunConfig {
     pub sigma0: f64,
     /// Bar turn-on time τ_on, Gyr; default half a bar period.
     pub tau_on: Option<f64>,
+    /// What is turned on over τ_on.
+    pub bar_growth: BarGrowth,
     /// Courant factor on the viscous signal speed.
     pub courant: f64,
     /// Acceleration criterion dt = accel_factor √(h/|a|).
@@ -114,6 +135,7 @@ impl Default for RunConfig {
             r_cut: None,
             sigma0: 1.0,
             tau_on: None,
+            bar_growth: BarGrowth::NonAxisymmetric,
             courant: 0.3,
             accel_factor: 0.3,
             orbit_factor: 0.05,
@@ -141,6 +163,7 @@ const TOP_KEYS: &[&str] = &[
     "r_cut",
     "sigma0",
     "tau_on",
+    "bar_growth",
     "courant",
     "accel_factor",
     "orbit_factor",
@@ -256,6 +279,12 @@ impl RunConfig {
         if !(1..=10).contains(&max_bin_diff) {
             return Err(r.err("max_bin_diff", t.get("max_bin_diff"), "must be between 1 and 10"));
         }
+        let bar_growth = match t.get("bar_growth") {
+            None => d.bar_growth,
+            Some(toml::Value::String(s)) if s == "non-axisymmetric" => BarGrowth::NonAxisymmetric,
+            Some(toml::Value::String(s)) if s == "whole" => BarGrowth::Whole,
+            Some(v) => return Err(r.err("bar_growth", Some(v), "must be \"non-axisymmetric\" or \"whole\"")),
+        };
         let v = r.section(t, "viscosity", VISC_KEYS)?;
         let empty = toml::Table::new();
         let vt = v.unwrap_or(&empty);
@@ -297,6 +326,7 @@ impl RunConfig {
                 None => None,
                 Some(_) => Some(r.non_negative(t, "", "tau_on", 0.0)?),
             },
+            bar_growth,
             courant: r.positive(t, "", "courant", d.courant)?,
             accel_factor: r.positive(t, "", "accel_factor", d.accel_factor)?,
             orbit_factor: r.positive(t, "", "orbit_factor", d.orbit_factor)?,
@@ -352,6 +382,7 @@ impl RunConfig {
         if let Some(t) = self.tau_on {
             s += &format!("tau_on = {t:?}\n");
         }
+        s += &format!("bar_growth = {:?}\n", self.bar_growth.name());
         s += &format!("courant = {:?}\n", self.courant);
         s += &format!("accel_factor = {:?}\n", self.accel_factor);
         s += &format!("orbit_factor = {:?}\n", self.orbit_factor);
@@ -423,16 +454,23 @@ mod tests {
 
     #[test]
     fn overrides_every_key_kind() {
-        let o: Vec<String> =
-            ["sound_speed=25", "recycling.alpha=3", "viscosity.balsara=true", "point_symmetry=false", "particles=1001"]
-                .iter()
-                .map(|s| s.to_string())
-                .collect();
+        let o: Vec<String> = [
+            "sound_speed=25",
+            "recycling.alpha=3",
+            "viscosity.balsara=true",
+            "point_symmetry=false",
+            "particles=1001",
+            "bar_growth=whole",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         let c = RunConfig::from_toml_str(BASE, "x.toml", &o).unwrap();
         assert_eq!(c.sound_speed, 25.0);
         assert!(c.recycling.enabled && c.recycling.alpha == 3.0);
         assert!(c.viscosity.balsara);
         assert_eq!(c.particles, 1001);
+        assert_eq!(c.bar_growth, BarGrowth::Whole);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
     }
@@ -452,6 +490,9 @@ mod tests {
         assert!(e.to_string().contains("\"abc\""), "{e}");
         let e = RunConfig::from_toml_str("sound_speed = 3\n", "x.toml", &[]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("model"));
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["bar_growth=mass".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("bar_growth"));
+        assert!(e.to_string().contains("mass") && e.to_string().contains("whole"), "{e}");
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["r_inner=6".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("r_inner"));
         assert!(e.to_string().contains("r_disk"), "{e}");

@@ -11,7 +11,9 @@
 //! **Bar turn-on** (Section 2.2). The gas feels Φ = Φ_bulge + Φ_disc + ⟨Φ_bar⟩ + A(t) (Φ_bar −
 //! ⟨Φ_bar⟩), where ⟨Φ_bar⟩ is the bar's m = 0 average ([`orbits::axisym::BarM0Table`]) and
 //! A(t) = sin²(π t / 2τ_on) for t < τ_on, 1 afterwards (smooth: A and dA/dt are continuous).
+//! With [`BarGrowth::Whole`] the ramp takes the whole bar, Φ = Φ_bulge + Φ_disc + A(t) Φ_bar.
 
+use crate::config::BarGrowth;
 use orbits::axisym::BarM0Table;
 use orbits::potential::{FerrersBar, HubbleBulge, KuzminDisk};
 use orbits::{Model, Potential};
@@ -60,7 +62,8 @@ impl Frame {
 pub struct External {
     bulge: Option<HubbleBulge>,
     disk: Option<KuzminDisk>,
-    bar: Option<(FerrersBar, BarM0Table)>,
+    /// The bar and, if only its non-axisymmetric part is ramped, its m = 0 average.
+    bar: Option<(FerrersBar, Option<BarM0Table>)>,
     /// Ω_p, km/s/kpc.
     pub omega_p: f64,
     /// τ_on in internal time units.
@@ -69,11 +72,15 @@ pub struct External {
 
 impl External {
     /// `tau_on` in internal time units (kpc/(km/s)); 0 means the bar is on from the start.
-    pub fn new(model: &Model, tau_on: f64) -> Self {
+    pub fn new(model: &Model, tau_on: f64, growth: BarGrowth) -> Self {
+        let m0 = |b: &FerrersBar| match growth {
+            BarGrowth::NonAxisymmetric => Some(BarM0Table::standard(b)),
+            BarGrowth::Whole => None,
+        };
         External {
             bulge: model.bulge.clone(),
             disk: model.disk.clone(),
-            bar: model.bar.as_ref().map(|b| (b.clone(), BarM0Table::standard(b))),
+            bar: model.bar.as_ref().map(|b| (b.clone(), m0(b))),
             omega_p: model.pattern_speed,
             tau_on,
         }
@@ -114,7 +121,7 @@ impl External {
                 let c = bar.acceleration_plane(xb[0], xb[1]);
                 a = [a[0] + ramp * c[0], a[1] + ramp * c[1]];
             }
-            if ramp < 1.0 {
+            if let (true, Some(table)) = (ramp < 1.0, table) {
                 let r = (xb[0] * xb[0] + xb[1] * xb[1]).sqrt();
                 if r > 1e-12 {
                     let g = -(1.0 - ramp) * table.dphi_dr(r) / r;
@@ -145,7 +152,7 @@ impl External {
             if ramp > 0.0 {
                 phi += ramp * bar.potential(p);
             }
-            if ramp < 1.0 {
+            if let (true, Some(table)) = (ramp < 1.0, table) {
                 phi += (1.0 - ramp) * table.potential((xb[0] * xb[0] + xb[1] * xb[1]).sqrt());
             }
         }
@@ -167,10 +174,25 @@ mod tests {
         .unwrap()
     }
 
+    /// −∇Φ by central differences in x and y equals the force, at three stages of the ramp.
+    fn force_is_minus_gradient(e: &External, p: [f64; 2]) {
+        let eps = 1e-5;
+        for ramp in [0.0, 0.3, 1.0] {
+            let a = e.accel_bar(p, ramp);
+            for k in 0..2 {
+                let (mut lo, mut hi) = (p, p);
+                lo[k] -= eps;
+                hi[k] += eps;
+                let ak = -(e.potential_bar(hi, ramp) - e.potential_bar(lo, ramp)) / (2.0 * eps);
+                assert!((ak - a[k]).abs() < 1e-5 * a[k].abs().max(100.0), "ramp {ramp}, axis {k}: {ak} vs {}", a[k]);
+            }
+        }
+    }
+
     #[test]
     fn full_bar_equals_model_and_ramp_zero_is_axisymmetric() {
         let m = model_s();
-        let e = External::new(&m, 1.0);
+        let e = External::new(&m, 1.0, BarGrowth::NonAxisymmetric);
         for &p in &[[0.5, 0.2], [3.0, -1.0], [-4.5, 2.5], [7.0, 1.0]] {
             let a = e.accel_bar(p, 1.0);
             let b = m.acceleration_plane(p[0], p[1]);
@@ -183,20 +205,13 @@ mod tests {
             let vc2 = -(a0[0] * p[0] + a0[1] * p[1]);
             let want = m.circular_speed(r).powi(2);
             assert!((vc2 - want).abs() < 1e-6 * want, "{vc2} vs {want}");
-            // Potential consistency: −∇Φ by finite differences.
-            let eps = 1e-5;
-            for ramp in [0.0, 0.3, 1.0] {
-                let ax = -(e.potential_bar([p[0] + eps, p[1]], ramp) - e.potential_bar([p[0] - eps, p[1]], ramp))
-                    / (2.0 * eps);
-                let a = e.accel_bar(p, ramp);
-                assert!((ax - a[0]).abs() < 1e-5 * a[0].abs().max(100.0), "ramp {ramp}: {ax} vs {}", a[0]);
-            }
+            force_is_minus_gradient(&e, p);
         }
     }
 
     #[test]
     fn ramp_and_frames() {
-        let e = External::new(&model_s(), 2.0);
+        let e = External::new(&model_s(), 2.0, BarGrowth::NonAxisymmetric);
         assert_eq!(e.ramp(0.0), 0.0);
         assert!((e.ramp(1.0) - 0.5).abs() < 1e-15);
         assert_eq!(e.ramp(2.5), 1.0);
@@ -206,5 +221,23 @@ mod tests {
         let vb = f.velocity_to_bar(x, v);
         assert!((xb[0] - 1.0).abs() < 1e-14 && (xb[1] - 2.0).abs() < 1e-14);
         assert!((vb[0] - 3.0).abs() < 1e-12 && (vb[1] + 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn whole_bar_growth_starts_from_bulge_and_disc() {
+        // Ramp 0 is the model without its bar, ramp 1 the full model, and in between the bar's
+        // force scales with the ramp; the potential is consistent with the force throughout.
+        let m = model_s();
+        let mut bare = m.clone();
+        bare.bar = None;
+        let e = External::new(&m, 1.0, BarGrowth::Whole);
+        for &p in &[[0.5, 0.2], [3.0, -1.0], [-4.5, 2.5], [7.0, 1.0]] {
+            let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-12 * b[0].hypot(b[1]);
+            assert!(close(e.accel_bar(p, 0.0), bare.acceleration_plane(p[0], p[1])));
+            assert!(close(e.accel_bar(p, 1.0), m.acceleration_plane(p[0], p[1])));
+            let (a0, a1, ah) = (e.accel_bar(p, 0.0), e.accel_bar(p, 1.0), e.accel_bar(p, 0.5));
+            assert!(close(ah, [0.5 * (a0[0] + a1[0]), 0.5 * (a0[1] + a1[1])]));
+            force_is_minus_gradient(&e, p);
+        }
     }
 }

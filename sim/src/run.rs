@@ -22,7 +22,7 @@
 //! number of threads. A snapshot holds the full integration state (`extra` datasets), and a run
 //! restarted from it continues bit for bit as the uninterrupted run would.
 
-use crate::config::{ConfigError, RunConfig};
+use crate::config::{BarGrowth, ConfigError, RunConfig};
 use crate::external::External;
 use crate::hydro::{self, DensityOut, ForceOut, HydroParams, Slot, Slots};
 use crate::ic;
@@ -165,15 +165,20 @@ impl Simulation {
     }
 
     /// A new run with an explicit model: a uniform disc on circular orbits of the axisymmetric
-    /// model (bulge + disc + the bar's m = 0 part), Section 2.2.
+    /// potential at t = 0 (Section 2.2): bulge + disc + the bar's m = 0 part, or bulge + disc
+    /// alone if the whole bar is grown ([`BarGrowth::Whole`]).
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
         let lat = ic::ring_lattice(config.particles, config.r_inner, config.r_disk, sigma0, config.point_symmetry);
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
+        let mut at_start = model.clone();
+        if config.bar_growth == BarGrowth::Whole {
+            at_start.bar = None;
+        }
         let mut vel = Vec::with_capacity(n);
         for &[x, y] in &lat.pos[..n] {
             let r = x.hypot(y);
-            let vc = model.circular_speed(r);
+            let vc = at_start.circular_speed(r);
             vel.push([-vc * y / r, vc * x / r]);
         }
         let pos = lat.pos[..n].to_vec();
@@ -237,7 +242,7 @@ impl Simulation {
         let tl = TimeLine::new(config.output.every, config.dt_max);
         let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
         let tau_on_gyr = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
-        let ext = External::new(&model, tau_on_gyr / GYR_PER_TIME_UNIT);
+        let ext = External::new(&model, tau_on_gyr / GYR_PER_TIME_UNIT, config.bar_growth);
         let hp = HydroParams {
             cs: config.sound_speed,
             alpha: config.viscosity.alpha,
