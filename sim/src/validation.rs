@@ -396,6 +396,32 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_gas_starts_circular_in_the_potential_of_t_zero() {
+        // Section 2.2's circular orbits: in bulge + disc + the bar's m = 0 part when only the
+        // non-axisymmetric part is grown, in bulge + disc alone when the whole bar is. In Model S
+        // the bar's m = 0 part adds 8–25 km/s at 1–4 kpc, so the two starts are told apart.
+        let m = model("S");
+        for (growth, potential) in [("non-axisymmetric", m.clone()), ("whole", m.without_bar())] {
+            let cfg = config(&["particles=2000", &format!("bar_growth={growth}")]);
+            let s = Simulation::with_model(cfg, m.clone()).unwrap().snapshot();
+            let mut worst: f64 = 0.0;
+            for (p, v) in s.pos.iter().zip(&s.vel) {
+                let r = p[0].hypot(p[1]);
+                // Bar frame → inertial at t = 0: v_φ gains Ω_p R.
+                let (vr, vphi) =
+                    ((p[0] * v[0] + p[1] * v[1]) / r, (p[0] * v[1] - p[1] * v[0]) / r + m.pattern_speed * r);
+                worst = worst.max(vr.abs()).max((vphi - potential.circular_speed(r)).abs());
+            }
+            assert!(worst < 1e-9, "{growth}: worst velocity error {worst} km/s");
+        }
+        for r in [1.0, 2.0, 4.0] {
+            let (with_bar, bare) = (m.circular_speed(r), m.without_bar().circular_speed(r));
+            eprintln!("v_c({r} kpc): {with_bar:.1} km/s with the bar's m = 0 part, {bare:.1} without");
+            assert!(with_bar - bare > 5.0, "the bar's m = 0 part at {r} kpc: {with_bar} vs {bare}");
+        }
+    }
+
     fn short_barred_config() -> RunConfig {
         config(&["particles=2000", "t_end=0.04", "output.every=0.02", "tau_on=0.01", "sound_speed=15"])
     }
