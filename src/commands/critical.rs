@@ -81,6 +81,8 @@ pub struct Step {
 #[derive(Clone, Debug, Serialize)]
 pub struct Critical {
     pub model: String,
+    /// The `--set` overrides every step ran with.
+    pub overrides: Vec<String>,
     /// Midpoint of the final bracket, km/s; None when [lo, hi] did not bracket a transition.
     pub critical_sound_speed: Option<f64>,
     pub bracket: [f64; 2],
@@ -104,6 +106,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => STANDARD_RUN.to_string(),
     };
     let ctx = ModelContext::new(&model);
+    let with = if args.set.is_empty() { String::new() } else { format!(" with --set {}", args.set.join(" ")) };
+    eprintln!(
+        "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
+        model.name,
+        args.lo,
+        args.hi,
+        args.tol,
+        args.out.display()
+    );
     let mut steps: Vec<Step> = Vec::new();
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
         let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
@@ -123,7 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report.x1_inner_mass_fraction,
             report.inner_disk_orientation_deg,
             name_of(report.mode),
-            if clear { "clear" } else { "marginal" },
+            name_of(report.confidence),
             t0.elapsed().as_secs_f64()
         );
         steps.push(Step {
@@ -159,6 +170,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let result = Critical {
         model: model.name.clone(),
+        overrides: args.set.clone(),
         critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
         bracket: [lo, hi],
         transition,
@@ -170,7 +182,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     match result.critical_sound_speed {
         Some(c) => println!(
-            "model {}: c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}] km/s; the transition is {transition} \
+            "model {}{with}: c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}] km/s; the transition is {transition} \
              (x2 {:.2} → {:.2} across the bracket: x2 ∝ c_s^-n with n = {:.0})",
             result.model,
             f_lo,
@@ -178,7 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             power.unwrap_or(0.0)
         ),
         None => println!(
-            "model {}: [{}, {}] km/s does not bracket the transition (lo off-axis: {off_lo}, hi off-axis: {off_hi})",
+            "model {}{with}: [{}, {}] km/s does not bracket the transition (lo off-axis: {off_lo}, hi off-axis: {off_hi})",
             result.model, args.lo, args.hi
         ),
     }
