@@ -121,12 +121,16 @@ impl External {
                 let c = bar.acceleration_plane(xb[0], xb[1]);
                 a = [a[0] + ramp * c[0], a[1] + ramp * c[1]];
             }
-            if let (true, Some(table)) = (ramp < 1.0, table) {
-                let r = (xb[0] * xb[0] + xb[1] * xb[1]).sqrt();
-                if r > 1e-12 {
-                    let g = -(1.0 - ramp) * table.dphi_dr(r) / r;
-                    a = [a[0] + g * xb[0], a[1] + g * xb[1]];
+            // The m = 0 part that the ramp leaves out, while the shape grows.
+            match table {
+                Some(table) if ramp < 1.0 => {
+                    let r = (xb[0] * xb[0] + xb[1] * xb[1]).sqrt();
+                    if r > 1e-12 {
+                        let g = -(1.0 - ramp) * table.dphi_dr(r) / r;
+                        a = [a[0] + g * xb[0], a[1] + g * xb[1]];
+                    }
                 }
+                _ => {}
             }
         }
         a
@@ -152,8 +156,11 @@ impl External {
             if ramp > 0.0 {
                 phi += ramp * bar.potential(p);
             }
-            if let (true, Some(table)) = (ramp < 1.0, table) {
-                phi += (1.0 - ramp) * table.potential((xb[0] * xb[0] + xb[1] * xb[1]).sqrt());
+            match table {
+                Some(table) if ramp < 1.0 => {
+                    phi += (1.0 - ramp) * table.potential((xb[0] * xb[0] + xb[1] * xb[1]).sqrt());
+                }
+                _ => {}
             }
         }
         phi
