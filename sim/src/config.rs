@@ -461,6 +461,7 @@ mod tests {
             "point_symmetry=false",
             "particles=1001",
             "bar_growth=whole",
+            "r_inner=1.5",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -471,6 +472,7 @@ mod tests {
         assert!(c.viscosity.balsara);
         assert_eq!(c.particles, 1001);
         assert_eq!(c.bar_growth, BarGrowth::Whole);
+        assert_eq!(c.r_inner, 1.5);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
     }

@@ -22,8 +22,8 @@ pub struct Lattice {
     pub spacing: f64,
 }
 
-/// The ring counts for K rings starting `inner` = r_inner/Δ spacings from the centre, adjusted at
-/// the outer rings to total exactly `n`.
+/// The ring counts for K rings starting `inner` = r_inner/Δ spacings from the centre, adjusted
+/// one ring at a time, from the outside in and round again, to total exactly `n`.
 fn ring_counts(n: usize, k: usize, inner: f64, step: usize) -> Option<Vec<usize>> {
     let mut counts: Vec<usize> = (0..k)
         .map(|i| {
@@ -114,27 +114,38 @@ mod tests {
 
     #[test]
     fn an_annulus_holds_sigma0_between_its_radii() {
-        // Σ0 on average in every ring, nothing inside r_inner, and the particles spread evenly.
-        let (n, r_in, r_d) = (20000, 2.0, 6.0);
-        let l = ring_lattice(n, r_in, r_d, 1e6, true);
-        assert_eq!(l.pos.len(), n);
-        let m: f64 = l.mass.iter().sum();
-        let want = 1e6 * PI * (r_d * r_d - r_in * r_in);
-        assert!((m - want).abs() < 1e-9 * want, "{m} vs {want}");
-        let r: Vec<f64> = l.pos.iter().map(|p| p[0].hypot(p[1])).collect();
-        assert!(r.iter().all(|&r| r > r_in && r < r_d));
-        // One particle per Δ² of annulus, up to the rounding of the ring count K to a whole number.
-        let k = (r_d - r_in) / l.spacing;
-        let per_particle = l.spacing * l.spacing * n as f64 / (PI * (r_d * r_d - r_in * r_in));
-        assert!((per_particle - 1.0).abs() < 2.0 / k, "Δ² n / area = {per_particle}, K = {k}");
-        // Ring by ring: the mass in [R − Δ/2, R + Δ/2] is Σ0 times its area.
-        let mut radii: Vec<f64> = r.clone();
-        radii.sort_by(f64::total_cmp);
-        radii.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        for &rk in &radii {
-            let mk: f64 = r.iter().zip(&l.mass).filter(|(r, _)| (**r - rk).abs() < 1e-9).map(|(_, m)| m).sum();
-            let area = 2.0 * PI * rk * l.spacing;
-            assert!((mk / (1e6 * area) - 1.0).abs() < 1e-9, "ring at {rk}: {mk} vs {}", 1e6 * area);
+        // Σ0 on average in every ring, nothing inside r_inner, particles spaced by Δ along every
+        // ring as across them, and point-symmetric partners; with and without point symmetry.
+        for (n, r_in, r_d, ps) in [(20000, 2.0, 6.0, true), (20000, 2.04, 6.0, true), (3001, 1.0, 6.0, false)] {
+            let l = ring_lattice(n, r_in, r_d, 1e6, ps);
+            assert_eq!(l.pos.len(), n);
+            let m: f64 = l.mass.iter().sum();
+            let want = 1e6 * PI * (r_d * r_d - r_in * r_in);
+            assert!((m - want).abs() < 1e-9 * want, "{m} vs {want}");
+            let r: Vec<f64> = l.pos.iter().map(|p| p[0].hypot(p[1])).collect();
+            assert!(r.iter().all(|&r| r > r_in && r < r_d));
+            let mut radii: Vec<f64> = r.clone();
+            radii.sort_by(f64::total_cmp);
+            radii.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            let step = if ps { 2.0 } else { 1.0 };
+            for &rk in &radii {
+                let on_ring = |x: &&f64| (**x - rk).abs() < 1e-9;
+                // The mass in [R − Δ/2, R + Δ/2] is Σ0 times its area.
+                let mk: f64 = r.iter().zip(&l.mass).filter(|(r, _)| on_ring(r)).map(|(_, m)| m).sum();
+                let area = 2.0 * PI * rk * l.spacing;
+                assert!((mk / (1e6 * area) - 1.0).abs() < 1e-9, "ring at {rk}: {mk} vs {}", 1e6 * area);
+                // n_k ≈ 2πR_k/Δ: rounding K to a whole number changes the density by up to 1/K,
+                // and the rings share the correction to exactly n.
+                let nk = r.iter().filter(on_ring).count() as f64;
+                let ideal = 2.0 * PI * rk / l.spacing;
+                let k = (r_d - r_in) / l.spacing;
+                let tol = ideal * 1.5 / k + 2.0 * step;
+                assert!((nk - ideal).abs() <= tol, "ring at {rk}: {nk} particles, 2πR/Δ = {ideal:.1}");
+            }
+            if ps {
+                let h = n / 2;
+                assert!((0..h).all(|i| l.pos[i + h] == [-l.pos[i][0], -l.pos[i][1]] && l.mass[i + h] == l.mass[i]));
+            }
         }
     }
 }

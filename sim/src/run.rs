@@ -166,13 +166,14 @@ impl Simulation {
 
     /// A new run with an explicit model: a uniform disc on circular orbits of the axisymmetric
     /// potential at t = 0 (Section 2.2): bulge + disc + the bar's m = 0 part, or bulge + disc
-    /// alone if the whole bar is grown ([`BarGrowth::Whole`]).
+    /// alone if the whole bar is grown ([`BarGrowth::Whole`]) over a τ_on > 0.
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
         let lat = ic::ring_lattice(config.particles, config.r_inner, config.r_disk, sigma0, config.point_symmetry);
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
+        // The potential of t = 0: without the bar while its whole mass is still to grow.
         let mut at_start = model.clone();
-        if config.bar_growth == BarGrowth::Whole {
+        if config.bar_growth == BarGrowth::Whole && config.tau_on != Some(0.0) {
             at_start.bar = None;
         }
         let mut vel = Vec::with_capacity(n);
@@ -295,6 +296,13 @@ impl Simulation {
         let (_, old) = model_and_config(snap, &[])?;
         if old.point_symmetry != config.point_symmetry {
             return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
+        }
+        let tau_on = old.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+        if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
+            return Err(SimError::Input(format!(
+                "bar_growth cannot change on a restart while the bar is still growing (t = {} Gyr < tau_on = {tau_on} Gyr)",
+                snap.time_gyr
+            )));
         }
         let n_all = snap.pos.len();
         let n = if config.point_symmetry { n_all / 2 } else { n_all };

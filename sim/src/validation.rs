@@ -397,33 +397,70 @@ mod tests {
     }
 
     #[test]
-    fn the_gas_starts_circular_in_the_potential_of_t_zero() {
-        // Section 2.2's circular orbits: in bulge + disc + the bar's m = 0 part when only the
-        // non-axisymmetric part is grown, in bulge + disc alone when the whole bar is. In Model S
-        // the bar's m = 0 part adds 8–25 km/s at 1–4 kpc, so the two starts are told apart.
+    fn each_bar_growth_starts_the_gas_in_equilibrium() {
+        // Section 2.2's circular orbits, in the potential the run has at t = 0: bulge + disc +
+        // the bar's m = 0 part when only the non-axisymmetric part is grown, bulge + disc alone
+        // when the whole bar is (unless it is on from the start, τ_on = 0). In Model S the bar's
+        // m = 0 part adds 8–25 km/s at 1–4 kpc, so a start taken from the wrong potential, or a
+        // force that does not match it, shows at once.
         let m = model("S");
-        for (growth, potential) in [("non-axisymmetric", m.clone()), ("whole", m.without_bar())] {
-            let cfg = config(&["particles=2000", &format!("bar_growth={growth}")]);
-            let s = Simulation::with_model(cfg, m.clone()).unwrap().snapshot();
-            let mut worst: f64 = 0.0;
-            for (p, v) in s.pos.iter().zip(&s.vel) {
-                let r = p[0].hypot(p[1]);
-                // Bar frame → inertial at t = 0: v_φ gains Ω_p R.
-                let (vr, vphi) =
-                    ((p[0] * v[0] + p[1] * v[1]) / r, (p[0] * v[1] - p[1] * v[0]) / r + m.pattern_speed * r);
-                worst = worst.max(vr.abs()).max((vphi - potential.circular_speed(r)).abs());
-            }
-            assert!(worst < 1e-9, "{growth}: worst velocity error {worst} km/s");
-        }
         for r in [1.0, 2.0, 4.0] {
             let (with_bar, bare) = (m.circular_speed(r), m.without_bar().circular_speed(r));
             eprintln!("v_c({r} kpc): {with_bar:.1} km/s with the bar's m = 0 part, {bare:.1} without");
             assert!(with_bar - bare > 5.0, "the bar's m = 0 part at {r} kpc: {with_bar} vs {bare}");
         }
+        let cases = [
+            ("non-axisymmetric", "tau_on=100", m.clone()),
+            ("whole", "tau_on=100", m.without_bar()),
+            ("whole", "tau_on=0", m.clone()),
+        ];
+        for (growth, tau_on, potential) in cases {
+            let growth_key = format!("bar_growth={growth}");
+            // Free particles: with τ_on = 100 Gyr the bar's shape is 1e-6 of its final strength
+            // after 0.05 Gyr, so every orbit stays circular if start and force agree.
+            let cfg = free_config(&[&growth_key, tau_on, "output.every=0.05", "t_end=0.05", "orbit_factor=0.02"]);
+            let mut sim = Simulation::with_model(cfg, m.clone()).unwrap();
+            let s0 = sim.snapshot();
+            let mut worst_v: f64 = 0.0;
+            for (p, v) in s0.pos.iter().zip(&s0.vel) {
+                let r = p[0].hypot(p[1]);
+                // Bar frame → inertial at t = 0: v_φ gains Ω_p R.
+                let (vr, vphi) =
+                    ((p[0] * v[0] + p[1] * v[1]) / r, (p[0] * v[1] - p[1] * v[0]) / r + m.pattern_speed * r);
+                worst_v = worst_v.max(vr.abs()).max((vphi - potential.circular_speed(r)).abs());
+            }
+            assert!(worst_v < 1e-9, "{growth}, {tau_on}: worst velocity error {worst_v} km/s");
+            if tau_on == "tau_on=0" {
+                continue; // the bar is fully on: the orbits are not circular, only the start is checked
+            }
+            sim.advance_to(0.05).unwrap();
+            let s1 = sim.snapshot();
+            let worst_r = (0..s0.pos.len())
+                .map(|i| {
+                    let (r0, r1) = (s0.pos[i][0].hypot(s0.pos[i][1]), s1.pos[i][0].hypot(s1.pos[i][1]));
+                    ((r1 - r0) / r0).abs()
+                })
+                .fold(0.0, f64::max);
+            eprintln!("{growth}: circular orbits over 0.05 Gyr, max |ΔR/R| = {worst_r:.2e}");
+            assert!(worst_r < 1e-3, "{growth}: orbits drift by {worst_r}");
+        }
     }
 
     fn short_barred_config() -> RunConfig {
         config(&["particles=2000", "t_end=0.04", "output.every=0.02", "tau_on=0.01", "sound_speed=15"])
+    }
+
+    #[test]
+    fn a_restart_cannot_switch_bar_growth_while_the_bar_grows() {
+        // τ_on = 0.01 Gyr: at t = 0 the ramp is still to come, at 0.02 Gyr it is over and the
+        // two growth modes give the same potential.
+        let mut sim = Simulation::with_model(short_barred_config(), model("S")).unwrap();
+        let young = sim.snapshot();
+        let err = Simulation::from_snapshot(&young, &["bar_growth=whole".into()]).err().expect("refused");
+        assert!(err.to_string().contains("bar_growth"), "{err}");
+        assert!(Simulation::from_snapshot(&young, &["sound_speed=20".into()]).is_ok());
+        sim.advance_to(0.02).unwrap();
+        assert!(Simulation::from_snapshot(&sim.snapshot(), &["bar_growth=whole".into()]).is_ok());
     }
 
     #[test]

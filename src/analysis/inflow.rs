@@ -24,7 +24,8 @@ pub fn accretion_rate(snap: &Snapshot, radius: f64, width: f64) -> f64 {
 
 /// Gas mass inside `radius`, M☉.
 pub fn mass_inside(snap: &Snapshot, radius: f64) -> f64 {
-    snap.pos.iter().zip(&snap.mass).filter(|(p, _)| p[0].hypot(p[1]) < radius).map(|(_, m)| m).sum()
+    // A fold from +0 (an empty sum of floats would be −0).
+    snap.pos.iter().zip(&snap.mass).filter(|(p, _)| p[0].hypot(p[1]) < radius).fold(0.0, |acc, (_, m)| acc + m)
 }
 
 /// One row of a run's `log.csv` as far as inflow is concerned.

@@ -71,6 +71,9 @@ pub struct FlowReport {
     pub recycling: bool,
     pub zeta: f64,
     pub particles: usize,
+    /// How the run started (run-file keys `r_inner`, kpc, and `bar_growth`).
+    pub r_inner: f64,
+    pub bar_growth: &'static str,
     /// Inward mass flux through R = 1 kpc, M☉/Gyr.
     pub accretion_rate_1kpc: f64,
     /// Gas mass inside 1 kpc, M☉.
@@ -130,6 +133,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         sound_speed: config.sound_speed,
         recycling: config.recycling.enabled,
         zeta: config.zeta,
+        r_inner: config.r_inner,
+        bar_growth: config.bar_growth.name(),
         particles: snap.pos.len(),
         accretion_rate_1kpc: accretion_rate(snap, INFLOW_RADIUS, INFLOW_WIDTH),
         mass_inside_1kpc: mass_inside(snap, INFLOW_RADIUS),

@@ -60,8 +60,21 @@ pub fn kpc_or_dash(v: Option<f64>) -> String {
     v.map_or("-".to_string(), |x| format!("{x:.2}"))
 }
 
+/// How the run started, if not as the paper's runs do: ", gas started outside 2.04 kpc", ...
+fn start_note(r: &FlowReport) -> String {
+    let mut note = String::new();
+    if r.r_inner > 0.0 {
+        note += &format!(", gas started outside {} kpc", r.r_inner);
+    }
+    if r.bar_growth != "non-axisymmetric" {
+        note += &format!(", bar growth: {}", r.bar_growth);
+    }
+    note
+}
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
-    println!("{}: model {}, c_s = {} km/s", dir.display(), reps[0].1.model, reps[0].1.sound_speed);
+    let r0 = &reps[0].1;
+    println!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>12}",
         "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "M(<1 kpc)"
@@ -103,10 +116,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return print_json(&rep);
     }
     println!(
-        "{}: model {}, c_s = {} km/s, t = {:.3} Gyr: {} ({})",
+        "{}: model {}, c_s = {} km/s{}, t = {:.3} Gyr: {} ({})",
         args.snapshot.display(),
         rep.model,
         rep.sound_speed,
+        start_note(&rep),
         rep.time_gyr,
         name_of(rep.mode),
         name_of(rep.confidence)
