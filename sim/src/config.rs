@@ -47,7 +47,8 @@ pub struct RecyclingConfig {
 }
 
 /// How the bar is turned on over τ_on (Section 2.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum BarGrowth {
     /// The paper's words, "the non-axisymmetric part of the potential is turned on": the bar's
     /// m = 0 part is there from t = 0 and the gas starts circular in bulge + disc + ⟨Φ_bar⟩.
@@ -357,6 +358,11 @@ impl RunConfig {
             ));
         }
         Ok(cfg)
+    }
+
+    /// τ_on in effect (Gyr): the run file's, or half the model's bar period.
+    pub fn tau_on_gyr(&self, model: &orbits::Model) -> f64 {
+        self.tau_on.unwrap_or(0.5 * model.bar_period_gyr())
     }
 
     /// r_cut in effect (kpc).

@@ -173,7 +173,7 @@ impl Simulation {
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
         // The potential of t = 0: without the bar while its whole mass is still to grow.
         let mut at_start = model.clone();
-        if config.bar_growth == BarGrowth::Whole && config.tau_on != Some(0.0) {
+        if config.bar_growth == BarGrowth::Whole && config.tau_on_gyr(&model) > 0.0 {
             at_start.bar = None;
         }
         let mut vel = Vec::with_capacity(n);
@@ -242,7 +242,7 @@ impl Simulation {
     fn assemble(config: RunConfig, model: Model, p: Particles, id_offset: u64, tick: u64) -> Result<Self, SimError> {
         let tl = TimeLine::new(config.output.every, config.dt_max);
         let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
-        let tau_on_gyr = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+        let tau_on_gyr = config.tau_on_gyr(&model);
         let ext = External::new(&model, tau_on_gyr / GYR_PER_TIME_UNIT, config.bar_growth);
         let hp = HydroParams {
             cs: config.sound_speed,
@@ -297,7 +297,7 @@ impl Simulation {
         if old.point_symmetry != config.point_symmetry {
             return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
         }
-        let tau_on = old.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+        let tau_on = old.tau_on_gyr(&model);
         if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
             return Err(SimError::Input(format!(
                 "bar_growth cannot change on a restart while the bar is still growing (t = {} Gyr < tau_on = {tau_on} Gyr)",

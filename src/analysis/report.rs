@@ -9,7 +9,7 @@ use super::smoothing::Smoother;
 use orbits::families::{Classifier, Families, FamilyName, FamilyOptions};
 use orbits::{LagrangePoints, Model, Resonances};
 use serde::Serialize;
-use sim::config::RunConfig;
+use sim::config::{BarGrowth, RunConfig};
 use sim::snapshot::Snapshot;
 
 /// Radius of the inflow measurement, kpc (Section 2.4).
@@ -73,7 +73,7 @@ pub struct FlowReport {
     pub particles: usize,
     /// How the run started (run-file keys `r_inner`, kpc, and `bar_growth`).
     pub r_inner: f64,
-    pub bar_growth: &'static str,
+    pub bar_growth: BarGrowth,
     /// Inward mass flux through R = 1 kpc, M☉/Gyr.
     pub accretion_rate_1kpc: f64,
     /// Gas mass inside 1 kpc, M☉.
@@ -102,7 +102,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let shape = DiscShape::of(inner.iter().copied(), if config.point_symmetry { 2.0 } else { 1.0 });
     let orientation = shape.angle_deg;
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
-    let tau_on = config.tau_on.unwrap_or(0.5 * model.bar_period_gyr());
+    let tau_on = config.tau_on_gyr(model);
     let evidence = Evidence {
         t_gyr: snap.time_gyr,
         bar_full_at_gyr: tau_on,
@@ -134,7 +134,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         recycling: config.recycling.enabled,
         zeta: config.zeta,
         r_inner: config.r_inner,
-        bar_growth: config.bar_growth.name(),
+        bar_growth: config.bar_growth,
         particles: snap.pos.len(),
         accretion_rate_1kpc: accretion_rate(snap, INFLOW_RADIUS, INFLOW_WIDTH),
         mass_inside_1kpc: mass_inside(snap, INFLOW_RADIUS),

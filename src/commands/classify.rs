@@ -6,6 +6,7 @@
 use super::print_json;
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
+use sim::config::BarGrowth;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -66,8 +67,8 @@ fn start_note(r: &FlowReport) -> String {
     if r.r_inner > 0.0 {
         note += &format!(", gas started outside {} kpc", r.r_inner);
     }
-    if r.bar_growth != "non-axisymmetric" {
-        note += &format!(", bar growth: {}", r.bar_growth);
+    if r.bar_growth != BarGrowth::NonAxisymmetric {
+        note += &format!(", bar growth: {}", r.bar_growth.name());
     }
     note
 }

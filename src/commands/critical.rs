@@ -106,7 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => STANDARD_RUN.to_string(),
     };
     let ctx = ModelContext::new(&model);
-    let with = if args.set.is_empty() { String::new() } else { format!(" with --set {}", args.set.join(" ")) };
+    let with = super::with_overrides(&args.set);
     eprintln!(
         "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
         model.name,

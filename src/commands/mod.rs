@@ -18,3 +18,12 @@ pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
+
+/// " with --set a=1 b=2" for a command's messages, or "" without overrides.
+pub fn with_overrides(set: &[String]) -> String {
+    if set.is_empty() {
+        String::new()
+    } else {
+        format!(" with --set {}", set.join(" "))
+    }
+}

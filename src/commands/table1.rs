@@ -102,7 +102,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let t0 = Instant::now();
-    let with = if args.set.is_empty() { String::new() } else { format!(" with --set {}", args.set.join(" ")) };
+    let with = super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), args.out.display());
     let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = rows
         .par_iter()
