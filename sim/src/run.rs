@@ -1,5 +1,5 @@
-//! The driver: initial conditions, the block-step kick–drift–kick loop, the CSV log, snapshots
-//! and restarts.
+//! The driver: initial conditions and the block-step kick–drift–kick loop; the CSV log is in
+//! `run/log.rs`, snapshots and restarts in `run/restart.rs`.
 //!
 //! One step ("sync point") of the loop:
 //! 1. the next time is the earliest step end over all particles; every particle drifts to it
@@ -30,7 +30,7 @@ use crate::neighbours::Tree;
 use crate::particles::Particles;
 use crate::prediction::{self, Clock, Kin};
 use crate::recycling;
-use crate::snapshot::{self, ParamValue, Snapshot};
+use crate::snapshot;
 use crate::timestep::{self, TimeLine, MAX_BIN};
 use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
@@ -38,6 +38,11 @@ use rayon::prelude::*;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+mod log;
+mod restart;
+
+pub use restart::model_and_config;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -96,15 +101,6 @@ pub struct RunSummary {
     pub sink_mass: f64,
 }
 
-/// The run's model and configuration, read back from a snapshot's `model_toml` and `run_toml`
-/// (with optional `--set` overrides applied to the run parameters).
-pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
-    let model = Model::from_toml_str(&snap.model_toml, "snapshot /Parameters/model_toml", "model")?;
-    let config = RunConfig::from_toml_str(&snap.run_toml, "snapshot /Parameters/run_toml", overrides)?;
-    Ok((model, config))
-}
-
-/// An SPH simulation in progress (cloning it branches the run).
 #[derive(Clone)]
 pub struct Simulation {
     pub config: RunConfig,
@@ -146,7 +142,6 @@ const ACTIVE_CHUNK: usize = 32;
 /// below that, waking a second thread costs more than it saves (many steps move only the few
 /// particles of the smallest time bins).
 const MIN_CHUNKS: usize = 4;
-const R_FLUX: f64 = 1.0;
 
 /// Per-chunk neighbour lists and density results.
 struct DensityChunk {
@@ -284,99 +279,6 @@ impl Simulation {
             prof: [0.0; 7],
         };
         sim.sort_tree();
-        Ok(sim)
-    }
-
-    /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
-    /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
-    pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
-        let (model, mut config) = model_and_config(snap, overrides)?;
-        // The particle number is the snapshot's (a sink may have taken some).
-        config.particles = snap.pos.len();
-        let (_, old) = model_and_config(snap, &[])?;
-        if old.point_symmetry != config.point_symmetry {
-            return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
-        }
-        let tau_on = old.tau_on_gyr(&model);
-        if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
-            return Err(SimError::Input(format!(
-                "bar_growth cannot change on a restart while the bar is still growing (t = {} Gyr < tau_on = {tau_on} Gyr)",
-                snap.time_gyr
-            )));
-        }
-        let n_all = snap.pos.len();
-        let n = if config.point_symmetry { n_all / 2 } else { n_all };
-        let get = |name: &str| -> Result<&[f64], SimError> {
-            snap.extra.iter().find(|(k, _)| k == name).map(|(_, v)| &v[..n]).filter(|v| v.len() == n).ok_or_else(|| {
-                SimError::Input(format!(
-                    "snapshot lacks the restart dataset /PartType0/{name} (not written by barflow run?)"
-                ))
-            })
-        };
-        let tl = TimeLine::new(config.output.every, config.dt_max);
-        let tick = tl.sync_ticks_of_gyr(snap.time_gyr).ok_or_else(|| {
-            SimError::Input(format!(
-                "snapshot time {} Gyr is not a multiple of the largest step {} Gyr (output.every / 2^k); \
-                 choose output.every and dt_max to fit",
-                snap.time_gyr,
-                tl.gyr(tl.dt_max_ticks())
-            ))
-        })?;
-        let (x, y, vx, vy, ax, ay) =
-            (get("StateX")?, get("StateY")?, get("StateVX")?, get("StateVY")?, get("StateAX")?, get("StateAY")?);
-        let (mass, m_init, h, sigma) = (get("StateMass")?, get("InitialMass")?, get("StateH")?, get("StateSigma")?);
-        let (divv, curlv, fbal, mu) = (get("DivV")?, get("CurlV")?, get("Balsara")?, get("MuMax")?);
-        let (nngb, step) = (get("NeighbourCount")?, get("StepTime")?);
-        let mut p = Particles::default();
-        let mut old_len = Vec::with_capacity(n);
-        for i in 0..n {
-            p.id.push(snap.ids[i]);
-            p.pos.push([x[i], y[i]]);
-            p.vel.push([vx[i], vy[i]]);
-            p.acc.push([ax[i], ay[i]]);
-            let b = tl.bin_for(step[i] * (1.0 + 1e-12)).unwrap_or(0);
-            let b = timestep::aligned_bin(tick, b);
-            p.t_begin.push(tick);
-            p.t_end.push(tick + (1u64 << b));
-            old_len.push(step[i]);
-        }
-        p.mass = mass.to_vec();
-        p.m_init = m_init.to_vec();
-        p.h = h.to_vec();
-        p.sigma = sigma.to_vec();
-        p.divv = divv.to_vec();
-        p.curlv = curlv.to_vec();
-        p.fbal = fbal.to_vec();
-        p.mu_max = mu.to_vec();
-        p.n_ngb = nngb.iter().map(|&c| c as u32).collect();
-        // If the step grid changed, correct the half kick already applied to the new step.
-        for (i, &old) in old_len.iter().enumerate() {
-            let new = tl.time(p.t_end[i] - p.t_begin[i]);
-            if new != old {
-                let c = 0.5 * (new - old);
-                p.vel[i][0] += p.acc[i][0] * c;
-                p.vel[i][1] += p.acc[i][1] * c;
-            }
-        }
-        let param_int = |k: &str| {
-            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
-                ParamValue::Int(i) => Some(*i),
-                _ => None,
-            })
-        };
-        let param_f = |k: &str| {
-            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
-                ParamValue::Float(x) => Some(*x),
-                _ => None,
-            })
-        };
-        let id_offset = param_int("state.id_offset").unwrap_or(n as i64) as u64;
-        let mut sim = Self::assemble(config, model, p, id_offset, tick)?;
-        sim.steps = param_int("state.steps").unwrap_or(0) as u64;
-        sim.updates = param_int("state.updates").unwrap_or(0) as u64;
-        sim.pairs = param_int("state.pairs").unwrap_or(0) as u64;
-        sim.sink_mass = param_f("state.sink_mass").unwrap_or(0.0);
-        sim.reset_log_state();
         Ok(sim)
     }
 
@@ -897,176 +799,10 @@ impl Simulation {
         self.tl.gyr(m)
     }
 
-    fn reset_log_state(&mut self) {
-        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < R_FLUX).collect();
-        self.log_tick = self.tick;
-    }
-
     /// Inertial velocity of particle i predicted to the current tick (its physical velocity at
     /// the sync points where logs and snapshots are written).
     fn v_now(&self, i: usize) -> [f64; 2] {
         Kin::of(&self.p, i, 1.0).predict(Clock { tick: self.tick as f64, tick_time: self.tl.tick })
-    }
-
-    /// Log columns at the current (synchronous) time.
-    pub const LOG_HEADER: &'static str = "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,\
-        mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s";
-
-    fn log_row(&mut self, wall: f64) -> String {
-        let f = self.ext.frame(self.tl.time(self.tick));
-        let w = if self.config.point_symmetry { 2.0 } else { 1.0 };
-        let (mut ek, mut ep, mut ej, mut lz, mut mg, mut min1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let (mut hmin, mut hmax) = (f64::INFINITY, 0.0f64);
-        let mut crossed = 0.0;
-        for i in 0..self.p.len() {
-            let m = self.p.mass[i];
-            let x = self.p.pos[i];
-            let v = self.v_now(i);
-            let xb = f.to_bar(x);
-            let vb = f.velocity_to_bar(x, v);
-            let phi = self.ext.potential_bar(xb, f.ramp);
-            ek += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
-            ep += m * phi;
-            ej += m
-                * (0.5 * (vb[0] * vb[0] + vb[1] * vb[1]) + phi
-                    - 0.5 * f.omega_p * f.omega_p * (xb[0] * xb[0] + xb[1] * xb[1]));
-            lz += m * (x[0] * v[1] - x[1] * v[0]);
-            mg += m;
-            let inside = x[0].hypot(x[1]) < R_FLUX;
-            if inside {
-                min1 += m;
-            }
-            if inside != self.inside[i] {
-                crossed += if inside { m } else { -m };
-                self.inside[i] = inside;
-            }
-            hmin = hmin.min(self.p.h[i]);
-            hmax = hmax.max(self.p.h[i]);
-        }
-        let dt = self.tl.gyr(self.tick - self.log_tick);
-        let mdot = if dt > 0.0 { w * crossed / dt } else { 0.0 };
-        self.log_tick = self.tick;
-        format!(
-            "{:.9},{},{},{},{:.4e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.4e},{:.4e},{:.4e},{:.3}",
-            self.time_gyr(),
-            self.steps,
-            self.updates,
-            self.last_active,
-            self.min_dt_gyr(),
-            w * ek,
-            w * ep,
-            w * ej,
-            w * lz,
-            w * mg,
-            w * min1,
-            mdot,
-            hmin,
-            hmax,
-            self.sink_mass,
-            wall
-        )
-    }
-
-    /// The current state as a snapshot (bar frame, partners included, full restart state in
-    /// `extra`). Only meaningful at sync points (every particle just started a step), which is
-    /// where [`Simulation::run`] writes them.
-    pub fn snapshot(&self) -> Snapshot {
-        let f = self.ext.frame(self.tl.time(self.tick));
-        let n = self.p.len();
-        let ps = self.config.point_symmetry;
-        let sgns: &[f64] = if ps { &[1.0, -1.0] } else { &[1.0] };
-        let mut s = Snapshot { time_gyr: self.time_gyr(), ..Default::default() };
-        let names = [
-            "StateX",
-            "StateY",
-            "StateVX",
-            "StateVY",
-            "StateAX",
-            "StateAY",
-            "StateMass",
-            "InitialMass",
-            "StateH",
-            "StateSigma",
-            "DivV",
-            "CurlV",
-            "Balsara",
-            "MuMax",
-            "NeighbourCount",
-            "StepTime",
-        ];
-        let mut extra: Vec<Vec<f64>> = vec![Vec::with_capacity(n * sgns.len()); names.len()];
-        for (half, &sg) in sgns.iter().enumerate() {
-            for i in 0..n {
-                let x = [sg * self.p.pos[i][0], sg * self.p.pos[i][1]];
-                let vv = self.v_now(i);
-                let v = [sg * vv[0], sg * vv[1]];
-                s.pos.push(f.to_bar(x));
-                s.vel.push(f.velocity_to_bar(x, v));
-                s.mass.push(self.p.mass[i]);
-                s.h.push(self.p.h[i]);
-                s.density.push(self.p.sigma[i]);
-                s.ids.push(self.p.id[i] + half as u64 * self.id_offset);
-                let vals = [
-                    x[0],
-                    x[1],
-                    sg * self.p.vel[i][0],
-                    sg * self.p.vel[i][1],
-                    sg * self.p.acc[i][0],
-                    sg * self.p.acc[i][1],
-                    self.p.mass[i],
-                    self.p.m_init[i],
-                    self.p.h[i],
-                    self.p.sigma[i],
-                    self.p.divv[i],
-                    self.p.curlv[i],
-                    self.p.fbal[i],
-                    self.p.mu_max[i],
-                    f64::from(self.p.n_ngb[i]),
-                    self.tl.time(self.p.t_end[i] - self.p.t_begin[i]),
-                ];
-                for (e, v) in extra.iter_mut().zip(vals) {
-                    e.push(v);
-                }
-            }
-        }
-        s.extra = names.iter().map(|k| k.to_string()).zip(extra).collect();
-        s.run_toml = self.config.to_toml_string();
-        s.model_toml = self.model.to_toml_string();
-        s.parameters = self.config.flat_parameters();
-        s.parameters.extend([
-            ("model.name".to_string(), ParamValue::Str(self.model.name.clone())),
-            ("model.pattern_speed".to_string(), ParamValue::Float(self.model.pattern_speed)),
-            ("model.bar_period_gyr".to_string(), ParamValue::Float(self.model.bar_period_gyr())),
-            ("derived.dt_max_gyr".to_string(), ParamValue::Float(self.tl.gyr(self.tl.dt_max_ticks()))),
-            ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
-            ("derived.n0".to_string(), ParamValue::Float(self.n0)),
-            (
-                "derived.bar_angle_rad".to_string(),
-                ParamValue::Float(self.model.pattern_speed * self.tl.time(self.tick)),
-            ),
-            ("derived.bar_amplitude".to_string(), ParamValue::Float(f.ramp)),
-            ("state.steps".to_string(), ParamValue::Int(self.steps as i64)),
-            ("state.updates".to_string(), ParamValue::Int(self.updates as i64)),
-            ("state.pairs".to_string(), ParamValue::Int(self.pairs as i64)),
-            ("state.sink_mass".to_string(), ParamValue::Float(self.sink_mass)),
-            ("state.id_offset".to_string(), ParamValue::Int(self.id_offset as i64)),
-        ]);
-        // Every model value as a flat attribute too (model.bulge.rho0, ...), for h5py users.
-        if let Ok(t) = s.model_toml.parse::<toml::Table>() {
-            for (sec, v) in &t {
-                if let toml::Value::Table(sub) = v {
-                    for (k, x) in sub {
-                        let val = match x {
-                            toml::Value::Float(f) => ParamValue::Float(*f),
-                            toml::Value::Integer(i) => ParamValue::Float(*i as f64),
-                            _ => continue,
-                        };
-                        s.parameters.push((format!("model.{sec}.{k}"), val));
-                    }
-                }
-            }
-        }
-        s
     }
 
     /// Run to t_end, writing `snapshot_NNNN.hdf5` (NNNN = time / output.every) and `log.csv`

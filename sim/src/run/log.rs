@@ -1,0 +1,74 @@
+//! The run's CSV log (`log.csv`): one row per largest step with the energies, the angular
+//! momentum and the mass that crossed R = 1 kpc since the last row.
+
+use super::Simulation;
+
+/// Radius of the logged mass flux, kpc.
+const R_FLUX: f64 = 1.0;
+
+impl Simulation {
+    /// Log columns at the current (synchronous) time.
+    pub const LOG_HEADER: &'static str = "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,\
+        mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s";
+
+    /// Start counting crossings of R_FLUX from the current state.
+    pub(super) fn reset_log_state(&mut self) {
+        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < R_FLUX).collect();
+        self.log_tick = self.tick;
+    }
+
+    pub(super) fn log_row(&mut self, wall: f64) -> String {
+        let f = self.ext.frame(self.tl.time(self.tick));
+        let w = if self.config.point_symmetry { 2.0 } else { 1.0 };
+        let (mut ek, mut ep, mut ej, mut lz, mut mg, mut min1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut hmin, mut hmax) = (f64::INFINITY, 0.0f64);
+        let mut crossed = 0.0;
+        for i in 0..self.p.len() {
+            let m = self.p.mass[i];
+            let x = self.p.pos[i];
+            let v = self.v_now(i);
+            let xb = f.to_bar(x);
+            let vb = f.velocity_to_bar(x, v);
+            let phi = self.ext.potential_bar(xb, f.ramp);
+            ek += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+            ep += m * phi;
+            ej += m
+                * (0.5 * (vb[0] * vb[0] + vb[1] * vb[1]) + phi
+                    - 0.5 * f.omega_p * f.omega_p * (xb[0] * xb[0] + xb[1] * xb[1]));
+            lz += m * (x[0] * v[1] - x[1] * v[0]);
+            mg += m;
+            let inside = x[0].hypot(x[1]) < R_FLUX;
+            if inside {
+                min1 += m;
+            }
+            if inside != self.inside[i] {
+                crossed += if inside { m } else { -m };
+                self.inside[i] = inside;
+            }
+            hmin = hmin.min(self.p.h[i]);
+            hmax = hmax.max(self.p.h[i]);
+        }
+        let dt = self.tl.gyr(self.tick - self.log_tick);
+        let mdot = if dt > 0.0 { w * crossed / dt } else { 0.0 };
+        self.log_tick = self.tick;
+        format!(
+            "{:.9},{},{},{},{:.4e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.4e},{:.4e},{:.4e},{:.3}",
+            self.time_gyr(),
+            self.steps,
+            self.updates,
+            self.last_active,
+            self.min_dt_gyr(),
+            w * ek,
+            w * ep,
+            w * ej,
+            w * lz,
+            w * mg,
+            w * min1,
+            mdot,
+            hmin,
+            hmax,
+            self.sink_mass,
+            wall
+        )
+    }
+}

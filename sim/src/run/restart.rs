@@ -1,0 +1,219 @@
+//! Snapshots of a run and restarts from them. A snapshot holds the particles in the bar frame for
+//! the analysis, and the whole integration state (`extra` datasets: inertial positions, kick
+//! velocities, accelerations, h, Σ, step lengths) from which a restart continues bit for bit.
+
+use super::{SimError, Simulation};
+use crate::config::RunConfig;
+use crate::particles::Particles;
+use crate::snapshot::{ParamValue, Snapshot};
+use crate::timestep::{self, TimeLine};
+use orbits::units::GYR_PER_TIME_UNIT;
+use orbits::Model;
+
+/// The restart datasets of a snapshot (`/PartType0/...`, integrated particles then partners), in
+/// the order [`Simulation::snapshot`] writes them and [`Simulation::from_snapshot`] reads them.
+const STATE_DATASETS: [&str; 16] = [
+    "StateX",
+    "StateY",
+    "StateVX",
+    "StateVY",
+    "StateAX",
+    "StateAY",
+    "StateMass",
+    "InitialMass",
+    "StateH",
+    "StateSigma",
+    "DivV",
+    "CurlV",
+    "Balsara",
+    "MuMax",
+    "NeighbourCount",
+    "StepTime",
+];
+
+/// The run's model and configuration, read back from a snapshot's `model_toml` and `run_toml`
+/// (with optional `--set` overrides applied to the run parameters).
+pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
+    let model = Model::from_toml_str(&snap.model_toml, "snapshot /Parameters/model_toml", "model")?;
+    let config = RunConfig::from_toml_str(&snap.run_toml, "snapshot /Parameters/run_toml", overrides)?;
+    Ok((model, config))
+}
+
+impl Simulation {
+    /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
+    /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
+    pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
+        let (model, mut config) = model_and_config(snap, overrides)?;
+        // The particle number is the snapshot's (a sink may have taken some).
+        config.particles = snap.pos.len();
+        let (_, old) = model_and_config(snap, &[])?;
+        if old.point_symmetry != config.point_symmetry {
+            return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
+        }
+        let tau_on = old.tau_on_gyr(&model);
+        if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
+            return Err(SimError::Input(format!(
+                "bar_growth cannot change on a restart while the bar is still growing (t = {} Gyr < tau_on = {tau_on} Gyr)",
+                snap.time_gyr
+            )));
+        }
+        let n_all = snap.pos.len();
+        let n = if config.point_symmetry { n_all / 2 } else { n_all };
+        let get = |name: &str| -> Result<&[f64], SimError> {
+            snap.extra.iter().find(|(k, _)| k == name).map(|(_, v)| &v[..n]).filter(|v| v.len() == n).ok_or_else(|| {
+                SimError::Input(format!(
+                    "snapshot lacks the restart dataset /PartType0/{name} (not written by barflow run?)"
+                ))
+            })
+        };
+        let tl = TimeLine::new(config.output.every, config.dt_max);
+        let tick = tl.sync_ticks_of_gyr(snap.time_gyr).ok_or_else(|| {
+            SimError::Input(format!(
+                "snapshot time {} Gyr is not a multiple of the largest step {} Gyr (output.every / 2^k); \
+                 choose output.every and dt_max to fit",
+                snap.time_gyr,
+                tl.gyr(tl.dt_max_ticks())
+            ))
+        })?;
+        let mut state: [&[f64]; 16] = [&[]; 16];
+        for (slot, name) in state.iter_mut().zip(STATE_DATASETS) {
+            *slot = get(name)?;
+        }
+        let [x, y, vx, vy, ax, ay, mass, m_init, h, sigma, divv, curlv, fbal, mu, nngb, step] = state;
+        let mut p = Particles::default();
+        let mut old_len = Vec::with_capacity(n);
+        for i in 0..n {
+            p.id.push(snap.ids[i]);
+            p.pos.push([x[i], y[i]]);
+            p.vel.push([vx[i], vy[i]]);
+            p.acc.push([ax[i], ay[i]]);
+            let b = tl.bin_for(step[i] * (1.0 + 1e-12)).unwrap_or(0);
+            let b = timestep::aligned_bin(tick, b);
+            p.t_begin.push(tick);
+            p.t_end.push(tick + (1u64 << b));
+            old_len.push(step[i]);
+        }
+        p.mass = mass.to_vec();
+        p.m_init = m_init.to_vec();
+        p.h = h.to_vec();
+        p.sigma = sigma.to_vec();
+        p.divv = divv.to_vec();
+        p.curlv = curlv.to_vec();
+        p.fbal = fbal.to_vec();
+        p.mu_max = mu.to_vec();
+        p.n_ngb = nngb.iter().map(|&c| c as u32).collect();
+        // If the step grid changed, correct the half kick already applied to the new step.
+        for (i, &old) in old_len.iter().enumerate() {
+            let new = tl.time(p.t_end[i] - p.t_begin[i]);
+            if new != old {
+                let c = 0.5 * (new - old);
+                p.vel[i][0] += p.acc[i][0] * c;
+                p.vel[i][1] += p.acc[i][1] * c;
+            }
+        }
+        let param_int = |k: &str| {
+            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
+                ParamValue::Int(i) => Some(*i),
+                _ => None,
+            })
+        };
+        let param_f = |k: &str| {
+            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
+                ParamValue::Float(x) => Some(*x),
+                _ => None,
+            })
+        };
+        let id_offset = param_int("state.id_offset").unwrap_or(n as i64) as u64;
+        let mut sim = Self::assemble(config, model, p, id_offset, tick)?;
+        sim.steps = param_int("state.steps").unwrap_or(0) as u64;
+        sim.updates = param_int("state.updates").unwrap_or(0) as u64;
+        sim.pairs = param_int("state.pairs").unwrap_or(0) as u64;
+        sim.sink_mass = param_f("state.sink_mass").unwrap_or(0.0);
+        sim.reset_log_state();
+        Ok(sim)
+    }
+
+    /// The current state as a snapshot (bar frame, partners included, full restart state in
+    /// `extra`). Only meaningful at sync points (every particle just started a step), which is
+    /// where [`Simulation::run`] writes them.
+    pub fn snapshot(&self) -> Snapshot {
+        let f = self.ext.frame(self.tl.time(self.tick));
+        let n = self.p.len();
+        let ps = self.config.point_symmetry;
+        let sgns: &[f64] = if ps { &[1.0, -1.0] } else { &[1.0] };
+        let mut s = Snapshot { time_gyr: self.time_gyr(), ..Default::default() };
+        let mut extra: Vec<Vec<f64>> = vec![Vec::with_capacity(n * sgns.len()); STATE_DATASETS.len()];
+        for (half, &sg) in sgns.iter().enumerate() {
+            for i in 0..n {
+                let x = [sg * self.p.pos[i][0], sg * self.p.pos[i][1]];
+                let vv = self.v_now(i);
+                let v = [sg * vv[0], sg * vv[1]];
+                s.pos.push(f.to_bar(x));
+                s.vel.push(f.velocity_to_bar(x, v));
+                s.mass.push(self.p.mass[i]);
+                s.h.push(self.p.h[i]);
+                s.density.push(self.p.sigma[i]);
+                s.ids.push(self.p.id[i] + half as u64 * self.id_offset);
+                let vals = [
+                    x[0],
+                    x[1],
+                    sg * self.p.vel[i][0],
+                    sg * self.p.vel[i][1],
+                    sg * self.p.acc[i][0],
+                    sg * self.p.acc[i][1],
+                    self.p.mass[i],
+                    self.p.m_init[i],
+                    self.p.h[i],
+                    self.p.sigma[i],
+                    self.p.divv[i],
+                    self.p.curlv[i],
+                    self.p.fbal[i],
+                    self.p.mu_max[i],
+                    f64::from(self.p.n_ngb[i]),
+                    self.tl.time(self.p.t_end[i] - self.p.t_begin[i]),
+                ];
+                for (e, v) in extra.iter_mut().zip(vals) {
+                    e.push(v);
+                }
+            }
+        }
+        s.extra = STATE_DATASETS.iter().map(|k| k.to_string()).zip(extra).collect();
+        s.run_toml = self.config.to_toml_string();
+        s.model_toml = self.model.to_toml_string();
+        s.parameters = self.config.flat_parameters();
+        s.parameters.extend([
+            ("model.name".to_string(), ParamValue::Str(self.model.name.clone())),
+            ("model.pattern_speed".to_string(), ParamValue::Float(self.model.pattern_speed)),
+            ("model.bar_period_gyr".to_string(), ParamValue::Float(self.model.bar_period_gyr())),
+            ("derived.dt_max_gyr".to_string(), ParamValue::Float(self.tl.gyr(self.tl.dt_max_ticks()))),
+            ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
+            ("derived.n0".to_string(), ParamValue::Float(self.n0)),
+            (
+                "derived.bar_angle_rad".to_string(),
+                ParamValue::Float(self.model.pattern_speed * self.tl.time(self.tick)),
+            ),
+            ("derived.bar_amplitude".to_string(), ParamValue::Float(f.ramp)),
+            ("state.steps".to_string(), ParamValue::Int(self.steps as i64)),
+            ("state.updates".to_string(), ParamValue::Int(self.updates as i64)),
+            ("state.pairs".to_string(), ParamValue::Int(self.pairs as i64)),
+            ("state.sink_mass".to_string(), ParamValue::Float(self.sink_mass)),
+            ("state.id_offset".to_string(), ParamValue::Int(self.id_offset as i64)),
+        ]);
+        // Every model value as a flat attribute too (model.bulge.rho0, ...), for h5py users.
+        if let Ok(t) = s.model_toml.parse::<toml::Table>() {
+            for (sec, v) in &t {
+                if let toml::Value::Table(sub) = v {
+                    for (k, x) in sub {
+                        let val = match x {
+                            toml::Value::Float(f) => ParamValue::Float(*f),
+                            toml::Value::Integer(i) => ParamValue::Float(*i as f64),
+                            _ => continue,
+                        };
+                        s.parameters.push((format!("model.{sec}.{k}"), val));
+                    }
+                }
+            }
+        }
+        s
+    }
+}
