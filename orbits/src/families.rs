@@ -303,7 +303,7 @@ impl Families {
             .collect();
         let lengths: Vec<f64> = curves.iter().map(|c| arclength(c).last().copied().unwrap_or(0.0)).collect();
         let orbits: Vec<(usize, f64, Option<PeriodicOrbit>)> =
-            tasks.par_iter().map(|&(ci, _, s)| (ci, s, resample_at(&fr, &curves[ci], s, range, &opts))).collect();
+            tasks.par_iter().map(|&(ci, _, s)| (ci, s, resample_at(&fr, &curves[ci], s, &opts))).collect();
         let mut per_curve: Vec<Vec<(f64, PeriodicOrbit)>> = vec![Vec::new(); curves.len()];
         for (ci, s, po) in orbits {
             if let Some(po) = po {
@@ -353,7 +353,7 @@ impl Families {
                     .into_par_iter()
                     .filter_map(|k| {
                         let s = s0 + (s1 - s0) * k as f64 / (n - 1) as f64;
-                        resample_at(&fr, &curves[*ci], s, range, &opts)
+                        resample_at(&fr, &curves[*ci], s, &opts)
                     })
                     .collect();
                 (fine.len() > b.orbits.len()).then_some(fine)
@@ -479,7 +479,7 @@ fn arclength(c: &Curve) -> Vec<f64> {
 
 /// The orbit at arclength `s` along a traced curve: linear predictor between the two
 /// bracketing points, corrected on the plane normal to their chord.
-fn resample_at(fr: &Frame, c: &Curve, s: f64, _range: f64, opts: &SearchOptions) -> Option<PeriodicOrbit> {
+fn resample_at(fr: &Frame, c: &Curve, s: f64, opts: &SearchOptions) -> Option<PeriodicOrbit> {
     let sl = arclength(c);
     // On a closed curve the arclength may run on past its length.
     let s = if c.closed && s > sl[sl.len() - 1] { s - sl[sl.len() - 1] } else { s };
