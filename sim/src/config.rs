@@ -93,6 +93,9 @@ pub struct RunConfig {
     /// Inner radius of the initial disc, kpc: 0 (the paper) fills the centre; more leaves the
     /// gas an annulus r_inner < R < r_disk.
     pub r_inner: f64,
+    /// 0 (the default): the initial disc is the ring lattice; n > 0: each particle is placed at
+    /// random within its lattice cell, one noise realization per n (see `ic.rs`).
+    pub ic_seed: u64,
     /// Beyond r_cut the pressure force is zero (Section 2.2); default r_disk.
     pub r_cut: Option<f64>,
     /// Initial surface density Σ0, M☉/pc².
@@ -133,6 +136,7 @@ impl Default for RunConfig {
             t_end: 0.6,
             r_disk: 6.0,
             r_inner: 0.0,
+            ic_seed: 0,
             r_cut: None,
             sigma0: 1.0,
             tau_on: None,
@@ -161,6 +165,7 @@ const TOP_KEYS: &[&str] = &[
     "t_end",
     "r_disk",
     "r_inner",
+    "ic_seed",
     "r_cut",
     "sigma0",
     "tau_on",
@@ -280,6 +285,10 @@ impl RunConfig {
         if !(1..=10).contains(&max_bin_diff) {
             return Err(r.err("max_bin_diff", t.get("max_bin_diff"), "must be between 1 and 10"));
         }
+        let ic_seed = r.integer(t, "", "ic_seed", d.ic_seed as i64)?;
+        if ic_seed < 0 {
+            return Err(r.err("ic_seed", t.get("ic_seed"), "must be 0 (the lattice) or a positive seed"));
+        }
         let bar_growth = match t.get("bar_growth") {
             None => d.bar_growth,
             Some(toml::Value::String(s)) if s == "non-axisymmetric" => BarGrowth::NonAxisymmetric,
@@ -321,6 +330,7 @@ impl RunConfig {
             t_end: r.positive(t, "", "t_end", d.t_end)?,
             r_disk: r.positive(t, "", "r_disk", d.r_disk)?,
             r_inner: r.non_negative(t, "", "r_inner", d.r_inner)?,
+            ic_seed: ic_seed as u64,
             r_cut: r.opt_positive(t, "", "r_cut")?,
             sigma0: r.positive(t, "", "sigma0", d.sigma0)?,
             tau_on: match t.get("tau_on") {
@@ -381,6 +391,9 @@ impl RunConfig {
         s += &format!("t_end = {:?}\n", self.t_end);
         s += &format!("r_disk = {:?}\n", self.r_disk);
         s += &format!("r_inner = {:?}\n", self.r_inner);
+        if self.ic_seed != 0 {
+            s += &format!("ic_seed = {}\n", self.ic_seed);
+        }
         if let Some(r) = self.r_cut {
             s += &format!("r_cut = {r:?}\n");
         }
@@ -468,6 +481,7 @@ mod tests {
             "particles=1001",
             "bar_growth=whole",
             "r_inner=1.5",
+            "ic_seed=7",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -479,6 +493,7 @@ mod tests {
         assert_eq!(c.particles, 1001);
         assert_eq!(c.bar_growth, BarGrowth::Whole);
         assert_eq!(c.r_inner, 1.5);
+        assert_eq!(c.ic_seed, 7);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
     }
@@ -504,5 +519,8 @@ mod tests {
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["r_inner=6".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("r_inner"));
         assert!(e.to_string().contains("r_disk"), "{e}");
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["ic_seed=-1".into()]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("ic_seed"));
+        assert!(e.to_string().contains("-1"), "{e}");
     }
 }

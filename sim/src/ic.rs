@@ -8,6 +8,11 @@
 //! radial spokes form. The particles of ring k share the annulus [R_k − Δ/2, R_k + Δ/2], so their
 //! mass is m_k = 2πR_kΔ Σ0 / n_k and the ring-averaged density is exactly Σ0. With point
 //! symmetry every n_k is even and the second half of a ring is the exact negation of the first.
+//!
+//! A seed > 0 moves every particle to a random point of its lattice cell (the annulus of its ring
+//! and its share of the ring's angle, uniform in area): the same disc with the density noise of a
+//! random start, one realization per seed, for checking that a result does not hang on the
+//! lattice. Partners stay at the exact negation.
 
 use std::f64::consts::PI;
 
@@ -50,9 +55,26 @@ fn ring_counts(n: usize, k: usize, inner: f64, step: usize) -> Option<Vec<usize>
     Some(counts)
 }
 
+/// SplitMix64 (Steele, Lea & Flood 2014): a small, well-mixed generator, so that a seed gives the
+/// same initial disc on every machine.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    /// A uniform number in the open interval (0, 1).
+    fn open01(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+}
+
 /// A uniform disc of `n` particles (even if `point_symmetric`) and surface density `sigma0`
-/// (M☉/kpc²) between `r_inner` and `r_disk` (kpc; `r_inner` < `r_disk`).
-pub fn ring_lattice(n: usize, r_inner: f64, r_disk: f64, sigma0: f64, point_symmetric: bool) -> Lattice {
+/// (M☉/kpc²) between `r_inner` and `r_disk` (kpc; `r_inner` < `r_disk`); `seed` = 0 gives the
+/// lattice itself, a seed > 0 one random placement within the lattice cells.
+pub fn ring_lattice(n: usize, r_inner: f64, r_disk: f64, sigma0: f64, point_symmetric: bool, seed: u64) -> Lattice {
     let step = if point_symmetric { 2 } else { 1 };
     // n ≈ π(r_disk² − r_inner²)/Δ² particles in K = (r_disk − r_inner)/Δ rings.
     let width = r_disk - r_inner;
@@ -61,6 +83,7 @@ pub fn ring_lattice(n: usize, r_inner: f64, r_disk: f64, sigma0: f64, point_symm
     let spacing = width / k as f64;
     let counts = ring_counts(n, k, r_inner / spacing, step).expect("enough rings for the particle number");
     let golden = PI * (3.0 - 5f64.sqrt());
+    let mut rng = (seed > 0).then_some(SplitMix64(seed));
     let mut first = Vec::with_capacity(n);
     let mut second = Vec::with_capacity(n / 2);
     let mut m_first = Vec::with_capacity(n);
@@ -72,7 +95,14 @@ pub fn ring_lattice(n: usize, r_inner: f64, r_disk: f64, sigma0: f64, point_symm
         let phase = golden * i as f64;
         let half = if point_symmetric { c / 2 } else { c };
         for j in 0..half {
-            let phi = phase + 2.0 * PI * j as f64 / c as f64;
+            let mut phi = phase + 2.0 * PI * j as f64 / c as f64;
+            let mut r = r;
+            if let Some(g) = rng.as_mut() {
+                // Uniform in area over the cell: r² uniform between the ring's edges.
+                let (a, b) = (r - 0.5 * spacing, r + 0.5 * spacing);
+                r = (a * a + g.open01() * (b * b - a * a)).sqrt();
+                phi += (g.open01() - 0.5) * 2.0 * PI / c as f64;
+            }
             let p = [r * phi.cos(), r * phi.sin()];
             first.push(p);
             m_first.push(m);
@@ -96,7 +126,7 @@ mod tests {
     #[test]
     fn exact_count_mass_and_partners() {
         for (n, ps) in [(20000, true), (4000, true), (1001, false)] {
-            let l = ring_lattice(n, 0.0, 6.0, 1e6, ps);
+            let l = ring_lattice(n, 0.0, 6.0, 1e6, ps, 0);
             assert_eq!(l.pos.len(), n);
             let m: f64 = l.mass.iter().sum();
             let want = 1e6 * PI * 36.0;
@@ -117,7 +147,7 @@ mod tests {
         // Σ0 on average in every ring, nothing inside r_inner, particles spaced by Δ along every
         // ring as across them, and point-symmetric partners; with and without point symmetry.
         for (n, r_in, r_d, ps) in [(20000, 2.0, 6.0, true), (20000, 2.04, 6.0, true), (3001, 1.0, 6.0, false)] {
-            let l = ring_lattice(n, r_in, r_d, 1e6, ps);
+            let l = ring_lattice(n, r_in, r_d, 1e6, ps, 0);
             assert_eq!(l.pos.len(), n);
             let m: f64 = l.mass.iter().sum();
             let want = 1e6 * PI * (r_d * r_d - r_in * r_in);
@@ -147,5 +177,51 @@ mod tests {
                 assert!((0..h).all(|i| l.pos[i + h] == [-l.pos[i][0], -l.pos[i][1]] && l.mass[i + h] == l.mass[i]));
             }
         }
+    }
+
+    #[test]
+    fn a_seed_moves_each_particle_within_its_lattice_cell() {
+        for (n, r_in, ps) in [(4000, 0.0, true), (3001, 1.0, false)] {
+            let lat = ring_lattice(n, r_in, 6.0, 1e6, ps, 0);
+            let a = ring_lattice(n, r_in, 6.0, 1e6, ps, 1);
+            let b = ring_lattice(n, r_in, 6.0, 1e6, ps, 2);
+            assert_eq!(a.mass, lat.mass);
+            assert_eq!(a.pos, ring_lattice(n, r_in, 6.0, 1e6, ps, 1).pos, "a seed gives one disc");
+            assert!(a.pos.iter().zip(&b.pos).all(|(p, q)| p != q), "seeds give different discs");
+            let d = lat.spacing;
+            // Ring sizes, from the lattice's radii.
+            let ring_r: Vec<f64> = lat.pos.iter().map(|p| p[0].hypot(p[1])).collect();
+            for (k, (p, q)) in lat.pos.iter().zip(&a.pos).enumerate() {
+                let rk = ring_r[k];
+                let nk = ring_r.iter().filter(|&&r| (r - rk).abs() < 1e-9).count() as f64;
+                let r = q[0].hypot(q[1]);
+                assert!(r > rk - 0.5 * d && r < rk + 0.5 * d, "particle {k}: r = {r}, ring {rk} ± {}", 0.5 * d);
+                let dphi = (q[1].atan2(q[0]) - p[1].atan2(p[0]) + 3.0 * PI).rem_euclid(2.0 * PI) - PI;
+                assert!(dphi.abs() <= PI / nk + 1e-12, "particle {k}: moved {dphi} rad, cell ±{}", PI / nk);
+            }
+            if ps {
+                let h = n / 2;
+                assert!((0..h).all(|i| a.pos[i + h] == [-a.pos[i][0], -a.pos[i][1]]));
+            }
+        }
+    }
+
+    #[test]
+    fn the_jitter_is_uniform_in_area() {
+        // In the innermost ring, whose cell is the disc r < Δ, uniform area means ⟨(r/Δ)²⟩ = 1/2
+        // (uniform in r would give 1/3). Over 300 seeds, about 1800 particles: σ ≈ 0.007.
+        let (mut sum, mut count) = (0.0, 0.0);
+        for seed in 1..=300 {
+            let l = ring_lattice(2000, 0.0, 6.0, 1e6, false, seed);
+            for p in &l.pos {
+                let u = (p[0] * p[0] + p[1] * p[1]) / (l.spacing * l.spacing);
+                if u < 1.0 {
+                    sum += u;
+                    count += 1.0;
+                }
+            }
+        }
+        let mean = sum / count;
+        assert!(count > 1000.0 && (mean - 0.5).abs() < 0.03, "⟨(r/Δ)²⟩ = {mean} over {count} particles");
     }
 }

@@ -164,7 +164,14 @@ impl Simulation {
     /// alone if the whole bar is grown ([`BarGrowth::Whole`]) over a τ_on > 0.
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
-        let lat = ic::ring_lattice(config.particles, config.r_inner, config.r_disk, sigma0, config.point_symmetry);
+        let lat = ic::ring_lattice(
+            config.particles,
+            config.r_inner,
+            config.r_disk,
+            sigma0,
+            config.point_symmetry,
+            config.ic_seed,
+        );
         let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
         // The potential of t = 0: without the bar while its whole mass is still to grow.
         let mut at_start = model.clone();
