@@ -113,3 +113,58 @@ fn restart_reproduces_the_uninterrupted_run_byte_for_byte() {
         std::fs::remove_dir_all(d).ok();
     }
 }
+
+/// One run per folder: a second run into a run's folder is refused and changes nothing, a
+/// restart in its own folder continues the log and the snapshots exactly as the uninterrupted
+/// run wrote them, and --overwrite replaces what it must.
+#[test]
+fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
+    let (a, b) = (tmp("folder-full"), tmp("folder-in-place"));
+    // The uninterrupted run to 0.04 Gyr, and the same run stopped at 0.02 Gyr.
+    assert!(run_small(&a, &[]).status.success());
+    assert!(run_small(&b, &["--set", "t_end=0.02"]).status.success());
+    let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .map(|p| (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap()))
+            .collect();
+        v.sort();
+        v
+    };
+    let before = files(&b);
+    let o = run_small(&b, &["--set", "sound_speed=30"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(b.to_str().unwrap()) && err.contains("--overwrite"), "{err}");
+    assert!(files(&b) == before, "a refused run changed the folder");
+    // Continue the stopped run in place to 0.04 Gyr: the same files as the uninterrupted run
+    // (the log's wall-clock column aside).
+    let last = b.join("snapshot_0001.hdf5");
+    let o = barflow(&["run", "--restart", last.to_str().unwrap(), "--out", b.to_str().unwrap(), "--set", "t_end=0.04"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let no_wall = |d: &Path| -> Vec<String> {
+        let log = std::fs::read_to_string(d.join("log.csv")).unwrap();
+        log.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
+    };
+    assert_eq!(no_wall(&b), no_wall(&a), "the continued log differs from the uninterrupted one");
+    assert!(
+        std::fs::read(b.join("snapshot_0002.hdf5")).unwrap() == std::fs::read(a.join("snapshot_0002.hdf5")).unwrap()
+    );
+    // A restart from the middle would leave a later snapshot of the old run behind: refused,
+    // and with --overwrite that snapshot is replaced by the new run's.
+    let mid = b.join("snapshot_0001.hdf5");
+    let (mid, out) = (mid.to_str().unwrap(), b.to_str().unwrap());
+    let args = ["run", "--restart", mid, "--out", out, "--set", "sound_speed=20", "--set", "t_end=0.04"];
+    let o = barflow(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("snapshot_0002.hdf5"), "{err}");
+    let o = barflow(&[&args[..], &["--overwrite"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
+    assert!(s.run_toml.contains("sound_speed = 20.0"));
+    for d in [a, b] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}

@@ -62,8 +62,8 @@ pub enum SimError {
     Collapse { id: u64, time_gyr: f64, r: f64, h: f64, dt_gyr: f64 },
     #[error("{0}")]
     Snapshot(#[from] snapshot::SnapshotError),
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error("{path}: {err}")]
+    Io { path: String, err: std::io::Error },
 }
 
 impl SimError {
@@ -832,17 +832,25 @@ impl Simulation {
     ) -> Result<RunSummary, SimError> {
         let io = |p: &Path| {
             let path = p.display().to_string();
-            move |source| SimError::Io { path: path.clone(), source }
+            move |err| SimError::Io { path: path.clone(), err }
         };
         std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
         let log_path = out_dir.join("log.csv");
+        // A restart in its own folder continues that run's log from the restart time.
+        let continued = if self.tick > 0 { log::rows_continued(&log_path, self.time_gyr()) } else { Vec::new() };
         let mut log = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io(&log_path))?);
         writeln!(log, "{}", Self::LOG_HEADER).map_err(io(&log_path))?;
+        for row in &continued {
+            writeln!(log, "{row}").map_err(io(&log_path))?;
+        }
         let t0 = Instant::now();
         let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();
         let index = |sim: &Simulation| (sim.tick / sim.tl.every_ticks) as usize;
-        writeln!(log, "{}", self.log_row(0.0)).map_err(io(&log_path))?;
+        let row = self.log_row(0.0);
+        if continued.is_empty() {
+            writeln!(log, "{row}").map_err(io(&log_path))?;
+        }
         self.check_state()?;
         if self.tick == 0 {
             let path = snapshot::snapshot_path(out_dir, 0);

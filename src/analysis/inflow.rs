@@ -61,11 +61,23 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
                 .parse()
                 .map_err(|_| format!("{}: line {}: `{name}` = {v:?} is not a number", path.display(), k + 2))
         };
-        rows.push(LogRow {
+        let row = LogRow {
             t_gyr: get(it, "time_gyr")?,
             mdot: get(im, "mdot_in_1kpc_msun_per_gyr")?,
             mass_inside: get(iin, "mass_in_1kpc")?,
-        });
+        };
+        if !(row.t_gyr.is_finite() && row.mdot.is_finite() && row.mass_inside.is_finite()) {
+            return Err(format!("{}: line {}: a value is not finite: {line}", path.display(), k + 2));
+        }
+        if rows.last().is_some_and(|prev: &LogRow| row.t_gyr <= prev.t_gyr) {
+            return Err(format!(
+                "{}: line {}: time {} Gyr does not follow the row before",
+                path.display(),
+                k + 2,
+                row.t_gyr
+            ));
+        }
+        rows.push(row);
     }
     Ok(rows)
 }
@@ -106,11 +118,12 @@ pub fn mean_inflow(rows: &[LogRow], t_from: f64, t_to: f64) -> Option<InflowWind
 /// Consecutive windows of `width` Gyr from the first row to the last.
 pub fn inflow_windows(rows: &[LogRow], width: f64) -> Vec<InflowWindow> {
     let (Some(first), Some(end)) = (rows.first(), rows.last()) else { return Vec::new() };
-    let mut out = Vec::new();
-    let mut t = first.t_gyr;
-    while t < end.t_gyr - 1e-9 {
-        out.extend(mean_inflow(rows, t, t + width));
-        t += width;
-    }
-    out
+    // Window k starts at t0 + k·width, counted so that a width too small to move t ends too.
+    let n = ((end.t_gyr - first.t_gyr - 1e-9) / width).ceil().max(0.0) as usize;
+    (0..n)
+        .filter_map(|k| {
+            let t = first.t_gyr + k as f64 * width;
+            mean_inflow(rows, t, t + width)
+        })
+        .collect()
 }

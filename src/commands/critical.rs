@@ -15,6 +15,7 @@
 //! "Hysteresis"), so c_s,crit is the sound speed that divides the modes a cold start reaches.
 
 use super::classify::name_of;
+use super::{run_folder, sim_error};
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
@@ -99,6 +100,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.lo, args.hi, args.tol
         )));
     }
+    // Each step sets c_s and the model itself; an override of either would silently win.
+    if let Some(o) =
+        args.set.iter().find(|o| ["sound_speed", "model"].contains(&o.split('=').next().unwrap_or("").trim()))
+    {
+        return Err(input_error(format!(
+            "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
+        )));
+    }
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
@@ -122,9 +131,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
         let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
         let out = args.out.join(format!("cs{cs:.3}"));
-        let mut sim = Simulation::with_model(config.clone(), model.clone()).map_err(|e| anyhow::anyhow!("{e}"))?;
+        run_folder::make_ready(&out, &config, &model, false)?;
+        let mut sim = Simulation::with_model(config.clone(), model.clone()).map_err(|e| sim_error(e, &label))?;
         let t0 = std::time::Instant::now();
-        sim.run(&out, &mut |_| {}).map_err(|e| anyhow::anyhow!("{e}"))?;
+        sim.run(&out, &mut |_| {}).map_err(|e| sim_error(e, &label))?;
         let report = analyse(&sim.snapshot(), &config, &ctx);
         let off = report.mode == Mode::OffAxis;
         let clear = report.confidence == Confidence::Clear;

@@ -1,7 +1,8 @@
 //! `barflow figures --out DIR`: the paper's figures regenerated as PNG from barflow's own runs.
 //! The runs are those of `barflow table1` (same folder layout; finished runs are reused).
 
-use super::table1::run_to_end;
+use super::table1::{load_run, run_to_end};
+use super::{run_folder, sim_error};
 use crate::analysis::fields::GridField;
 use crate::analysis::report::{analyse, ModelContext};
 use crate::analysis::slits::Slit;
@@ -49,7 +50,8 @@ impl Runs<'_> {
         if !file.exists() {
             return Err(input_error(format!("{}: run file missing", file.display())));
         }
-        let (path, _) = run_to_end(&file, &self.args.set, &self.args.runs.join(run), true)?;
+        let (config, model) = load_run(&file, &self.args.set)?;
+        let (path, _) = run_to_end(config, model, &file.display().to_string(), &self.args.runs.join(run), true)?;
         super::classify::load(&path)
     }
 }
@@ -59,7 +61,10 @@ fn caption(run: &str, snap: &Snapshot, config: &RunConfig) -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    std::fs::create_dir_all(&args.out)?;
+    if let Some(k) = args.only.iter().find(|k| !(1..=9).contains(*k)) {
+        return Err(input_error(format!("--only {k}: the paper's figures are 1 to 9")));
+    }
+    run_folder::prepare(&args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     let runs = Runs { args: &args };
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
@@ -218,15 +223,17 @@ fn restart_experiment(args: &Args, out: &Path) -> anyhow::Result<()> {
     let dir = args.runs.join("restart-experiment");
     let mut set = args.set.clone();
     set.push("recycling.enabled=false".into());
-    let (s1, _) = run_to_end(&base, &set, &dir.join("1-on-axis"), true)?;
+    let (config, model) = load_run(&base, &set)?;
+    let (s1, _) = run_to_end(config, model, &base.display().to_string(), &dir.join("1-on-axis"), true)?;
     let phase = |from: &Path, sub: &str, extra: &[String]| -> anyhow::Result<PathBuf> {
         let d = dir.join(sub);
-        if let Some(last) = super::table1::last_snapshot(&d) {
+        let label = from.display().to_string();
+        let snap = sim::snapshot::read_snapshot(from).map_err(|e| input_error(e.to_string()))?;
+        let mut sim = sim::run::Simulation::from_snapshot(&snap, extra).map_err(|e| sim_error(e, &label))?;
+        if let Some(last) = run_folder::make_ready(&d, &sim.config, &sim.model, true)? {
             return Ok(last);
         }
-        let snap = sim::snapshot::read_snapshot(from).map_err(|e| input_error(e.to_string()))?;
-        let mut sim = sim::run::Simulation::from_snapshot(&snap, extra).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let summary = sim.run(&d, &mut |_| {}).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let summary = sim.run(&d, &mut |_| {}).map_err(|e| sim_error(e, &label))?;
         summary.snapshots.last().cloned().ok_or_else(|| anyhow::anyhow!("no snapshot in {}", d.display()))
     };
     let t1 = sim::snapshot::read_snapshot(&s1).map_err(|e| input_error(e.to_string()))?.time_gyr;

@@ -19,6 +19,9 @@ pub struct Args {
     pub json: bool,
 }
 
+/// More windows than this would print more lines than a log has rows.
+const MAX_WINDOWS: f64 = 1e5;
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.window.is_finite() && args.window > 0.0) {
         return Err(input_error(format!("--window {}: must be a positive number of Gyr", args.window)));
@@ -27,6 +30,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let rows = read_log(&log).map_err(input_error)?;
     if rows.len() < 2 {
         return Err(input_error(format!("{}: fewer than two rows, no interval to measure", log.display())));
+    }
+    let span = rows[rows.len() - 1].t_gyr - rows[0].t_gyr;
+    if span / args.window > MAX_WINDOWS {
+        return Err(input_error(format!(
+            "--window {}: {:.0} windows over the log's {span} Gyr; at most {MAX_WINDOWS}",
+            args.window,
+            span / args.window
+        )));
     }
     let windows = inflow_windows(&rows, args.window);
     if args.json {

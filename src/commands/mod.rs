@@ -11,6 +11,7 @@ pub mod orbit;
 pub mod plot;
 pub mod resonances;
 pub mod run;
+pub mod run_folder;
 pub mod table1;
 
 /// Print a value as pretty JSON on stdout.
@@ -25,5 +26,18 @@ pub fn with_overrides(set: &[String]) -> String {
         String::new()
     } else {
         format!(" with --set {}", set.join(" "))
+    }
+}
+
+/// A simulation error as the binary reports it: exit code 2 if the user's input is at fault.
+/// `context` (e.g. the run file) is put in front of the message unless empty.
+pub fn sim_error(e: sim::run::SimError, context: &str) -> anyhow::Error {
+    let msg = if context.is_empty() { e.to_string() } else { format!("{context}: {e}") };
+    if e.is_input() {
+        crate::error::input_error(msg)
+    } else if context.is_empty() {
+        anyhow::Error::new(e)
+    } else {
+        anyhow::anyhow!(msg)
     }
 }

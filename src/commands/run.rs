@@ -1,11 +1,13 @@
 //! `barflow run RUNFILE --out DIR [--set key=value ...]` and
 //! `barflow run --restart SNAPSHOT --out DIR [--set key=value ...]`: the SPH simulation.
 
+use super::{run_folder, sim_error};
 use crate::error::input_error;
 use sim::config::RunConfig;
-use sim::run::{Progress, SimError, Simulation};
+use sim::run::{Progress, Simulation};
+use sim::snapshot::list_snapshots;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -25,14 +27,10 @@ pub struct Args {
     /// No progress output.
     #[arg(long)]
     pub quiet: bool,
-}
-
-fn sim_err(e: SimError) -> anyhow::Error {
-    if e.is_input() {
-        input_error(e.to_string())
-    } else {
-        anyhow::Error::new(e)
-    }
+    /// Replace the run already in --out (its snapshots and log.csv; for a restart in its own
+    /// folder, the snapshots after the restart). Without it such a folder is refused.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -55,8 +53,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let config = RunConfig::from_file(file, &args.set).map_err(|e| input_error(e.to_string()))?;
         let model = orbits::Model::from_file(&config.model)
             .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, file.display())))?;
-        Simulation::with_model(config, model).map_err(sim_err)?
+        Simulation::with_model(config, model).map_err(|e| sim_error(e, ""))?
     };
+    make_room(&args, &sim)?;
     print_parameters(&sim);
     let terminal = std::io::stderr().is_terminal() && !args.quiet;
     let bar = if terminal {
@@ -91,7 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let summary = summary.map_err(sim_err)?;
+    let summary = summary.map_err(|e| sim_error(e, ""))?;
     println!(
         "done: t = {:.4} Gyr, {} steps, {:.3e} particle updates ({:.1} neighbours each) in {:.1} s ({:.3e} updates/s); \
          {} snapshots, log {}",
@@ -108,6 +107,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("central sink accreted {:.4e} Msun", summary.sink_mass);
     }
     Ok(())
+}
+
+/// Keep one run per folder: refuse an --out that holds another run, unless --overwrite. A
+/// restart in its own folder continues there (its log is kept up to the restart time) if no
+/// snapshot of the old run lies beyond the restart.
+fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
+    let out = &args.out;
+    run_folder::prepare(out)?;
+    let in_place = args.restart.as_ref().and_then(|s| s.parent()).is_some_and(|d| same_folder(d, out));
+    let number = |p: &Path| p.file_stem()?.to_str()?.strip_prefix("snapshot_")?.parse::<usize>().ok();
+    let stale: Vec<PathBuf> = if in_place {
+        // The restart's own number, or (for a file renamed by hand) its time in outputs.
+        let index = args.restart.as_deref().and_then(number);
+        let index = index.unwrap_or((sim.time_gyr() / sim.config.output.every).round() as usize);
+        list_snapshots(out).into_iter().filter(|p| number(p).is_some_and(|k| k > index)).collect()
+    } else {
+        run_folder::run_files(out)
+    };
+    if stale.is_empty() {
+        return Ok(());
+    }
+    if !args.overwrite {
+        let what = if in_place { "snapshots after the restart" } else { "a run" };
+        let names: Vec<String> =
+            stale.iter().take(3).filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+        let more = if stale.len() > 3 { format!(" and {} more", stale.len() - 3) } else { String::new() };
+        return Err(input_error(format!(
+            "{} already holds {what} ({}{more}); choose another --out, or pass --overwrite to replace it",
+            out.display(),
+            names.join(", ")
+        )));
+    }
+    for f in &stale {
+        std::fs::remove_file(f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
+    }
+    Ok(())
+}
+
+fn same_folder(a: &Path, b: &Path) -> bool {
+    let a = if a.as_os_str().is_empty() { Path::new(".") } else { a };
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 fn print_parameters(sim: &Simulation) {

@@ -2,8 +2,10 @@
 //! classified at its final time, beside the mode the paper reports.
 
 use super::classify::{kpc_or_dash, name_of};
+use super::{run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
+use orbits::Model;
 use rayon::prelude::*;
 use serde::Serialize;
 use sim::config::RunConfig;
@@ -58,22 +60,31 @@ pub fn paper_rows() -> Vec<(String, String)> {
         .collect()
 }
 
-/// Run one run file to its end in `out` (or reuse its last snapshot), returning that snapshot.
-pub fn run_to_end(runfile: &Path, set: &[String], out: &Path, reuse: bool) -> anyhow::Result<(PathBuf, f64)> {
-    if reuse {
-        if let Some(last) = last_snapshot(out) {
-            return Ok((last, 0.0));
-        }
-    }
+/// A run file with `--set` overrides, and its model; errors name the file and key.
+pub fn load_run(runfile: &Path, set: &[String]) -> anyhow::Result<(RunConfig, Model)> {
     let config = RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
+    let model = Model::from_file(&config.model)
+        .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, runfile.display())))?;
+    Ok((config, model))
+}
+
+/// Run `config` to its end in `out`, or with `reuse` take the final snapshot of the same run
+/// finished there before; returns that snapshot and the wall time. `label` names the run in
+/// errors. A folder holding another run is refused (see `run_folder`).
+pub fn run_to_end(
+    config: RunConfig,
+    model: Model,
+    label: &str,
+    out: &Path,
+    reuse: bool,
+) -> anyhow::Result<(PathBuf, f64)> {
+    if let Some(last) = run_folder::make_ready(out, &config, &model, reuse)? {
+        return Ok((last, 0.0));
+    }
     let t0 = Instant::now();
-    let mut sim = Simulation::new(config).map_err(|e| anyhow::anyhow!("{}: {e}", runfile.display()))?;
-    let summary = sim.run(out, &mut |_| {}).map_err(|e| anyhow::anyhow!("{}: {e}", runfile.display()))?;
-    let last = summary
-        .snapshots
-        .last()
-        .cloned()
-        .ok_or_else(|| anyhow::anyhow!("{}: no snapshot written", runfile.display()))?;
+    let mut sim = Simulation::with_model(config, model).map_err(|e| sim_error(e, label))?;
+    let summary = sim.run(out, &mut |_| {}).map_err(|e| sim_error(e, label))?;
+    let last = summary.snapshots.last().cloned().ok_or_else(|| anyhow::anyhow!("{label}: no snapshot written"))?;
     Ok((last, t0.elapsed().as_secs_f64()))
 }
 
@@ -84,33 +95,31 @@ pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
     crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
-/// The highest-numbered snapshot_NNNN.hdf5 in a folder.
-pub fn last_snapshot(dir: &Path) -> Option<PathBuf> {
-    sim::snapshot::list_snapshots(dir).pop()
-}
-
 pub fn run(args: Args) -> anyhow::Result<()> {
     let rows: Vec<(String, String)> =
         paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     if rows.is_empty() {
         return Err(input_error(format!("--only {:?} matches none of the Table 1 runs", args.only)));
     }
-    for (r, _) in &rows {
+    // Every run file and model is read before any run starts, so a bad one costs no time.
+    let mut runs = Vec::new();
+    for (r, mode) in &rows {
         let f = args.runs.join(format!("{r}.toml"));
         if !f.exists() {
             return Err(input_error(format!("{}: run file missing", f.display())));
         }
+        let (config, model) = load_run(&f, &args.set)?;
+        runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model));
     }
     let t0 = Instant::now();
     let with = super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), args.out.display());
-    let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = rows
-        .par_iter()
-        .map(|(run, mode)| {
-            let (snap, wall) =
-                run_to_end(&args.runs.join(format!("{run}.toml")), &args.set, &args.out.join(run), args.reuse)?;
+    let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = runs
+        .into_par_iter()
+        .map(|(run, mode, label, config, model)| {
+            let (snap, wall) = run_to_end(config, model, &label, &args.out.join(&run), args.reuse)?;
             eprintln!("  {run}: done in {wall:.0} s");
-            Ok((run.clone(), mode.clone(), snap, wall))
+            Ok((run, mode, snap, wall))
         })
         .collect();
     let finished: Vec<_> = results.into_iter().collect::<anyhow::Result<_>>()?;
@@ -134,7 +143,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report,
         });
     }
-    std::fs::create_dir_all(&args.out)?;
+    run_folder::prepare(&args.out)?;
     std::fs::write(args.out.join("table1.json"), serde_json::to_string_pretty(&table)?)?;
     if args.json {
         return super::print_json(&table);

@@ -2,6 +2,7 @@
 //! momentum and the mass that crossed R = 1 kpc since the last row.
 
 use super::Simulation;
+use std::path::Path;
 
 /// Radius of the logged mass flux, kpc.
 const R_FLUX: f64 = 1.0;
@@ -70,5 +71,23 @@ impl Simulation {
             self.sink_mass,
             wall
         )
+    }
+}
+
+/// The rows of an existing log that a restart at `t_gyr` continues: those up to and including
+/// `t_gyr`, if the log has barflow's header and a row at exactly `t_gyr` (so it is the log of the
+/// run being continued); otherwise none, and the restart starts a new log.
+pub(super) fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
+    let mut lines = text.lines();
+    if lines.next() != Some(Simulation::LOG_HEADER) {
+        return Vec::new();
+    }
+    let time = |row: &str| row.split(',').next().and_then(|t| t.parse::<f64>().ok());
+    let rows: Vec<String> =
+        lines.take_while(|row| time(row).is_some_and(|t| t <= t_gyr + 1e-9)).map(str::to_string).collect();
+    match rows.last().and_then(|r| time(r)) {
+        Some(t) if (t - t_gyr).abs() <= 1e-9 => rows,
+        _ => Vec::new(),
     }
 }

@@ -1,0 +1,97 @@
+//! Output folders of SPH runs. One folder holds one run: a command never mixes its snapshots
+//! with another run's, and replaces a run only when asked to (`run --overwrite`) or, in the
+//! folders `table1`, `critical` and `figures` manage, only with a run of the same parameters.
+
+use crate::error::input_error;
+use orbits::Model;
+use sim::config::RunConfig;
+use sim::snapshot::{list_snapshots, read_snapshot};
+use std::path::{Path, PathBuf};
+
+/// What a folder holds of a run.
+#[derive(Debug)]
+pub enum Held {
+    /// No snapshots and no log.
+    Nothing,
+    /// A run of the same parameters that reached its t_end: its last snapshot.
+    Finished(PathBuf),
+    /// A run of the same parameters that stopped before t_end.
+    Unfinished,
+    /// Another run: the first run-file line that differs, or why it cannot be read.
+    Other(String),
+}
+
+/// Create `dir` for output. A path that names a file, or that cannot be created, is an input
+/// error naming it.
+pub fn prepare(dir: &Path) -> anyhow::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input_error(format!("{}: --out names a file, not a folder", dir.display())));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| input_error(format!("{}: cannot create the output folder: {e}", dir.display())))
+}
+
+/// The run files in `dir`: its snapshots in time order, then log.csv if there is one.
+pub fn run_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files = list_snapshots(dir);
+    let log = dir.join("log.csv");
+    if log.is_file() {
+        files.push(log);
+    }
+    files
+}
+
+/// Remove the run files of `dir` (nothing else in it).
+pub fn clear(dir: &Path) -> anyhow::Result<()> {
+    for f in run_files(dir) {
+        std::fs::remove_file(&f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
+    }
+    Ok(())
+}
+
+/// What `dir` holds, compared with a run of `config` in `model`.
+pub fn held(dir: &Path, config: &RunConfig, model: &Model) -> Held {
+    let Some(last) = list_snapshots(dir).pop() else {
+        return if run_files(dir).is_empty() { Held::Nothing } else { Held::Other("a log without snapshots".into()) };
+    };
+    let snap = match read_snapshot(&last) {
+        Ok(s) => s,
+        Err(e) => return Held::Other(format!("an unreadable snapshot ({e})")),
+    };
+    let Ok((old_model, mut old)) = sim::run::model_and_config(&snap, &[]) else {
+        return Held::Other(format!("{} has no readable run parameters", last.display()));
+    };
+    if old_model.to_toml_string() != model.to_toml_string() {
+        return Held::Other(format!("a run of another model ({})", old_model.name));
+    }
+    // The model is compared by content above; its path may be written differently.
+    old.model.clone_from(&config.model);
+    let (want, have) = (config.to_toml_string(), old.to_toml_string());
+    if let Some((w, h)) = want.lines().zip(have.lines()).find(|(w, h)| w != h) {
+        return Held::Other(format!("a run with {h} (this one has {w})"));
+    }
+    if want != have {
+        return Held::Other("a run with other parameters".into());
+    }
+    if (snap.time_gyr - config.t_end).abs() < 1e-9 {
+        Held::Finished(last)
+    } else {
+        Held::Unfinished
+    }
+}
+
+/// Make `dir` ready for a run of `config` that this command manages: keep nothing of another
+/// run's (refused: name the folder and the difference), clear an unfinished or earlier run of
+/// the same parameters. Returns the final snapshot if `reuse` and the run there is finished.
+pub fn make_ready(dir: &Path, config: &RunConfig, model: &Model, reuse: bool) -> anyhow::Result<Option<PathBuf>> {
+    prepare(dir)?;
+    match held(dir, config, model) {
+        Held::Nothing => Ok(None),
+        Held::Finished(last) if reuse => Ok(Some(last)),
+        Held::Finished(_) | Held::Unfinished => clear(dir).map(|()| None),
+        Held::Other(why) => Err(input_error(format!(
+            "{} holds {why}; it is kept: choose another output folder, or remove it",
+            dir.display()
+        ))),
+    }
+}
