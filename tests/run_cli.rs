@@ -168,3 +168,29 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
         std::fs::remove_dir_all(d).ok();
     }
 }
+
+/// `table1 --reuse` takes a finished run of the same parameters and refuses a folder that holds
+/// a run of other parameters, naming the parameter, without touching it.
+#[test]
+fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
+    let out = tmp("table1-reuse");
+    let table1 = |extra: &[&str]| {
+        let mut args = vec!["table1", "--only", "S-2", "--out", out.to_str().unwrap(), "--reuse", "--json"];
+        args.extend_from_slice(&["--set", "particles=2000", "--set", "t_end=0.05"]);
+        args.extend_from_slice(extra);
+        barflow(&args)
+    };
+    let o = table1(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let snap = out.join("S-2").join("snapshot_0001.hdf5");
+    let written = std::fs::metadata(&snap).unwrap().modified().unwrap();
+    let o = table1(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the finished run was run again");
+    let o = table1(&["--set", "sound_speed=30"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("sound_speed = 15.0") && err.contains("sound_speed = 30.0"), "{err}");
+    assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the refused folder was changed");
+    std::fs::remove_dir_all(out).ok();
+}
