@@ -152,6 +152,24 @@ fn bar_wider_than_long_is_refused() {
 }
 
 #[test]
+fn values_that_overflow_the_potential_are_refused_by_every_command() {
+    let thin = S_TEXT.replace("b = 2.0", "b = 1e-8");
+    expect_model_error("thin_bar.toml", &thin, &["bar.b", "1e-8", "axis ratio"]);
+    let dense = S_TEXT.replace("rho0 = 23.6", "rho0 = 1e300");
+    expect_model_error("dense_bulge.toml", &dense, &["bulge.rho0", "1e300", "too large"]);
+    let fast = S_TEXT.replace("pattern_speed = 32.0", "pattern_speed = 1e300");
+    expect_model_error("fast_bar.toml", &fast, &["pattern_speed", "1e300"]);
+    // The commands that printed NaN or inf with exit 0 refuse them too, before any work.
+    for (name, cmd) in [("thin_bar.toml", "families"), ("dense_bulge.toml", "model"), ("fast_bar.toml", "families")] {
+        let path = scratch("bad-models").join(name);
+        let out = barflow(&[cmd, path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd} {name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{cmd} {name}: one line: {err}");
+    }
+}
+
+#[test]
 fn missing_file_and_invalid_toml_are_refused() {
     expect_model_error("not_toml.toml", "pattern_speed = = 3\n[bar", &["not valid TOML"]);
     let out = barflow(&["model", "data/models/does-not-exist.toml"]);

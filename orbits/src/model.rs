@@ -14,7 +14,10 @@
 //! a = 5.0                   # kpc
 //! b = 2.0                   # kpc
 //! ```
-//! Every component is optional. Errors name the file, the key and the value.
+//! Every component is optional. Errors name the file, the key and the value. Beyond each value
+//! being positive and finite, the model as a whole must be usable: a bar no thinner than
+//! [`MIN_BAR_AXIS_RATIO`], and Φ, the m = 0 force and Φ_eff finite and slower than light where
+//! the commands look (`Model::check_in_range`).
 
 use crate::potential::{FerrersBar, HubbleBulge, KuzminDisk, Mat3, Potential, Vec3};
 use crate::toml_reader::TomlReader;
@@ -77,6 +80,32 @@ impl Component {
     }
 }
 
+/// The thinnest bar accepted, as the axis ratio b/a. Observed bars have b/a ≳ 0.2 (the paper's
+/// is 0.4); the closed-form index symbols cancel in 1 − e²/a² = (b/a)², losing about
+/// 1e-16 / (b/a)² relative, so at 1e-3 they keep ten digits while near 1e-8 Φ turns NaN.
+pub const MIN_BAR_AXIS_RATIO: f64 = 1e-3;
+
+/// The speed of light squared, (km/s)²: no component may have |Φ| or v_c² above it. A Newtonian
+/// model is meaningless there, and the bound keeps every product the orbit code forms (v⁴, Φ²)
+/// far from overflow. Model S peaks at |Φ| ≈ 2.3e5 (km/s)², five decades below.
+const LIGHT_SPEED_SQUARED: f64 = 299_792.458 * 299_792.458;
+
+/// One value of a component, for [`Model::check_in_range`]: its key in its section, its value as
+/// the potential uses it (internal units), Model S's value in the same units, and whether it is
+/// a length (then it is also a radius to probe).
+struct Param {
+    key: &'static str,
+    value: f64,
+    typical: f64,
+    length: bool,
+}
+
+/// An error about `key` of section `c`, with its value as written in the file.
+fn blame(r: &TomlReader, table: &toml::Table, c: Component, key: &str, msg: &str) -> ModelError {
+    let value = table.get(c.name()).and_then(|t| t.get(key));
+    r.err(&format!("{}.{key}", c.name()), value, msg)
+}
+
 const TOP_KEYS: &[&str] = &["name", "pattern_speed", "bulge", "disk", "bar"];
 const BULGE_KEYS: &[&str] = &["rho0", "r_core"];
 const DISK_KEYS: &[&str] = &["mass", "scale"];
@@ -131,10 +160,119 @@ impl Model {
                         &format!("must not exceed bar.a = {a} (the bar lies along x)"),
                     ));
                 }
+                if b < MIN_BAR_AXIS_RATIO * a {
+                    let msg = format!(
+                        "gives the bar an axis ratio b/a = {:e}, below the smallest accepted, {MIN_BAR_AXIS_RATIO}",
+                        b / a
+                    );
+                    return Err(r.err("bar.b", t.get("b"), &msg));
+                }
                 Some(FerrersBar::new(rho0 * MSUN_PER_PC3, a, b))
             }
         };
-        Ok(Model { name, pattern_speed, bulge, disk, bar })
+        let model = Model { name, pattern_speed, bulge, disk, bar };
+        model.check_in_range(&r, &table)?;
+        Ok(model)
+    }
+
+    /// Refuse a model whose numbers overflow or cancel: each value can be positive and finite as
+    /// written and still give inf or NaN once converted (ρ in M☉/pc³ → M☉/kpc³) or multiplied
+    /// (Gρr³, Ω_p²R²), and then every command downstream prints NaN or trips over it. Checks the
+    /// converted values, then Φ on both axes, the m = 0 force, its derivative and v_c² of each
+    /// component (finite, and |Φ|, v_c² below c²) and of the whole model, and Φ_eff, at
+    /// [`Model::probe_radii`]. A bad component is blamed on its value furthest from Model S's
+    /// ([`Model::most_extreme`]). The bar's end, Ω_p a, must also move slower than light.
+    fn check_in_range(&self, r: &TomlReader, table: &toml::Table) -> Result<(), ModelError> {
+        if !self.pattern_speed.powi(2).is_finite() {
+            return Err(r.err("pattern_speed", table.get("pattern_speed"), "is too large: Ω_p² overflows"));
+        }
+        // Only the densities are converted (M☉/pc³ → M☉/kpc³); everything else is finite as read.
+        for (c, _) in self.components() {
+            if let Some(p) = self.params(c).into_iter().find(|p| !p.value.is_finite()) {
+                let msg = format!("is too large: it overflows to {} once converted to M☉/kpc³", p.value);
+                return Err(blame(r, table, c, p.key, &msg));
+            }
+        }
+        for rad in self.probe_radii() {
+            for (c, p) in self.components() {
+                let m = self.component_m0(c, rad);
+                let values = [p.potential([rad, 0.0, 0.0]), p.potential([0.0, rad, 0.0]), m.dphi_dr, m.d2phi_dr2];
+                let v_c2 = rad * m.dphi_dr;
+                if let Some(v) = values.into_iter().chain([v_c2]).find(|v| !v.is_finite()) {
+                    let msg = format!("makes the {} potential or force {v} at R = {rad} kpc (out of range)", c.name());
+                    return Err(blame(r, table, c, self.most_extreme(c), &msg));
+                }
+                if values[0].abs().max(values[1].abs()).max(v_c2) > LIGHT_SPEED_SQUARED {
+                    let msg = format!(
+                        "makes the {} |Φ| or v_c² exceed c² at R = {rad} kpc: speeds faster than light, not a galaxy",
+                        c.name()
+                    );
+                    return Err(blame(r, table, c, self.most_extreme(c), &msg));
+                }
+            }
+            let m = self.m0(rad);
+            let totals = [self.potential([rad, 0.0, 0.0]), self.potential([0.0, rad, 0.0]), m.dphi_dr, m.d2phi_dr2];
+            if totals.iter().any(|v| !v.is_finite()) {
+                let c = self.largest_potential_at(rad);
+                let msg = format!("makes the total potential or force overflow at R = {rad} kpc");
+                return Err(blame(r, table, c, self.most_extreme(c), &msg));
+            }
+            let phi_eff = [self.effective_potential(rad, 0.0), self.effective_potential(0.0, rad)];
+            if let Some(v) = phi_eff.into_iter().find(|v| !v.is_finite()) {
+                let msg = format!("makes the effective potential Φ − ½Ω_p²R² {v} at R = {rad} kpc");
+                return Err(r.err("pattern_speed", table.get("pattern_speed"), &msg));
+            }
+        }
+        if let Some(bar) = self.bar.as_ref().filter(|b| self.pattern_speed * b.a > LIGHT_SPEED_SQUARED.sqrt()) {
+            let msg = format!("moves the bar's end (bar.a = {:?} kpc) faster than light", bar.a);
+            return Err(r.err("pattern_speed", table.get("pattern_speed"), &msg));
+        }
+        Ok(())
+    }
+
+    /// Radii where [`Model::check_in_range`] probes, kpc: the centre (where families start), 1 and
+    /// 12 kpc (the rotation-curve table), and each component's lengths and twice them.
+    fn probe_radii(&self) -> Vec<f64> {
+        let lengths = self.components().flat_map(|(c, _)| self.params(c)).filter(|p| p.length);
+        [0.0, 1.0, 12.0].into_iter().chain(lengths.flat_map(|p| [p.value, 2.0 * p.value])).collect()
+    }
+
+    /// The values of one component as the potentials use them (internal units).
+    fn params(&self, c: Component) -> Vec<Param> {
+        let p = |key, value, typical, length| Param { key, value, typical, length };
+        match c {
+            Component::Bulge => self
+                .bulge
+                .iter()
+                .flat_map(|b| [p("rho0", b.rho0, 23.6 * MSUN_PER_PC3, false), p("r_core", b.r_core, 0.33, true)])
+                .collect(),
+            Component::Disk => self
+                .disk
+                .iter()
+                .flat_map(|d| [p("mass", d.mass, 2.3e11, false), p("scale", d.scale, 14.1, true)])
+                .collect(),
+            Component::Bar => self
+                .bar
+                .iter()
+                .flat_map(|b| {
+                    [p("rho0", b.rho0, 0.2238 * MSUN_PER_PC3, false), p("a", b.a, 5.0, true), p("b", b.b, 2.0, true)]
+                })
+                .collect(),
+        }
+    }
+
+    /// The key of a component's value furthest, by ratio, from Model S's: the likeliest culprit
+    /// when the component's numbers overflow, since S is well inside the range that works.
+    fn most_extreme(&self, c: Component) -> &'static str {
+        let off = |p: &Param| (p.value / p.typical).ln().abs();
+        self.params(c).into_iter().max_by(|a, b| off(a).total_cmp(&off(b))).map_or("", |p| p.key)
+    }
+
+    /// The component with the largest |Φ| at (R, 0) or (0, R): the one whose sum overflowed.
+    fn largest_potential_at(&self, rad: f64) -> Component {
+        let size = |p: &dyn Potential| p.potential([rad, 0.0, 0.0]).abs().max(p.potential([0.0, rad, 0.0]).abs());
+        let sizes = self.components().map(|(c, p)| (c, size(p)));
+        sizes.max_by(|a, b| a.1.total_cmp(&b.1)).map_or(Component::Bulge, |(c, _)| c)
     }
 
     /// The model as TOML in the file schema, so a snapshot can carry it whole.
@@ -277,5 +415,51 @@ mod tests {
         let e = error_of("pattern_speed = [");
         assert!(e.message.starts_with("not valid TOML"), "{e}");
         assert!(e.to_string().starts_with("bad.toml"));
+    }
+
+    /// (key, value) of the error for S with `from` replaced by `to`.
+    fn blamed(from: &str, to: &str) -> (String, String, String) {
+        assert!(S.contains(from), "{from}");
+        let e = error_of(&S.replace(from, to));
+        (e.key.unwrap_or_default(), e.value.unwrap_or_default(), e.message)
+    }
+
+    #[test]
+    fn a_needle_bar_is_refused_by_its_axis_ratio() {
+        let (key, value, msg) = blamed("b = 2.0", "b = 1e-8");
+        assert_eq!((key.as_str(), value.as_str()), ("bar.b", "1e-8"));
+        assert!(msg.contains("axis ratio"), "{msg}");
+        // At the bound itself the potential is still finite and accurate enough to use.
+        let m = Model::from_toml_str(&S.replace("b = 2.0", "b = 0.005"), "x", "x").unwrap();
+        assert!(m.effective_potential(0.0, 0.0).is_finite() && m.circular_speed(2.0) > 0.0);
+    }
+
+    #[test]
+    fn values_that_overflow_in_the_potential_are_refused() {
+        // Each value alone is positive and finite; converted or multiplied it overflows or cancels.
+        for (from, to, want) in [
+            ("rho0 = 23.6", "rho0 = 1e300", ("bulge.rho0", "1e300")),
+            ("rho0 = 0.2238", "rho0 = 1e300", ("bar.rho0", "1e300")),
+            ("pattern_speed = 32.0", "pattern_speed = 1e300", ("pattern_speed", "1e300")),
+            ("pattern_speed = 32.0", "pattern_speed = 1e160", ("pattern_speed", "1e160")),
+            ("pattern_speed = 32.0", "pattern_speed = 1e5", ("pattern_speed", "100000.0")),
+            ("rho0 = 23.6", "rho0 = 1e290", ("bulge.rho0", "1e290")),
+            ("mass = 2.3e11", "mass = 1e30", ("disk.mass", "1e30")),
+            ("r_core = 0.33", "r_core = 1e-200", ("bulge.r_core", "1e-200")),
+            ("scale = 14.1", "scale = 1e-300", ("disk.scale", "1e-300")),
+            ("a = 5.0\nb = 2.0", "a = 1e200\nb = 1e199", ("bar.a", "1e200")),
+        ] {
+            let (key, value, msg) = blamed(from, to);
+            assert_eq!((key.as_str(), value.as_str()), want, "{to}: {msg}");
+            assert!(!msg.contains('\n'), "{msg}");
+        }
+    }
+
+    #[test]
+    fn the_shipped_models_pass_the_finiteness_check() {
+        for name in ["S", "A", "A-no-ILR"] {
+            let path = format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            Model::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        }
     }
 }

@@ -48,7 +48,7 @@ impl<'a> TomlReader<'a> {
         ModelError {
             file: self.file.to_string(),
             key: Some(key.to_string()),
-            value: value.map(|v| v.to_string()),
+            value: value.map(show),
             message: message.to_string(),
         }
     }
@@ -153,6 +153,15 @@ impl<'a> TomlReader<'a> {
             Some(toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 1e15 => Ok(*x as i64),
             Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be an integer")),
         }
+    }
+}
+
+/// A value as written in TOML, except that a finite float is shown the short way (`1e300`, not
+/// its 301 digits as `toml` writes it), so an error stays one readable line.
+fn show(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(x) if x.is_finite() => format!("{x:?}"),
+        v => v.to_string(),
     }
 }
 
