@@ -17,12 +17,13 @@ pub struct Args {
 
 /// The JSON document of the command.
 pub fn report(m: &Model) -> Value {
-    let res = Resonances::of(m);
+    to_json(m, &Resonances::of(m), LagrangePoints::of(m).as_ref())
+}
+
+fn to_json(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Value {
     let mut lag = serde_json::Map::new();
-    if let Some(lp) = LagrangePoints::of(m) {
-        for (name, p) in LagrangePoints::NAMES.iter().zip(lp.points) {
-            lag.insert(name.to_string(), json!({"x": p.x, "y": p.y, "ej": p.ej, "stable": p.stable}));
-        }
+    for (name, p) in lp.iter().flat_map(|lp| LagrangePoints::NAMES.iter().zip(lp.points)) {
+        lag.insert(name.to_string(), json!({"x": p.x, "y": p.y, "ej": p.ej, "stable": p.stable}));
     }
     json!({
         "model": m.name,
@@ -35,37 +36,54 @@ pub fn report(m: &Model) -> Value {
     })
 }
 
+/// Radii as "1.2345, 6.7890", or "none". From the numbers, not the JSON: a NaN there is null.
+fn list(radii: &[f64]) -> String {
+    if radii.is_empty() {
+        return "none".to_string();
+    }
+    radii.iter().map(|r| format!("{r:.4}")).collect::<Vec<_>>().join(", ")
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let m = load_model(&args.model)?;
-    let rep = report(&m);
+    let (res, lp) = (Resonances::of(&m), LagrangePoints::of(&m));
     if args.json {
-        return print_json(&rep);
+        return print_json(&to_json(&m, &res, lp.as_ref()));
     }
-    let list = |k: &str| {
-        let v: Vec<String> = rep[k].as_array().unwrap().iter().map(|x| format!("{:.4}", x.as_f64().unwrap())).collect();
-        if v.is_empty() {
-            "none".to_string()
-        } else {
-            v.join(", ")
-        }
-    };
-    println!("model {}  Ω_p = {} km/s/kpc   (radii in kpc, from the m=0 component)", m.name, m.pattern_speed);
-    match rep["corotation"].as_f64() {
-        Some(r) => println!("  corotation (Ω = Ω_p)          {r:.4}"),
-        None => println!("  corotation (Ω = Ω_p)          none"),
-    }
-    println!("  ILR        (Ω − κ/2 = Ω_p)    {}", list("ilr"));
-    println!("  inner 4:1  (Ω − κ/4 = Ω_p)    {}", list("uhr"));
-    println!("  OLR        (Ω + κ/2 = Ω_p)    {}", list("olr"));
-    println!("\n  Lagrange points (full rotating potential; E_J = Φ_eff in (km/s)²)");
-    for (name, p) in rep["lagrange"].as_object().unwrap() {
-        println!(
-            "  {name}  x = {:8.4}  y = {:8.4}  E_J = {:12.1}  {}",
-            p["x"].as_f64().unwrap(),
-            p["y"].as_f64().unwrap(),
-            p["ej"].as_f64().unwrap(),
-            if p["stable"].as_bool().unwrap() { "stable" } else { "unstable" }
-        );
-    }
+    print!("{}", text(&m, &res, lp.as_ref()));
     Ok(())
+}
+
+/// The table of the command.
+fn text(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> String {
+    let mut s =
+        format!("model {}  Ω_p = {} km/s/kpc   (radii in kpc, from the m=0 component)\n", m.name, m.pattern_speed);
+    let corotation = res.corotation.map_or("none".to_string(), |r| format!("{r:.4}"));
+    s += &format!("  corotation (Ω = Ω_p)          {corotation}\n");
+    s += &format!("  ILR        (Ω − κ/2 = Ω_p)    {}\n", list(&res.ilr));
+    s += &format!("  inner 4:1  (Ω − κ/4 = Ω_p)    {}\n", list(&res.uhr));
+    s += &format!("  OLR        (Ω + κ/2 = Ω_p)    {}\n", list(&res.olr));
+    s += "\n  Lagrange points (full rotating potential; E_J = Φ_eff in (km/s)²)\n";
+    for (name, p) in lp.iter().flat_map(|lp| LagrangePoints::NAMES.iter().zip(lp.points)) {
+        let stability = if p.stable { "stable" } else { "unstable" };
+        s += &format!("  {name}  x = {:8.4}  y = {:8.4}  E_J = {:12.1}  {stability}\n", p.x, p.y, p.ej);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use orbits::LagrangePoint;
+
+    #[test]
+    fn a_nan_is_printed_not_unwrapped() {
+        // NaN turns into null in JSON; the old table read the JSON back and panicked on it.
+        let m = orbits::Model { name: "nan".into(), pattern_speed: 32.0, bulge: None, disk: None, bar: None };
+        let res = Resonances { corotation: Some(f64::NAN), ilr: vec![f64::NAN], uhr: vec![], olr: vec![1.0] };
+        let p = LagrangePoint { x: f64::NAN, y: 0.0, ej: f64::NAN, stable: false };
+        let t = text(&m, &res, Some(&LagrangePoints { points: [p; 5] }));
+        assert!(t.contains("corotation (Ω = Ω_p)          NaN") && t.contains("E_J =          NaN"), "{t}");
+        assert!(to_json(&m, &res, None)["ilr"][0].is_null());
+    }
 }
