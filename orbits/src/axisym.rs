@@ -166,12 +166,15 @@ impl BarM0Table {
         Self::new(bar, 60.0, 0.0025)
     }
 
+    /// (⟨Φ⟩, ⟨∂Φ/∂R⟩) interpolated at r, or None off the table (beyond it, negative or NaN).
     fn hermite(&self, r: f64) -> Option<(f64, f64)> {
         let t = r / self.dr;
-        let i = t as usize;
-        if i + 1 >= self.nodes.len() {
+        // Compare before casting: `as usize` saturates a huge t (and maps NaN to 0), and i + 1
+        // then wraps or indexes past the end.
+        if !(t >= 0.0 && t < (self.nodes.len() - 1) as f64) {
             return None;
         }
+        let i = t as usize;
         let (a, b) = (&self.nodes[i], &self.nodes[i + 1]);
         let s = t - i as f64;
         let h = self.dr;
@@ -233,6 +236,19 @@ mod tests {
             let num2 = (bar_m0(&bar, r + h).dphi_dr - bar_m0(&bar, r - h).dphi_dr) / (2.0 * h);
             assert!((num2 - m.d2phi_dr2).abs() < 1e-6 * m.dphi_dr.abs() / r, "r = {r}");
         }
+    }
+
+    #[test]
+    fn table_falls_back_off_its_range_without_panicking() {
+        let bar = bar();
+        let table = BarM0Table::new(&bar, 10.0, 0.5);
+        for r in [10.0, 10.2, 1e6, 1e100, f64::MAX, f64::INFINITY] {
+            // The direct average, bit for bit (NaN too, where r is so large that its formulas overflow).
+            assert_eq!(table.dphi_dr(r).to_bits(), bar_m0(&bar, r).dphi_dr.to_bits(), "r = {r:e}");
+        }
+        assert!(table.potential(f64::NAN).is_nan() && table.dphi_dr(-1.0).is_finite());
+        // The last node is inside: interpolation runs right up to it.
+        assert!(table.hermite(9.999).is_some() && table.hermite(10.0).is_none());
     }
 
     #[test]
