@@ -122,6 +122,7 @@ fn expect_model_error(name: &str, text: &str, needles: &[&str]) {
     assert!(out.stdout.is_empty(), "{name}: nothing on stdout");
     assert!(err.contains(path.to_str().unwrap()), "{name}: names the file: {err}");
     assert!(!err.contains("panicked"), "{name}: {err}");
+    assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
     for n in needles {
         assert!(err.contains(n), "{name}: expected {n:?} in {err}");
     }
@@ -171,7 +172,15 @@ fn values_that_overflow_the_potential_are_refused_by_every_command() {
 
 #[test]
 fn missing_file_and_invalid_toml_are_refused() {
-    expect_model_error("not_toml.toml", "pattern_speed = = 3\n[bar", &["not valid TOML"]);
+    expect_model_error("not_toml.toml", "pattern_speed = = 3\n[bar", &["not_toml.toml:1:17: not valid TOML"]);
+    // A table given twice: one line with the line and column of the second header.
+    let twice = format!("{S_TEXT}[disk]\nmass = 1\n");
+    let line = S_TEXT.lines().count() + 1;
+    expect_model_error(
+        "twice.toml",
+        &twice,
+        &[&format!("twice.toml:{line}:1: not valid TOML"), "duplicate key `disk`"],
+    );
     let out = barflow(&["model", "data/models/does-not-exist.toml"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("data/models/does-not-exist.toml"));

@@ -29,6 +29,7 @@ use std::path::Path;
 /// A bad model file: which file, which key, what value, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelError {
+    /// The file, followed by `:LINE:COL` for a TOML syntax error.
     pub file: String,
     pub key: Option<String>,
     pub value: Option<String>,

@@ -33,13 +33,21 @@ impl<'a> TomlReader<'a> {
         })
     }
 
-    /// Parse TOML text into a table; a syntax error names the file only.
+    /// Parse TOML text into a table. A syntax error is one line, `FILE:LINE:COL: not valid TOML:
+    /// MESSAGE`, as compilers print it, so an editor can jump there.
     pub fn parse(&self, text: &str) -> Result<toml::Table, ModelError> {
-        text.parse().map_err(|e: toml::de::Error| ModelError {
-            file: self.file.to_string(),
-            key: None,
-            value: None,
-            message: format!("not valid TOML: {}", e.message().trim()),
+        text.parse().map_err(|e: toml::de::Error| {
+            let file = match e.span() {
+                Some(span) => {
+                    let (line, col) = line_col(text, span.start);
+                    format!("{}:{line}:{col}", self.file)
+                }
+                None => self.file.to_string(),
+            };
+            // toml puts a heading and its detail on separate lines ("invalid table header" /
+            // "duplicate key ..."): one line, heading first.
+            let message = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join(": ");
+            ModelError { file, key: None, value: None, message: format!("not valid TOML: {message}") }
         })
     }
 
@@ -156,6 +164,17 @@ impl<'a> TomlReader<'a> {
     }
 }
 
+/// 1-based line and column (in characters) of byte `offset` of `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (before.matches('\n').count() + 1, before[line_start..].chars().count() + 1)
+}
+
 /// A value as written in TOML, except that a finite float is shown the short way (`1e300`, not
 /// its 301 digits as `toml` writes it), so an error stays one readable line.
 fn show(v: &toml::Value) -> String {
@@ -198,5 +217,19 @@ mod tests {
         let e = r.section(&t, "s", &["x"]).unwrap_err();
         assert_eq!(e.to_string(), "t.toml: key `s.z` = \"a\": unknown key (allowed here: x)");
         assert!(r.parse("x = = 1").unwrap_err().message.starts_with("not valid TOML"));
+    }
+
+    #[test]
+    fn syntax_errors_give_line_and_column_on_one_line() {
+        let r = TomlReader::new("m.toml");
+        let e = r.parse("name = \"m\"\n[disk]\nmass = 1\n[disk]\nscale = 2\n").unwrap_err();
+        let text = e.to_string();
+        assert!(text.starts_with("m.toml:4:1: not valid TOML: "), "{text}");
+        assert!(text.contains("duplicate key `disk`"), "{text}");
+        assert!(!text.contains('\n'), "{text}");
+        let e = r.parse("a = 1\n  b = = 2\n").unwrap_err().to_string();
+        assert!(e.starts_with("m.toml:2:7: not valid TOML: "), "{e}");
+        assert_eq!(line_col("é = 1\nxy", 8), (2, 2));
+        assert_eq!(line_col("ab", 99), (1, 3));
     }
 }
