@@ -1,7 +1,12 @@
 //! One small style shared by every figure: the embedded DejaVu font, sizes and colours.
-//! Fonts come from the `dejavu` crate, so no system fonts are needed.
+//! Fonts come from the `dejavu` crate, so no system fonts are needed. Also the atomic write
+//! and output-path checks every output file (figure, JSON, CSV) goes through.
 
+use crate::error::input_error;
+use anyhow::Context;
 use plotters::style::{register_font, FontStyle, RGBColor};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Once;
 
 /// Register DejaVu Sans as "sans-serif" (once per process). Call before drawing any text.
@@ -32,17 +37,158 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(120, 120, 120),
 ];
 
-/// Write a PNG atomically: draw into a hidden `.NAME.tmp.png` beside `path` via `draw`, then
-/// rename it over `path`, so a crash never leaves a half-drawn figure.
+/// Write a PNG atomically with [`write_atomic`]: `draw` renders into the temporary file, whose
+/// name keeps the `.png` ending because plotters picks the image format from it.
 pub fn write_png_atomic(
-    path: &std::path::Path,
+    path: &Path,
     size: (u32, u32),
-    draw: impl FnOnce(&std::path::Path, (u32, u32)) -> anyhow::Result<()>,
+    draw: impl FnOnce(&Path, (u32, u32)) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
     init_fonts();
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp.png"));
-    draw(&tmp, size)?;
-    std::fs::rename(&tmp, path)?;
+    write_atomic(path, |tmp| draw(tmp, size))
+}
+
+/// Write any output file atomically: `write` fills a hidden temporary file beside `path`
+/// (`.NAME.tmp-PID-N.EXT`: per process and call, so parallel writers never share one), which is
+/// then renamed over `path`. A crash, an error or a panic in `write`, or a failed rename never
+/// leaves a half-written `path` or the temporary file behind.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    let mut tmp = TempFile { path: temp_path(path), renamed: false };
+    write(&tmp.path).with_context(|| format!("writing {}", path.display()))?;
+    std::fs::rename(&tmp.path, path).with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.renamed = true;
     Ok(())
+}
+
+/// The temporary file of [`write_atomic`], removed when dropped unless it was renamed: on an
+/// error and also on a panic (unwinding runs the drop).
+struct TempFile {
+    path: PathBuf,
+    renamed: bool,
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.renamed {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// `.NAME.tmp-PID-N.EXT` in the folder of `path`.
+fn temp_path(path: &Path) -> PathBuf {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp-{}-{n}{ext}", std::process::id()))
+}
+
+/// Check an output file before the work that fills it: `path` must not be a directory, and its
+/// folder must be one (it is created if missing). Each problem is an input error naming
+/// `option` and the path, so a long computation never ends in an unwritable file.
+pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
+    let shown = path.display();
+    if path.is_dir() {
+        return Err(input_error(format!("{option} {shown}: is a directory; give a file name")));
+    }
+    if path.file_name().is_none() {
+        return Err(input_error(format!("{option} {shown}: has no file name")));
+    }
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(dir) if dir.exists() && !dir.is_dir() => {
+            Err(input_error(format!("{option} {shown}: {} is not a directory", dir.display())))
+        }
+        Some(dir) => std::fs::create_dir_all(dir)
+            .map_err(|e| input_error(format!("{option} {shown}: cannot create its directory {}: {e}", dir.display()))),
+        None => Ok(()),
+    }
+}
+
+/// Check (and create if missing) an output folder before the work, as [`check_output_file`].
+pub fn check_output_dir(option: &str, dir: &Path) -> anyhow::Result<()> {
+    let shown = dir.display();
+    if dir.exists() && !dir.is_dir() {
+        return Err(input_error(format!("{option} {shown}: is not a directory")));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| input_error(format!("{option} {shown}: cannot create the directory: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("barflow-style-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn entries(d: &Path) -> Vec<String> {
+        let mut v: Vec<String> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn atomic_write_leaves_only_the_target_and_no_temporary_on_failure() {
+        let d = scratch("atomic");
+        let out = d.join("a.csv");
+        write_atomic(&out, |tmp| {
+            assert!(tmp.to_string_lossy().ends_with(".csv") && tmp.parent() == out.parent());
+            Ok(std::fs::write(tmp, "x")?)
+        })
+        .unwrap();
+        assert_eq!(entries(&d), ["a.csv"]);
+        // The writer fails after writing something, or panics: the old file stays, no temporary.
+        let e = write_atomic(&out, |tmp| {
+            std::fs::write(tmp, "half")?;
+            anyhow::bail!("disk full")
+        });
+        assert!(format!("{:#}", e.unwrap_err()).contains("a.csv: disk full"));
+        let panicked = std::panic::catch_unwind(|| {
+            write_atomic(&out, |tmp| {
+                std::fs::write(tmp, "half").unwrap();
+                panic!("plotters")
+            })
+        });
+        assert!(panicked.is_err());
+        assert_eq!((entries(&d), std::fs::read_to_string(&out).unwrap()), (vec!["a.csv".to_string()], "x".into()));
+        // The rename fails (a directory stands at the target): the error names it, no temporary.
+        std::fs::create_dir(d.join("dir.png")).unwrap();
+        let e = write_png_atomic(&d.join("dir.png"), (10, 10), |tmp, _| Ok(std::fs::write(tmp, "png")?));
+        assert!(format!("{:#}", e.unwrap_err()).contains("dir.png"));
+        assert_eq!(entries(&d), ["a.csv", "dir.png"]);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn temporary_names_differ_per_call_and_carry_the_process() {
+        let (a, b) = (temp_path(Path::new("d/x.png")), temp_path(Path::new("d/x.png")));
+        assert_ne!(a, b);
+        let name = a.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(name.starts_with(".x.png.tmp-") && name.contains(&std::process::id().to_string()), "{name}");
+        assert!(name.ends_with(".png") && a.parent() == Some(Path::new("d")));
+    }
+
+    #[test]
+    fn output_paths_are_checked_before_the_work() {
+        let d = scratch("paths");
+        std::fs::write(d.join("file"), "").unwrap();
+        let msg = |r: anyhow::Result<()>| {
+            let e = r.unwrap_err();
+            assert!(crate::error::is_input_error(&e));
+            e.to_string()
+        };
+        assert!(msg(check_output_file("--out", &d)).contains("is a directory"));
+        let m = msg(check_output_file("--out", &d.join("file/x.png")));
+        assert!(m.starts_with("--out ") && m.contains("file") && m.contains("not a directory"), "{m}");
+        assert!(msg(check_output_dir("--out", &d.join("file/sub"))).contains("file/sub"));
+        check_output_file("--out", &d.join("new/deeper/x.png")).unwrap();
+        assert!(d.join("new/deeper").is_dir());
+        check_output_file("--out", Path::new("x.png")).unwrap();
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }
