@@ -4,7 +4,10 @@
 mod common;
 
 use barflow::reference::number;
-use common::{barflow, json_of, scratch};
+use common::{barflow, fresh_scratch, json_of, scratch};
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 const MODELS: [&str; 2] = ["data/models/S.toml", "data/models/A.toml"];
 
@@ -195,4 +198,79 @@ fn a_model_without_a_bar_is_axisymmetric() {
     // No bar: L1 and L4 are the same corotation circle.
     let (l1, l4) = (r["lagrange"]["L1"]["x"].as_f64().unwrap(), r["lagrange"]["L4"]["y"].as_f64().unwrap());
     assert!((l1 - l4).abs() < 1e-6 && (l1 - r["corotation"].as_f64().unwrap()).abs() < 1e-6);
+}
+
+/// Run `barflow` from the repository root, killed after `secs` (a bad value once hung it): the
+/// exit code (None if killed) and stderr.
+fn barflow_within(secs: u64, args: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run barflow");
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    while child.try_wait().unwrap().is_none() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().unwrap();
+    // Killed by the signal, the status has no code.
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// The files in `dir`, hidden temporaries included.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn plot_options_and_output_paths_are_checked_before_drawing() {
+    let dir = fresh_scratch("plot-checks");
+    let run = dir.join("run");
+    let o = barflow(&[
+        "run",
+        "data/runs/S-2.toml",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "particles=2000",
+        "--set",
+        "t_end=0.02",
+        "--set",
+        "output.every=0.02",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let snap = run.join("snapshot_0000.hdf5");
+    let figs = dir.join("figs");
+    std::fs::create_dir_all(&figs).unwrap();
+    let png = figs.join("p.png");
+    // NaN panicked in plotters, inf hung, 0 and -5 drew a useless image.
+    for (value, shown) in [("nan", "NaN"), ("inf", "inf"), ("0", "0"), ("-5", "-5"), ("1e300", "1e300")] {
+        let args = ["plot", "particles", snap.to_str().unwrap(), "--extent", value, "--out", png.to_str().unwrap()];
+        let (code, err) = barflow_within(60, &args);
+        assert_eq!(code, Some(2), "--extent {value}: {err}");
+        assert!(err.contains(&format!("--extent {shown}")) && err.lines().count() == 1, "{value}: {err}");
+    }
+    assert!(files_in(&figs).is_empty(), "nothing written, no temporary left: {:?}", files_in(&figs));
+    let o = barflow(&["plot", "particles", snap.to_str().unwrap(), "--extent", "8", "--out", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(files_in(&figs), ["p.png"]);
+
+    // --out a directory, under a file, or in a folder still to be made.
+    let curve = |out: &Path| barflow(&["plot", "rotation-curve", MODELS[0], "--out", out.to_str().unwrap()]);
+    for (out, why) in [(figs.clone(), "is a directory"), (png.join("x.png"), "is not a directory")] {
+        let o = curve(&out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(out.to_str().unwrap()) && err.contains(why) && err.lines().count() == 1, "{err}");
+    }
+    assert_eq!(files_in(&dir), ["figs", "run"], "no temporary beside the directory");
+    assert!(curve(&dir.join("new/fig1.png")).status.success());
+    assert_eq!(files_in(&dir.join("new")), ["fig1.png"]);
 }
