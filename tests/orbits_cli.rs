@@ -199,3 +199,41 @@ fn a_model_without_bulge_has_no_ilr_and_no_x2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no x2 family"));
 }
+
+/// The names in `dir`, hidden temporaries included.
+fn files_in(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// Expect exit code 2 and a one-line message containing each of `needles`.
+fn expect_input_error(args: &[&str], needles: &[&str]) {
+    let out = barflow(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: expected {n:?} in {err}");
+    }
+}
+
+#[test]
+fn families_out_is_checked_before_tracing_and_written_atomically() {
+    let dir = scratch("families-out");
+    let s = "data/models/S.toml";
+    // Under a file, or where one of the outputs would be a directory: exit 2 naming the path.
+    expect_input_error(&["families", s, "--points", "10", "--out", "README.md/sub"], &["--out", "README.md/sub"]);
+    let taken = dir.join("taken");
+    std::fs::create_dir_all(taken.join("families.json")).unwrap();
+    let shown = taken.join("families.json");
+    let args = ["families", s, "--points", "10", "--out", taken.to_str().unwrap()];
+    expect_input_error(&args, &[shown.to_str().unwrap(), "is a directory"]);
+    assert_eq!(files_in(&taken), ["families.json"]);
+    // A good folder (made on the way) gets exactly the three files, no temporaries.
+    let out = dir.join("new/deeper");
+    let o = barflow(&["families", s, "--points", "10", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(files_in(&out), ["characteristic.png", "families.json", "orbits.png"]);
+}

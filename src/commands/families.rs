@@ -2,6 +2,7 @@
 //! x3, x4 and 4/1 families, one record per orbit (E_J, x-axis crossing, period, stability).
 
 use crate::error::load_model;
+use crate::plots::style::{check_output_dir, check_output_file, write_atomic};
 use orbits::families::FamilyOptions;
 use orbits::Families;
 use serde_json::{json, Value};
@@ -57,17 +58,27 @@ pub fn to_json(f: &Families, seconds: f64) -> Value {
     json!({"model": f.model.name, "ej_centre": f.ej_centre, "ej_l1": f.ej_l1, "seconds": seconds, "families": fams})
 }
 
+/// The files `--out DIR` gets.
+const OUT_FILES: [&str; 3] = ["families.json", "characteristic.png", "orbits.png"];
+
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = load_model(&a.model)?;
+    if let Some(dir) = &a.out {
+        // Before the tracing, which takes seconds: a bad --out must not waste them.
+        check_output_dir("--out", dir)?;
+        for name in OUT_FILES {
+            check_output_file("--out", &dir.join(name))?;
+        }
+    }
     let t0 = Instant::now();
     let f = Families::trace(&model, &FamilyOptions { min_points: a.points.max(2), ..FamilyOptions::default() });
     let secs = t0.elapsed().as_secs_f64();
     let j = to_json(&f, secs);
     if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir)?;
-        std::fs::write(dir.join("families.json"), serde_json::to_string_pretty(&j)?)?;
-        crate::plots::characteristic::draw(&f, &dir.join("characteristic.png"))?;
-        crate::plots::closed_orbits::draw(&f, &dir.join("orbits.png"))?;
+        let text = serde_json::to_string_pretty(&j)?;
+        write_atomic(&dir.join(OUT_FILES[0]), |tmp| Ok(std::fs::write(tmp, &text)?))?;
+        crate::plots::characteristic::draw(&f, &dir.join(OUT_FILES[1]))?;
+        crate::plots::closed_orbits::draw(&f, &dir.join(OUT_FILES[2]))?;
     }
     if a.json {
         crate::commands::print_json(&j)?;
