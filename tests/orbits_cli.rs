@@ -237,3 +237,54 @@ fn families_out_is_checked_before_tracing_and_written_atomically() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(files_in(&out), ["characteristic.png", "families.json", "orbits.png"]);
 }
+
+#[test]
+fn orbit_options_out_of_range_are_input_errors() {
+    let start = [("--x", "2"), ("--y", "0"), ("--vx", "0"), ("--vy", "150"), ("--t", "0.1"), ("--samples", "5")];
+    // Each case replaces (or adds) one option; the message names it and its value.
+    let cases = [
+        ("--samples", "100000000000", "100000000000"),
+        ("--samples", "0", "0"),
+        ("--x", "nan", "NaN"),
+        ("--x", "inf", "inf"),
+        ("--x", "1e300", "1e300"),
+        ("--y", "-2e4", "-20000"),
+        ("--vy", "1e6", "1000000"),
+        ("--tol", "0", "0"),
+        ("--tol", "nan", "NaN"),
+        ("--tol", "-1", "-1"),
+        ("--tol", "inf", "inf"),
+        ("--tol", "1", "1"),
+        ("--t", "1e9", "1000000000"),
+        ("--t", "-1", "-1"),
+        ("--t", "nan", "NaN"),
+    ];
+    for (option, value, shown) in cases {
+        let mut args = vec!["orbit", "data/models/S.toml"];
+        for (o, v) in start.iter().filter(|(o, _)| *o != option) {
+            args.extend([*o, *v]);
+        }
+        args.extend([option, value]);
+        expect_input_error(&args, &[&format!("{option} {shown}")]);
+    }
+    expect_input_error(&["orbit", "data/models/S.toml", "--family", "x2", "--ej", "nan"], &["--ej NaN"]);
+}
+
+#[test]
+fn orbit_csv_is_written_atomically_and_a_bad_out_is_refused_first() {
+    let dir = scratch("orbit-out");
+    let start = ["orbit", "data/models/S.toml", "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.1"];
+    let csv = dir.join("o.csv");
+    let o = barflow(&[&start[..], &["--samples", "4", "--out", csv.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 6, "header and 5 samples: {text}");
+    assert!(text.starts_with("t_gyr,x,y,vx,vy,ej\n0,2,0,0,150,"), "{text}");
+    assert_eq!(files_in(&dir), ["o.csv"], "no temporary left");
+    // A directory, or a path under a file: exit 2 naming the path, nothing written.
+    let under_file = csv.join("x.csv");
+    for (out, why) in [(dir.to_str().unwrap(), "is a directory"), (under_file.to_str().unwrap(), "not a directory")] {
+        expect_input_error(&[&start[..], &["--out", out]].concat(), &["--out", out, why]);
+    }
+    assert_eq!(files_in(&dir), ["o.csv"]);
+}

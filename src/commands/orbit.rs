@@ -2,13 +2,28 @@
 //! or give the closed orbit of a family at one E_J (`--family x2 --ej -190000`).
 
 use crate::error::{input_error, load_model};
+use crate::plots::style::{check_output_file, write_atomic};
 use orbits::families::{FamilyName, FamilyOptions};
-use orbits::integrate::{sample_orbit, DEFAULT_TOL};
+use orbits::frame::State;
+use orbits::integrate::{sample_orbit, IntegrationError, DEFAULT_TOL};
 use orbits::units::{from_gyr, to_gyr};
 use orbits::{Families, Frame};
 use serde_json::json;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The most samples along one orbit. Each sample becomes a JSON object of ~650 bytes in memory
+/// with --json (1e6 samples peak near 650 MB), so 1e7 would already need gigabytes; 1e11
+/// aborted on allocation.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// The largest |x|, |y| of a start, kpc: a thousand bar lengths, far outside any model's mass.
+pub const MAX_POSITION_KPC: f64 = 1e4;
+/// The largest |vx|, |vy| of a start, km/s: a third of the speed of light, 500 v_c.
+pub const MAX_SPEED_KM_S: f64 = 1e5;
+/// The longest integration, Gyr: seven Hubble times, ~500 bar periods of Model S.
+pub const MAX_T_GYR: f64 = 100.0;
+/// The tightest tolerance: a few ulps of 1, below which DOP853's steps underflow.
+pub const MIN_TOL: f64 = 1e-15;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,8 +38,8 @@ pub struct Args {
     pub vx: Option<f64>,
     #[arg(long, allow_hyphen_values = true)]
     pub vy: Option<f64>,
-    /// Integration time, Gyr.
-    #[arg(long)]
+    /// Integration time, Gyr (at most 100).
+    #[arg(long, allow_hyphen_values = true)]
     pub t: Option<f64>,
     /// A family (x1, x2, x3, x4, 4/1): give its closed orbit at --ej instead.
     #[arg(long)]
@@ -32,11 +47,11 @@ pub struct Args {
     /// Jacobi energy of the closed orbit, (km/s)².
     #[arg(long, allow_hyphen_values = true)]
     pub ej: Option<f64>,
-    /// Samples along the orbit.
+    /// Samples along the orbit (1 to 1e6).
     #[arg(long, default_value_t = 200)]
     pub samples: usize,
-    /// Integrator tolerance (relative and absolute).
-    #[arg(long, default_value_t = DEFAULT_TOL)]
+    /// Integrator tolerance (relative and absolute), in [1e-15, 1).
+    #[arg(long, default_value_t = DEFAULT_TOL, allow_hyphen_values = true)]
     pub tol: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -46,12 +61,63 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
-    let model = load_model(&a.model)?;
-    let fr = Frame::new(&model);
-    if a.samples == 0 {
-        return Err(input_error("--samples must be at least 1"));
+/// Every numeric option in its range, before any work: a NaN or infinite start never reaches
+/// the integrator (it ran with no error control), nor a tolerance that gives none.
+fn check_args(a: &Args) -> anyhow::Result<()> {
+    if !(1..=MAX_SAMPLES).contains(&a.samples) {
+        return Err(input_error(format!("--samples {}: must be between 1 and {MAX_SAMPLES}", a.samples)));
     }
+    let starts = [("x", a.x, MAX_POSITION_KPC, "kpc"), ("y", a.y, MAX_POSITION_KPC, "kpc")];
+    let speeds = [("vx", a.vx, MAX_SPEED_KM_S, "km/s"), ("vy", a.vy, MAX_SPEED_KM_S, "km/s")];
+    for (name, value, max, unit) in starts.into_iter().chain(speeds) {
+        if let Some(v) = value.filter(|v| !v.is_finite() || v.abs() > max) {
+            return Err(input_error(format!("--{name} {v:?}: must be finite, with |{name}| <= {max:e} {unit}")));
+        }
+    }
+    if let Some(t) = a.t.filter(|t| !(*t > 0.0 && *t <= MAX_T_GYR)) {
+        return Err(input_error(format!("--t {t:?}: must be a time in Gyr, > 0 and <= {MAX_T_GYR}")));
+    }
+    if !(a.tol >= MIN_TOL && a.tol < 1.0) {
+        return Err(input_error(format!("--tol {:?}: must be a tolerance >= {MIN_TOL:e} and < 1", a.tol)));
+    }
+    if let Some(ej) = a.ej.filter(|e| !e.is_finite()) {
+        return Err(input_error(format!("--ej {ej:?}: must be a finite Jacobi energy, (km/s)^2")));
+    }
+    Ok(())
+}
+
+/// An integration that ran out of steps or of step size is not bad input as such (exit 1),
+/// but the user can usually fix it: say how.
+fn explain(e: IntegrationError, tol: f64) -> anyhow::Error {
+    let hint = match e {
+        IntegrationError::TooManySteps { .. } => format!("; shorten --t or loosen --tol (now {tol:e})"),
+        IntegrationError::StepUnderflow { .. } => {
+            format!("; loosen --tol (now {tol:e}) or start farther from the centre")
+        }
+        _ => String::new(),
+    };
+    anyhow::anyhow!("orbit integration stopped: {e}{hint}")
+}
+
+/// The samples as CSV (t_gyr,x,y,vx,vy,ej) into `path`, flushed and synced so that the rename
+/// in [`write_atomic`] publishes a complete file.
+fn write_csv(path: &Path, fr: &Frame, samples: &[(f64, State)]) -> anyhow::Result<()> {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "t_gyr,x,y,vx,vy,ej")?;
+    for (t, z) in samples {
+        writeln!(w, "{},{},{},{},{},{}", to_gyr(*t), z[0], z[1], z[2], z[3], fr.jacobi(z))?;
+    }
+    w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    Ok(())
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    check_args(&a)?;
+    let model = load_model(&a.model)?;
+    if let Some(path) = &a.out {
+        check_output_file("--out", path)?;
+    }
+    let fr = Frame::new(&model);
     let (samples, extra) = if let Some(fname) = &a.family {
         let name = FamilyName::parse(fname)
             .ok_or_else(|| input_error(format!("--family {fname}: unknown family (x1, x2, x3, x4, 4/1)")))?;
@@ -73,7 +139,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             }
         };
         let po = &orbits[0];
-        let s = po.sample(&fr, a.samples, a.tol)?;
+        let s = po.sample(&fr, a.samples, a.tol).map_err(|e| explain(e, a.tol))?;
         let info = json!({
             "family": name.as_str(), "ej": po.ej, "x0": po.x0, "vy0": po.vy0, "y0": po.y0, "u0": po.u0,
             "period": po.period_gyr(), "stability": po.stability, "stable": po.stable,
@@ -85,21 +151,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             |v: Option<f64>, n: &str| v.ok_or_else(|| input_error(format!("--{n} is required (or use --family)")));
         let z0 = [need(a.x, "x")?, need(a.y, "y")?, need(a.vx, "vx")?, need(a.vy, "vy")?];
         let t = need(a.t, "t")?;
-        if !(t.is_finite() && t > 0.0) {
-            return Err(input_error(format!("--t {t}: must be a positive time in Gyr")));
-        }
-        (sample_orbit(&fr, &z0, from_gyr(t), a.samples, a.tol)?, None)
+        (sample_orbit(&fr, &z0, from_gyr(t), a.samples, a.tol).map_err(|e| explain(e, a.tol))?, None)
     };
     let e0 = fr.jacobi(&samples[0].1);
     let drift = samples.iter().map(|(_, z)| ((fr.jacobi(z) - e0) / e0).abs()).fold(0.0, f64::max);
     if let Some(path) = &a.out {
-        let mut w = std::io::BufWriter::new(
-            std::fs::File::create(path).map_err(|e| input_error(format!("{}: {e}", path.display())))?,
-        );
-        writeln!(w, "t_gyr,x,y,vx,vy,ej")?;
-        for (t, z) in &samples {
-            writeln!(w, "{},{},{},{},{},{}", to_gyr(*t), z[0], z[1], z[2], z[3], fr.jacobi(z))?;
-        }
+        write_atomic(path, |tmp| write_csv(tmp, &fr, &samples))?;
     }
     if a.json {
         let pts: Vec<_> = samples
@@ -122,4 +179,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("wrote {} samples; E_J = {e0:.4} (km/s)^2, max relative drift {drift:.2e}", samples.len());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_budget_error_says_what_to_change() {
+        let e = explain(IntegrationError::TooManySteps { t: 1.0, max: 1_000_000 }, 1e-12).to_string();
+        assert!(e.contains("more than 1000000 steps") && e.contains("shorten --t or loosen --tol (now 1e-12)"), "{e}");
+        let e = explain(IntegrationError::StepUnderflow { t: 0.0 }, 1e-15).to_string();
+        assert!(e.contains("loosen --tol (now 1e-15)"), "{e}");
+    }
 }
