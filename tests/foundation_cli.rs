@@ -274,3 +274,29 @@ fn plot_options_and_output_paths_are_checked_before_drawing() {
     assert!(curve(&dir.join("new/fig1.png")).status.success());
     assert_eq!(files_in(&dir.join("new")), ["fig1.png"]);
 }
+
+#[test]
+fn bench_options_out_of_range_are_input_errors() {
+    // NaN or inf periods and spans ran forever, 0 and 1e5 threads were accepted, n = 0 divided
+    // by zero. Small settings, so that even a regression that accepts a value stays quick.
+    let sph = ["bench", "sph", "--set", "particles=2000"];
+    let cases: [(&[&str], &str); 12] = [
+        (&["bench", "orbits", "--n", "1", "--periods", "nan"], "--periods NaN"),
+        (&["bench", "orbits", "--n", "1", "--periods", "inf"], "--periods inf"),
+        (&["bench", "orbits", "--n", "1", "--periods", "-1"], "--periods -1"),
+        (&["bench", "orbits", "--n", "0", "--periods", "1"], "--n 0"),
+        (&["bench", "accel", "--n", "0"], "--n 0"),
+        (&[&sph[..], &["--span", "0"]].concat(), "--span 0"),
+        (&[&sph[..], &["--span", "-1"]].concat(), "--span -1"),
+        (&[&sph[..], &["--span", "nan"]].concat(), "--span NaN"),
+        (&[&sph[..], &["--span", "inf"]].concat(), "--span inf"),
+        (&[&sph[..], &["--span", "0.001", "--threads", "0"]].concat(), "--threads 0"),
+        (&[&sph[..], &["--span", "0.001", "--threads", "1,100000"]].concat(), "--threads 100000"),
+        (&["bench", "orbits", "--n", "1", "--periods", "1e6"], "--periods 1000000"),
+    ];
+    for (args, needle) in cases {
+        let (code, err) = barflow_within(60, args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.lines().count() == 1, "{args:?}: expected {needle:?} in {err}");
+    }
+}

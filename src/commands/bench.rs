@@ -1,6 +1,6 @@
 //! `barflow bench WHAT`: timed micro-benchmarks of the hot paths, single-threaded unless noted.
 
-use crate::error::load_model;
+use crate::error::{input_error, load_model};
 use orbits::Potential;
 use serde_json::json;
 use std::hint::black_box;
@@ -22,8 +22,8 @@ pub enum Bench {
         /// Orbits to integrate.
         #[arg(long, default_value_t = 200)]
         n: usize,
-        /// Bar periods per orbit.
-        #[arg(long, default_value_t = 10.0)]
+        /// Bar periods per orbit (at most 1000).
+        #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
         periods: f64,
         #[arg(long)]
         json: bool,
@@ -46,10 +46,10 @@ pub enum Bench {
         /// Start from this snapshot (e.g. an evolved S-2 state) instead of the initial disc.
         #[arg(long)]
         from: Option<PathBuf>,
-        /// Simulated time to advance, Gyr.
-        #[arg(long, default_value_t = 0.05)]
+        /// Simulated time to advance, Gyr (at most 10).
+        #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
         span: f64,
-        /// Thread counts to time, comma separated.
+        /// Thread counts to time, comma separated (each 1 to 256).
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
         /// Run-file overrides, e.g. --set particles=80000.
@@ -60,7 +60,18 @@ pub enum Bench {
     },
 }
 
+/// The longest `bench orbits` run, bar periods: DOP853's budget of 1e6 steps per orbit lasts
+/// ~4000 periods of Model S (~235 steps each), and 1000 takes ~40 s for the default 200 orbits.
+pub const MAX_PERIODS: f64 = 1000.0;
+/// The longest `bench sph` span, Gyr: the benchmark sets t_end = 1000 Gyr, and 10 Gyr of SPH at
+/// Table 1 resolution is already days.
+pub const MAX_SPAN_GYR: f64 = 10.0;
+/// The most threads `bench sph` times: more than any machine it runs on, while 1e5 made rayon
+/// start 1e5 OS threads.
+pub const MAX_THREADS: usize = 256;
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    check_args(&args.what)?;
     match args.what {
         Bench::Accel { model, n, json } => accel(&model, n, json),
         Bench::Orbits { model, n, periods, json } => orbits_bench(&model, n, periods, json),
@@ -68,6 +79,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sph(&runfile, from.as_deref(), span, &threads, &set, json)
         }
     }
+}
+
+/// Every numeric option in its range before any work: NaN or inf periods or span ran forever,
+/// n = 0 divided by zero, and 0 threads was quietly timed as 1.
+fn check_args(what: &Bench) -> anyhow::Result<()> {
+    match what {
+        Bench::Accel { n, .. } => at_least_one("--n", *n),
+        Bench::Orbits { n, periods, .. } => {
+            at_least_one("--n", *n)?;
+            in_range("--periods", *periods, MAX_PERIODS, "bar periods")
+        }
+        Bench::Sph { span, threads, .. } => {
+            in_range("--span", *span, MAX_SPAN_GYR, "Gyr")?;
+            match threads.iter().find(|t| !(1..=MAX_THREADS).contains(*t)) {
+                Some(t) => Err(input_error(format!("--threads {t}: each thread count must be 1 to {MAX_THREADS}"))),
+                None => Ok(()),
+            }
+        }
+    }
+}
+
+fn at_least_one(option: &str, n: usize) -> anyhow::Result<()> {
+    if n == 0 {
+        return Err(input_error(format!("{option} 0: must be at least 1")));
+    }
+    Ok(())
+}
+
+/// `value` must be finite, > 0 and at most `max`.
+fn in_range(option: &str, value: f64, max: f64, unit: &str) -> anyhow::Result<()> {
+    if !(value > 0.0 && value <= max) {
+        return Err(input_error(format!("{option} {value:?}: must be > 0 and <= {max} {unit}")));
+    }
+    Ok(())
 }
 
 fn accel(model: &std::path::Path, n: usize, json: bool) -> anyhow::Result<()> {
@@ -122,7 +167,6 @@ fn sph(
     set: &[String],
     json: bool,
 ) -> anyhow::Result<()> {
-    use crate::error::input_error;
     use sim::run::Simulation;
     let snap = match from {
         Some(p) => Some(sim::snapshot::read_snapshot(p).map_err(|e| input_error(e.to_string()))?),
@@ -130,7 +174,7 @@ fn sph(
     };
     let mut rows = Vec::new();
     for &nt in threads {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(nt.max(1)).build()?;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build()?;
         let r = pool.install(|| -> anyhow::Result<serde_json::Value> {
             let mut s = match &snap {
                 Some(sn) => {
