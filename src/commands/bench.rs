@@ -187,12 +187,12 @@ fn sph(
                     o.push("t_end=1000".into());
                     let c = sim::config::RunConfig::from_file(runfile, &o).map_err(|e| input_error(e.to_string()))?;
                     let m = load_model(std::path::Path::new(&c.model))?;
-                    Simulation::with_model(c, m).map_err(|e| anyhow::anyhow!("{e}"))?
+                    Simulation::with_model(c, m).map_err(|e| super::sim_error(e, ""))?
                 }
             };
             let (t0, u0, st0) = (s.time_gyr(), s.updates(), s.steps());
             let start = Instant::now();
-            s.advance_to(t0 + span).map_err(|e| anyhow::anyhow!("{e}"))?;
+            s.advance_to(t0 + span).map_err(|e| super::sim_error(e, ""))?;
             let wall = start.elapsed().as_secs_f64();
             let updates = s.updates() - u0;
             let profile: serde_json::Map<String, serde_json::Value> =

@@ -24,11 +24,7 @@ pub enum Held {
 /// Create `dir` for output. A path that names a file, or that cannot be created, is an input
 /// error naming it.
 pub fn prepare(dir: &Path) -> anyhow::Result<()> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(input_error(format!("{}: --out names a file, not a folder", dir.display())));
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| input_error(format!("{}: cannot create the output folder: {e}", dir.display())))
+    crate::plots::style::check_output_dir("--out", dir)
 }
 
 /// The run files in `dir`: its snapshots in time order, then log.csv if there is one.

@@ -144,7 +144,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     run_folder::prepare(&args.out)?;
-    std::fs::write(args.out.join("table1.json"), serde_json::to_string_pretty(&table)?)?;
+    let json = serde_json::to_string_pretty(&table)?;
+    crate::plots::style::write_atomic(&args.out.join("table1.json"), |tmp| Ok(std::fs::write(tmp, &json)?))?;
     if args.json {
         return super::print_json(&table);
     }
