@@ -156,6 +156,140 @@ impl Default for RunConfig {
     }
 }
 
+/// An interval a run-file number must lie in. The error message quotes it and says why, so a
+/// value that would only fail later (a run that never ends, forces that overflow at t = 0) is
+/// refused while reading the file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bound {
+    pub lo: f64,
+    pub hi: f64,
+    /// `lo` itself is excluded (a quantity that must be > 0 but has no natural floor).
+    pub lo_open: bool,
+    /// `hi` itself is excluded.
+    pub hi_open: bool,
+    pub unit: &'static str,
+    pub why: &'static str,
+}
+
+impl Bound {
+    const fn closed(lo: f64, hi: f64, unit: &'static str, why: &'static str) -> Self {
+        Bound { lo, hi, lo_open: false, hi_open: false, unit, why }
+    }
+
+    const fn above(lo: f64, hi: f64, unit: &'static str, why: &'static str) -> Self {
+        Bound { lo, hi, lo_open: true, hi_open: false, unit, why }
+    }
+
+    pub fn contains(&self, x: f64) -> bool {
+        let lo_ok = if self.lo_open { x > self.lo } else { x >= self.lo };
+        let hi_ok = if self.hi_open { x < self.hi } else { x <= self.hi };
+        lo_ok && hi_ok
+    }
+
+    /// `in [0.1, 1000] km/s (why)`, for the error message.
+    fn describe(&self) -> String {
+        let (l, h) = (if self.lo_open { '(' } else { '[' }, if self.hi_open { ')' } else { ']' });
+        let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
+        format!("in {l}{}, {}{h}{unit} ({})", short(self.lo), short(self.hi), self.why)
+    }
+}
+
+/// A number as short as it reads back (`1e-6`, `1e300`, `100`), for error messages.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
+        return format!("{x:e}");
+    }
+    let s = format!("{x:?}");
+    s.strip_suffix(".0").map_or(s.clone(), str::to_owned)
+}
+
+/// An error about `key`, whose value is the number `x`: as written (`written`) unless that is
+/// long (TOML writes 1e300 out in full), the default's if the key is absent.
+fn number_err(r: &TomlReader, key: &str, written: Option<&toml::Value>, x: f64, why: &str) -> ConfigError {
+    let value = written.map(|v| v.to_string()).filter(|v| v.len() <= 24).unwrap_or_else(|| short(x));
+    ConfigError { value: Some(value), ..r.err(key, None, why) }
+}
+
+/// Shortest output.every and dt_max, Gyr (1000 yr). The smallest step is dt_max / 2^MAX_BIN
+/// (see timestep.rs), 2e-16 Gyr at this floor; with every time at most [`MAX_GYR`],
+/// output.every / dt_max ≤ 1e8 stays below 2^MAX_HALVINGS (so the run file's dt_max is always
+/// honoured) and a run's tick count, below 2 t_end / dt_max · 2^MAX_BIN ≈ 8.6e17, fits a u64.
+pub const MIN_STEP_GYR: f64 = 1e-6;
+/// Longest t_end, τ_on, output.every and dt_max, Gyr: seven Hubble times.
+pub const MAX_GYR: f64 = 100.0;
+/// Most snapshots a run writes, t_end / output.every: a guard against runaway output (at
+/// 20000 particles a snapshot is about 4.5 MB), not a recommendation.
+pub const MAX_SNAPSHOTS: f64 = 10_000.0;
+
+/// c_s, km/s: from colder than molecular gas to far hotter than any galaxy's potential holds.
+pub const SOUND_SPEED: Bound =
+    Bound::closed(0.1, 1000.0, "km/s", "0.1 is colder than molecular gas, 1000 hotter than any galaxy holds");
+/// ζ: N0 = 4πζ² from 3 to 314 neighbours.
+pub const ZETA: Bound = Bound::closed(0.5, 5.0, "", "N0 = 4 pi zeta^2 from 3 to 314 neighbours");
+/// t_end, Gyr.
+pub const T_END: Bound = Bound::above(0.0, MAX_GYR, "Gyr", "at most seven Hubble times");
+/// output.every, Gyr (see [`MIN_STEP_GYR`]).
+pub const OUTPUT_EVERY: Bound =
+    Bound::closed(MIN_STEP_GYR, MAX_GYR, "Gyr", "1000 yr to 100 Gyr; shorter writes snapshots without end");
+/// dt_max, Gyr (see [`MIN_STEP_GYR`]).
+pub const DT_MAX: Bound = Bound::closed(MIN_STEP_GYR, MAX_GYR, "Gyr", "1000 yr to 100 Gyr; shorter steps never finish");
+/// r_disk (and r_cut), kpc: from a 10 pc nuclear disc to 1 Mpc. The step length, and so the run
+/// time, scales with r_disk (1e-6 kpc never finishes); beyond 1 Mpc is a unit mistake.
+pub const R_DISK: Bound = Bound::closed(0.01, 1000.0, "kpc", "10 pc to 1 Mpc: smaller discs need ever shorter steps");
+/// r_cut, kpc: as r_disk.
+pub const R_CUT: Bound = Bound::closed(0.01, 1000.0, "kpc", "10 pc to 1 Mpc, as r_disk");
+/// h_min, sink_radius and r_inner, kpc: also inside r_disk (checked apart).
+pub const R_INSIDE: Bound = Bound::closed(0.0, 1000.0, "kpc", "0 for none; also inside r_disk");
+/// h_min at most r_disk / H_MIN_DIVISOR (see [`RunConfig::check_inside_disc`]).
+pub const H_MIN_DIVISOR: f64 = 10.0;
+/// Σ0, M☉/pc²: from intergalactic gas to the densest nuclear discs.
+pub const SIGMA0: Bound = Bound::closed(1e-6, 1e6, "Msun/pc^2", "intergalactic gas to the densest nuclear discs");
+/// τ_on, Gyr: 0 (the bar on from the start) to [`MAX_GYR`] (the bar never grows in effect).
+pub const TAU_ON: Bound = Bound::closed(0.0, MAX_GYR, "Gyr", "100 Gyr keeps the bar off in effect");
+/// Courant factor: above 1 the Courant condition is broken, below 1e-3 the steps are a
+/// thousandth of the stable one (and 1e-300 gives zero steps, non-finite forces at t = 0).
+pub const COURANT: Bound = Bound::closed(1e-3, 1.0, "", "above 1 the step is unstable, below 1e-3 it collapses");
+/// accel_factor and orbit_factor: below 1e-3 the steps collapse; above 10 the criterion limits
+/// nothing any more (dt_max does), so a larger value is a typo.
+pub const STEP_FACTOR: Bound =
+    Bound::closed(1e-3, 10.0, "", "below 1e-3 the steps collapse, above 10 it limits nothing");
+/// Viscosity α and β (1 and 2 usual): 100 times that damps every flow, and 1e300 overflows
+/// the forces at t = 0.
+pub const VISC: Bound = Bound::closed(0.0, 100.0, "", "1 and 2 are usual; 100 damps every flow");
+/// η / h_ij of eq. (15): a softening of μ_ij, a fraction of h.
+pub const VISC_ETA: Bound = Bound::above(0.0, 1.0, "", "a fraction of h");
+/// Recycling α of eq. (5), M☉⁻¹ pc² Gyr⁻¹ (the paper: 0.3 and 3): dΣ/dt = α (Σ0² − Σ²) relaxes
+/// gas of Σ ~ 1 M☉/pc² in 1/(α Σ), 1 Myr at 1e3.
+pub const RECYC_ALPHA: Bound =
+    Bound::closed(0.0, 1e3, "Msun^-1 pc^2 Gyr^-1", "the paper uses 0.3 and 3; 1e3 recycles in 1 Myr");
+/// Mass floor, a fraction of the initial mass.
+pub const MASS_FLOOR: Bound =
+    Bound { lo: 0.0, hi: 1.0, lo_open: true, hi_open: true, unit: "", why: "a fraction of the initial mass" };
+
+/// A number in `bound`, `default` if absent.
+fn ranged(
+    r: &TomlReader,
+    t: &toml::Table,
+    prefix: &str,
+    key: &str,
+    default: f64,
+    bound: &Bound,
+) -> Result<f64, ConfigError> {
+    let x = r.float(t, prefix, key, default)?;
+    if !bound.contains(x) {
+        return Err(number_err(r, &format!("{prefix}{key}"), t.get(key), x, &format!("must be {}", bound.describe())));
+    }
+    Ok(x)
+}
+
+/// A number in `bound`, `None` if absent.
+fn opt_ranged(r: &TomlReader, t: &toml::Table, key: &str, bound: &Bound) -> Result<Option<f64>, ConfigError> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(_) => ranged(r, t, "", key, 0.0, bound).map(Some),
+    }
+}
+
 const TOP_KEYS: &[&str] = &[
     "model",
     "sound_speed",
@@ -299,75 +433,100 @@ impl RunConfig {
         let empty = toml::Table::new();
         let vt = v.unwrap_or(&empty);
         let viscosity = ViscosityConfig {
-            alpha: r.non_negative(vt, "viscosity.", "alpha", d.viscosity.alpha)?,
-            beta: r.non_negative(vt, "viscosity.", "beta", d.viscosity.beta)?,
-            eta: r.positive(vt, "viscosity.", "eta", d.viscosity.eta)?,
+            alpha: ranged(&r, vt, "viscosity.", "alpha", d.viscosity.alpha, &VISC)?,
+            beta: ranged(&r, vt, "viscosity.", "beta", d.viscosity.beta, &VISC)?,
+            eta: ranged(&r, vt, "viscosity.", "eta", d.viscosity.eta, &VISC_ETA)?,
             balsara: r.boolean(vt, "viscosity.", "balsara", d.viscosity.balsara)?,
         };
         let rs = r.section(t, "recycling", RECYC_KEYS)?;
         let recycling = match rs {
             None => d.recycling.clone(),
-            Some(rt) => {
-                let mass_floor = r.positive(rt, "recycling.", "mass_floor", d.recycling.mass_floor)?;
-                if mass_floor >= 1.0 {
-                    return Err(r.err("recycling.mass_floor", rt.get("mass_floor"), "must be below 1"));
-                }
-                RecyclingConfig {
-                    enabled: r.boolean(rt, "recycling.", "enabled", true)?,
-                    alpha: r.non_negative(rt, "recycling.", "alpha", d.recycling.alpha)?,
-                    mass_floor,
-                }
-            }
+            Some(rt) => RecyclingConfig {
+                enabled: r.boolean(rt, "recycling.", "enabled", true)?,
+                alpha: ranged(&r, rt, "recycling.", "alpha", d.recycling.alpha, &RECYC_ALPHA)?,
+                mass_floor: ranged(&r, rt, "recycling.", "mass_floor", d.recycling.mass_floor, &MASS_FLOOR)?,
+            },
         };
         let ot = r.section(t, "output", OUTPUT_KEYS)?.unwrap_or(&empty);
-        let output = OutputConfig { every: r.positive(ot, "output.", "every", d.output.every)? };
+        let output = OutputConfig { every: ranged(&r, ot, "output.", "every", d.output.every, &OUTPUT_EVERY)? };
         let cfg = RunConfig {
             model,
-            sound_speed: r.positive(t, "", "sound_speed", d.sound_speed)?,
-            zeta: r.positive(t, "", "zeta", d.zeta)?,
+            sound_speed: ranged(&r, t, "", "sound_speed", d.sound_speed, &SOUND_SPEED)?,
+            zeta: ranged(&r, t, "", "zeta", d.zeta, &ZETA)?,
             particles: particles as usize,
             point_symmetry,
-            t_end: r.positive(t, "", "t_end", d.t_end)?,
-            r_disk: r.positive(t, "", "r_disk", d.r_disk)?,
-            r_inner: r.non_negative(t, "", "r_inner", d.r_inner)?,
+            t_end: ranged(&r, t, "", "t_end", d.t_end, &T_END)?,
+            r_disk: ranged(&r, t, "", "r_disk", d.r_disk, &R_DISK)?,
+            r_inner: ranged(&r, t, "", "r_inner", d.r_inner, &R_INSIDE)?,
             ic_seed: ic_seed as u64,
-            r_cut: r.opt_positive(t, "", "r_cut")?,
-            sigma0: r.positive(t, "", "sigma0", d.sigma0)?,
-            tau_on: match t.get("tau_on") {
-                None => None,
-                Some(_) => Some(r.non_negative(t, "", "tau_on", 0.0)?),
-            },
+            r_cut: opt_ranged(&r, t, "r_cut", &R_CUT)?,
+            sigma0: ranged(&r, t, "", "sigma0", d.sigma0, &SIGMA0)?,
+            tau_on: opt_ranged(&r, t, "tau_on", &TAU_ON)?,
             bar_growth,
-            courant: r.positive(t, "", "courant", d.courant)?,
-            accel_factor: r.positive(t, "", "accel_factor", d.accel_factor)?,
-            orbit_factor: r.positive(t, "", "orbit_factor", d.orbit_factor)?,
-            dt_max: r.positive(t, "", "dt_max", d.dt_max)?,
+            courant: ranged(&r, t, "", "courant", d.courant, &COURANT)?,
+            accel_factor: ranged(&r, t, "", "accel_factor", d.accel_factor, &STEP_FACTOR)?,
+            orbit_factor: ranged(&r, t, "", "orbit_factor", d.orbit_factor, &STEP_FACTOR)?,
+            dt_max: ranged(&r, t, "", "dt_max", d.dt_max, &DT_MAX)?,
             max_bin_diff: max_bin_diff as u32,
-            h_min: r.non_negative(t, "", "h_min", d.h_min)?,
-            sink_radius: r.non_negative(t, "", "sink_radius", d.sink_radius)?,
+            h_min: ranged(&r, t, "", "h_min", d.h_min, &R_INSIDE)?,
+            sink_radius: ranged(&r, t, "", "sink_radius", d.sink_radius, &R_INSIDE)?,
             pressure: r.boolean(t, "", "pressure", d.pressure)?,
             viscosity,
             recycling,
             output,
         };
-        if cfg.courant > 1.0 {
-            return Err(r.err("courant", t.get("courant"), "must not exceed 1"));
+        cfg.check_inside_disc(&r, t)?;
+        cfg.check_output_grid(&r, t, ot)?;
+        Ok(cfg)
+    }
+
+    /// r_inner and sink_radius are radii inside the initial disc: an annulus or a sink as large
+    /// as the disc leaves no gas to simulate. h_min is a remedy for the central pile-up (h
+    /// itself stays near 0.01 kpc in the Table 1 runs); a floor above r_disk / [`H_MIN_DIVISOR`]
+    /// smooths the whole flow away and makes every particle a neighbour of a good part of the
+    /// disc (h_min = 5.9 kpc at 2000 particles: over 100 times the work per step).
+    fn check_inside_disc(&self, r: &TomlReader, t: &toml::Table) -> Result<(), ConfigError> {
+        let rd = short(self.r_disk);
+        let h_max = self.r_disk / H_MIN_DIVISOR;
+        let below = format!("must be below r_disk = {rd} kpc");
+        let checks = [
+            ("r_inner", self.r_inner, self.r_inner < self.r_disk, below.clone()),
+            ("sink_radius", self.sink_radius, self.sink_radius < self.r_disk, below),
+            (
+                "h_min",
+                self.h_min,
+                self.h_min <= h_max,
+                format!("must be at most r_disk / {H_MIN_DIVISOR} = {} kpc", short(h_max)),
+            ),
+        ];
+        for (key, x, ok, why) in checks {
+            if !ok {
+                return Err(number_err(r, key, t.get(key), x, &why));
+            }
         }
-        if cfg.r_inner >= cfg.r_disk {
-            return Err(r.err("r_inner", t.get("r_inner"), &format!("must be below r_disk = {}", cfg.r_disk)));
+        Ok(())
+    }
+
+    /// Snapshots fall on whole multiples of output.every, and at most [`MAX_SNAPSHOTS`] of them
+    /// (the bounds of t_end and output.every alone still allow 1e8).
+    fn check_output_grid(&self, r: &TomlReader, t: &toml::Table, ot: &toml::Table) -> Result<(), ConfigError> {
+        let n_out = self.t_end / self.output.every;
+        if n_out.round() > MAX_SNAPSHOTS {
+            let why = format!(
+                "t_end / output.every = {n_out:.3e} snapshots, more than {MAX_SNAPSHOTS}; \
+                 raise output.every or lower t_end = {}",
+                short(self.t_end)
+            );
+            return Err(number_err(r, "output.every", ot.get("every"), self.output.every, &why));
         }
-        if cfg.zeta < 0.5 || cfg.zeta > 5.0 {
-            return Err(r.err("zeta", t.get("zeta"), "must be between 0.5 and 5"));
-        }
-        let n_out = cfg.t_end / cfg.output.every;
         if (n_out - n_out.round()).abs() > 1e-6 || n_out.round() < 1.0 {
             return Err(r.err(
                 "t_end",
                 t.get("t_end"),
-                &format!("must be a whole multiple of output.every = {}", cfg.output.every),
+                &format!("must be a whole multiple of output.every = {}", self.output.every),
             ));
         }
-        Ok(cfg)
+        Ok(())
     }
 
     /// τ_on in effect (Gyr): the run file's, or half the model's bar period.
@@ -522,5 +681,125 @@ mod tests {
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["ic_seed=-1".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("ic_seed"));
         assert!(e.to_string().contains("-1"), "{e}");
+    }
+
+    fn set(o: &[&str]) -> Result<RunConfig, ConfigError> {
+        let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+        RunConfig::from_toml_str(BASE, "x.toml", &o)
+    }
+
+    /// The numeric override is refused; the error names `key` and the value, on one short line.
+    fn refused(o: &str, key: &str) -> ConfigError {
+        let e = set(&[o]).expect_err(o);
+        assert_eq!(e.key.as_deref(), Some(key), "{o}: {e}");
+        let value: f64 = o.split_once('=').unwrap().1.parse().unwrap();
+        assert_eq!(e.value.as_deref().and_then(|v| v.parse().ok()), Some(value), "{o}: {e}");
+        assert!(e.to_string().len() < 200 && !e.to_string().contains('\n'), "{o}: {e}");
+        e
+    }
+
+    #[test]
+    fn runaway_output_and_steps_are_refused() {
+        // Each of these passed and then wrote snapshots (or stepped) without end.
+        for (o, key) in [("output.every=1e-300", "output.every"), ("t_end=1e300", "t_end"), ("dt_max=1e-300", "dt_max")]
+        {
+            let e = refused(o, key);
+            assert!(e.message.contains("Gyr") && e.message.contains("100"), "{e}");
+        }
+        // Within the bounds one by one, but 1e5 snapshots.
+        let e = set(&["t_end=100", "output.every=0.001"]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("output.every"));
+        assert!(e.message.contains("10000") && e.message.contains("t_end"), "{e}");
+        // The limits themselves are fine.
+        let c = set(&["t_end=100", "output.every=0.01", "dt_max=1e-6"]).unwrap();
+        assert_eq!((c.t_end, c.output.every, c.dt_max), (100.0, 0.01, 1e-6));
+        assert!(set(&["t_end=0.01", "output.every=1e-6"]).is_ok());
+    }
+
+    #[test]
+    fn bounds_fit_the_tick_grid() {
+        use crate::timestep::{TimeLine, MAX_BIN, MAX_HALVINGS};
+        // The run file's dt_max is always honoured (TimeLine halves output.every at most
+        // MAX_HALVINGS times) and t_end in ticks fits a u64, at every corner of the bounds.
+        assert!(MAX_GYR / MIN_STEP_GYR < f64::from(1u32 << MAX_HALVINGS));
+        for every in [MIN_STEP_GYR, 1e-3, 0.05, 1.0, MAX_GYR] {
+            for dt_max in [MIN_STEP_GYR, 1e-3, 0.002, MAX_GYR] {
+                let n_out = (MAX_GYR / every).min(MAX_SNAPSHOTS).round();
+                let tl = TimeLine::new(every, dt_max);
+                let dt = tl.gyr(tl.dt_max_ticks());
+                assert!(dt <= dt_max * (1.0 + 1e-9) && dt <= every * (1.0 + 1e-9), "{every} {dt_max}: {dt}");
+                let end = tl.every_ticks.checked_mul(n_out as u64).expect("t_end in ticks fits a u64");
+                assert!(end >> MAX_BIN >= 1, "{every} {dt_max}");
+                assert_eq!(tl.sync_ticks_of_gyr(n_out * every), Some(end), "{every} {dt_max}");
+            }
+        }
+    }
+
+    #[test]
+    fn absurd_values_are_refused_naming_key_and_bound() {
+        // Each of these was accepted and then failed at t = 0 (non-finite forces), hung or panicked.
+        let cases = [
+            ("sound_speed=1e300", "sound_speed"),
+            ("sound_speed=0.01", "sound_speed"),
+            ("zeta=6", "zeta"),
+            ("h_min=1e300", "h_min"),
+            ("h_min=6", "h_min"),
+            ("sink_radius=6.5", "sink_radius"),
+            ("r_inner=-1", "r_inner"),
+            ("courant=1e-300", "courant"),
+            ("courant=1.5", "courant"),
+            ("accel_factor=0.0005", "accel_factor"),
+            ("orbit_factor=1e300", "orbit_factor"),
+            ("viscosity.alpha=101", "viscosity.alpha"),
+            ("viscosity.beta=1e300", "viscosity.beta"),
+            ("viscosity.eta=0", "viscosity.eta"),
+            ("viscosity.eta=1.5", "viscosity.eta"),
+            ("r_disk=1e100", "r_disk"),
+            ("r_disk=1e-6", "r_disk"),
+            ("r_cut=1e300", "r_cut"),
+            ("sigma0=1e-7", "sigma0"),
+            ("sigma0=1e7", "sigma0"),
+            ("tau_on=101", "tau_on"),
+            ("tau_on=-1", "tau_on"),
+            ("recycling.alpha=1e9", "recycling.alpha"),
+            ("recycling.mass_floor=1", "recycling.mass_floor"),
+        ];
+        for (o, key) in cases {
+            let e = refused(o, key);
+            assert!(e.message.starts_with("must be"), "{o}: {e}");
+        }
+        assert!(refused("h_min=0.61", "h_min").message.contains("r_disk / 10 = 0.6 kpc"));
+        assert!(refused("sink_radius=6", "sink_radius").message.contains("r_disk = 6 kpc"));
+        assert!(refused("sound_speed=1e300", "sound_speed").message.contains("[0.1, 1000] km/s"));
+        // The ends of each range are accepted.
+        let o = [
+            "sound_speed=1000",
+            "r_disk=0.01",
+            "h_min=0.0005",
+            "courant=1e-3",
+            "accel_factor=10",
+            "viscosity.alpha=100",
+            "viscosity.eta=1",
+            "tau_on=100",
+            "sigma0=1e6",
+            "recycling.alpha=1e3",
+        ];
+        let c = set(&o).unwrap();
+        assert_eq!((c.sound_speed, c.r_disk, c.tau_on, c.recycling.alpha), (1000.0, 0.01, Some(100.0), 1e3));
+    }
+
+    #[test]
+    fn every_run_file_in_data_runs_parses() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/runs");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let c = RunConfig::from_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+                assert!(Path::new(&c.model).is_file(), "{}: model {}", path.display(), c.model);
+                n += 1;
+            }
+        }
+        assert!(n >= 10, "{n} run files in {}", dir.display());
     }
 }

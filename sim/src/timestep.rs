@@ -20,6 +20,11 @@ use orbits::units::GYR_PER_TIME_UNIT;
 /// Bins below dt_max: the smallest step is dt_max / 2^MAX_BIN.
 pub const MAX_BIN: u32 = 32;
 
+/// Most halvings of output.every to reach the run file's dt_max (so output.every holds at most
+/// 2^(MAX_BIN + MAX_HALVINGS) ticks, well inside u64); the run file's bounds keep
+/// output.every / dt_max below 2^MAX_HALVINGS, so the cap never overrides dt_max.
+pub const MAX_HALVINGS: u32 = 30;
+
 /// The tick grid of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TimeLine {
@@ -33,7 +38,7 @@ impl TimeLine {
     /// The grid for snapshots every `every_gyr` with steps not above `dt_max_gyr`.
     pub fn new(every_gyr: f64, dt_max_gyr: f64) -> Self {
         let mut k = 0u32;
-        while every_gyr / f64::from(1u32 << k) > dt_max_gyr * (1.0 + 1e-12) && k < 30 {
+        while every_gyr / f64::from(1u32 << k) > dt_max_gyr * (1.0 + 1e-12) && k < MAX_HALVINGS {
             k += 1;
         }
         let dt_max = every_gyr / f64::from(1u32 << k) / GYR_PER_TIME_UNIT;
