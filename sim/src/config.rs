@@ -329,9 +329,27 @@ fn parse_override_value(s: &str) -> toml::Value {
     }
 }
 
+/// One `--set` is one key and one value: a newline (or any control character) would let the
+/// TOML parse of the value swallow or drop a second key (`sound_speed=3\nzeta=0` quietly lost
+/// `zeta`), so it is refused, escaped in the message to keep it on one line.
+fn reject_control_chars(o: &str) -> Result<(), ConfigError> {
+    let Some(c) = o.chars().find(|c| c.is_control()) else { return Ok(()) };
+    let (key, value) = o.split_once('=').unwrap_or((o, ""));
+    Err(ConfigError {
+        file: "--set".into(),
+        key: Some(key.trim().escape_debug().to_string()),
+        value: Some(format!("{value:?}")),
+        message: format!(
+            "contains the control character {:?} (U+{:04X}); give each key=value its own --set",
+            c, c as u32
+        ),
+    })
+}
+
 /// Apply `key=value` overrides (dotted keys for sections: `recycling.alpha=3`) to a table.
 pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<(), ConfigError> {
     for o in overrides {
+        reject_control_chars(o)?;
         let Some((key, value)) = o.split_once('=') else {
             return Err(ConfigError {
                 file: "--set".into(),
@@ -801,5 +819,19 @@ mod tests {
             }
         }
         assert!(n >= 10, "{n} run files in {}", dir.display());
+    }
+
+    #[test]
+    fn set_with_a_control_character_is_refused() {
+        // The newline used to end the value, and `zeta=0` after it was silently dropped.
+        for o in ["sound_speed=3\nzeta=0", "sound_speed=3\r", "sound\u{7}speed=3", "model=a\tb.toml"] {
+            let e = set(&[o]).expect_err(o);
+            let text = e.to_string();
+            assert_eq!(e.file, "--set", "{text}");
+            assert!(text.contains("control character") && !text.contains(['\n', '\r', '\t', '\u{7}']), "{text}");
+            assert!(text.contains(o.split_once(['=', '\u{7}']).unwrap().0), "{text}");
+        }
+        let e = set(&["sound_speed=3\nzeta=0"]).unwrap_err();
+        assert!(e.to_string().contains(r#""3\nzeta=0""#), "{e}");
     }
 }
