@@ -50,7 +50,9 @@
 //! Reading is defensive on top of the crate: the signature and the superblock's end-of-file
 //! address are checked by hand first (so a truncated file is reported as truncated, not as some
 //! parse error deep inside), and the crate's parsing runs under `catch_unwind`, so no input bytes
-//! can make `read_snapshot` panic.
+//! can make `read_snapshot` panic. Reading and writing both refuse values no snapshot can hold
+//! (no particles, a NaN time, a negative mass, h = 0, ...; see `check_values`), naming the
+//! dataset and the first bad row.
 
 use std::collections::HashMap;
 use std::fs;
@@ -134,6 +136,10 @@ pub enum SnapshotError {
     /// The snapshot's contents are inconsistent (on write: before any file is touched).
     #[error("{}: invalid snapshot: {detail}", path.display())]
     Invalid { path: PathBuf, detail: String },
+    /// A value no snapshot can hold: a NaN time, a negative mass, h = 0, ... (`object` names the
+    /// dataset and the first bad row).
+    #[error("{}: {object} is {value}, expected {expected}", path.display())]
+    BadValue { path: PathBuf, object: String, value: f64, expected: &'static str },
 }
 
 /// `dir/snapshot_NNNN.hdf5`, numbered in time order from 0 (four digits, more past 9999).
@@ -288,6 +294,47 @@ fn validate(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
             return Err(invalid(path, format!("parameter name {name:?} is used twice or reserved")));
         }
         seen.push(name);
+    }
+    check_values(path, s)
+}
+
+/// What every snapshot holds, written or read: at least one particle, a finite time ≥ 0, finite
+/// coordinates and velocities, masses and surface densities finite and ≥ 0, smoothing lengths
+/// finite and > 0. The analysis divides by h and weighs by mass and a restart starts from these,
+/// so a bad value would otherwise surface far from its cause ("t = NaN Gyr", non-finite forces).
+/// The error names the dataset, the first bad row and its particle ID.
+fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
+    type Rule = fn(f64) -> bool;
+    if s.pos.is_empty() {
+        return Err(invalid(path, "no particles (NumPart_ThisFile[0] = 0)".into()));
+    }
+    let bad = |object: String, value: f64, expected| SnapshotError::BadValue {
+        path: path.to_path_buf(),
+        object,
+        value,
+        expected,
+    };
+    if !(s.time_gyr.is_finite() && s.time_gyr >= 0.0) {
+        return Err(bad("/Header attribute Time".into(), s.time_gyr, "a finite time >= 0 (Gyr)"));
+    }
+    let finite: Rule = |x| x.is_finite();
+    let non_negative: Rule = |x| x.is_finite() && x >= 0.0;
+    let positive: Rule = |x| x.is_finite() && x > 0.0;
+    // One value per row for the vectors: the first component if it is bad, else the second.
+    let pairs = |v: &[[f64; 2]]| v.iter().map(|p| if finite(p[0]) { p[1] } else { p[0] }).collect::<Vec<f64>>();
+    let (pos, vel) = (pairs(&s.pos), pairs(&s.vel));
+    let columns: [(&str, &[f64], Rule, &str); 5] = [
+        ("Coordinates", &pos, finite, "finite (kpc)"),
+        ("Velocities", &vel, finite, "finite (km/s)"),
+        ("Masses", &s.mass, non_negative, "finite and >= 0 (Msun)"),
+        ("SmoothingLength", &s.h, positive, "finite and > 0 (kpc)"),
+        ("Density", &s.density, non_negative, "finite and >= 0 (Msun/kpc^2)"),
+    ];
+    for (name, values, ok, expected) in columns {
+        if let Some((i, &x)) = values.iter().enumerate().find(|(_, &x)| !ok(x)) {
+            let id = s.ids.get(i).map_or(String::new(), |id| format!(" (particle ID {id})"));
+            return Err(bad(format!("/PartType0/{name} row {i}{id}"), x, expected));
+        }
     }
     Ok(())
 }
@@ -696,7 +743,9 @@ fn decode(path: &Path, bytes: Vec<u8>) -> Result<Snapshot, SnapshotError> {
         return Err(SnapshotError::MissingGroup { path: path.to_path_buf(), group: "/Parameters".into() });
     }
 
-    Ok(Snapshot { time_gyr, pos, vel, mass, h, density, ids, extra, run_toml, model_toml, parameters })
+    let snap = Snapshot { time_gyr, pos, vel, mass, h, density, ids, extra, run_toml, model_toml, parameters };
+    check_values(path, &snap)?;
+    Ok(snap)
 }
 
 fn attr_ints(a: &AttrValue) -> Option<Vec<i64>> {
@@ -786,20 +835,33 @@ mod tests {
                 }
             }
         }
+        /// Any finite f64 (subnormals and ±0 included).
+        fn finite(&mut self) -> f64 {
+            loop {
+                let x = self.f64();
+                if x.is_finite() {
+                    return x;
+                }
+            }
+        }
     }
 
+    /// `n` particles whose values exercise every bit a valid snapshot may hold: any finite
+    /// coordinates and velocities, masses and densities any finite value ≥ 0 (+0 and subnormals
+    /// included), h any finite value > 0; the extra datasets take any non-NaN value.
     fn sample(n: usize, seed: u64) -> Snapshot {
         let mut r = Rng(seed | 1);
-        let mut pair = || [r.f64(), r.f64()];
+        let mut pair = || [r.finite(), r.finite()];
         let pos: Vec<[f64; 2]> = (0..n).map(|_| pair()).collect();
         let vel: Vec<[f64; 2]> = (0..n).map(|_| pair()).collect();
         let mut r = Rng(seed.wrapping_mul(7) | 1);
-        let col = |r: &mut Rng| (0..n).map(|_| r.f64()).collect::<Vec<f64>>();
-        let mass = col(&mut r);
-        let h = col(&mut r);
-        let density = col(&mut r);
+        let col = |r: &mut Rng, f: fn(f64) -> f64| (0..n).map(|_| f(r.finite())).collect::<Vec<f64>>();
+        let mass = col(&mut r, f64::abs);
+        let h = col(&mut r, |x| if x == 0.0 { f64::MIN_POSITIVE } else { x.abs() });
+        let density = col(&mut r, f64::abs);
         let ids = (0..n).map(|_| r.bits()).collect();
-        let extra = vec![("InternalEnergy_dummy".to_string(), col(&mut r)), ("TimeBin".to_string(), col(&mut r))];
+        let any = |r: &mut Rng| (0..n).map(|_| r.f64()).collect::<Vec<f64>>();
+        let extra = vec![("InternalEnergy_dummy".to_string(), any(&mut r)), ("TimeBin".to_string(), any(&mut r))];
         let mut run_toml = String::from("model = \"../models/S.toml\"   # relative\nsound_speed = 15.0\n");
         run_toml.push_str("name = 'it''s \"quoted\"'\n[output]\nevery = 0.05\n\ttab = \"\\n not a newline\"\n");
         for i in 0..3000 {
@@ -870,7 +932,7 @@ mod tests {
     #[test]
     fn round_trip_is_bit_exact() {
         let d = Scratch::new("roundtrip");
-        for (n, seed) in [(0usize, 3u64), (1, 5), (20000, 11)] {
+        for (n, seed) in [(1usize, 5u64), (2, 3), (20000, 11)] {
             let s = sample(n, seed);
             let p = snapshot_path(&d.0, n);
             write_snapshot(&p, &s).unwrap();
@@ -1147,5 +1209,95 @@ mod tests {
             b.add_group(g.finish());
         });
         assert!(matches!(read_err(&p), SnapshotError::WrongType { .. }));
+    }
+
+    /// A foreign-style file of 4 particles, all valid except where `edit` changes a column (by
+    /// its dataset name; "Time" for the header time).
+    fn write_values(path: &Path, edit: impl Fn(&str, &mut Vec<f64>)) {
+        let n = 4u64;
+        let mut time = vec![0.1];
+        edit("Time", &mut time);
+        write_variant(path, |b| {
+            let mut h = b.create_group("Header");
+            h.set_attr("NumPart_ThisFile", AttrValue::I64Array(vec![n as i64, 0, 0, 0, 0, 0]));
+            h.set_attr("Time", AttrValue::F64(time[0]));
+            b.add_group(h.finish());
+            let mut g = b.create_group("PartType0");
+            for (name, cols, x) in [("Coordinates", 3, 0.5), ("Velocities", 3, -1.0)] {
+                let mut v = vec![x; (n * cols) as usize];
+                edit(name, &mut v);
+                g.create_dataset(name).with_f64_data(&v).with_shape(&[n, cols]);
+            }
+            for name in ["Masses", "SmoothingLength", "Density"] {
+                let mut v = vec![2.0; n as usize];
+                edit(name, &mut v);
+                g.create_dataset(name).with_f64_data(&v).with_shape(&[n]);
+            }
+            g.create_dataset("ParticleIDs").with_u64_data(&[10, 11, 12, 13]).with_shape(&[n]);
+            b.add_group(g.finish());
+        });
+    }
+
+    #[test]
+    fn nonsense_values_are_refused_naming_file_dataset_and_row() {
+        let d = Scratch::new("values");
+        let p = d.0.join("bad.hdf5");
+        // (dataset, index into its flat data, value, what the message names)
+        let cases = [
+            ("Time", 0, f64::NAN, "/Header attribute Time is NaN"),
+            ("Time", 0, -0.5, "/Header attribute Time is -0.5"),
+            ("Time", 0, f64::INFINITY, "/Header attribute Time is inf"),
+            ("Coordinates", 7, f64::NAN, "/PartType0/Coordinates row 2 (particle ID 12) is NaN"),
+            ("Velocities", 3, f64::NEG_INFINITY, "/PartType0/Velocities row 1 (particle ID 11) is -inf"),
+            ("Masses", 3, -1.0, "/PartType0/Masses row 3 (particle ID 13) is -1"),
+            ("Masses", 0, f64::INFINITY, "/PartType0/Masses row 0 (particle ID 10) is inf"),
+            ("SmoothingLength", 1, 0.0, "/PartType0/SmoothingLength row 1 (particle ID 11) is 0"),
+            ("SmoothingLength", 2, -1e-3, "/PartType0/SmoothingLength row 2 (particle ID 12) is -0.001"),
+            ("Density", 0, f64::NAN, "/PartType0/Density row 0 (particle ID 10) is NaN"),
+        ];
+        for (name, at, x, want) in cases {
+            write_values(&p, |n, v| {
+                if n == name {
+                    v[at] = x;
+                }
+            });
+            let e = read_err(&p);
+            assert!(matches!(e, SnapshotError::BadValue { .. }), "{name}: {e}");
+            assert!(e.to_string().starts_with(&p.display().to_string()) && e.to_string().contains(want), "{e}");
+        }
+        // The same file with valid values reads; zero mass and zero density are valid.
+        write_values(&p, |n, v| {
+            if n == "Masses" || n == "Density" {
+                v[0] = 0.0;
+            }
+        });
+        assert_eq!(read_snapshot(&p).unwrap().mass, [0.0, 2.0, 2.0, 2.0]);
+        // A file with no particles.
+        write_variant(&p, |b| {
+            header(b, 0, true);
+            gas(b, 0, Some(3), "");
+        });
+        let e = read_err(&p);
+        assert!(matches!(e, SnapshotError::Invalid { .. }) && e.to_string().contains("no particles"), "{e}");
+    }
+
+    #[test]
+    fn nonsense_values_are_not_written() {
+        // What cannot be read back is not written either (and the good file stays).
+        let d = Scratch::new("badwrite");
+        let p = d.0.join("snapshot_0000.hdf5");
+        let good = sample(10, 41);
+        write_snapshot(&p, &good).unwrap();
+        let bytes = fs::read(&p).unwrap();
+        let mut bad = good.clone();
+        bad.h[4] = 0.0;
+        let e = write_snapshot(&p, &bad).unwrap_err();
+        assert!(e.to_string().contains("/PartType0/SmoothingLength row 4"), "{e}");
+        let mut bad = good.clone();
+        bad.time_gyr = f64::NAN;
+        assert!(matches!(write_snapshot(&p, &bad), Err(SnapshotError::BadValue { .. })));
+        let e = write_snapshot(&p, &Snapshot::default()).unwrap_err();
+        assert!(e.to_string().contains("no particles"), "{e}");
+        assert_eq!(fs::read(&p).unwrap(), bytes);
     }
 }
