@@ -31,6 +31,33 @@ const STATE_DATASETS: [&str; 16] = [
     "StepTime",
 ];
 
+/// One run-file value of a configuration, as text to compare and print.
+type ConfigValue = fn(&RunConfig) -> String;
+
+/// Keys that only shape the initial disc or the particle set. A restart continues the
+/// snapshot's particles in the snapshot's model (`model_toml`), so a new value could not take
+/// effect, and the new snapshots would record it as if it had.
+const FIXED_ON_RESTART: [(&str, ConfigValue); 7] = [
+    ("model", |c| format!("{:?}", c.model)),
+    ("particles", |c| c.particles.to_string()),
+    ("point_symmetry", |c| c.point_symmetry.to_string()),
+    ("r_disk", |c| format!("{:?}", c.r_disk)),
+    ("r_inner", |c| format!("{:?}", c.r_inner)),
+    ("sigma0", |c| format!("{:?}", c.sigma0)),
+    ("ic_seed", |c| c.ic_seed.to_string()),
+];
+
+/// Refuse overrides of [`FIXED_ON_RESTART`] keys that differ from the snapshot's own run_toml.
+fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), SimError> {
+    for (key, value) in FIXED_ON_RESTART {
+        let was = value(old);
+        if value(new) != was {
+            return Err(SimError::Input(format!("{key} cannot change on a restart (the snapshot's value is {was})")));
+        }
+    }
+    Ok(())
+}
+
 /// The run's model and configuration, read back from a snapshot's `model_toml` and `run_toml`
 /// (with optional `--set` overrides applied to the run parameters).
 pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
@@ -44,12 +71,10 @@ impl Simulation {
     /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
     pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
         let (model, mut config) = model_and_config(snap, overrides)?;
+        let (_, old) = model_and_config(snap, &[])?;
+        check_fixed_keys(&old, &config)?;
         // The particle number is the snapshot's (a sink may have taken some).
         config.particles = snap.pos.len();
-        let (_, old) = model_and_config(snap, &[])?;
-        if old.point_symmetry != config.point_symmetry {
-            return Err(SimError::Input("point_symmetry cannot change on a restart".into()));
-        }
         let tau_on = old.tau_on_gyr(&model);
         if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
             return Err(SimError::Input(format!(
@@ -215,5 +240,50 @@ impl Simulation {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+
+    /// A snapshot of a small barred run at t = 0, restart state included.
+    fn snapshot() -> Snapshot {
+        let text = format!("model = {MODEL:?}\nparticles = 400\nt_end = 0.04\ntau_on = 0.01\n[output]\nevery = 0.02\n");
+        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
+        let sim = Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap();
+        sim.snapshot()
+    }
+
+    fn restart_err(snap: &Snapshot, overrides: &[&str]) -> String {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let e = Simulation::from_snapshot(snap, &o).err().expect("the restart is refused");
+        assert!(e.is_input(), "{e}");
+        let text = e.to_string();
+        assert!(!text.contains('\n'), "{text}");
+        text
+    }
+
+    #[test]
+    fn initial_condition_keys_cannot_change_on_a_restart() {
+        let snap = snapshot();
+        let cases = [
+            ("model=/nonexistent.toml", "model", format!("{MODEL:?}")),
+            ("particles=4000", "particles", "400".into()),
+            ("r_disk=5", "r_disk", "6.0".into()),
+            ("r_inner=1", "r_inner", "0.0".into()),
+            ("sigma0=2", "sigma0", "1.0".into()),
+            ("ic_seed=3", "ic_seed", "0".into()),
+            ("point_symmetry=false", "point_symmetry", "true".into()),
+        ];
+        for (o, key, was) in cases {
+            let e = restart_err(&snap, &[o]);
+            assert_eq!(e, format!("{key} cannot change on a restart (the snapshot's value is {was})"), "{o}");
+        }
+        // The snapshot's own values are no change.
+        let same = [format!("model={MODEL:?}"), "particles=400".into(), "r_disk=6".into(), "sigma0=1.0".into()];
+        assert!(Simulation::from_snapshot(&snap, &same).is_ok());
     }
 }
