@@ -58,6 +58,105 @@ fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), SimError> {
     Ok(())
 }
 
+/// A restart integrates the snapshot's particles: at least 2, and pairs with point symmetry.
+fn check_particle_count(n_all: usize, point_symmetry: bool) -> Result<(), SimError> {
+    if n_all < 2 {
+        return Err(SimError::Input(format!("snapshot has {n_all} particle(s); a restart needs at least 2")));
+    }
+    if point_symmetry && !n_all.is_multiple_of(2) {
+        return Err(SimError::Input(format!(
+            "snapshot has {n_all} particles, an odd number, with point_symmetry = true (every particle has a partner)"
+        )));
+    }
+    Ok(())
+}
+
+/// What the restart dataset `name` must hold in every row: finite, and > 0 for masses, h, Σ and
+/// step lengths (the forces divide by them), whole counts ≥ 0 for the neighbour count.
+fn state_rule(name: &str) -> (fn(f64) -> bool, &'static str) {
+    match name {
+        "StateMass" | "InitialMass" | "StateH" | "StateSigma" | "StepTime" => {
+            (|x| x.is_finite() && x > 0.0, "finite and > 0")
+        }
+        "NeighbourCount" => (|x| x.is_finite() && x >= 0.0 && x.fract() == 0.0, "a whole number >= 0"),
+        _ => (f64::is_finite, "finite"),
+    }
+}
+
+/// Check the restart datasets row by row (rules from [`state_rule`]), and the step lengths
+/// against the largest step `dt_max` of the snapshot's run (internal units): a corrupt state
+/// would otherwise surface as a non-finite velocity a step later, naming neither dataset nor
+/// file. The error names the dataset, the row, its particle ID and the value.
+fn check_state(state: &[&[f64]; 16], ids: &[u64], dt_max: f64) -> Result<(), SimError> {
+    for (name, values) in STATE_DATASETS.iter().zip(state) {
+        let (ok, expected) = state_rule(name);
+        let over = |x: f64| *name == "StepTime" && x > dt_max * (1.0 + 1e-12);
+        if let Some((i, &x)) = values.iter().enumerate().find(|(_, &x)| !ok(x) || over(x)) {
+            let expected = if ok(x) {
+                let gyr = dt_max * GYR_PER_TIME_UNIT;
+                format!("at most the largest step {dt_max:?} (internal units: {gyr:?} Gyr)")
+            } else {
+                expected.into()
+            };
+            let id = ids.get(i).map_or(String::new(), |id| format!(" (particle ID {id})"));
+            return Err(SimError::Input(format!(
+                "snapshot dataset /PartType0/{name}: row {i}{id} has {x:?}, expected {expected}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The run's counters and the sink's mass, from a snapshot's `state.*` parameters.
+struct Counters {
+    id_offset: u64,
+    steps: u64,
+    updates: u64,
+    pairs: u64,
+    sink_mass: f64,
+}
+
+impl Counters {
+    /// Read and check them (`n` integrated particles): a negative count would wrap to 1.8e19 as
+    /// u64, and partners are written with ID + id_offset, which must lie above every integrated
+    /// particle's ID and fit a u64.
+    fn read(snap: &Snapshot, n: usize, point_symmetry: bool) -> Result<Self, SimError> {
+        let param = |k: &str| snap.parameters.iter().find(|(name, _)| name == k).map(|(_, v)| v);
+        let int = |k: &str| match param(k) {
+            Some(ParamValue::Int(i)) => Some(*i),
+            _ => None,
+        };
+        let bad = |k: &str, v: String, want: &str| {
+            SimError::Input(format!("snapshot parameter /Parameters/{k} is {v}, expected {want}"))
+        };
+        let count = |k: &str, default: u64| match int(k) {
+            None => Ok(default),
+            Some(i) => u64::try_from(i).map_err(|_| bad(k, i.to_string(), "a value >= 0")),
+        };
+        let sink_mass = match param("state.sink_mass") {
+            Some(ParamValue::Float(x)) => *x,
+            _ => 0.0,
+        };
+        if !(sink_mass.is_finite() && sink_mass >= 0.0) {
+            return Err(bad("state.sink_mass", sink_mass.to_string(), "a value >= 0"));
+        }
+        let id_offset = count("state.id_offset", n as u64)?;
+        let max_id = snap.ids.iter().take(n).copied().max().unwrap_or(0);
+        let fits = id_offset >= max_id && max_id.checked_add(id_offset).is_some();
+        if point_symmetry && int("state.id_offset").is_some() && !fits {
+            let want = format!("at least the largest particle ID {max_id} and at most {}", u64::MAX - max_id);
+            return Err(bad("state.id_offset", id_offset.to_string(), &want));
+        }
+        Ok(Counters {
+            id_offset,
+            steps: count("state.steps", 0)?,
+            updates: count("state.updates", 0)?,
+            pairs: count("state.pairs", 0)?,
+            sink_mass,
+        })
+    }
+}
+
 /// The run's model and configuration, read back from a snapshot's `model_toml` and `run_toml`
 /// (with optional `--set` overrides applied to the run parameters).
 pub fn model_and_config(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
@@ -75,6 +174,14 @@ impl Simulation {
         check_fixed_keys(&old, &config)?;
         // The particle number is the snapshot's (a sink may have taken some).
         config.particles = snap.pos.len();
+        check_particle_count(snap.pos.len(), config.point_symmetry)?;
+        // (The caller words t = t_end; a time far past it would overflow the tick count.)
+        if snap.time_gyr > config.t_end {
+            return Err(SimError::Input(format!(
+                "snapshot time {} Gyr is after t_end = {} Gyr; pass --set t_end=...",
+                snap.time_gyr, config.t_end
+            )));
+        }
         let tau_on = old.tau_on_gyr(&model);
         if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
             return Err(SimError::Input(format!(
@@ -85,7 +192,7 @@ impl Simulation {
         let n_all = snap.pos.len();
         let n = if config.point_symmetry { n_all / 2 } else { n_all };
         let get = |name: &str| -> Result<&[f64], SimError> {
-            snap.extra.iter().find(|(k, _)| k == name).map(|(_, v)| &v[..n]).filter(|v| v.len() == n).ok_or_else(|| {
+            snap.extra.iter().find(|(k, _)| k == name).and_then(|(_, v)| v.get(..n)).ok_or_else(|| {
                 SimError::Input(format!(
                     "snapshot lacks the restart dataset /PartType0/{name} (not written by barflow run?)"
                 ))
@@ -104,6 +211,8 @@ impl Simulation {
         for (slot, name) in state.iter_mut().zip(STATE_DATASETS) {
             *slot = get(name)?;
         }
+        let old_tl = TimeLine::new(old.output.every, old.dt_max);
+        check_state(&state, &snap.ids, old_tl.time(old_tl.dt_max_ticks()))?;
         let [x, y, vx, vy, ax, ay, mass, m_init, h, sigma, divv, curlv, fbal, mu, nngb, step] = state;
         let mut p = Particles::default();
         let mut old_len = Vec::with_capacity(n);
@@ -136,24 +245,12 @@ impl Simulation {
                 p.vel[i][1] += p.acc[i][1] * c;
             }
         }
-        let param_int = |k: &str| {
-            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
-                ParamValue::Int(i) => Some(*i),
-                _ => None,
-            })
-        };
-        let param_f = |k: &str| {
-            snap.parameters.iter().find(|(n, _)| n == k).and_then(|(_, v)| match v {
-                ParamValue::Float(x) => Some(*x),
-                _ => None,
-            })
-        };
-        let id_offset = param_int("state.id_offset").unwrap_or(n as i64) as u64;
-        let mut sim = Self::assemble(config, model, p, id_offset, tick)?;
-        sim.steps = param_int("state.steps").unwrap_or(0) as u64;
-        sim.updates = param_int("state.updates").unwrap_or(0) as u64;
-        sim.pairs = param_int("state.pairs").unwrap_or(0) as u64;
-        sim.sink_mass = param_f("state.sink_mass").unwrap_or(0.0);
+        let c = Counters::read(snap, n, config.point_symmetry)?;
+        let mut sim = Self::assemble(config, model, p, c.id_offset, tick)?;
+        sim.steps = c.steps;
+        sim.updates = c.updates;
+        sim.pairs = c.pairs;
+        sim.sink_mass = c.sink_mass;
         sim.reset_log_state();
         Ok(sim)
     }
@@ -266,6 +363,57 @@ mod tests {
         text
     }
 
+    fn with_extra(snap: &Snapshot, name: &str, row: usize, value: f64) -> Snapshot {
+        let mut s = snap.clone();
+        s.extra.iter_mut().find(|(k, _)| k == name).unwrap().1[row] = value;
+        s
+    }
+
+    #[test]
+    fn corrupt_restart_datasets_are_refused_naming_dataset_row_and_value() {
+        let snap = snapshot();
+        assert!(Simulation::from_snapshot(&snap, &[]).is_ok());
+        let cases = [
+            ("StepTime", 0, f64::NAN, "NaN"),
+            ("StepTime", 3, 0.0, "0.0"),
+            ("StepTime", 5, 1e30, "at most the largest step"),
+            ("StateH", 17, 0.0, "0.0"),
+            ("StateSigma", 2, 0.0, "0.0"),
+            ("StateMass", 1, -1.0, "-1.0"),
+            ("InitialMass", 4, f64::INFINITY, "inf"),
+            ("StateVX", 9, f64::NAN, "NaN"),
+            ("StateAY", 8, f64::NEG_INFINITY, "-inf"),
+            ("NeighbourCount", 6, -1.0, "-1.0"),
+        ];
+        for (name, row, value, want) in cases {
+            let e = restart_err(&with_extra(&snap, name, row, value), &[]);
+            let id = snap.ids[row];
+            let head = format!("snapshot dataset /PartType0/{name}: row {row} (particle ID {id}) has ");
+            assert!(e.starts_with(&head) && e.contains(want), "{name}: {e}");
+        }
+        // Partner rows are not read (the partners are rebuilt from the integrated half).
+        assert!(Simulation::from_snapshot(&with_extra(&snap, "StateH", 399, 0.0), &[]).is_ok());
+    }
+
+    #[test]
+    fn a_snapshot_of_fewer_than_two_particles_or_unpaired_ones_does_not_restart() {
+        let snap = snapshot();
+        let keep = |k: usize| {
+            let mut s = snap.clone();
+            s.pos.truncate(k);
+            s.vel.truncate(k);
+            s.mass.truncate(k);
+            s.h.truncate(k);
+            s.density.truncate(k);
+            s.ids.truncate(k);
+            s.extra.iter_mut().for_each(|(_, v)| v.truncate(k));
+            s
+        };
+        assert!(restart_err(&keep(1), &[]).contains("has 1 particle(s); a restart needs at least 2"));
+        assert!(restart_err(&keep(0), &[]).contains("at least 2"));
+        assert!(restart_err(&keep(3), &[]).contains("odd"));
+    }
+
     #[test]
     fn initial_condition_keys_cannot_change_on_a_restart() {
         let snap = snapshot();
@@ -285,5 +433,22 @@ mod tests {
         // The snapshot's own values are no change.
         let same = [format!("model={MODEL:?}"), "particles=400".into(), "r_disk=6".into(), "sigma0=1.0".into()];
         assert!(Simulation::from_snapshot(&snap, &same).is_ok());
+    }
+
+    #[test]
+    fn bad_restart_counters_and_times_are_refused() {
+        let snap = snapshot();
+        let mut s = snap.clone();
+        s.parameters.iter_mut().find(|(k, _)| k == "state.steps").unwrap().1 = ParamValue::Int(-1);
+        assert!(restart_err(&s, &[]).contains("/Parameters/state.steps is -1"));
+        let mut s = snap.clone();
+        s.parameters.iter_mut().find(|(k, _)| k == "state.sink_mass").unwrap().1 = ParamValue::Float(f64::NAN);
+        assert!(restart_err(&s, &[]).contains("/Parameters/state.sink_mass is NaN"));
+        let mut s = snap.clone();
+        s.parameters.iter_mut().find(|(k, _)| k == "state.id_offset").unwrap().1 = ParamValue::Int(3);
+        assert!(restart_err(&s, &[]).contains("/Parameters/state.id_offset is 3"));
+        let mut s = snap.clone();
+        s.time_gyr = 1e12;
+        assert!(restart_err(&s, &[]).contains("after t_end = 0.04 Gyr"));
     }
 }
