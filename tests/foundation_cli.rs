@@ -300,3 +300,11 @@ fn bench_options_out_of_range_are_input_errors() {
         assert!(err.contains(needle) && err.lines().count() == 1, "{args:?}: expected {needle:?} in {err}");
     }
 }
+
+#[test]
+fn bench_sph_runs_within_the_run_file_bounds() {
+    // The bench gives the run a t_end beyond its span; that t_end must be one a run file allows.
+    let (code, err) =
+        barflow_within(60, &["bench", "sph", "--set", "particles=2000", "--span", "0.002", "--threads", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+}

@@ -179,12 +179,14 @@ fn sph(
             let mut s = match &snap {
                 Some(sn) => {
                     let mut o = set.to_vec();
-                    o.push(format!("t_end={}", 1e3));
-                    Simulation::from_snapshot(sn, &o).map_err(|e| input_error(e.to_string()))?
+                    o.push(format!("t_end={}", sim::config::MAX_GYR));
+                    let label = from.map(|p| p.display().to_string()).unwrap_or_default();
+                    Simulation::from_snapshot(sn, &o).map_err(|e| super::sim_error(e, &label))?
                 }
                 None => {
                     let mut o = set.to_vec();
-                    o.push("t_end=1000".into());
+                    // The bench stops by its span; t_end only has to lie beyond it.
+                    o.push(format!("t_end={}", sim::config::MAX_GYR));
                     let c = sim::config::RunConfig::from_file(runfile, &o).map_err(|e| input_error(e.to_string()))?;
                     let m = load_model(std::path::Path::new(&c.model))?;
                     Simulation::with_model(c, m).map_err(|e| super::sim_error(e, ""))?
