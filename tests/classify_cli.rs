@@ -138,6 +138,11 @@ fn inflow_conserves_mass(dir: &Path) {
     }
     // The first 0.1 Gyr, while the bar grows and the gas first falls in, carry net inflow.
     assert!(f(&w[0], "mdot_msun_per_gyr") > 0.0, "{w:?}");
+    // A window too short to move the time (it once looped for ever) is refused.
+    let out = barflow(&["inflow", dir.to_str().unwrap(), "--window", "1e-300"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--window 1e-300"), "{err}");
 }
 
 #[test]

@@ -24,7 +24,7 @@ const MAX_WINDOWS: f64 = 1e5;
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.window.is_finite() && args.window > 0.0) {
-        return Err(input_error(format!("--window {}: must be a positive number of Gyr", args.window)));
+        return Err(input_error(format!("--window {:?}: must be a positive number of Gyr", args.window)));
     }
     let log = if args.run.is_dir() { args.run.join("log.csv") } else { args.run.clone() };
     let rows = read_log(&log).map_err(input_error)?;
@@ -34,7 +34,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let span = rows[rows.len() - 1].t_gyr - rows[0].t_gyr;
     if span / args.window > MAX_WINDOWS {
         return Err(input_error(format!(
-            "--window {}: {:.0} windows over the log's {span} Gyr; at most {MAX_WINDOWS}",
+            "--window {:?}: {:.2e} windows over the log's {span} Gyr; at most {MAX_WINDOWS:.0e}",
             args.window,
             span / args.window
         )));
