@@ -164,6 +164,11 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"));
+    // In place, the snapshot numbering (t / output.every) cannot change.
+    let o = barflow(&[&args[..], &["--overwrite", "--set", "output.every=0.01"]].concat());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("output.every"), "{err}");
     for d in [a, b] {
         std::fs::remove_dir_all(d).ok();
     }
@@ -192,5 +197,10 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("sound_speed = 15.0") && err.contains("sound_speed = 30.0"), "{err}");
     assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the refused folder was changed");
+    // A key the run file leaves out at its default is named as such, not paired with another.
+    let o = table1(&["--set", "ic_seed=3"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("ic_seed = default (this one has ic_seed = 3)"), "{err}");
     std::fs::remove_dir_all(out).ok();
 }

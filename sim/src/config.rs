@@ -82,7 +82,7 @@ pub struct RunConfig {
     pub sound_speed: f64,
     /// ζ of eq. (10); N0 = 4πζ² neighbours within 2h (eq. 12).
     pub zeta: f64,
-    /// All particles, point-symmetric partners included.
+    /// All particles at the start, point-symmetric partners included (a sink may take some later).
     pub particles: usize,
     /// Every particle has a partner at −r with −v (Section 2.2).
     pub point_symmetry: bool,

@@ -294,8 +294,8 @@ impl Simulation {
         self.p.len()
     }
 
-    /// All particles, partners included.
-    fn n_all(&self) -> usize {
+    /// All particles now, partners included.
+    pub fn n_all(&self) -> usize {
         if self.config.point_symmetry {
             2 * self.p.len()
         } else {
@@ -813,7 +813,10 @@ impl Simulation {
     }
 
     /// Run to t_end, writing `snapshot_NNNN.hdf5` (NNNN = time / output.every) and `log.csv`
-    /// into `out_dir`. The starting state is written too unless the run is a restart.
+    /// into `out_dir`. The starting state is written too unless the run is a restart. A restart
+    /// whose folder holds the log of the run it continues (a row at exactly the restart time)
+    /// keeps that log's rows up to the restart and appends; any other log there is replaced.
+    /// Whether the folder may be used is the caller's decision (the CLI keeps one run per folder).
     /// `progress` is called after every step.
     /// The loop runs on a rayon worker thread, so that the parallel loops of every step do not
     /// hand work between threads (which costs a context switch per loop on a busy machine).
@@ -838,11 +841,7 @@ impl Simulation {
         let log_path = out_dir.join("log.csv");
         // A restart in its own folder continues that run's log from the restart time.
         let continued = if self.tick > 0 { log::rows_continued(&log_path, self.time_gyr()) } else { Vec::new() };
-        let mut log = std::io::BufWriter::new(std::fs::File::create(&log_path).map_err(io(&log_path))?);
-        writeln!(log, "{}", Self::LOG_HEADER).map_err(io(&log_path))?;
-        for row in &continued {
-            writeln!(log, "{row}").map_err(io(&log_path))?;
-        }
+        let mut log = std::io::BufWriter::new(log::start(&log_path, &continued).map_err(io(&log_path))?);
         let t0 = Instant::now();
         let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();

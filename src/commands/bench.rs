@@ -159,6 +159,12 @@ fn accel(model: &std::path::Path, n: usize, json: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `t_end=T` with T the first whole multiple of `every` after `t`: the bench stops by its span,
+/// and t_end only has to lie beyond it as a run file allows.
+fn t_end_beyond(t: f64, every: f64) -> String {
+    format!("t_end={:?}", every * ((t / every).floor() + 1.0))
+}
+
 fn sph(
     runfile: &std::path::Path,
     from: Option<&std::path::Path>,
@@ -178,15 +184,14 @@ fn sph(
         let r = pool.install(|| -> anyhow::Result<serde_json::Value> {
             let mut s = match &snap {
                 Some(sn) => {
-                    let mut o = set.to_vec();
-                    o.push(format!("t_end={}", sim::config::MAX_GYR));
                     let label = from.map(|p| p.display().to_string()).unwrap_or_default();
+                    let (_, c) = sim::run::model_and_config(sn, set).map_err(|e| super::sim_error(e, &label))?;
+                    let o = [set, &[t_end_beyond(sn.time_gyr + span, c.output.every)]].concat();
                     Simulation::from_snapshot(sn, &o).map_err(|e| super::sim_error(e, &label))?
                 }
                 None => {
-                    let mut o = set.to_vec();
-                    // The bench stops by its span; t_end only has to lie beyond it.
-                    o.push(format!("t_end={}", sim::config::MAX_GYR));
+                    let c = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
+                    let o = [set, &[t_end_beyond(span, c.output.every)]].concat();
                     let c = sim::config::RunConfig::from_file(runfile, &o).map_err(|e| input_error(e.to_string()))?;
                     let m = load_model(std::path::Path::new(&c.model))?;
                     Simulation::with_model(c, m).map_err(|e| super::sim_error(e, ""))?
@@ -201,7 +206,7 @@ fn sph(
                 s.profile().into_iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
             Ok(json!({
                 "threads": nt,
-                "particles": s.config.particles,
+                "particles": s.n_all(),
                 "integrated": s.n_integrated(),
                 "from_gyr": t0,
                 "span_gyr": s.time_gyr() - t0,

@@ -44,9 +44,10 @@ pub struct Args {
     /// Further overrides for every step (repeatable), e.g. --set particles=8000.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Where the runs go.
-    #[arg(long, default_value = "out/critical")]
-    pub out: PathBuf,
+    /// Where the runs go; default out/critical/MODEL-NAME, with the base run file's name and the
+    /// --set overrides appended, so that different bisections never share a folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     #[arg(long)]
     pub json: bool,
 }
@@ -93,10 +94,28 @@ pub struct Critical {
     pub steps: Vec<Step>,
 }
 
+/// The narrowest bracket: bisection steps then differ by at least 0.005 km/s, so the runs'
+/// folders (named by c_s to 0.001) never coincide.
+const MIN_TOL: f64 = 0.01;
+
+/// out/critical/NAME[-BASE][-KEY=VALUE...], with characters unfit for a file name replaced.
+fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> PathBuf {
+    let mut name = model.to_string();
+    if let Some(stem) = base.and_then(|b| b.file_stem()) {
+        name += &format!("-{}", stem.to_string_lossy());
+    }
+    for o in set {
+        name += &format!("-{o}");
+    }
+    let name: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || "._=-".contains(c) { c } else { '_' }).collect();
+    PathBuf::from("out/critical").join(name)
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.lo > 0.0 && args.hi > args.lo && args.tol > 0.0) {
+    if !(args.lo > 0.0 && args.hi > args.lo && args.tol >= MIN_TOL) {
         return Err(input_error(format!(
-            "need 0 < --lo < --hi and --tol > 0 (got {}, {}, {})",
+            "need 0 < --lo < --hi and --tol >= {MIN_TOL} (got {}, {}, {})",
             args.lo, args.hi, args.tol
         )));
     }
@@ -114,6 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(p) => std::fs::read_to_string(p).map_err(|e| input_error(format!("{}: {e}", p.display())))?,
         None => STANDARD_RUN.to_string(),
     };
+    let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &args.set));
     let ctx = ModelContext::new(&model);
     let with = super::with_overrides(&args.set);
     eprintln!(
@@ -122,7 +142,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.lo,
         args.hi,
         args.tol,
-        args.out.display()
+        out_dir.display()
     );
     let mut steps: Vec<Step> = Vec::new();
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
@@ -130,7 +150,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         set.extend(args.set.iter().cloned());
         let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
         let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
-        let out = args.out.join(format!("cs{cs:.3}"));
+        let out = out_dir.join(format!("cs{cs:.3}"));
         run_folder::make_ready(&out, &config, &model, false)?;
         let mut sim = Simulation::with_model(config.clone(), model.clone()).map_err(|e| sim_error(e, &label))?;
         let t0 = std::time::Instant::now();

@@ -118,9 +118,17 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
     let in_place = args.restart.as_ref().and_then(|s| s.parent()).is_some_and(|d| same_folder(d, out));
     let number = |p: &Path| p.file_stem()?.to_str()?.strip_prefix("snapshot_")?.parse::<usize>().ok();
     let stale: Vec<PathBuf> = if in_place {
-        // The restart's own number, or (for a file renamed by hand) its time in outputs.
-        let index = args.restart.as_deref().and_then(number);
-        let index = index.unwrap_or((sim.time_gyr() / sim.config.output.every).round() as usize);
+        // Snapshots are numbered by t / output.every: in place, that numbering must not change,
+        // or the new run's files would take the old run's names.
+        let index = (sim.time_gyr() / sim.config.output.every).round() as usize;
+        if args.restart.as_deref().and_then(number).is_some_and(|k| k != index) {
+            return Err(input_error(format!(
+                "{}: a restart in its own folder keeps the folder's snapshot numbering, so output.every cannot \
+                 change ({} Gyr now); restart into another --out",
+                out.display(),
+                sim.config.output.every
+            )));
+        }
         list_snapshots(out).into_iter().filter(|p| number(p).is_some_and(|k| k > index)).collect()
     } else {
         run_folder::run_files(out)
@@ -170,7 +178,7 @@ fn print_parameters(sim: &Simulation) {
     println!(
         "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours",
         sim.n_integrated(),
-        sim.config.particles,
+        sim.n_all(),
         4.0 * std::f64::consts::PI * sim.config.zeta * sim.config.zeta
     );
 }

@@ -5,7 +5,7 @@
 use crate::error::input_error;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::snapshot::{list_snapshots, read_snapshot};
+use sim::snapshot::{list_snapshots, read_snapshot, ParamValue};
 use std::path::{Path, PathBuf};
 
 /// What a folder holds of a run.
@@ -48,7 +48,8 @@ pub fn clear(dir: &Path) -> anyhow::Result<()> {
 /// What `dir` holds, compared with a run of `config` in `model`.
 pub fn held(dir: &Path, config: &RunConfig, model: &Model) -> Held {
     let Some(last) = list_snapshots(dir).pop() else {
-        return if run_files(dir).is_empty() { Held::Nothing } else { Held::Other("a log without snapshots".into()) };
+        // A log alone is what a run leaves that died before its first snapshot.
+        return if run_files(dir).is_empty() { Held::Nothing } else { Held::Unfinished };
     };
     let snap = match read_snapshot(&last) {
         Ok(s) => s,
@@ -62,18 +63,42 @@ pub fn held(dir: &Path, config: &RunConfig, model: &Model) -> Held {
     }
     // The model is compared by content above; its path may be written differently.
     old.model.clone_from(&config.model);
-    let (want, have) = (config.to_toml_string(), old.to_toml_string());
-    if let Some((w, h)) = want.lines().zip(have.lines()).find(|(w, h)| w != h) {
-        return Held::Other(format!("a run with {h} (this one has {w})"));
-    }
-    if want != have {
-        return Held::Other("a run with other parameters".into());
+    if let Some(why) = first_difference(&old, config) {
+        return Held::Other(format!("a run with {why}"));
     }
     if (snap.time_gyr - config.t_end).abs() < 1e-9 {
         Held::Finished(last)
     } else {
         Held::Unfinished
     }
+}
+
+/// The first run parameter (in run-file order) where `old` and `new` differ, as
+/// "KEY = OLD (this one has KEY = NEW)"; a key that only one of them writes (the run file's
+/// optional keys, left out at their defaults) shows as "default" in the other.
+fn first_difference(old: &RunConfig, new: &RunConfig) -> Option<String> {
+    let (a, b) = (old.flat_parameters(), new.flat_parameters());
+    let value = |p: &[(String, ParamValue)], k: &str| p.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone());
+    let show = |v: Option<ParamValue>| match v {
+        None => "default".to_string(),
+        Some(ParamValue::Float(x)) => format!("{x:?}"),
+        Some(ParamValue::Int(i)) => i.to_string(),
+        Some(ParamValue::Bool(b)) => b.to_string(),
+        Some(ParamValue::Str(s)) => format!("{s:?}"),
+    };
+    let keys = a.iter().chain(&b).map(|(k, _)| k.clone());
+    let mut seen = Vec::new();
+    for k in keys {
+        if seen.contains(&k) {
+            continue;
+        }
+        let (va, vb) = (value(&a, &k), value(&b, &k));
+        if va != vb {
+            return Some(format!("{k} = {} (this one has {k} = {})", show(va), show(vb)));
+        }
+        seen.push(k);
+    }
+    None
 }
 
 /// Make `dir` ready for a run of `config` that this command manages: keep nothing of another

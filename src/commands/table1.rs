@@ -111,6 +111,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (config, model) = load_run(&f, &args.set)?;
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model));
     }
+    // So is every run folder: one that holds another run stops the table before anything runs.
+    for (run, _, _, config, model) in &runs {
+        run_folder::make_ready(&args.out.join(run), config, model, args.reuse)?;
+    }
     let t0 = Instant::now();
     let with = super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), args.out.display());

@@ -51,7 +51,8 @@ pub fn write_png_atomic(
 /// Write any output file atomically: `write` fills a hidden temporary file beside `path`
 /// (`.NAME.tmp-PID-N.EXT`: per process and call, so parallel writers never share one), which is
 /// then renamed over `path`. A crash, an error or a panic in `write`, or a failed rename never
-/// leaves a half-written `path` or the temporary file behind.
+/// leaves a half-written `path`; on an error, a panic or a failed rename the temporary file is
+/// removed too (a process killed mid-write leaves it behind, hidden).
 pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
     let mut tmp = TempFile { path: temp_path(path), renamed: false };
     write(&tmp.path).with_context(|| format!("writing {}", path.display()))?;

@@ -2,6 +2,8 @@
 //! momentum and the mass that crossed R = 1 kpc since the last row.
 
 use super::Simulation;
+use std::fs::File;
+use std::io::Write;
 use std::path::Path;
 
 /// Radius of the logged mass flux, kpc.
@@ -90,4 +92,26 @@ pub(super) fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
         Some(t) if (t - t_gyr).abs() <= 1e-9 => rows,
         _ => Vec::new(),
     }
+}
+
+/// Start `log.csv` with its header and the `continued` rows, and open it for appending. The
+/// start is atomic (a temporary file renamed over the old log), so a run killed at any moment
+/// leaves either the old log or the new one, never the old one cut short.
+pub(super) fn start(path: &Path, continued: &[String]) -> std::io::Result<File> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    let written = (|| {
+        let mut f = std::io::BufWriter::new(File::create(&tmp)?);
+        writeln!(f, "{}", Simulation::LOG_HEADER)?;
+        for row in continued {
+            writeln!(f, "{row}")?;
+        }
+        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written?;
+    std::fs::OpenOptions::new().append(true).open(path)
 }

@@ -94,7 +94,7 @@ fn check_state(state: &[&[f64]; 16], ids: &[u64], dt_max: f64) -> Result<(), Sim
         if let Some((i, &x)) = values.iter().enumerate().find(|(_, &x)| !ok(x) || over(x)) {
             let expected = if ok(x) {
                 let gyr = dt_max * GYR_PER_TIME_UNIT;
-                format!("at most the largest step {dt_max:?} (internal units: {gyr:?} Gyr)")
+                format!("at most the largest step, {gyr:?} Gyr ({dt_max:?} in internal units)")
             } else {
                 expected.into()
             };
@@ -169,11 +169,11 @@ impl Simulation {
     /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
     /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
     pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
-        let (model, mut config) = model_and_config(snap, overrides)?;
+        let (model, config) = model_and_config(snap, overrides)?;
         let (_, old) = model_and_config(snap, &[])?;
         check_fixed_keys(&old, &config)?;
-        // The particle number is the snapshot's (a sink may have taken some).
-        config.particles = snap.pos.len();
+        // `particles` stays the initial number the run file gave (a sink may have taken some
+        // since), so that the run's snapshots keep describing the same run.
         check_particle_count(snap.pos.len(), config.point_symmetry)?;
         // (The caller words t = t_end; a time far past it would overflow the tick count.)
         if snap.time_gyr > config.t_end {
@@ -433,6 +433,23 @@ mod tests {
         // The snapshot's own values are no change.
         let same = [format!("model={MODEL:?}"), "particles=400".into(), "r_disk=6".into(), "sigma0=1.0".into()];
         assert!(Simulation::from_snapshot(&snap, &same).is_ok());
+    }
+
+    /// `particles` is the run file's initial number: a sink that took particles does not change
+    /// it, so a restart's snapshots still describe the run the run file made.
+    #[test]
+    fn a_restart_after_a_sink_keeps_the_initial_particle_number() {
+        let text =
+            format!("model = {MODEL:?}\nparticles = 400\nt_end = 0.04\nsink_radius = 1.0\n[output]\nevery = 0.02\n");
+        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
+        let mut sim = Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap();
+        sim.advance_to(0.02).unwrap();
+        let snap = sim.snapshot();
+        assert!(snap.pos.len() < 400, "the sink took nothing");
+        let again = Simulation::from_snapshot(&snap, &[]).unwrap();
+        assert_eq!(again.config.particles, 400);
+        assert_eq!(again.n_all(), snap.pos.len());
+        assert!(again.snapshot().run_toml.contains("particles = 400\n"));
     }
 
     #[test]
