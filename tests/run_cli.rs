@@ -164,6 +164,17 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"));
+    // A log cut short before the restart time cannot be continued: refused, not replaced.
+    let log = b.join("log.csv");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let short: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&log, &short).unwrap();
+    let last = b.join("snapshot_0002.hdf5");
+    let o = barflow(&["run", "--restart", last.to_str().unwrap(), "--out", out, "--set", "t_end=0.06"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("log.csv") && err.contains("--overwrite"), "{err}");
+    assert_eq!(std::fs::read_to_string(&log).unwrap(), short, "the refused restart changed the log");
     // In place, the snapshot numbering (t / output.every) cannot change.
     let o = barflow(&[&args[..], &["--overwrite", "--set", "output.every=0.01"]].concat());
     let err = String::from_utf8_lossy(&o.stderr);

@@ -439,7 +439,7 @@ impl RunConfig {
         }
         let ic_seed = r.integer(t, "", "ic_seed", d.ic_seed as i64)?;
         if ic_seed < 0 {
-            return Err(r.err("ic_seed", t.get("ic_seed"), "must be 0 (the lattice) or a positive seed"));
+            return Err(r.err("ic_seed", t.get("ic_seed"), "must be 0 (the lattice) or a seed up to 2^63 - 1"));
         }
         let bar_growth = match t.get("bar_growth") {
             None => d.bar_growth,

@@ -42,13 +42,14 @@ use std::time::Instant;
 mod log;
 mod restart;
 
+pub use log::rows_continued;
 pub use restart::model_and_config;
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// A bad run file, override or model file.
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ConfigError),
     /// Something the user can fix (e.g. a restart that does not fit the parameters).
     #[error("{0}")]
@@ -60,7 +61,7 @@ pub enum SimError {
          dt = {dt_gyr:.3e} Gyr, below the smallest bin; set h_min or sink_radius"
     )]
     Collapse { id: u64, time_gyr: f64, r: f64, h: f64, dt_gyr: f64 },
-    #[error("{0}")]
+    #[error(transparent)]
     Snapshot(#[from] snapshot::SnapshotError),
     #[error("{path}: {err}")]
     Io { path: String, err: std::io::Error },
@@ -776,6 +777,15 @@ impl Simulation {
         self.steps += 1;
         if self.tick.is_multiple_of(self.tl.dt_max_ticks()) && self.config.sink_radius > 0.0 {
             self.accrete();
+            if self.p.len() < 2 {
+                return Err(SimError::Input(format!(
+                    "sink_radius = {} kpc: the sink has taken the gas (all but {} particles) by t = {:.4} Gyr; \
+                     choose a smaller sink_radius",
+                    self.config.sink_radius,
+                    self.p.len(),
+                    self.time_gyr()
+                )));
+            }
         }
         Ok(self.last_active)
     }

@@ -336,6 +336,13 @@ fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
             return Err(bad(format!("/PartType0/{name} row {i}{id}"), x, expected));
         }
     }
+    // IDs follow particles through a run (inflow by ID, partners, restarts): each once.
+    let mut ids: Vec<(u64, usize)> = s.ids.iter().copied().zip(0..).collect();
+    ids.sort_unstable();
+    if let Some(w) = ids.windows(2).find(|w| w[0].0 == w[1].0) {
+        let (a, b) = (w[0].1.min(w[1].1), w[0].1.max(w[1].1));
+        return Err(invalid(path, format!("/PartType0/ParticleIDs rows {a} and {b} share the ID {}", w[0].0)));
+    }
     Ok(())
 }
 
@@ -612,6 +619,17 @@ fn decode(path: &Path, bytes: Vec<u8>) -> Result<Snapshot, SnapshotError> {
     let n_header = attr_ints(npart).and_then(|v| v.first().copied()).ok_or_else(|| {
         r.wrong_type("/Header attribute NumPart_ThisFile".into(), "an integer array", format!("{npart:?}"))
     })?;
+    // A newer barflow may lay the file out otherwise; files of other codes carry no version.
+    if let Some(v) = hattrs.get("Barflow_FormatVersion").and_then(|a| a.as_i64()) {
+        if v > FORMAT_VERSION {
+            return Err(invalid(
+                path,
+                format!(
+                    "Barflow_FormatVersion = {v}: written by a newer barflow (this one reads up to {FORMAT_VERSION})"
+                ),
+            ));
+        }
+    }
     if let Some(files) = hattrs.get("NumFilesPerSnapshot").and_then(|a| a.as_i64()) {
         if files > 1 {
             return Err(invalid(path, format!("NumFilesPerSnapshot = {files}; only single-file snapshots are read")));
@@ -1137,6 +1155,31 @@ mod tests {
         }
         g.create_dataset("ParticleIDs").with_u64_data(&(0..n).collect::<Vec<u64>>()).with_shape(&[n]);
         b.add_group(g.finish());
+    }
+
+    #[test]
+    fn duplicate_ids_and_a_newer_format_are_refused() {
+        let d = Scratch::new("ids-version");
+        let p = d.0.join("v.hdf5");
+        write_variant(&p, |b| {
+            header(b, 4, true);
+            gas(b, 4, Some(3), "");
+        });
+        assert!(read_snapshot(&p).is_ok(), "the variant itself is valid");
+        let mut s = read_snapshot(&p).unwrap();
+        s.ids[3] = s.ids[1];
+        let e = write_snapshot(&d.0.join("dup.hdf5"), &s).unwrap_err().to_string();
+        assert!(e.contains("rows 1 and 3 share the ID"), "{e}");
+        write_variant(&p, |b| {
+            let mut h = b.create_group("Header");
+            h.set_attr("NumPart_ThisFile", AttrValue::I64Array(vec![4, 0, 0, 0, 0, 0]));
+            h.set_attr("Time", AttrValue::F64(0.1));
+            h.set_attr("Barflow_FormatVersion", AttrValue::I64(FORMAT_VERSION + 1));
+            b.add_group(h.finish());
+            gas(b, 4, Some(3), "");
+        });
+        let e = read_err(&p).to_string();
+        assert!(e.contains("Barflow_FormatVersion = 2") && e.contains("newer"), "{e}");
     }
 
     #[test]

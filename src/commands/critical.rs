@@ -113,11 +113,15 @@ fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> P
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    if !(args.lo > 0.0 && args.hi > args.lo && args.tol >= MIN_TOL) {
+    let cs = sim::config::SOUND_SPEED;
+    if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi > args.lo) {
         return Err(input_error(format!(
-            "need 0 < --lo < --hi and --tol >= {MIN_TOL} (got {}, {}, {})",
-            args.lo, args.hi, args.tol
+            "--lo {} --hi {}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
+            args.lo, args.hi, cs.lo, cs.hi
         )));
+    }
+    if !(args.tol.is_finite() && args.tol >= MIN_TOL) {
+        return Err(input_error(format!("--tol {}: must be at least {MIN_TOL} km/s and finite", args.tol)));
     }
     // Each step sets c_s and the model itself; an override of either would silently win.
     if let Some(o) =

@@ -1,7 +1,7 @@
 //! `barflow families MODEL [--json] [--out DIR]`: the characteristic diagram of the x1, x2,
 //! x3, x4 and 4/1 families, one record per orbit (E_J, x-axis crossing, period, stability).
 
-use crate::error::load_model;
+use crate::error::{input_error, load_model};
 use crate::plots::style::{check_output_dir, check_output_file, write_atomic};
 use orbits::families::FamilyOptions;
 use orbits::Families;
@@ -61,7 +61,14 @@ pub fn to_json(f: &Families, seconds: f64) -> Value {
 /// The files `--out DIR` gets.
 const OUT_FILES: [&str; 3] = ["families.json", "characteristic.png", "orbits.png"];
 
+/// More orbits per curve than this take minutes to trace and add nothing a diagram can show
+/// (2000 take about 4 s).
+const MAX_POINTS: usize = 5000;
+
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if !(2..=MAX_POINTS).contains(&a.points) {
+        return Err(input_error(format!("--points {}: must be between 2 and {MAX_POINTS}", a.points)));
+    }
     let model = load_model(&a.model)?;
     if let Some(dir) = &a.out {
         // Before the tracing, which takes seconds: a bad --out must not waste them.
@@ -71,7 +78,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     }
     let t0 = Instant::now();
-    let f = Families::trace(&model, &FamilyOptions { min_points: a.points.max(2), ..FamilyOptions::default() });
+    let f = Families::trace(&model, &FamilyOptions { min_points: a.points, ..FamilyOptions::default() });
     let secs = t0.elapsed().as_secs_f64();
     let j = to_json(&f, secs);
     if let Some(dir) = &a.out {

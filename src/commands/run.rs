@@ -133,6 +133,18 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
     } else {
         run_folder::run_files(out)
     };
+    let log = out.join("log.csv");
+    if log.exists() && !log.is_file() {
+        return Err(input_error(format!("{}: is not a file; the run's log goes there", log.display())));
+    }
+    // In place the log is continued from the restart time; one without that row would be lost.
+    if in_place && log.is_file() && sim::run::rows_continued(&log, sim.time_gyr()).is_empty() && !args.overwrite {
+        return Err(input_error(format!(
+            "{}: has no row at the restart time {} Gyr, so it cannot be continued; pass --overwrite to start a new log",
+            log.display(),
+            sim.time_gyr()
+        )));
+    }
     if stale.is_empty() {
         return Ok(());
     }

@@ -45,12 +45,26 @@ pub fn clear(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// What `dir` holds, compared with a run of `config` in `model`.
+/// What `dir` holds, compared with a run of `config` in `model`. Its first and its last snapshot
+/// must both be of these parameters (t_end aside in the first: a run continued in place to a
+/// later end is still one run), so a run restarted in place with other parameters is "other".
 pub fn held(dir: &Path, config: &RunConfig, model: &Model) -> Held {
-    let Some(last) = list_snapshots(dir).pop() else {
+    let snapshots = list_snapshots(dir);
+    let (Some(first), Some(last)) = (snapshots.first(), snapshots.last()) else {
         // A log alone is what a run leaves that died before its first snapshot.
         return if run_files(dir).is_empty() { Held::Nothing } else { Held::Unfinished };
     };
+    if first != last {
+        if let Held::Other(why) = compare(first, config, model, true) {
+            return Held::Other(format!("{why} in {}", first.display()));
+        }
+    }
+    compare(last, config, model, false)
+}
+
+/// One snapshot against a run of `config` in `model` (with `any_t_end`, whatever its t_end).
+fn compare(snapshot: &Path, config: &RunConfig, model: &Model, any_t_end: bool) -> Held {
+    let last = snapshot.to_path_buf();
     let snap = match read_snapshot(&last) {
         Ok(s) => s,
         Err(e) => return Held::Other(format!("an unreadable snapshot ({e})")),
@@ -63,6 +77,9 @@ pub fn held(dir: &Path, config: &RunConfig, model: &Model) -> Held {
     }
     // The model is compared by content above; its path may be written differently.
     old.model.clone_from(&config.model);
+    if any_t_end {
+        old.t_end = config.t_end;
+    }
     if let Some(why) = first_difference(&old, config) {
         return Held::Other(format!("a run with {why}"));
     }
@@ -114,5 +131,49 @@ pub fn make_ready(dir: &Path, config: &RunConfig, model: &Model, reuse: bool) ->
             "{} holds {why}; it is kept: choose another output folder, or remove it",
             dir.display()
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::run::Simulation;
+
+    const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml");
+
+    fn config(cs: f64) -> RunConfig {
+        let text = format!(
+            "model = {MODEL:?}\nsound_speed = {cs:?}\nparticles = 400\nt_end = 0.04\ntau_on = 0.01\n[output]\nevery = 0.02\n"
+        );
+        RunConfig::from_toml_str(&text, "test", &[]).unwrap()
+    }
+
+    /// A finished run is recognised as itself and as nothing else; one restarted in place with
+    /// another sound speed is another run, although its last snapshot has the new parameters.
+    #[test]
+    fn a_run_is_judged_by_its_first_and_last_snapshot() {
+        let dir = std::env::temp_dir().join(format!("barflow-run-folder-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let model = Model::from_file(MODEL).unwrap();
+        assert!(matches!(held(&dir, &config(15.0), &model), Held::Nothing));
+        let mut sim = Simulation::with_model(config(15.0), model.clone()).unwrap();
+        sim.run(&dir, &mut |_| {}).unwrap();
+        assert!(matches!(held(&dir, &config(15.0), &model), Held::Finished(_)));
+        match held(&dir, &config(20.0), &model) {
+            Held::Other(why) => assert!(why.contains("sound_speed = 15.0 (this one has sound_speed = 20.0)"), "{why}"),
+            h => panic!("{h:?}"),
+        }
+        // Restart from the middle at 20 km/s, over the old run's last snapshot.
+        let mid = read_snapshot(&dir.join("snapshot_0001.hdf5")).unwrap();
+        let mut sim = Simulation::from_snapshot(&mid, &["sound_speed=20".into()]).unwrap();
+        std::fs::remove_file(dir.join("snapshot_0002.hdf5")).unwrap();
+        sim.run(&dir, &mut |_| {}).unwrap();
+        for cs in [15.0, 20.0] {
+            match held(&dir, &config(cs), &model) {
+                Held::Other(why) => assert!(why.contains("sound_speed"), "{why}"),
+                h => panic!("c_s = {cs}: {h:?}"),
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -79,7 +79,7 @@ impl Simulation {
 /// The rows of an existing log that a restart at `t_gyr` continues: those up to and including
 /// `t_gyr`, if the log has barflow's header and a row at exactly `t_gyr` (so it is the log of the
 /// run being continued); otherwise none, and the restart starts a new log.
-pub(super) fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
+pub fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
     let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
     let mut lines = text.lines();
     if lines.next() != Some(Simulation::LOG_HEADER) {

@@ -452,6 +452,18 @@ mod tests {
         assert!(again.snapshot().run_toml.contains("particles = 400\n"));
     }
 
+    /// A sink that takes the whole disc stops the run with an input error naming sink_radius, not
+    /// with an empty snapshot the writer refuses.
+    #[test]
+    fn a_sink_that_takes_the_whole_disc_stops_the_run_naming_it() {
+        let text =
+            format!("model = {MODEL:?}\nparticles = 400\nt_end = 0.04\nsink_radius = 5.99\n[output]\nevery = 0.02\n");
+        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
+        let mut sim = Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap();
+        let e = sim.advance_to(0.02).unwrap_err();
+        assert!(e.is_input() && e.to_string().contains("sink_radius = 5.99"), "{e}");
+    }
+
     #[test]
     fn bad_restart_counters_and_times_are_refused() {
         let snap = snapshot();
