@@ -25,12 +25,14 @@ impl<'a> TomlReader<'a> {
     /// The text of the file at `path` (`what` says which kind of file in the error, e.g.
     /// `"model file"`); an I/O error names the file only.
     pub fn read(&self, path: &Path, what: &str) -> Result<String, ModelError> {
-        std::fs::read_to_string(path).map_err(|e| ModelError {
-            file: self.file.to_string(),
-            key: None,
-            value: None,
-            message: format!("cannot read {what}: {e}"),
-        })
+        let fail = |message: String| ModelError { file: self.file.to_string(), key: None, value: None, message };
+        // A FIFO or a device would block or never end; a directory gives an unclear OS error.
+        match std::fs::metadata(path) {
+            Ok(m) if !m.is_file() => return Err(fail(format!("cannot read {what}: not a regular file"))),
+            Err(e) => return Err(fail(format!("cannot read {what}: {e}"))),
+            Ok(_) => {}
+        }
+        std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read {what}: {e}")))
     }
 
     /// Parse TOML text into a table. A syntax error is one line, `FILE:LINE:COL: not valid TOML:
@@ -190,6 +192,16 @@ mod tests {
 
     fn table(text: &str) -> toml::Table {
         TomlReader::new("t.toml").parse(text).unwrap()
+    }
+
+    #[test]
+    fn only_regular_files_are_read() {
+        // A folder, or a FIFO that would block for ever, is refused before reading.
+        let dir = std::env::temp_dir();
+        let e = TomlReader::new("d").read(&dir, "model file").unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let e = TomlReader::new("m").read(Path::new("/nonexistent/m.toml"), "model file").unwrap_err();
+        assert!(e.to_string().contains("cannot read model file"), "{e}");
     }
 
     #[test]

@@ -263,7 +263,12 @@ fn orbits_bench(model: &std::path::Path, n: usize, periods: f64, json: bool) -> 
     let t0 = Instant::now();
     let (mut steps, mut drift) = (0usize, 0.0f64);
     for z0 in &ics {
-        let (z, s) = orbits::integrate::integrate(&fr, z0, t_end, orbits::integrate::DEFAULT_TOL)?;
+        let (z, s) = orbits::integrate::integrate(&fr, z0, t_end, orbits::integrate::DEFAULT_TOL).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: an orbit over --periods {periods} bar periods: {e}; use fewer --periods",
+                model.display()
+            )
+        })?;
         steps += s;
         let e0 = fr.jacobi(z0);
         drift = drift.max(((fr.jacobi(&z) - e0) / e0).abs());

@@ -134,7 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
-        Some(p) => std::fs::read_to_string(p).map_err(|e| input_error(format!("{}: {e}", p.display())))?,
+        Some(p) => std::fs::read_to_string(p).map_err(|e| input_error(format!("--base {}: {e}", p.display())))?,
         None => STANDARD_RUN.to_string(),
     };
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &args.set));

@@ -73,7 +73,8 @@ fn compare(snapshot: &Path, config: &RunConfig, model: &Model, any_t_end: bool) 
         return Held::Other(format!("{} has no readable run parameters", last.display()));
     };
     if old_model.to_toml_string() != model.to_toml_string() {
-        return Held::Other(format!("a run of another model ({})", old_model.name));
+        let name = if old_model.name == model.name { format!("also named {}", model.name) } else { old_model.name };
+        return Held::Other(format!("a run of another model ({name}, with other parameters)"));
     }
     // The model is compared by content above; its path may be written differently.
     old.model.clone_from(&config.model);
