@@ -435,14 +435,20 @@ mod tests {
         assert!(Simulation::from_snapshot(&snap, &same).is_ok());
     }
 
+    /// A small run (400 particles, to 0.04 Gyr) with a central sink.
+    fn with_sink(radius: f64) -> Simulation {
+        let text = format!(
+            "model = {MODEL:?}\nparticles = 400\nt_end = 0.04\nsink_radius = {radius:?}\n[output]\nevery = 0.02\n"
+        );
+        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
+        Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap()
+    }
+
     /// `particles` is the run file's initial number: a sink that took particles does not change
     /// it, so a restart's snapshots still describe the run the run file made.
     #[test]
     fn a_restart_after_a_sink_keeps_the_initial_particle_number() {
-        let text =
-            format!("model = {MODEL:?}\nparticles = 400\nt_end = 0.04\nsink_radius = 1.0\n[output]\nevery = 0.02\n");
-        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
-        let mut sim = Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap();
+        let mut sim = with_sink(1.0);
         sim.advance_to(0.02).unwrap();
         let snap = sim.snapshot();
         assert!(snap.pos.len() < 400, "the sink took nothing");
@@ -456,11 +462,7 @@ mod tests {
     /// with an empty snapshot the writer refuses.
     #[test]
     fn a_sink_that_takes_the_whole_disc_stops_the_run_naming_it() {
-        let text =
-            format!("model = {MODEL:?}\nparticles = 400\nt_end = 0.04\nsink_radius = 5.99\n[output]\nevery = 0.02\n");
-        let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
-        let mut sim = Simulation::with_model(config, Model::from_file(MODEL).unwrap()).unwrap();
-        let e = sim.advance_to(0.02).unwrap_err();
+        let e = with_sink(5.99).advance_to(0.02).unwrap_err();
         assert!(e.is_input() && e.to_string().contains("sink_radius = 5.99"), "{e}");
     }
 
