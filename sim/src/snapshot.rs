@@ -191,12 +191,27 @@ fn write_snapshot_impl(path: &Path, snap: &Snapshot, fail_before_rename: bool) -
     validate(path, snap)?;
     let bytes = encode(path, snap)?;
 
-    let io = |op: &'static str| move |source| SnapshotError::Io { path: path.to_path_buf(), op, source };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| SnapshotError::Invalid { path: path.to_path_buf(), detail: "path has no file name".into() })?
-        .to_string_lossy()
-        .into_owned();
+    if path.file_name().is_none() {
+        return Err(SnapshotError::Invalid { path: path.to_path_buf(), detail: "path has no file name".into() });
+    }
+    write_atomic(path, &bytes, fail_before_rename).map_err(|(op, source)| SnapshotError::Io {
+        path: path.to_path_buf(),
+        op,
+        source,
+    })
+}
+
+/// Writes `bytes` to `path` (which has a file name) atomically: to a hidden temporary file in the
+/// same directory, fsynced, renamed over `path`, and the directory fsynced. On any failure the
+/// temporary file is removed, whatever stood at `path` stands, and the error says which
+/// operation failed. Used for snapshots and for the start of a run's log.
+pub(crate) fn write_atomic(
+    path: &Path,
+    bytes: &[u8],
+    fail_before_rename: bool,
+) -> Result<(), (&'static str, std::io::Error)> {
+    let io = |op: &'static str| move |e| (op, e);
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -213,11 +228,11 @@ fn write_snapshot_impl(path: &Path, snap: &Snapshot, fail_before_rename: bool) -
     let result = (|| {
         let mut f =
             fs::OpenOptions::new().write(true).create_new(true).open(&tmp).map_err(io("create temporary file"))?;
-        f.write_all(&bytes).map_err(io("write temporary file"))?;
+        f.write_all(bytes).map_err(io("write temporary file"))?;
         f.sync_all().map_err(io("fsync temporary file"))?;
         drop(f);
         if fail_before_rename {
-            return Err(io("rename (injected test failure)")(std::io::Error::other("injected")));
+            return Err(("rename (injected test failure)", std::io::Error::other("injected")));
         }
         fs::rename(&tmp, path).map_err(io("rename temporary file over"))?;
         Ok(())

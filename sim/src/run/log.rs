@@ -3,7 +3,6 @@
 
 use super::Simulation;
 use std::fs::File;
-use std::io::Write;
 use std::path::Path;
 
 /// Radius of the logged mass flux, kpc.
@@ -95,23 +94,15 @@ pub fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
 }
 
 /// Start `log.csv` with its header and the `continued` rows, and open it for appending. The
-/// start is atomic (a temporary file renamed over the old log), so a run killed at any moment
-/// leaves either the old log or the new one, never the old one cut short.
+/// start is atomic (see [`crate::snapshot::write_atomic`]), so a run killed at any moment leaves
+/// either the old log or the new one, never the old one cut short.
 pub(super) fn start(path: &Path, continued: &[String]) -> std::io::Result<File> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let written = (|| {
-        let mut f = std::io::BufWriter::new(File::create(&tmp)?);
-        writeln!(f, "{}", Simulation::LOG_HEADER)?;
-        for row in continued {
-            writeln!(f, "{row}")?;
-        }
-        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let mut text = format!("{}\n", Simulation::LOG_HEADER);
+    for row in continued {
+        text += row;
+        text.push('\n');
     }
-    written?;
+    crate::snapshot::write_atomic(path, text.as_bytes(), false)
+        .map_err(|(op, e)| std::io::Error::new(e.kind(), format!("{op}: {e}")))?;
     std::fs::OpenOptions::new().append(true).open(path)
 }
