@@ -203,13 +203,6 @@ fn short(x: f64) -> String {
     s.strip_suffix(".0").map_or(s.clone(), str::to_owned)
 }
 
-/// An error about `key`, whose value is the number `x`: as written (`written`) unless that is
-/// long (TOML writes 1e300 out in full), the default's if the key is absent.
-fn number_err(r: &TomlReader, key: &str, written: Option<&toml::Value>, x: f64, why: &str) -> ConfigError {
-    let value = written.map(|v| v.to_string()).filter(|v| v.len() <= 24).unwrap_or_else(|| short(x));
-    ConfigError { value: Some(value), ..r.err(key, None, why) }
-}
-
 /// Shortest output.every and dt_max, Gyr (1000 yr). The smallest step is dt_max / 2^MAX_BIN
 /// (see timestep.rs), 2e-16 Gyr at this floor; with every time at most [`MAX_GYR`],
 /// output.every / dt_max ≤ 1e8 stays below 2^MAX_HALVINGS (so the run file's dt_max is always
@@ -277,7 +270,7 @@ fn ranged(
 ) -> Result<f64, ConfigError> {
     let x = r.float(t, prefix, key, default)?;
     if !bound.contains(x) {
-        return Err(number_err(r, &format!("{prefix}{key}"), t.get(key), x, &format!("must be {}", bound.describe())));
+        return Err(r.err(&format!("{prefix}{key}"), t.get(key), &format!("must be {}", bound.describe())));
     }
     Ok(x)
 }
@@ -508,18 +501,13 @@ impl RunConfig {
         let h_max = self.r_disk / H_MIN_DIVISOR;
         let below = format!("must be below r_disk = {rd} kpc");
         let checks = [
-            ("r_inner", self.r_inner, self.r_inner < self.r_disk, below.clone()),
-            ("sink_radius", self.sink_radius, self.sink_radius < self.r_disk, below),
-            (
-                "h_min",
-                self.h_min,
-                self.h_min <= h_max,
-                format!("must be at most r_disk / {H_MIN_DIVISOR} = {} kpc", short(h_max)),
-            ),
+            ("r_inner", self.r_inner < self.r_disk, below.clone()),
+            ("sink_radius", self.sink_radius < self.r_disk, below),
+            ("h_min", self.h_min <= h_max, format!("must be at most r_disk / {H_MIN_DIVISOR} = {} kpc", short(h_max))),
         ];
-        for (key, x, ok, why) in checks {
+        for (key, ok, why) in checks {
             if !ok {
-                return Err(number_err(r, key, t.get(key), x, &why));
+                return Err(r.err(key, t.get(key), &why));
             }
         }
         Ok(())
@@ -535,7 +523,7 @@ impl RunConfig {
                  raise output.every or lower t_end = {}",
                 short(self.t_end)
             );
-            return Err(number_err(r, "output.every", ot.get("every"), self.output.every, &why));
+            return Err(r.err("output.every", ot.get("every"), &why));
         }
         if (n_out - n_out.round()).abs() > 1e-6 || n_out.round() < 1.0 {
             return Err(r.err(
