@@ -192,8 +192,7 @@ fn sph(
                 None => {
                     let c = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
                     let o = [set, &[t_end_beyond(span, c.output.every)]].concat();
-                    let c = sim::config::RunConfig::from_file(runfile, &o).map_err(|e| input_error(e.to_string()))?;
-                    let m = load_model(std::path::Path::new(&c.model))?;
+                    let (c, m) = super::load_run(runfile, &o)?;
                     Simulation::with_model(c, m).map_err(|e| super::sim_error(e, ""))?
                 }
             };

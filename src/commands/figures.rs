@@ -1,8 +1,8 @@
 //! `barflow figures --out DIR`: the paper's figures regenerated as PNG from barflow's own runs.
 //! The runs are those of `barflow table1` (same folder layout; finished runs are reused).
 
-use super::table1::{load_run, run_to_end};
-use super::{run_folder, sim_error};
+use super::table1::run_to_end;
+use super::{load_run, run_folder, sim_error};
 use crate::analysis::fields::GridField;
 use crate::analysis::report::{analyse, ModelContext};
 use crate::analysis::slits::Slit;

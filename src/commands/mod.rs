@@ -29,6 +29,15 @@ pub fn with_overrides(set: &[String]) -> String {
     }
 }
 
+/// A run file with `--set` overrides, and its model; errors name the file and key.
+pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(sim::config::RunConfig, orbits::Model)> {
+    use crate::error::input_error;
+    let config = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
+    let model = orbits::Model::from_file(&config.model)
+        .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, runfile.display())))?;
+    Ok((config, model))
+}
+
 /// A simulation error as the binary reports it: exit code 2 if the user's input is at fault.
 /// `context` (e.g. the run file) is put in front of the message unless empty.
 pub fn sim_error(e: sim::run::SimError, context: &str) -> anyhow::Error {

@@ -3,7 +3,6 @@
 
 use super::{run_folder, sim_error};
 use crate::error::input_error;
-use sim::config::RunConfig;
 use sim::run::{Progress, Simulation};
 use sim::snapshot::list_snapshots;
 use std::io::IsTerminal;
@@ -50,9 +49,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sim
     } else {
         let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");
-        let config = RunConfig::from_file(file, &args.set).map_err(|e| input_error(e.to_string()))?;
-        let model = orbits::Model::from_file(&config.model)
-            .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, file.display())))?;
+        let (config, model) = super::load_run(file, &args.set)?;
         Simulation::with_model(config, model).map_err(|e| sim_error(e, ""))?
     };
     make_room(&args, &sim)?;
@@ -159,10 +156,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
             names.join(", ")
         )));
     }
-    for f in &stale {
-        std::fs::remove_file(f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
-    }
-    Ok(())
+    run_folder::remove(&stale)
 }
 
 fn same_folder(a: &Path, b: &Path) -> bool {

@@ -17,7 +17,7 @@ pub enum Held {
     Finished(PathBuf),
     /// A run of the same parameters that stopped before t_end.
     Unfinished,
-    /// Another run: the first run-file line that differs, or why it cannot be read.
+    /// Another run: the first parameter that differs, or why it cannot be read.
     Other(String),
 }
 
@@ -39,8 +39,13 @@ pub fn run_files(dir: &Path) -> Vec<PathBuf> {
 
 /// Remove the run files of `dir` (nothing else in it).
 pub fn clear(dir: &Path) -> anyhow::Result<()> {
-    for f in run_files(dir) {
-        std::fs::remove_file(&f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
+    remove(&run_files(dir))
+}
+
+/// Remove these files, naming the first that cannot be removed.
+pub fn remove(files: &[PathBuf]) -> anyhow::Result<()> {
+    for f in files {
+        std::fs::remove_file(f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
     }
     Ok(())
 }
@@ -104,19 +109,11 @@ fn first_difference(old: &RunConfig, new: &RunConfig) -> Option<String> {
         Some(ParamValue::Bool(b)) => b.to_string(),
         Some(ParamValue::Str(s)) => format!("{s:?}"),
     };
-    let keys = a.iter().chain(&b).map(|(k, _)| k.clone());
-    let mut seen = Vec::new();
-    for k in keys {
-        if seen.contains(&k) {
-            continue;
-        }
-        let (va, vb) = (value(&a, &k), value(&b, &k));
-        if va != vb {
-            return Some(format!("{k} = {} (this one has {k} = {})", show(va), show(vb)));
-        }
-        seen.push(k);
-    }
-    None
+    // Keys of `old` first, then those only `new` has (a key seen twice compares the same).
+    a.iter().chain(&b).find_map(|(k, _)| {
+        let (va, vb) = (value(&a, k), value(&b, k));
+        (va != vb).then(|| format!("{k} = {} (this one has {k} = {})", show(va), show(vb)))
+    })
 }
 
 /// Make `dir` ready for a run of `config` that this command manages: keep nothing of another

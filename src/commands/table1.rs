@@ -60,14 +60,6 @@ pub fn paper_rows() -> Vec<(String, String)> {
         .collect()
 }
 
-/// A run file with `--set` overrides, and its model; errors name the file and key.
-pub fn load_run(runfile: &Path, set: &[String]) -> anyhow::Result<(RunConfig, Model)> {
-    let config = RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
-    let model = Model::from_file(&config.model)
-        .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, runfile.display())))?;
-    Ok((config, model))
-}
-
 /// Run `config` to its end in `out`, or with `reuse` take the final snapshot of the same run
 /// finished there before; returns that snapshot and the wall time. `label` names the run in
 /// errors. A folder holding another run is refused (see `run_folder`).
@@ -78,9 +70,14 @@ pub fn run_to_end(
     out: &Path,
     reuse: bool,
 ) -> anyhow::Result<(PathBuf, f64)> {
-    if let Some(last) = run_folder::make_ready(out, &config, &model, reuse)? {
-        return Ok((last, 0.0));
+    match run_folder::make_ready(out, &config, &model, reuse)? {
+        Some(last) => Ok((last, 0.0)),
+        None => run_in(config, model, label, out),
     }
+}
+
+/// Run `config` to its end in `out`, a folder made ready for it.
+fn run_in(config: RunConfig, model: Model, label: &str, out: &Path) -> anyhow::Result<(PathBuf, f64)> {
     let t0 = Instant::now();
     let mut sim = Simulation::with_model(config, model).map_err(|e| sim_error(e, label))?;
     let summary = sim.run(out, &mut |_| {}).map_err(|e| sim_error(e, label))?;
@@ -108,20 +105,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if !f.exists() {
             return Err(input_error(format!("{}: run file missing", f.display())));
         }
-        let (config, model) = load_run(&f, &args.set)?;
-        runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model));
-    }
-    // So is every run folder: one that holds another run stops the table before anything runs.
-    for (run, _, _, config, model) in &runs {
-        run_folder::make_ready(&args.out.join(run), config, model, args.reuse)?;
+        let (config, model) = super::load_run(&f, &args.set)?;
+        // So is its folder: one that holds another run stops the table before anything runs.
+        let reused = run_folder::make_ready(&args.out.join(r), &config, &model, args.reuse)?;
+        runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
     let t0 = Instant::now();
     let with = super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), args.out.display());
     let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = runs
         .into_par_iter()
-        .map(|(run, mode, label, config, model)| {
-            let (snap, wall) = run_to_end(config, model, &label, &args.out.join(&run), args.reuse)?;
+        .map(|(run, mode, label, config, model, reused)| {
+            let (snap, wall) = match reused {
+                Some(last) => (last, 0.0),
+                None => run_in(config, model, &label, &args.out.join(&run))?,
+            };
             eprintln!("  {run}: done in {wall:.0} s");
             Ok((run, mode, snap, wall))
         })
