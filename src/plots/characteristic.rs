@@ -2,7 +2,10 @@
 //! solid and unstable dashed, with E_J of L1/L2 marked. Every family drawn is in the legend in
 //! its colour ([`family_colour`]), with a note that dashed means unstable.
 
-use super::style::{family_colour, tick_formatter, write_png_atomic, FONT, LABEL_SIZE, PALETTE, TICK_SIZE, TITLE_SIZE};
+use super::style::{
+    draw_legend, family_colour, tick_formatter, write_png_atomic, FONT, LABEL_SIZE, LEGEND_SAMPLE, PALETTE, TICK_SIZE,
+    TITLE_SIZE,
+};
 use orbits::{Families, PeriodicOrbit};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -35,7 +38,9 @@ pub fn draw(f: &Families, out: &Path) -> anyhow::Result<()> {
         chart
             .draw_series(DashedLineSeries::new(vec![(f.ej_l1, 0.0), (f.ej_l1, xmax)], 4, 4, l1.stroke_width(1)))?
             .label("E_J(L1/L2)")
-            .legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + SAMPLE, y)], 4, 4, l1.stroke_width(1)));
+            .legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], 4, 4, l1.stroke_width(1))
+            });
         // Every family drawn is in the legend, stable or not, in its one colour.
         for fam in &f.families {
             let color = family_colour(fam.name);
@@ -51,9 +56,9 @@ pub fn draw(f: &Families, out: &Path) -> anyhow::Result<()> {
                     chart.draw_series(DashedLineSeries::new(run, 6, 4, style))?
                 };
                 if !labelled {
-                    drawn
-                        .label(fam.name.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + SAMPLE, y)], color.stroke_width(3)));
+                    drawn.label(fam.name.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], color.stroke_width(3))
+                    });
                     labelled = true;
                 }
             }
@@ -62,22 +67,12 @@ pub fn draw(f: &Families, out: &Path) -> anyhow::Result<()> {
         chart
             .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
             .label("dashed: unstable")
-            .legend(|(x, y)| DashedPathElement::new(vec![(x, y), (x + SAMPLE, y)], 6, 4, BLACK.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FONT, TICK_SIZE))
-            .legend_area_size(SAMPLE + 10)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
+            .legend(|(x, y)| DashedPathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], 6, 4, BLACK.stroke_width(2)));
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present()?;
         Ok(())
     })
 }
-
-/// Length of a legend's line sample, pixels.
-const SAMPLE: i32 = 30;
 
 /// A branch cut into runs of equal stability, (stable, (E_J, x0) points); neighbouring runs
 /// share their end point, so the curve stays connected.

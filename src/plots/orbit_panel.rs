@@ -2,7 +2,7 @@
 //! members of each family, evenly spread in E_J, with the bar outline.
 
 use super::bar_frame;
-use super::style::{family_colour, FONT, TICK_SIZE};
+use super::style::{draw_legend, family_colour, LEGEND_SAMPLE};
 use orbits::families::{Families, FamilyName};
 use orbits::frame::Frame;
 use plotters::coord::Shift;
@@ -48,20 +48,14 @@ where
             pts.push(pts[0]);
             let s = chart.draw_series(LineSeries::new(pts, color.stroke_width(1))).map_err(err)?;
             if first {
-                s.label(label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                s.label(label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], color.stroke_width(2))
+                });
                 first = false;
             }
         }
     }
     bar_frame::bar_outline(&mut chart, model)?;
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font((FONT, TICK_SIZE))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(err)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
     Ok(())
 }

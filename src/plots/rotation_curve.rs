@@ -2,16 +2,15 @@
 //! bulge, disc and bar contributions, for each model. A component two models share (the same
 //! parameters) is drawn once and labelled so, e.g. "bulge (both)".
 
-use super::style::{tick_formatter, write_png_atomic, FONT, LABEL_SIZE, PALETTE, TICK_SIZE, TITLE_SIZE};
+use super::style::{
+    draw_legend, tick_formatter, write_png_atomic, FONT, LABEL_SIZE, LEGEND_SAMPLE, PALETTE, TICK_SIZE, TITLE_SIZE,
+};
 use orbits::{Component, Model};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::Path;
 
 const R_MAX: f64 = 12.0;
-
-/// Length of a legend's line sample, pixels.
-const SAMPLE: i32 = 30;
 
 pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
     let radii: Vec<f64> = (1..=240).map(|i| R_MAX * i as f64 / 240.0).collect();
@@ -44,10 +43,9 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
             let total: Vec<(f64, f64)> = radii.iter().map(|&r| (r, m.circular_speed(r))).collect();
             let color = PALETTE[k % PALETTE.len()];
             let width = 3 - k.min(1) as u32;
-            chart
-                .draw_series(LineSeries::new(total, color.stroke_width(width)))?
-                .label(format!("{base}total"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + SAMPLE, y)], color.stroke_width(width)));
+            chart.draw_series(LineSeries::new(total, color.stroke_width(width)))?.label(format!("{base}total")).legend(
+                move |(x, y)| PathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], color.stroke_width(width)),
+            );
             for (j, c) in Component::ALL.into_iter().enumerate() {
                 if m.component(c).is_none() {
                     continue;
@@ -69,18 +67,13 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
                 let cc = PALETTE[(2 + j + 3 * k) % PALETTE.len()];
                 let dash = 8 + 4 * j as u32;
                 chart.draw_series(DashedLineSeries::new(pts, dash, 5, cc.stroke_width(2)))?.label(label).legend(
-                    move |(x, y)| DashedPathElement::new(vec![(x, y), (x + SAMPLE, y)], dash, 5, cc.stroke_width(2)),
+                    move |(x, y)| {
+                        DashedPathElement::new(vec![(x, y), (x + LEGEND_SAMPLE, y)], dash, 5, cc.stroke_width(2))
+                    },
                 );
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font((FONT, TICK_SIZE))
-            .legend_area_size(SAMPLE + 10)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         root.present()?;
         Ok(())
     })

@@ -5,10 +5,12 @@
 use crate::error::input_error;
 use orbits::FamilyName;
 use plotters::backend::{BitMapBackend, DrawingBackend};
+use plotters::chart::{ChartContext, SeriesLabelPosition};
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::CoordTranslate;
 use plotters::drawing::DrawingAreaErrorKind;
-use plotters::style::{register_font, FontStyle, RGBColor};
+use plotters::style::{register_font, Color, FontStyle, RGBColor, BLACK, WHITE};
 use plotters_backend::DrawingErrorKind;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -58,6 +60,29 @@ pub fn family_colour(name: FamilyName) -> RGBColor {
 
 /// The bar's outline on every bar-frame panel: orange, a colour no family has.
 pub const BAR_COLOUR: RGBColor = PALETTE[1];
+
+/// Length of a legend's line sample, pixels.
+pub const LEGEND_SAMPLE: i32 = 30;
+
+/// Draw `chart`'s legend at `position` in the one style every figure shares: a framed, nearly
+/// opaque box with tick-sized labels.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font((FONT, TICK_SIZE))
+        .legend_area_size(LEGEND_SAMPLE + 10)
+        .position(position)
+        .draw()
+}
 
 /// Tick labels with only the decimals the tick step needs (−220000, 150, 0.2, 2.5), for a
 /// plotters axis over `range` with its default 11 labels; `-0` is shown as `0`.
