@@ -232,7 +232,7 @@ impl Simulation {
             let all: Vec<(usize, usize)> = sim.active_in_slot_order();
             let dens = sim.density_pass(&all);
             for (k, &(i, _)) in all.iter().enumerate() {
-                let d = chunk_get(&dens, k).2;
+                let d = density_of(&dens, k);
                 sim.p.h[i] = hydro::h_from_density(sim.config.zeta, sim.p.mass[i], d.sigma).max(sim.config.h_min);
             }
         }
@@ -501,19 +501,39 @@ impl Simulation {
             .collect()
     }
 
-    /// Density, forces, kicks, recycling, h and time bins for the active particles.
+    /// Density, forces, kicks, recycling, h and time bins for the active particles: the stages
+    /// 2 and 3 of the step (module docs), each a method below.
     fn compute(&mut self, init: bool) -> Result<(), SimError> {
         let active = self.active_in_slot_order();
         self.last_active = active.len();
-        let n = self.p.len();
-        let ps = self.config.point_symmetry;
         let t0 = Instant::now();
         let dens = self.density_pass(&active);
         let t1 = Instant::now();
         self.prof[3] += (t1 - t0).as_secs_f64();
-        // Store the new Σ (and Balsara factors) for particles and their partners' slots.
+        self.store_density(&active, &dens);
+        let forces = self.force_pass(&active, &dens);
+        let t2 = Instant::now();
+        self.prof[4] += (t2 - t1).as_secs_f64();
+        self.updates += active.len() as u64;
+        self.pairs += dens.iter().map(|c| c.ngb.len() as u64).sum::<u64>();
+        let want = self.close_steps(&active, &forces, init)?;
+        let new_bin = self.limited_bins(&active, &dens, &want);
+        self.open_steps(&active, &new_bin);
+        let t3 = Instant::now();
+        self.prof[5] += (t3 - t2).as_secs_f64();
+        let woken = self.wake_neighbours(&dens, &new_bin);
+        self.mark_stale(active.iter().map(|&(i, _)| i).chain(woken));
+        self.prof[6] += t3.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Store the new Σ, neighbour counts, ∇·v, ∇×v (and Balsara factors) of the active
+    /// particles, in the particles and in their and their partners' slots.
+    fn store_density(&mut self, active: &[(usize, usize)], dens: &[DensityChunk]) {
+        let n = self.p.len();
+        let ps = self.config.point_symmetry;
         for (k, &(i, s)) in active.iter().enumerate() {
-            let d = chunk_get(&dens, k).2;
+            let d = density_of(dens, k);
             let f = if self.hp.balsara { hydro::balsara_f(d.divv, d.curlv, self.hp.cs, self.p.h[i]) } else { 1.0 };
             self.p.sigma[i] = d.sigma;
             self.p.n_ngb[i] = d.n_ngb;
@@ -532,45 +552,52 @@ impl Simulation {
                 }
             }
         }
-        // Forces, in the same chunks.
+    }
+
+    /// The hydrodynamic plus external acceleration of each active particle, in the density
+    /// pass's chunks, with the local orbital frequency Ω² = |a_ext|/R of the external field
+    /// (for the orbit time-step criterion).
+    fn force_pass(&self, active: &[(usize, usize)], dens: &[DensityChunk]) -> Vec<Vec<(ForceOut, f64)>> {
         let frame = self.ext.frame(self.tl.time(self.tick));
-        let forces: Vec<Vec<(ForceOut, f64)>> = {
-            let (sl, hp, ext) = (&self.slots, &self.hp, &self.ext);
-            let fbal = if hp.balsara { Some(&self.slot_fbal[..]) } else { None };
-            dens.par_iter()
-                .zip(active.par_chunks(ACTIVE_CHUNK))
-                .with_min_len(MIN_CHUNKS)
-                .map(|(c, chunk)| {
-                    chunk
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &(_, s))| {
-                            let range = c.offsets[k] as usize..c.offsets[k + 1] as usize;
-                            let mut f = hydro::force(sl, fbal, s, &c.ngb[range.clone()], Some(&c.grad[range]), hp);
-                            let x = sl[s].pos;
-                            let a = ext.accel(&frame, x);
-                            f.acc = [f.acc[0] + a[0], f.acc[1] + a[1]];
-                            // Local orbital frequency of the external field, Ω² = |a_ext|/R.
-                            let om2 =
-                                (a[0] * a[0] + a[1] * a[1]).sqrt() / (x[0] * x[0] + x[1] * x[1]).sqrt().max(1e-12);
-                            (f, om2)
-                        })
-                        .collect()
-                })
-                .collect()
-        };
-        let t2 = Instant::now();
-        self.prof[4] += (t2 - t1).as_secs_f64();
-        self.updates += active.len() as u64;
-        self.pairs += dens.iter().map(|c| c.ngb.len() as u64).sum::<u64>();
-        // Close the steps, recycle, update h, choose bins: per particle in parallel, then the
-        // results are stored in order (the first failure in list order is reported).
+        let (sl, hp, ext) = (&self.slots, &self.hp, &self.ext);
+        let fbal = if hp.balsara { Some(&self.slot_fbal[..]) } else { None };
+        dens.par_iter()
+            .zip(active.par_chunks(ACTIVE_CHUNK))
+            .with_min_len(MIN_CHUNKS)
+            .map(|(c, chunk)| {
+                chunk
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(_, s))| {
+                        let range = c.offsets[k] as usize..c.offsets[k + 1] as usize;
+                        let mut f = hydro::force(sl, fbal, s, &c.ngb[range.clone()], Some(&c.grad[range]), hp);
+                        let x = sl[s].pos;
+                        let a = ext.accel(&frame, x);
+                        f.acc = [f.acc[0] + a[0], f.acc[1] + a[1]];
+                        let om2 = (a[0] * a[0] + a[1] * a[1]).sqrt() / (x[0] * x[0] + x[1] * x[1]).sqrt().max(1e-12);
+                        (f, om2)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Close the active particles' steps (v += a dt/2), recycle their mass (eq. 18), update h
+    /// (eq. 12) and choose the bin each wants: per particle in parallel, then stored in order
+    /// (the first failure in list order is reported). Returns the wanted bins.
+    fn close_steps(
+        &mut self,
+        active: &[(usize, usize)],
+        forces: &[Vec<(ForceOut, f64)>],
+        init: bool,
+    ) -> Result<Vec<u32>, SimError> {
         struct Closed {
             vel: [f64; 2],
             mass: f64,
             h: f64,
             want: u32,
         }
+        let force_of = |k: usize| forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
         let closed: Vec<Result<Closed, SimError>> = {
             let this = &*self;
             (0..active.len())
@@ -579,7 +606,7 @@ impl Simulation {
                 .map(|k| {
                     let i = active[k].0;
                     let p = &this.p;
-                    let (f, om2) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+                    let (f, om2) = force_of(k);
                     this.check_finite(i, &f)?;
                     let len = this.tl.time(p.t_end[i] - p.t_begin[i]);
                     let (mut vel, mut mass, mut h) = (p.vel[i], p.mass[i], p.h[i]);
@@ -626,7 +653,7 @@ impl Simulation {
         for (k, c) in closed.into_iter().enumerate() {
             let c = c?;
             let i = active[k].0;
-            let (f, _) = forces[k / ACTIVE_CHUNK][k % ACTIVE_CHUNK];
+            let (f, _) = force_of(k);
             self.p.vel[i] = c.vel;
             self.p.mass[i] = c.mass;
             self.p.h[i] = c.h;
@@ -634,51 +661,57 @@ impl Simulation {
             self.p.mu_max[i] = f.mu_max;
             want[k] = c.want;
         }
-        // Saitoh–Makino limiter: new bins from the wanted bins of active neighbours and the
-        // current bins of inactive ones, read from the slot-ordered bins (active slots, partners
-        // included, carry their wanted bins for the moment).
+        Ok(want)
+    }
+
+    /// Saitoh–Makino limiter: each active particle's new bin from its wanted bin and, within
+    /// `max_bin_diff`, the wanted bins of active neighbours and the current bins of inactive
+    /// ones, read from the slot-ordered bins (active slots, partners included, carry their
+    /// wanted bins for the moment).
+    fn limited_bins(&mut self, active: &[(usize, usize)], dens: &[DensityChunk], want: &[u32]) -> Vec<u32> {
+        let n = self.p.len();
         for (k, &(i, s)) in active.iter().enumerate() {
             self.kin[s].bin = want[k];
-            if ps {
+            if self.config.point_symmetry {
                 self.kin[self.tree.slot_of[i + n] as usize].bin = want[k];
             }
         }
         let diff = self.config.max_bin_diff;
-        let new_bin: Vec<u32> = {
-            let (kin, tick) = (&self.kin, self.tick);
-            (0..active.len())
-                .into_par_iter()
-                .with_min_len(MIN_CHUNKS * ACTIVE_CHUNK)
-                .map(|k| {
-                    let c = &dens[k / ACTIVE_CHUNK];
-                    let kk = k % ACTIVE_CHUNK;
-                    let ngb = &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize];
-                    let b = ngb.iter().fold(want[k], |b, &s| b.min(kin[s as usize].bin + diff));
-                    timestep::aligned_bin(tick, b.min(MAX_BIN))
-                })
-                .collect()
-        };
-        // Open the new steps.
-        for (k, &(i, _)) in active.iter().enumerate() {
-            let b = new_bin[k];
+        let (kin, tick) = (&self.kin, self.tick);
+        (0..active.len())
+            .into_par_iter()
+            .with_min_len(MIN_CHUNKS * ACTIVE_CHUNK)
+            .map(|k| {
+                let b = neighbours_of(dens, k).iter().fold(want[k], |b, &s| b.min(kin[s as usize].bin + diff));
+                timestep::aligned_bin(tick, b.min(MAX_BIN))
+            })
+            .collect()
+    }
+
+    /// Open the active particles' new steps in their bins (v += a dt'/2).
+    fn open_steps(&mut self, active: &[(usize, usize)], new_bin: &[u32]) {
+        for (&(i, _), &b) in active.iter().zip(new_bin) {
             self.p.t_begin[i] = self.tick;
             self.p.t_end[i] = self.tick + (1u64 << b);
             let half = 0.5 * self.tl.time(1u64 << b);
             self.p.vel[i][0] += half * self.p.acc[i][0];
             self.p.vel[i][1] += half * self.p.acc[i][1];
         }
-        let t3 = Instant::now();
-        self.prof[5] += (t3 - t2).as_secs_f64();
-        // Wake up inactive neighbours whose steps are too long.
+    }
+
+    /// Wake up the inactive neighbours whose steps end too late for the limiter: their steps
+    /// are shortened to end at the next sync point of bin `new_bin + max_bin_diff`, with the
+    /// kick and drift corrected for the shorter step. Returns the woken particles.
+    fn wake_neighbours(&mut self, dens: &[DensityChunk], new_bin: &[u32]) -> Vec<usize> {
+        let n = self.p.len();
+        let diff = self.config.max_bin_diff;
         let mut woken = Vec::new();
-        for (k, &(_, _)) in active.iter().enumerate() {
-            let c = &dens[k / ACTIVE_CHUNK];
-            let kk = k % ACTIVE_CHUNK;
-            let limit = new_bin[k] + diff;
+        for (k, &b) in new_bin.iter().enumerate() {
+            let limit = b + diff;
             if limit >= MAX_BIN {
                 continue;
             }
-            for &s in &c.ngb[c.offsets[kk] as usize..c.offsets[kk + 1] as usize] {
+            for &s in neighbours_of(dens, k) {
                 // The slot's bin is the one before this loop woke anything: waking only shortens
                 // steps, so a bin within the limit there is within it now.
                 if self.kin[s as usize].bin <= limit {
@@ -705,9 +738,7 @@ impl Simulation {
                 woken.push(j);
             }
         }
-        self.mark_stale(active.iter().map(|&(i, _)| i).chain(woken));
-        self.prof[6] += t3.elapsed().as_secs_f64();
-        Ok(())
+        woken
     }
 
     /// Wall time spent so far in each part of the step loop, seconds.
@@ -927,10 +958,15 @@ fn real_index(k: usize, n: usize) -> usize {
     }
 }
 
-/// The k-th active particle's (chunk, index in chunk, density result).
-fn chunk_get(d: &[DensityChunk], k: usize) -> (usize, usize, DensityOut) {
-    let (c, i) = (k / ACTIVE_CHUNK, k % ACTIVE_CHUNK);
-    (c, i, d[c].out[i])
+/// The k-th active particle's density result.
+fn density_of(d: &[DensityChunk], k: usize) -> DensityOut {
+    d[k / ACTIVE_CHUNK].out[k % ACTIVE_CHUNK]
+}
+
+/// The k-th active particle's neighbour slots.
+fn neighbours_of(d: &[DensityChunk], k: usize) -> &[u32] {
+    let (c, i) = (&d[k / ACTIVE_CHUNK], k % ACTIVE_CHUNK);
+    &c.ngb[c.offsets[i] as usize..c.offsets[i + 1] as usize]
 }
 
 #[cfg(test)]
