@@ -1,0 +1,270 @@
+//! Pseudo-arclength continuation of the solution curves ẏ_c(y₀, u₀) = 0 in the scaled launch
+//! plane (y₀/L, u₀/V), stepping over symmetry-breaking branch points, and the resampling of a
+//! traced curve evenly in arclength (steps 2 and 3 of the module docs).
+
+use crate::frame::Frame;
+use crate::integrate::{integrate, SearchOptions, DEFAULT_TOL};
+use crate::periodic::{correct, Constraint, PeriodicOrbit, Solution, L_SCALE, V_SCALE};
+
+/// A point of a traced curve.
+#[derive(Clone, Debug)]
+pub(super) struct CurvePoint {
+    pub(super) p: [f64; 2],
+    pub(super) ej: f64,
+    pub(super) grad: [f64; 2],
+}
+
+#[derive(Clone, Debug)]
+pub(super) struct Curve {
+    pub(super) points: Vec<CurvePoint>,
+    pub(super) start: String,
+    pub(super) end: String,
+    /// The curve is a closed loop (its last point repeats the first).
+    pub(super) closed: bool,
+}
+
+/// Energy of a launch point in scaled coordinates.
+fn ej_of(fr: &Frame, p: [f64; 2]) -> f64 {
+    fr.model.jacobi_energy(0.0, p[0] * L_SCALE, p[1] * V_SCALE, 0.0)
+}
+
+/// Is the seed already on this curve (same launch within 1e-3 in the scaled plane)?
+pub(super) fn covers(c: &Curve, s: &CurvePoint) -> bool {
+    c.points.windows(2).any(|w| {
+        let (a, b) = (&w[0], &w[1]);
+        let d = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let t =
+            if l2 > 0.0 { (((s.p[0] - a.p[0]) * d[0] + (s.p[1] - a.p[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let q = [a.p[0] + t * d[0] - s.p[0], a.p[1] + t * d[1] - s.p[1]];
+        (q[0] * q[0] + q[1] * q[1]).sqrt() < 1e-2
+    })
+}
+
+/// Do most probe points of `b` lie on `a`?
+pub(super) fn same_curve(a: &Curve, b: &Curve) -> bool {
+    let n = b.points.len();
+    [n / 4, n / 2, (3 * n) / 4].iter().filter(|&&k| covers(a, &b.points[k])).count() >= 2
+}
+
+pub(super) fn arclength(c: &Curve) -> Vec<f64> {
+    let mut s = vec![0.0];
+    for w in c.points.windows(2) {
+        let d = ((w[1].p[0] - w[0].p[0]).powi(2) + (w[1].p[1] - w[0].p[1]).powi(2)).sqrt();
+        s.push(s.last().unwrap() + d);
+    }
+    s
+}
+
+/// The orbit at arclength `s` along a traced curve: linear predictor between the two
+/// bracketing points, corrected on the plane normal to their chord.
+pub(super) fn resample_at(fr: &Frame, c: &Curve, s: f64, opts: &SearchOptions) -> Option<PeriodicOrbit> {
+    let sl = arclength(c);
+    // On a closed curve the arclength may run on past its length.
+    let s = if c.closed && s > sl[sl.len() - 1] { s - sl[sl.len() - 1] } else { s };
+    let i = sl.partition_point(|&v| v < s).clamp(1, sl.len().max(2) - 1);
+    if c.points.len() < 2 {
+        let p = c.points.first()?.p;
+        let sol = correct(fr, [p[0] * L_SCALE, p[1] * V_SCALE], Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
+        return PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok();
+    }
+    let (a, b) = (&c.points[i - 1], &c.points[i]);
+    let seg = sl[i] - sl[i - 1];
+    let t = if seg > 0.0 { ((s - sl[i - 1]) / seg).clamp(0.0, 1.0) } else { 0.0 };
+    let p0 = [a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1])];
+    let d = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
+    let nd = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-300);
+    let n = [d[0] / nd, d[1] / nd];
+    let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n }, opts, 20).ok()?;
+    // Every traced curve is doubly symmetric; next to a pitchfork the corrector can land on the
+    // crossing branch of orbits symmetric about the minor axis only: drop those.
+    // And the corrector must stay near the chord: no jump to another curve.
+    let q = [sol.y0 / L_SCALE - p0[0], sol.u0 / V_SCALE - p0[1]];
+    if (q[0] * q[0] + q[1] * q[1]).sqrt() > seg.max(1e-3) {
+        return None;
+    }
+    PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok().filter(|o| o.double_symmetry_defect < SYMMETRY_TOL)
+}
+
+/// Follow the solution curve through `seed` both ways.
+pub(super) fn continue_curve(
+    fr: &Frame,
+    seed: &CurvePoint,
+    ej_lo: f64,
+    ej_hi: f64,
+    opts: &SearchOptions,
+) -> Option<Curve> {
+    let sol = correct(fr, [seed.p[0] * L_SCALE, seed.p[1] * V_SCALE], Constraint::Energy(seed.ej), opts, 20).ok()?;
+    let first = point_of(fr, &sol);
+    // The coarse trace runs at a looser tolerance; the resampled orbits use the full one.
+    let coarse = SearchOptions { tol: opts.tol.max(1e-10), ..*opts };
+    let ((fwd, end_f), (bwd, end_b)) = rayon::join(
+        || march(fr, &first, 1.0, ej_lo, ej_hi, &coarse),
+        || march(fr, &first, -1.0, ej_lo, ej_hi, &coarse),
+    );
+    // A closed curve (such as the x2/x3 loop) is traced whole by either march: keep one.
+    // Start it at its lowest E_J, the saddle-node where such a pair is born, and close it there.
+    if end_f == CLOSES {
+        let mut points = vec![first];
+        points.extend(fwd);
+        let lowest = (0..points.len()).min_by(|&i, &j| points[i].ej.total_cmp(&points[j].ej)).unwrap_or(0);
+        points.rotate_left(lowest);
+        points.push(points[0].clone());
+        let why = "fold at an E_J minimum (saddle-node)";
+        return Some(Curve { points, start: why.into(), end: why.into(), closed: true });
+    }
+    let mut points: Vec<CurvePoint> = bwd.into_iter().rev().collect();
+    points.push(first);
+    points.extend(fwd);
+    Some(Curve { points, start: end_b, end: end_f, closed: false })
+}
+
+fn point_of(fr: &Frame, sol: &Solution) -> CurvePoint {
+    let p = [sol.y0 / L_SCALE, sol.u0 / V_SCALE];
+    CurvePoint { p, ej: ej_of(fr, p), grad: sol.grad }
+}
+
+fn tangent(g: [f64; 2]) -> [f64; 2] {
+    let n = (g[0] * g[0] + g[1] * g[1]).sqrt().max(1e-300);
+    [-g[1] / n, g[0] / n]
+}
+
+/// Why a march ends when it comes back to its start.
+const CLOSES: &str = "closes on itself";
+
+/// Orbits whose quarter-period crossing of the x axis misses perpendicularity by more than this
+/// (|y| in kpc plus |ẋ|/V) are not symmetric about both axes.
+pub const SYMMETRY_TOL: f64 = 1e-7;
+
+/// The double-symmetry defect of a converged launch (see [`PeriodicOrbit::double_symmetry_defect`]).
+fn symmetry_defect(fr: &Frame, sol: &Solution, tol: f64) -> f64 {
+    match integrate(fr, &[0.0, sol.y0, sol.u0, 0.0], 0.5 * sol.half.t, tol) {
+        Ok((q, _)) => q[1].abs() + q[2].abs() / V_SCALE,
+        Err(_) => f64::INFINITY,
+    }
+}
+
+/// The stability index of a converged launch (for end-of-branch messages).
+fn section_stability(fr: &Frame, sol: &Solution) -> f64 {
+    PeriodicOrbit::from_solution(fr, sol, DEFAULT_TOL).map(|o| o.stability).unwrap_or(f64::NAN)
+}
+
+/// Past a pitchfork the predictor-corrector may converge onto the crossing branch of singly
+/// symmetric orbits. Retry with longer steps along the doubly symmetric tangent, on the
+/// corrector plane and at the predicted E_J, and keep the first doubly symmetric solution.
+fn step_over_branch_point(
+    fr: &Frame,
+    cur: &CurvePoint,
+    t: [f64; 2],
+    ds: f64,
+    max_dej: f64,
+    opts: &SearchOptions,
+) -> Option<(CurvePoint, usize)> {
+    let tries = [1.0, 2.0, 4.0, 8.0].into_iter().flat_map(|m| [(m, false), (m, true)]);
+    tries.into_iter().find_map(|(m, at_energy)| {
+        let dsb = ds * m;
+        let p0 = [cur.p[0] + dsb * t[0], cur.p[1] + dsb * t[1]];
+        // Either on the corrector plane or at the predicted energy, where the doubly symmetric
+        // orbit is the solution nearest the prediction.
+        let c = if at_energy { Constraint::Energy(ej_of(fr, p0)) } else { Constraint::Plane { p0, n: t } };
+        let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], c, opts, 12).ok()?;
+        let np = point_of(fr, &sol);
+        let ok = matches!(sol.half.apocentres, 2 | 4)
+            && (np.ej - cur.ej).abs() <= 2.0 * max_dej
+            && symmetry_defect(fr, &sol, opts.tol) < SYMMETRY_TOL;
+        ok.then_some((np, sol.iterations))
+    })
+}
+
+/// Pseudo-arclength steps from `start` in direction `dir` until the curve ends; returns the
+/// points (excluding `start`) and why it ended.
+fn march(
+    fr: &Frame,
+    start: &CurvePoint,
+    dir: f64,
+    ej_lo: f64,
+    ej_hi: f64,
+    opts: &SearchOptions,
+) -> (Vec<CurvePoint>, String) {
+    const DS_MAX: f64 = 0.15;
+    const DS_MIN: f64 = 1e-5;
+    const MAX_POINTS: usize = 600;
+    let range = ej_hi - ej_lo;
+    let max_dej = range / 50.0;
+    let mut out = Vec::new();
+    let mut cur = start.clone();
+    let t0 = tangent(cur.grad);
+    let mut t = [dir * t0[0], dir * t0[1]];
+    let mut ds: f64 = 0.02;
+    let mut last_err = String::new();
+    while out.len() < MAX_POINTS {
+        let p0 = [cur.p[0] + ds * t[0], cur.p[1] + ds * t[1]];
+        let attempt = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n: t }, opts, 8);
+        let ok = match attempt {
+            Ok(sol) if !matches!(sol.half.apocentres, 2 | 4) => {
+                return (out, format!("turns into an orbit with {} apocentres per period", sol.half.apocentres));
+            }
+            Ok(sol) => {
+                let np = point_of(fr, &sol);
+                let jump = (np.ej - cur.ej).abs();
+                if jump > max_dej && ds > DS_MIN {
+                    last_err = "E_J step too large".into();
+                    None
+                } else if symmetry_defect(fr, &sol, opts.tol) > SYMMETRY_TOL {
+                    // The step landed on a branch of orbits symmetric about the minor axis only:
+                    // a symmetry-breaking (pitchfork) bifurcation of the doubly symmetric
+                    // family. Step over the branch point along the doubly symmetric tangent.
+                    match step_over_branch_point(fr, &cur, t, ds, max_dej, opts) {
+                        Some(found) => Some(found),
+                        None => {
+                            return (
+                                out,
+                                format!(
+                                    "symmetry-breaking bifurcation (k = {:+.3}): only orbits symmetric about the minor axis continue",
+                                    section_stability(fr, &sol)
+                                ),
+                            );
+                        }
+                    }
+                } else {
+                    Some((np, sol.iterations))
+                }
+            }
+            Err(e) => {
+                last_err = e.to_string();
+                None
+            }
+        };
+        match ok {
+            None => {
+                ds *= 0.5;
+                if ds < DS_MIN {
+                    return (out, format!("continuation failed: {last_err}"));
+                }
+            }
+            Some((np, iters)) => {
+                let mut tn = tangent(np.grad);
+                if tn[0] * t[0] + tn[1] * t[1] < 0.0 {
+                    tn = [-tn[0], -tn[1]];
+                }
+                if np.ej > ej_hi {
+                    return (out, "reaches E_J(L1)".into());
+                }
+                if np.p[0] * L_SCALE < 5e-3 || np.ej < ej_lo {
+                    return (out, "shrinks to the centre".into());
+                }
+                if out.len() > 4 {
+                    let d = ((np.p[0] - start.p[0]).powi(2) + (np.p[1] - start.p[1]).powi(2)).sqrt();
+                    if d < 0.5 * ds {
+                        return (out, CLOSES.into());
+                    }
+                }
+                t = tn;
+                cur = np.clone();
+                out.push(np);
+                ds = if iters <= 3 { (ds * 1.5).min(DS_MAX) } else { ds };
+            }
+        }
+    }
+    (out, "too many points".into())
+}
