@@ -289,7 +289,14 @@ mod tests {
         let wide = local_power(20.0, step(20.0), 30.0, step(30.0));
         let narrow = local_power(25.6, step(25.6), 25.8, step(25.8));
         assert!(wide < SHARP_POWER && narrow > 10.0 * wide, "{wide} {narrow}");
-        // An empty x2 region counts as 1 %, not as an infinite n.
-        assert!(local_power(25.0, 0.5, 26.0, 0.0).is_finite());
+        // An empty x2 region counts as 1 %, not as an infinite n: n = ln(0.5/0.01)/ln(26/25), and
+        // the same on either side of the bracket (an empty lower end gives the negative).
+        let want = (0.5f64 / 0.01).ln() / (26.0f64 / 25.0).ln();
+        let empty_hi = local_power(25.0, 0.5, 26.0, 0.0);
+        assert!((empty_hi / want - 1.0).abs() < 1e-12, "{empty_hi} vs {want}");
+        assert!((local_power(25.0, 0.0, 26.0, 0.5) / want + 1.0).abs() < 1e-12);
+        // Values above the floor are not touched by it: a fall from 2 % to 1.5 % stays itself.
+        let small = local_power(25.0, 0.02, 26.0, 0.015);
+        assert!((small - (0.02f64 / 0.015).ln() / (26.0f64 / 25.0).ln()).abs() < 1e-12, "{small}");
     }
 }
