@@ -141,8 +141,21 @@ fn converging_flow_is_flagged_as_shocked() {
     let slit = Slit { start: [-1.0, 0.0], end: [1.0, 0.0] };
     let low = slit.profile(&snap, &sm, &div, 0.8 * g * h, 1.0);
     let high = slit.profile(&snap, &sm, &div, 1.2 * g * h, 1.0);
+    // The flag is decided on real particles (an empty profile would pass the `all` checks below
+    // without testing anything): every particle with |x| ≤ 1 and |y| ≤ h, counted directly (the
+    // slit lies along a lattice row, so its three rows, not 2hLΣ0/m, are what it holds).
+    let within = snap.pos.iter().filter(|p| p[0].abs() <= 1.0 && p[1].abs() <= h).count();
+    assert!(within > 100, "{within}");
+    assert_eq!((low.particles.len(), high.particles.len()), (within, within));
     assert!(low.particles.iter().all(|p| p.shocked));
     assert!(high.particles.iter().all(|p| !p.shocked));
+    // Compression alone is flagged: the diverging flow v = +g x at the same low c_s is not.
+    let out = lattice(0.05, 2.0, |x, _| [g * x, 0.0]);
+    let sm_out = Smoother::new(&out);
+    let div_out = sm_out.divergence_at_particles();
+    let diverging = slit.profile(&out, &sm_out, &div_out, 0.8 * g * h, 1.0);
+    assert_eq!(diverging.particles.len(), low.particles.len());
+    assert!(diverging.particles.iter().all(|p| !p.shocked));
 }
 
 #[test]
