@@ -569,9 +569,18 @@ mod tests {
         let young = sim.snapshot();
         let err = Simulation::from_snapshot(&young, &["bar_growth=whole".into()]).err().expect("refused");
         assert!(err.to_string().contains("bar_growth"), "{err}");
-        assert!(Simulation::from_snapshot(&young, &["sound_speed=20".into()]).is_ok());
+        let hotter = Simulation::from_snapshot(&young, &["sound_speed=20".into()]).unwrap();
+        assert_eq!(hotter.config.sound_speed, 20.0);
         sim.advance_to(0.02).unwrap();
-        assert!(Simulation::from_snapshot(&sim.snapshot(), &["bar_growth=whole".into()]).is_ok());
+        let mut whole = Simulation::from_snapshot(&sim.snapshot(), &["bar_growth=whole".into()]).unwrap();
+        assert_eq!(whole.config.bar_growth, crate::config::BarGrowth::Whole);
+        // Past τ_on both modes apply the full model's force (ramp A = 1: the bar whole, no m = 0
+        // table), so the run with the switched mode goes on exactly as the uninterrupted one.
+        sim.advance_to(0.04).unwrap();
+        whole.advance_to(0.04).unwrap();
+        let (a, b) = (sim.snapshot(), whole.snapshot());
+        assert_eq!((a.time_gyr, a.pos.len()), (b.time_gyr, b.pos.len()));
+        assert!(a.pos == b.pos && a.vel == b.vel, "the switched growth mode changed the evolution after τ_on");
     }
 
     #[test]
@@ -651,8 +660,20 @@ mod tests {
         assert!(inside > 0.0);
         sim.advance_to(0.002).unwrap();
         let s1 = sim.snapshot();
-        assert!(s1.pos.iter().all(|p| p[0].hypot(p[1]) >= 0.5 - 1e-3 || sim.sink_mass() > 0.0));
-        // Circular orbits: exactly the initial inner particles went (they stay inside 0.5 kpc).
+        // No gas is left inside the sink. The sink acts at the last full sync point before
+        // 0.002 Gyr; since then the gas, on circular orbits (the bar at 10% of its strength),
+        // moved radially by far less than 1 pc.
+        let r_min = s1.pos.iter().map(|p| p[0].hypot(p[1])).fold(f64::INFINITY, f64::min);
+        assert!(r_min >= 0.5 - 1e-3, "a particle at R = {r_min} kpc is left inside the 0.5 kpc sink");
+        // Circular orbits: exactly the initial inner particles went (they stay inside 0.5 kpc),
+        // by their IDs, and their mass is what the sink counts.
+        let ids_out: Vec<u64> =
+            s0.ids.iter().zip(&s0.pos).filter(|(_, p)| p[0].hypot(p[1]) >= 0.5).map(|(&id, _)| id).collect();
+        let mut left = s1.ids.clone();
+        left.sort_unstable();
+        let mut want = ids_out.clone();
+        want.sort_unstable();
+        assert_eq!(left, want, "the particles left are those that started outside the sink");
         assert!((sim.sink_mass() - inside).abs() < 1e-9 * inside, "{} vs {inside}", sim.sink_mass());
         let total = |s: &Snapshot| s.mass.iter().sum::<f64>();
         assert!((total(&s0) - total(&s1) - inside).abs() < 1e-6 * total(&s0));
