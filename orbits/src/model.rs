@@ -430,9 +430,35 @@ mod tests {
         let (key, value, msg) = blamed("b = 2.0", "b = 1e-8");
         assert_eq!((key.as_str(), value.as_str()), ("bar.b", "1e-8"));
         assert!(msg.contains("axis ratio"), "{msg}");
-        // At the bound itself the potential is still finite and accurate enough to use.
+        // At the bound itself (b/a = 1e-3) the potential is still finite and accurate enough to
+        // use: against an independent line-mass integral, and Poisson's equation inside.
         let m = Model::from_toml_str(&S.replace("b = 2.0", "b = 0.005"), "x", "x").unwrap();
         assert!(m.effective_potential(0.0, 0.0).is_finite() && m.circular_speed(2.0) > 0.0);
+        let bar = m.bar.as_ref().unwrap();
+        // Seen from d ≫ b the needle is a line of density λ(x) = (π/2) ρ_F b² (1 − x²/a²)² (eq. 3
+        // integrated over its cross-section), Φ = −G ∫ λ(x) dx / |r − x x̂| up to the finite
+        // cross-section, O(b²/d²) < 3e-4 at d ≥ 0.3 kpc and far smaller in fact (measured ≤ 2.3e-7
+        // at these points; 1e-6 allowed); the integral by Simpson's rule.
+        let line = |p: [f64; 2]| {
+            let n = 20_000;
+            let dx = 2.0 * bar.a / n as f64;
+            let f = |x: f64| {
+                let q = 1.0 - (x / bar.a).powi(2);
+                0.5 * PI * bar.rho0 * bar.b * bar.b * q * q / (p[0] - x).hypot(p[1])
+            };
+            let inner: f64 = (1..n).map(|i| f(-bar.a + i as f64 * dx) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+            -crate::units::G * (f(-bar.a) + inner + f(bar.a)) * dx / 3.0
+        };
+        for p in [[0.0, 1.0], [2.5, 0.5], [4.0, 2.0], [7.0, 0.3], [1.0, 6.0]] {
+            let (got, want) = (bar.potential([p[0], p[1], 0.0]), line(p));
+            assert!((got / want - 1.0).abs() < 1e-6, "needle at {p:?}: Φ = {got}, line mass {want}");
+        }
+        // Inside the needle ∇²Φ = 4πGρ: the cancelling index symbols still keep the digits.
+        for p in [[0.0, 0.0, 0.0], [2.0, 0.002, 0.001], [-4.5, 0.0, 0.001]] {
+            let h = bar.hessian(p);
+            let (lap, rhs) = (h[0][0] + h[1][1] + h[2][2], 4.0 * PI * crate::units::G * bar.density(p));
+            assert!(rhs > 0.0 && (lap / rhs - 1.0).abs() < 1e-8, "needle at {p:?}: ∇²Φ = {lap}, 4πGρ = {rhs}");
+        }
     }
 
     #[test]
