@@ -234,6 +234,19 @@ mod tests {
         let vb = f.velocity_to_bar(x, v);
         assert!((xb[0] - 1.0).abs() < 1e-14 && (xb[1] - 2.0).abs() < 1e-14);
         assert!((vb[0] - 3.0).abs() < 1e-12 && (vb[1] + 4.0).abs() < 1e-12);
+        // The round trip cannot see the sense of rotation. The bar turns counterclockwise at
+        // Ω_p = 32 km/s/kpc: at t = 0.37 it has turned by θ = 32 × 0.37 rad, so the inertial position is
+        // R(θ) x_b, and the velocity R(θ) v_b plus the frame's rotation Ω_p ẑ × x.
+        let (s, c) = (32.0f64 * 0.37).sin_cos();
+        let rot = |p: [f64; 2]| [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+        let want_x = rot([1.0, 2.0]);
+        let vr = rot([3.0, -4.0]);
+        let want_v = [vr[0] - 32.0 * want_x[1], vr[1] + 32.0 * want_x[0]];
+        assert!((x[0] - want_x[0]).hypot(x[1] - want_x[1]) < 1e-12, "{x:?} vs R(θ) x_b = {want_x:?}");
+        assert!((v[0] - want_v[0]).hypot(v[1] - want_v[1]) < 1e-10, "{v:?} vs {want_v:?}");
+        // At rest in the bar frame is rigid rotation at Ω_p in the inertial one.
+        let (x, v) = f.state_to_inertial([1.0, 2.0], [0.0, 0.0]);
+        assert!((v[0] + 32.0 * x[1]).abs() < 1e-10 && (v[1] - 32.0 * x[0]).abs() < 1e-10, "{v:?}");
     }
 
     #[test]
