@@ -36,6 +36,15 @@ mod tests {
         let dt = 1.0 / GYR_PER_TIME_UNIT; // one Gyr
         let gain = recycle(0.0, 1.2e-3, 1.2, 0.0, s0, a, dt, 0.0);
         assert!((gain - 0.3).abs() < 1e-12, "{gain} Msun per pc² per Gyr");
+        // Eq. (5) is quadratic in Σ: over one Gyr, 1 pc² at Σ = 2Σ0 loses α(4 − 1)Σ0² = 0.9 M☉ and
+        // at Σ = Σ0/2 gains α(1 − 1/4)Σ0² = 0.225 M☉ (a law linear in Σ − Σ0 gives 0.3 for both).
+        let dense = recycle(10.0, 1.2e-3, 1.2, 2.0 * s0, s0, a, dt, 0.0);
+        assert!((dense - (10.0 - 0.9)).abs() < 1e-12, "{dense}");
+        let thin = recycle(10.0, 1.2e-3, 1.2, 0.5 * s0, s0, a, dt, 0.0);
+        assert!((thin - (10.0 + 0.225)).abs() < 1e-12, "{thin}");
+        // The area is (h/ζ)²: twice h, four times the change.
+        let wide = recycle(10.0, 2.4e-3, 1.2, 2.0 * s0, s0, a, dt, 0.0);
+        assert!((wide - (10.0 - 3.6)).abs() < 1e-12, "{wide}");
         // A dense particle never drops below the floor.
         assert_eq!(recycle(5000.0, 0.01, 1.2, 1e4 * s0, s0, a, dt, 50.0), 50.0);
     }
