@@ -177,10 +177,12 @@ fn plain_orbit_conserves_the_jacobi_integral() {
     let r: Vec<f64> = s.iter().map(|p| f(p, "x").hypot(f(p, "y"))).collect();
     let (rmin, rmax) = r.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
     assert!(rmax - rmin > 0.1, "r in [{rmin}, {rmax}]");
-    let l1 = json_of(&["resonances", "data/models/A.toml", "--json"])["lagrange"]["L1"]["ej"].as_f64().unwrap();
-    if f(&j, "ej") < l1 {
-        assert!(rmax < 6.5, "bound orbit leaves L1: r_max {rmax}");
-    }
+    // E_J below E_J(L1) (the saddle of Φ_eff): the zero-velocity curve closes inside r_L1, so the
+    // orbit never gets as far out as L1 (asserted outright: a check behind an `if` may never run).
+    let l1 = &json_of(&["resonances", "data/models/A.toml", "--json"])["lagrange"]["L1"];
+    let (ej_l1, r_l1) = (f(l1, "ej"), f(l1, "x"));
+    assert!(f(&j, "ej") < ej_l1, "the start must be bound: E_J {} vs E_J(L1) {ej_l1}", f(&j, "ej"));
+    assert!(rmax < r_l1, "bound orbit reaches {rmax} kpc, beyond L1 at {r_l1} kpc");
     // Missing arguments are input errors (exit 2).
     assert_eq!(barflow(&["orbit", "data/models/A.toml", "--x", "1"]).status.code(), Some(2));
 }
