@@ -47,8 +47,55 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
     let last = rows.last().unwrap();
     assert!((last[0] - 0.04).abs() < 1e-9);
     // Without recycling the gas mass is constant; the centre of the disc holds gas.
-    let mass_col = header.iter().position(|c| *c == "mass_gas").unwrap();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let mass_col = col("mass_gas");
     assert!((last[mass_col] / rows[0][mass_col] - 1.0).abs() < 1e-12);
+    // The log at t = 0 against the first snapshot's particles (every one, partners included, in
+    // the bar frame) and against the uniform disc of Σ0 = 1 M☉/pc² out to r_disk = 6 kpc on
+    // circular orbits: mass Σ0 π r_disk², and in the inertial frame v_φ = v_φ,bar + Ω_p R, so
+    // L_z = Σ m R v_φ ≈ 2π Σ0 ∫ R² v_c(R) dR (the ring lattice is a midpoint rule of that).
+    assert_eq!(rows[0][0], 0.0);
+    let first = sim::snapshot::read_snapshot(&out.join("snapshot_0000.hdf5")).unwrap();
+    let model = common::json_of(&["model", "data/models/S.toml", "--json"]);
+    let omega_p = model["pattern_speed"].as_f64().unwrap();
+    let (mut mass, mut inside, mut lz, mut ek) = (0.0, 0.0, 0.0, 0.0);
+    for ((p, v), m) in first.pos.iter().zip(&first.vel).zip(&first.mass) {
+        let r = p[0].hypot(p[1]);
+        let vi = [v[0] - omega_p * p[1], v[1] + omega_p * p[0]];
+        mass += m;
+        inside += if r < 1.0 { *m } else { 0.0 };
+        lz += m * (p[0] * vi[1] - p[1] * vi[0]);
+        ek += 0.5 * m * (vi[0] * vi[0] + vi[1] * vi[1]);
+    }
+    let disc_mass = 1e6 * std::f64::consts::PI * 36.0;
+    assert!(
+        (rows[0][mass_col] / disc_mass - 1.0).abs() < 1e-9,
+        "gas mass {} vs Σ0 π r_disk² {disc_mass}",
+        rows[0][mass_col]
+    );
+    for (name, want) in [("mass_gas", mass), ("mass_in_1kpc", inside), ("l_z", lz), ("e_kin", ek)] {
+        let got = rows[0][col(name)];
+        assert!(want > 0.0 && (got / want - 1.0).abs() < 1e-8, "log {name} at t = 0: {got}, from the snapshot {want}");
+    }
+    // 2π Σ0 ∫₀⁶ R² v_c dR by the trapezoid rule on the model's 0.25 kpc rotation curve (v_c(0) = 0);
+    // the 2000-particle lattice gives it to 1.2e-3 (measured), 5e-3 allowed. The bar-frame L_z
+    // would be 26% of it.
+    let curve: Vec<(f64, f64)> = model["rotation_curve"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
+        .filter(|p| p.0 <= 6.0)
+        .collect();
+    let integrand = |(r, v): (f64, f64)| r * r * v;
+    let integral: f64 = std::iter::once((0.0, 0.0))
+        .chain(curve.iter().copied())
+        .collect::<Vec<_>>()
+        .windows(2)
+        .map(|w| 0.5 * (integrand(w[0]) + integrand(w[1])) * (w[1].0 - w[0].0))
+        .sum();
+    let lz_disc = 2.0 * std::f64::consts::PI * 1e6 * integral;
+    assert!((lz / lz_disc - 1.0).abs() < 0.005, "L_z at t = 0: {lz:e}, uniform disc on circular orbits {lz_disc:e}");
     // The snapshot is in the bar frame with every particle, partners included.
     let snap = sim::snapshot::read_snapshot(&out.join("snapshot_0002.hdf5")).unwrap();
     assert_eq!(snap.pos.len(), 2000);
