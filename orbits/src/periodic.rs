@@ -364,6 +364,16 @@ mod tests {
         assert!((po.monodromy.determinant() - 1.0).abs() < 1e-8);
         let prod = po.eigen_moduli.iter().product::<f64>();
         assert!((prod - 1.0).abs() < 1e-8);
+        // The unit pair itself: one period maps the flow direction at the launch point onto
+        // itself (a displacement along the orbit stays one), M ż₀ = ż₀, and the energy direction
+        // gives a second eigenvalue 1 (a Jordan block, so it is found only to ~√ε).
+        let fr = Frame::new(&m);
+        let f0 = nalgebra::Vector4::from(fr.rhs(&po.launch()));
+        let mapped = po.monodromy * f0;
+        assert!((mapped - f0).norm() < 1e-8 * f0.norm(), "M ż₀ = {mapped:?} vs ż₀ = {f0:?}");
+        let eig = po.monodromy.complex_eigenvalues();
+        let near_one = eig.iter().filter(|l| (*l - nalgebra::Complex::new(1.0, 0.0)).norm() < 1e-3).count();
+        assert_eq!(near_one, 2, "eigenvalues {eig:?}");
     }
 
     #[test]
