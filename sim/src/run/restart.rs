@@ -391,8 +391,11 @@ mod tests {
             let head = format!("snapshot dataset /PartType0/{name}: row {row} (particle ID {id}) has ");
             assert!(e.starts_with(&head) && e.contains(want), "{name}: {e}");
         }
-        // Partner rows are not read (the partners are rebuilt from the integrated half).
-        assert!(Simulation::from_snapshot(&with_extra(&snap, "StateH", 399, 0.0), &[]).is_ok());
+        // Partner rows are not read (the partners are rebuilt from the integrated half): the
+        // restart from a snapshot with a broken partner row is the restart from the clean one.
+        let clean = Simulation::from_snapshot(&snap, &[]).unwrap().snapshot();
+        let partner = Simulation::from_snapshot(&with_extra(&snap, "StateH", 399, 0.0), &[]).unwrap().snapshot();
+        assert!(partner == clean, "a partner row's value reached the restarted state");
     }
 
     #[test]
@@ -432,7 +435,9 @@ mod tests {
         }
         // The snapshot's own values are no change.
         let same = [format!("model={MODEL:?}"), "particles=400".into(), "r_disk=6".into(), "sigma0=1.0".into()];
-        assert!(Simulation::from_snapshot(&snap, &same).is_ok());
+        let (plain, restated) =
+            (Simulation::from_snapshot(&snap, &[]).unwrap(), Simulation::from_snapshot(&snap, &same).unwrap());
+        assert_eq!(restated.config, plain.config);
     }
 
     /// A small run (400 particles, to 0.04 Gyr) with a central sink.
