@@ -41,6 +41,39 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     let expect = 1e6 * cells_inside as f64 * dx * dx;
     let got = v0["mass_inside_1kpc"].as_f64().unwrap();
     assert!((got - expect).abs() < 1e-9 * expect, "{got} vs {expect}");
+    // The snapshot itself, as the module doc says: one particle per cell centre, mass Σ0 dx²,
+    // density Σ0 and h = ζ dx (ζ = 1.2 in S-2), on circular orbits: v_R = 0.
+    // In the bar frame the circular speed is v_c(R) − Ω_p R, v_c the model's m = 0 curve (from
+    // `barflow model --json`, 0.25 kpc steps, interpolated linearly: good to ~0.5 km/s).
+    let m = common::json_of(&["model", "data/models/S.toml", "--json"]);
+    let omega_p = m["pattern_speed"].as_f64().unwrap();
+    let curve: Vec<(f64, f64)> = m["rotation_curve"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
+        .collect();
+    let v_c = |r: f64| {
+        let k = curve.windows(2).position(|w| w[0].0 <= r && r <= w[1].0).expect("R inside the curve");
+        let ((r0, v0), (r1, v1)) = (curve[k], curve[k + 1]);
+        v0 + (v1 - v0) * (r - r0) / (r1 - r0)
+    };
+    let s0 = sim::snapshot::read_snapshot(&snaps[0]).unwrap();
+    assert_eq!(s0.pos.len(), 64 * 64);
+    for (k, p) in s0.pos.iter().enumerate() {
+        let on_centre = |x: f64| ((x + 8.0) / dx - 0.5 - ((x + 8.0) / dx - 0.5).round()).abs() < 1e-9;
+        assert!(on_centre(p[0]) && on_centre(p[1]), "particle {k} at {p:?} is not a cell centre");
+        assert!((s0.mass[k] / (1e6 * dx * dx) - 1.0).abs() < 1e-12, "mass {}", s0.mass[k]);
+        assert!((s0.density[k] / 1e6 - 1.0).abs() < 1e-12, "Σ {}", s0.density[k]);
+        assert!((s0.h[k] / (1.2 * dx) - 1.0).abs() < 1e-12, "h {}", s0.h[k]);
+        let (v, r) = (s0.vel[k], p[0].hypot(p[1]));
+        assert!((p[0] * v[0] + p[1] * v[1]).abs() < 1e-9 * r * v[0].hypot(v[1]).max(1.0), "v_R at {p:?}");
+        if (1.0..7.0).contains(&r) {
+            let v_phi = (p[0] * v[1] - p[1] * v[0]) / r;
+            let want = v_c(r) - omega_p * r;
+            assert!((v_phi - want).abs() < 1.0, "v_φ at R = {r:.3}: {v_phi:.2}, v_c − Ω_p R = {want:.2}");
+        }
+    }
 
     // A grid snapshot holds no SPH state: restarting SPH from it is refused, naming it.
     let out = barflow(&["run", "--restart", snaps[2].to_str().unwrap(), "--out", dir.join("r").to_str().unwrap()]);
