@@ -24,6 +24,8 @@ fn lagrange_point_l1_is_at_6_kpc_in_both_models() {
         // L2 mirrors L1; L4/L5 sit on the minor axis, inside L1 (the bar lowers Phi_eff along x).
         assert!((r["lagrange"]["L2"]["x"].as_f64().unwrap() + x).abs() < 1e-6);
         let y4 = r["lagrange"]["L4"]["y"].as_f64().unwrap();
+        assert_eq!(r["lagrange"]["L4"]["x"].as_f64(), Some(0.0), "{m}: L4 on the minor axis");
+        assert!((r["lagrange"]["L5"]["y"].as_f64().unwrap() + y4).abs() < 1e-6, "{m}: L5 mirrors L4");
         assert!(y4 > 0.0 && y4 < x);
         assert!(r["lagrange"]["L4"]["ej"].as_f64().unwrap() > l1["ej"].as_f64().unwrap());
         assert_eq!(r["lagrange"]["L3"]["x"].as_f64(), Some(0.0));

@@ -327,9 +327,11 @@ mod tests {
             o.vel = [3.0 * x - 5.0 * y, 5.0 * x + 2.0 * y]; // div 5, curl 10
         }
         let (_, lists) = neighbours(&sl);
+        let mut checked = 0;
         for i in 0..sl.len() {
             let p = sl[i].pos;
             if p[0] > 0.6 && p[0] < 1.4 && p[1] > 0.6 && p[1] < 1.0 {
+                checked += 1;
                 let d = density(&sl, i, &lists[i]);
                 // The SPH estimate is exact for linear fields only up to the lattice's kernel
                 // moment Σ_j (m_j/Σ_i) x_j ∂W/∂x: measured +2.71% for both on this hexagonal
@@ -342,6 +344,7 @@ mod tests {
                 assert!((f - 5.0 / 15.0).abs() < 1e-3, "f {f}");
             }
         }
+        assert!(checked > 20, "only {checked} interior particles checked");
     }
 
     /// ∇_i W̄(r_i − r_j, h_i, h_j) of eq. (11) with W of eq. (8), from the kernel module's radial
