@@ -21,10 +21,11 @@ pub enum Held {
     Other(String),
 }
 
-/// Create `dir` for output. A path that names a file, or that cannot be created, is an input
-/// error naming it.
+/// Create `dir` for output. A path that names a file, that cannot be created, or a folder that
+/// takes no files, is an input error naming it.
 pub fn prepare(dir: &Path) -> anyhow::Result<()> {
-    crate::plots::style::check_output_dir("--out", dir)
+    crate::plots::style::check_output_dir("--out", dir)?;
+    super::check_writable("--out", dir, dir)
 }
 
 /// The run files in `dir`: its snapshots in time order, then log.csv if there is one.
