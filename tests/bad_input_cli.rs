@@ -4,10 +4,36 @@
 mod common;
 
 use common::{barflow, fresh_scratch};
+use std::path::{Path, PathBuf};
 use std::process::Output;
+use std::sync::OnceLock;
 
 /// A folder that exists but takes no files, whoever runs the tests (root included).
 const UNWRITABLE: &str = "/proc/self";
+
+/// A tiny finished run (500 particles, two snapshots), made once for the tests that need a
+/// snapshot.
+fn snapshot() -> &'static Path {
+    static SNAP: OnceLock<PathBuf> = OnceLock::new();
+    SNAP.get_or_init(|| {
+        let dir = fresh_scratch("bad-input/run");
+        let out = barflow(&[
+            "run",
+            "data/runs/S-2.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "particles=500",
+            "--set",
+            "t_end=0.02",
+            "--set",
+            "output.every=0.02",
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        dir.join("snapshot_0001.hdf5")
+    })
+}
 
 /// Exit code 2, no panic, and a message holding every one of `want`.
 fn assert_input_error(args: &[&str], out: &Output, want: &[&str]) {
@@ -21,6 +47,44 @@ fn assert_input_error(args: &[&str], out: &Output, want: &[&str]) {
 
 fn expect_input_error(args: &[&str], want: &[&str]) {
     assert_input_error(args, &barflow(args), want);
+}
+
+/// plotters picks the image format from the file name; an ending it cannot encode failed only
+/// after the work, with exit code 1 and a debug dump of the encoder's error.
+#[test]
+fn an_image_name_without_a_known_ending_is_refused_before_any_work() {
+    let dir = fresh_scratch("bad-input/ending");
+    let snap = snapshot().to_str().unwrap();
+    for name in ["fig.svg", "fig.txt", "fig"] {
+        let out = dir.join(name);
+        let out = out.to_str().unwrap();
+        expect_input_error(&["plot", "rotation-curve", "data/models/S.toml", "--out", out], &["--out", out, ".png"]);
+        expect_input_error(&["plot", "particles", snap, "--out", out], &["--out", out]);
+        expect_input_error(&["plot", "slit", snap, "--from", "2,-1", "--to", "2,1", "--out", out], &["--out", out]);
+    }
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing written");
+    // The endings the encoder has, in either case, still work.
+    let jpg = dir.join("fig.JPG");
+    let out = barflow(&["plot", "rotation-curve", "data/models/S.toml", "--out", jpg.to_str().unwrap()]);
+    assert!(out.status.success() && jpg.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// The JSON beside a plot was found unwritable only after the PNG had replaced the old one.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_json_path_leaves_the_existing_png_alone() {
+    let dir = fresh_scratch("bad-input/json");
+    let png = dir.join("keep.png");
+    std::fs::write(&png, "the previous figure").unwrap();
+    let json = format!("{UNWRITABLE}/profile.json");
+    let snap = snapshot().to_str().unwrap();
+    let p = png.to_str().unwrap();
+    expect_input_error(
+        &["plot", "slit", snap, "--from", "2,-1", "--to", "2,1", "--out", p, "--json", &json],
+        &["--json", &json],
+    );
+    expect_input_error(&["plot", "velocity-field", snap, "--out", p, "--json", &json], &["--json", &json]);
+    assert_eq!(std::fs::read_to_string(&png).unwrap(), "the previous figure");
 }
 
 /// An existing --out folder that takes no files: `run` and `grid` stopped with exit code 1 at

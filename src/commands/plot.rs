@@ -89,7 +89,7 @@ pub enum PlotCommand {
 pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
     match cmd {
         PlotCommand::RotationCurve { models, out } => {
-            check_output_file("--out", &out)?;
+            check_image_file(&out)?;
             let ms = models.iter().map(|p| load_model(p)).collect::<anyhow::Result<Vec<_>>>()?;
             crate::plots::rotation_curve::draw(&ms, &out)?;
             eprintln!("wrote {}", out.display());
@@ -97,7 +97,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
         }
         PlotCommand::Particles { snapshot, extent, out } => {
             check_extent(extent)?;
-            check_output_file("--out", &out)?;
+            check_image_file(&out)?;
             let (snap, model, config) = super::classify::load(&snapshot)?;
             let caption = format!("{}  c_s = {} km/s  t = {:.3} Gyr", model.name, config.sound_speed, snap.time_gyr);
             crate::plots::particles::draw(&snap, &model, extent, &caption, &out)?;
@@ -173,14 +173,38 @@ fn parse_point(option: &str, text: &str) -> anyhow::Result<[f64; 2]> {
     Ok([x, y])
 }
 
+/// The endings plotters' bitmap backend can encode (it picks the format from the name).
+const IMAGE_ENDINGS: [&str; 4] = ["png", "jpg", "jpeg", "bmp"];
+
+/// `--out` must be a writable image file whose name says a format plotters can encode: any
+/// other ending (.svg, .txt, none) failed only after the work, with exit code 1.
+fn check_image_file(path: &Path) -> anyhow::Result<()> {
+    check_output_file("--out", path)?;
+    let ending = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !ending.is_some_and(|e| IMAGE_ENDINGS.contains(&e.as_str())) {
+        return Err(input_error(format!(
+            "--out {}: must end in .png (or .jpg, .jpeg, .bmp): the image format is taken from the file name",
+            path.display()
+        )));
+    }
+    check_writable_file("--out", path)
+}
+
+/// The folder of an output file must take files: checked before any of the outputs is written,
+/// so a failure to write the second never follows the replacement of the first.
+fn check_writable_file(option: &str, path: &Path) -> anyhow::Result<()> {
+    super::check_writable(option, path, path.parent().unwrap_or(Path::new(".")))
+}
+
 /// Both output files are checked before the snapshot is read, so a bad path costs nothing.
 fn check_outputs(png: &Path, json: Option<&Path>) -> anyhow::Result<()> {
-    check_output_file("--out", png)?;
+    check_image_file(png)?;
     if let Some(j) = json {
         check_output_file("--json", j)?;
         if j == png {
             return Err(input_error(format!("--json {}: is the same file as --out", j.display())));
         }
+        check_writable_file("--json", j)?;
     }
     Ok(())
 }
