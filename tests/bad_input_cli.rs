@@ -5,8 +5,9 @@ mod common;
 
 use common::{barflow, fresh_scratch};
 use std::path::{Path, PathBuf};
-use std::process::Output;
+use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 /// A folder that exists but takes no files, whoever runs the tests (root included).
 const UNWRITABLE: &str = "/proc/self";
@@ -33,6 +34,27 @@ fn snapshot() -> &'static Path {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         dir.join("snapshot_0001.hdf5")
     })
+}
+
+/// Run `barflow` and kill it after `limit`: `None` if it was still running then.
+fn barflow_within(args: &[&str], limit: Duration) -> Option<Output> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run barflow");
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if child.try_wait().expect("wait for barflow").is_some() {
+            return Some(child.wait_with_output().expect("barflow's output"));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
 }
 
 /// Exit code 2, no panic, and a message holding every one of `want`.
@@ -67,6 +89,20 @@ fn an_image_name_without_a_known_ending_is_refused_before_any_work() {
     let jpg = dir.join("fig.JPG");
     let out = barflow(&["plot", "rotation-curve", "data/models/S.toml", "--out", jpg.to_str().unwrap()]);
     assert!(out.status.success() && jpg.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A slit from (-1e308, 0) to (1e308, 0) has an infinite length: plotters hung on it.
+#[test]
+fn a_slit_with_end_points_beyond_any_galaxy_is_refused_not_hung() {
+    let dir = fresh_scratch("bad-input/slit");
+    let png = dir.join("slit.png");
+    let snap = snapshot().to_str().unwrap();
+    for (from, to) in [("1e308,0", "-1e308,0"), ("0,2e4", "0,1")] {
+        let args = ["plot", "slit", snap, "--from", from, "--to", to, "--out", png.to_str().unwrap()];
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &["--from", from]);
+    }
+    assert!(!png.exists());
 }
 
 /// The JSON beside a plot was found unwritable only after the PNG had replaced the old one.

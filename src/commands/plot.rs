@@ -161,13 +161,18 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
     }
 }
 
-/// "x,y" in kpc, both finite.
+/// "x,y" in kpc, both finite and within [`MAX_EXTENT`] of the centre: a slit from -1e308 to
+/// 1e308 has an infinite length, and plotters hangs laying out ticks on an infinite range.
 fn parse_point(option: &str, text: &str) -> anyhow::Result<[f64; 2]> {
-    let bad = || input_error(format!("{option} {text:?}: must be a point \"x,y\" in kpc, e.g. 2.5,-1"));
+    let bad = || {
+        input_error(format!(
+            "{option} {text:?}: must be a point \"x,y\" in kpc, e.g. 2.5,-1, with |x|, |y| <= {MAX_EXTENT}"
+        ))
+    };
     let (x, y) = text.split_once(',').ok_or_else(bad)?;
     let x: f64 = x.trim().parse().map_err(|_| bad())?;
     let y: f64 = y.trim().parse().map_err(|_| bad())?;
-    if !(x.is_finite() && y.is_finite()) {
+    if !(x.abs() <= MAX_EXTENT && y.abs() <= MAX_EXTENT) {
         return Err(bad());
     }
     Ok([x, y])
