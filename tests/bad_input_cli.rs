@@ -142,3 +142,46 @@ fn an_unwritable_out_folder_is_refused_before_any_work() {
     expect_input_error(&figures, &["--out", UNWRITABLE]);
     assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "figures ran S-2 before finding --out unwritable");
 }
+
+/// A vanishing grid or CFL number made the time step collapse at once: exit code 1 with "the
+/// flow blew up" (and a grid 1e-6 kpc wide ran for hours).
+#[test]
+fn a_grid_too_small_or_a_cfl_near_zero_is_refused() {
+    let dir = fresh_scratch("bad-input/grid");
+    let d = dir.join("out");
+    let d = d.to_str().unwrap();
+    let base = [
+        "grid",
+        "data/runs/S-2.toml",
+        "--out",
+        d,
+        "--cells",
+        "16",
+        "--set",
+        "t_end=0.02",
+        "--set",
+        "output.every=0.02",
+    ];
+    for (option, value, shown) in [
+        ("--half-width", "1e-300", "--half-width 1e-300"),
+        ("--half-width", "1e-6", "--half-width 1e-6"),
+        ("--cfl", "1e-9", "--cfl 1e-9"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend([option, value]);
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &[shown]);
+    }
+    assert!(!Path::new(d).exists() || std::fs::read_dir(d).unwrap().count() == 0, "nothing written");
+}
+
+/// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`,
+/// options `critical` does not have.
+#[test]
+fn critical_names_its_own_grid_options() {
+    expect_input_error(&["critical", "data/models/S.toml", "--grid", "8"], &["--grid 8"]);
+    expect_input_error(
+        &["critical", "data/models/S.toml", "--grid", "16", "--grid-half-width", "0"],
+        &["--grid-half-width 0"],
+    );
+}

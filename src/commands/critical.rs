@@ -55,7 +55,7 @@ pub struct Args {
     /// SPH; the SPH keys of the base run then have no effect.
     #[arg(long, value_name = "CELLS")]
     pub grid: Option<usize>,
-    /// With --grid: half-width of the grid, kpc.
+    /// With --grid: half-width of the grid, kpc (0.1 to 1000).
     #[arg(long, default_value_t = 8.0, requires = "grid")]
     pub grid_half_width: f64,
 }
@@ -124,12 +124,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cs = sim::config::SOUND_SPEED;
     if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi > args.lo) {
         return Err(input_error(format!(
-            "--lo {} --hi {}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
+            "--lo {:?} --hi {:?}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
             args.lo, args.hi, cs.lo, cs.hi
         )));
     }
     if !(args.tol.is_finite() && args.tol >= MIN_TOL) {
-        return Err(input_error(format!("--tol {}: must be at least {MIN_TOL} km/s and finite", args.tol)));
+        return Err(input_error(format!("--tol {:?}: must be at least {MIN_TOL} km/s and finite", args.tol)));
     }
     // Each step sets c_s and the model itself; an override of either would silently win.
     if let Some(o) =
@@ -141,7 +141,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let grid = args.grid.map(|cells| super::grid::GridOptions { cells, half_width: args.grid_half_width, cfl: 0.4 });
     if let Some(g) = &grid {
-        g.check()?;
+        g.check_named("--grid", "--grid-half-width")?;
     }
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();

@@ -27,10 +27,10 @@ pub struct Args {
     /// Cells along each side (16 to 4096).
     #[arg(long, default_value_t = 256)]
     pub cells: usize,
-    /// Half-width of the square grid, kpc.
+    /// Half-width of the square grid, kpc (0.1 to 1000).
     #[arg(long, default_value_t = 8.0, allow_hyphen_values = true)]
     pub half_width: f64,
-    /// CFL number of the time step (0 < cfl ≤ 0.5).
+    /// CFL number of the time step (1e-3 to 0.5).
     #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
     pub cfl: f64,
     /// Override a run-file key (repeatable).
@@ -40,6 +40,13 @@ pub struct Args {
     #[arg(long)]
     pub overwrite: bool,
 }
+
+/// The smallest half-width, kpc: the time step shrinks with the cells, so a grid of 1e-6 kpc ran
+/// for hours and one of 1e-300 stopped at once with "the flow blew up".
+pub const MIN_HALF_WIDTH: f64 = 0.1;
+/// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
+/// t = 0 with "the flow blew up").
+pub const MIN_CFL: f64 = 1e-3;
 
 /// The grid's size and time step.
 #[derive(Clone, Copy, Debug)]
@@ -51,17 +58,23 @@ pub struct GridOptions {
 
 impl GridOptions {
     pub fn check(&self) -> anyhow::Result<()> {
+        self.check_named("--cells", "--half-width")
+    }
+
+    /// [`check`](Self::check) for a command whose options for the cells and the half-width
+    /// have other names (`critical --grid`, `--grid-half-width`).
+    pub fn check_named(&self, cells: &str, half_width: &str) -> anyhow::Result<()> {
         if !(16..=4096).contains(&self.cells) {
-            return Err(input_error(format!("--cells {}: must be 16 to 4096", self.cells)));
+            return Err(input_error(format!("{cells} {}: must be 16 to 4096", self.cells)));
         }
-        if !(self.half_width > 0.0 && self.half_width <= 1e3) {
+        if !(self.half_width >= MIN_HALF_WIDTH && self.half_width <= 1e3) {
             return Err(input_error(format!(
-                "--half-width {}: must be a length in kpc, > 0 and <= 1000",
+                "{half_width} {:?}: must be a length in kpc, >= {MIN_HALF_WIDTH} and <= 1000",
                 self.half_width
             )));
         }
-        if !(self.cfl > 0.0 && self.cfl <= 0.5) {
-            return Err(input_error(format!("--cfl {}: must be > 0 and <= 0.5", self.cfl)));
+        if !(self.cfl >= MIN_CFL && self.cfl <= 0.5) {
+            return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", self.cfl)));
         }
         Ok(())
     }
