@@ -185,3 +185,16 @@ fn critical_names_its_own_grid_options() {
         &["--grid-half-width 0"],
     );
 }
+
+/// `bench orbits --n 2^64-1` panicked (capacity overflow), 1e12 aborted on allocation;
+/// `bench accel --n 2^64-1` never ended.
+#[test]
+fn bench_counts_beyond_any_use_are_refused() {
+    let huge = u64::MAX.to_string();
+    for what in ["orbits", "accel"] {
+        let args = ["bench", what, "--n", &huge];
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &[&format!("--n {huge}")]);
+    }
+    expect_input_error(&["bench", "orbits", "--n", "1000000000000"], &["--n 1000000000000"]);
+}

@@ -19,7 +19,7 @@ pub enum Bench {
     Orbits {
         #[arg(default_value = "data/models/S.toml")]
         model: PathBuf,
-        /// Orbits to integrate.
+        /// Orbits to integrate (at most 1e6).
         #[arg(long, default_value_t = 200)]
         n: usize,
         /// Bar periods per orbit (at most 1000).
@@ -32,7 +32,7 @@ pub enum Bench {
     Accel {
         #[arg(default_value = "data/models/S.toml")]
         model: PathBuf,
-        /// Evaluations to time.
+        /// Evaluations to time (at most 1e10).
         #[arg(long, default_value_t = 20_000_000)]
         n: usize,
         #[arg(long)]
@@ -66,6 +66,11 @@ pub const MAX_PERIODS: f64 = 1000.0;
 /// The longest `bench sph` span, Gyr: the benchmark sets t_end = 1000 Gyr, and 10 Gyr of SPH at
 /// Table 1 resolution is already days.
 pub const MAX_SPAN_GYR: f64 = 10.0;
+/// The most orbits `bench orbits` integrates: ~30 min of work (200 take 0.4 s); its start
+/// states are allocated up front, and 1e12 aborted on allocation, 2^64 - 1 panicked.
+pub const MAX_ORBITS: usize = 1_000_000;
+/// The most accelerations `bench accel` times: ~10 min at 63 ns each (2^64 - 1 never ended).
+pub const MAX_EVALUATIONS: usize = 10_000_000_000;
 /// The most threads `bench sph` times: more than any machine it runs on, while 1e5 made rayon
 /// start 1e5 OS threads.
 pub const MAX_THREADS: usize = 256;
@@ -85,9 +90,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// n = 0 divided by zero, and 0 threads was quietly timed as 1.
 fn check_args(what: &Bench) -> anyhow::Result<()> {
     match what {
-        Bench::Accel { n, .. } => at_least_one("--n", *n),
+        Bench::Accel { n, .. } => count_in_range("--n", *n, MAX_EVALUATIONS, "evaluations"),
         Bench::Orbits { n, periods, .. } => {
-            at_least_one("--n", *n)?;
+            count_in_range("--n", *n, MAX_ORBITS, "orbits")?;
             in_range("--periods", *periods, MAX_PERIODS, "bar periods")
         }
         Bench::Sph { span, threads, .. } => {
@@ -100,9 +105,9 @@ fn check_args(what: &Bench) -> anyhow::Result<()> {
     }
 }
 
-fn at_least_one(option: &str, n: usize) -> anyhow::Result<()> {
-    if n == 0 {
-        return Err(input_error(format!("{option} 0: must be at least 1")));
+fn count_in_range(option: &str, n: usize, max: usize, what: &str) -> anyhow::Result<()> {
+    if !(1..=max).contains(&n) {
+        return Err(input_error(format!("{option} {n}: must be 1 to {max:e} {what}")));
     }
     Ok(())
 }
