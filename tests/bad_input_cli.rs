@@ -198,3 +198,17 @@ fn bench_counts_beyond_any_use_are_refused() {
     }
     expect_input_error(&["bench", "orbits", "--n", "1000000000000"], &["--n 1000000000000"]);
 }
+
+/// `orbit` ignored a start state given beside --family, and an --ej given without it.
+#[test]
+fn orbit_refuses_a_start_state_beside_a_family() {
+    let s = "data/models/S.toml";
+    expect_input_error(
+        &["orbit", s, "--family", "x2", "--ej", "-190000", "--x", "3", "--t", "1"],
+        &["--family", "--x"],
+    );
+    expect_input_error(
+        &["orbit", s, "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.1", "--ej", "-190000"],
+        &["--ej -190000", "--family"],
+    );
+}

@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub t: Option<f64>,
     /// A family (x1, x2, x3, x4, 4/1): give its closed orbit at --ej instead.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["x", "y", "vx", "vy", "t"])]
     pub family: Option<String>,
     /// Jacobi energy of the closed orbit, (km/s)².
     #[arg(long, allow_hyphen_values = true)]
@@ -79,6 +79,14 @@ fn check_args(a: &Args) -> anyhow::Result<()> {
     }
     if !(a.tol >= MIN_TOL && a.tol < 1.0) {
         return Err(input_error(format!("--tol {:?}: must be a tolerance >= {MIN_TOL:e} and < 1", a.tol)));
+    }
+    // clap's `requires` is waived when the required option conflicts with one given (as
+    // --family does with --x), so an --ej beside a start state is refused here.
+    if let (Some(ej), None) = (a.ej, &a.family) {
+        return Err(input_error(format!(
+            "--ej {ej:?}: only with --family (the closed orbit of a family at this E_J); a start \
+             state (--x, --y, --vx, --vy) sets its own E_J"
+        )));
     }
     if let Some(ej) = a.ej.filter(|e| !e.is_finite()) {
         return Err(input_error(format!("--ej {ej:?}: must be a finite Jacobi energy, (km/s)^2")));
