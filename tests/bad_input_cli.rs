@@ -212,3 +212,19 @@ fn orbit_refuses_a_start_state_beside_a_family() {
         &["--ej -190000", "--family"],
     );
 }
+
+/// A log row with fewer fields than the header was reported as a field holding "" ("`mdot…` =
+/// \"\" is not a number"), a value the file does not have.
+#[test]
+fn a_short_log_row_is_named_as_short() {
+    let dir = fresh_scratch("bad-input/log");
+    let log = dir.join("log.csv");
+    std::fs::write(
+        &log,
+        "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,mass_gas,mass_in_1kpc,\
+         mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s\n0.1,5,7\n",
+    )
+    .unwrap();
+    let log = log.to_str().unwrap();
+    expect_input_error(&["inflow", log], &[log, "line 2", "has 3 of the header's 16 columns"]);
+}

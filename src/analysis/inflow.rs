@@ -56,7 +56,15 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
     for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
         let get = |i: usize, name: &str| -> Result<f64, String> {
-            let v = f.get(i).copied().unwrap_or("");
+            let v = f.get(i).copied().ok_or_else(|| {
+                format!(
+                    "{}: line {}: has {} of the header's {} columns, so no `{name}` (a cut-off row?)",
+                    path.display(),
+                    k + 2,
+                    f.len(),
+                    header.len()
+                )
+            })?;
             v.trim()
                 .parse()
                 .map_err(|_| format!("{}: line {}: `{name}` = {v:?} is not a number", path.display(), k + 2))
