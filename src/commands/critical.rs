@@ -124,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cs = sim::config::SOUND_SPEED;
     if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi > args.lo) {
         return Err(input_error(format!(
-            "--lo {:?} --hi {:?}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
+            "--lo {} --hi {}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
             args.lo, args.hi, cs.lo, cs.hi
         )));
     }
