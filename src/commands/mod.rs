@@ -38,7 +38,7 @@ pub fn check_writable(option: &str, shown: &std::path::Path, dir: &std::path::Pa
             let _ = std::fs::remove_file(&probe);
             Ok(())
         }
-        Err(e) => Err(crate::error::input_error(format!("{option} {}: cannot write there: {e}", shown.display()))),
+        Err(e) => Err(crate::error::input_error(format!("{option}: cannot write {}: {e}", shown.display()))),
     }
 }
 
