@@ -1,0 +1,230 @@
+//! Bad input through the binary, case by case: each gives one error line naming the option or
+//! file and its value, exit code 2, no panic and no hang, and destroys no existing output.
+
+mod common;
+
+use common::{barflow, fresh_scratch};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// A folder that exists but takes no files, whoever runs the tests (root included).
+const UNWRITABLE: &str = "/proc/self";
+
+/// A tiny finished run (500 particles, two snapshots), made once for the tests that need a
+/// snapshot.
+fn snapshot() -> &'static Path {
+    static SNAP: OnceLock<PathBuf> = OnceLock::new();
+    SNAP.get_or_init(|| {
+        let dir = fresh_scratch("bad-input/run");
+        let out = barflow(&[
+            "run",
+            "data/runs/S-2.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "particles=500",
+            "--set",
+            "t_end=0.02",
+            "--set",
+            "output.every=0.02",
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        dir.join("snapshot_0001.hdf5")
+    })
+}
+
+/// Run `barflow` and kill it after `limit`: `None` if it was still running then.
+fn barflow_within(args: &[&str], limit: Duration) -> Option<Output> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run barflow");
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if child.try_wait().expect("wait for barflow").is_some() {
+            return Some(child.wait_with_output().expect("barflow's output"));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// Exit code 2, no panic, and a message holding every one of `want`.
+fn assert_input_error(args: &[&str], out: &Output, want: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    for w in want {
+        assert!(err.contains(w), "{args:?}: no {w:?} in {err}");
+    }
+}
+
+fn expect_input_error(args: &[&str], want: &[&str]) {
+    assert_input_error(args, &barflow(args), want);
+}
+
+/// plotters picks the image format from the file name; an ending it cannot encode failed only
+/// after the work, with exit code 1 and a debug dump of the encoder's error.
+#[test]
+fn an_image_name_without_a_known_ending_is_refused_before_any_work() {
+    let dir = fresh_scratch("bad-input/ending");
+    let snap = snapshot().to_str().unwrap();
+    for name in ["fig.svg", "fig.txt", "fig"] {
+        let out = dir.join(name);
+        let out = out.to_str().unwrap();
+        expect_input_error(&["plot", "rotation-curve", "data/models/S.toml", "--out", out], &["--out", out, ".png"]);
+        expect_input_error(&["plot", "particles", snap, "--out", out], &["--out", out]);
+        expect_input_error(&["plot", "slit", snap, "--from", "2,-1", "--to", "2,1", "--out", out], &["--out", out]);
+    }
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing written");
+    // The endings the encoder has, in either case, still work.
+    let jpg = dir.join("fig.JPG");
+    let out = barflow(&["plot", "rotation-curve", "data/models/S.toml", "--out", jpg.to_str().unwrap()]);
+    assert!(out.status.success() && jpg.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A slit from (-1e308, 0) to (1e308, 0) has an infinite length: plotters hung on it.
+#[test]
+fn a_slit_with_end_points_beyond_any_galaxy_is_refused_not_hung() {
+    let dir = fresh_scratch("bad-input/slit");
+    let png = dir.join("slit.png");
+    let snap = snapshot().to_str().unwrap();
+    for (from, to) in [("1e308,0", "-1e308,0"), ("0,2e4", "0,1")] {
+        let args = ["plot", "slit", snap, "--from", from, "--to", to, "--out", png.to_str().unwrap()];
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &["--from", from]);
+    }
+    assert!(!png.exists());
+}
+
+/// The JSON beside a plot was found unwritable only after the PNG had replaced the old one.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_json_path_leaves_the_existing_png_alone() {
+    let dir = fresh_scratch("bad-input/json");
+    let png = dir.join("keep.png");
+    std::fs::write(&png, "the previous figure").unwrap();
+    let json = format!("{UNWRITABLE}/profile.json");
+    let snap = snapshot().to_str().unwrap();
+    let p = png.to_str().unwrap();
+    expect_input_error(
+        &["plot", "slit", snap, "--from", "2,-1", "--to", "2,1", "--out", p, "--json", &json],
+        &["--json", &json],
+    );
+    expect_input_error(&["plot", "velocity-field", snap, "--out", p, "--json", &json], &["--json", &json]);
+    assert_eq!(std::fs::read_to_string(&png).unwrap(), "the previous figure");
+}
+
+/// An existing --out folder that takes no files: `run` and `grid` stopped with exit code 1 at
+/// their first write, `figures` ran its SPH runs first and `families` traced first.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_out_folder_is_refused_before_any_work() {
+    let quick = ["--set", "particles=500", "--set", "t_end=0.02", "--set", "output.every=0.02"];
+    let mut run = vec!["run", "data/runs/S-2.toml", "--out", UNWRITABLE, "--quiet"];
+    run.extend_from_slice(&quick);
+    expect_input_error(&run, &["--out", UNWRITABLE]);
+    let mut grid = vec!["grid", "data/runs/S-2.toml", "--out", UNWRITABLE, "--cells", "16"];
+    grid.extend_from_slice(&quick);
+    expect_input_error(&grid, &["--out", UNWRITABLE]);
+    expect_input_error(&["families", "data/models/S.toml", "--out", UNWRITABLE], &["--out", UNWRITABLE]);
+    let runs = fresh_scratch("bad-input/figures-runs");
+    let mut figures = vec!["figures", "--only", "2", "--runs", runs.to_str().unwrap(), "--out", UNWRITABLE];
+    figures.extend_from_slice(&quick);
+    expect_input_error(&figures, &["--out", UNWRITABLE]);
+    assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "figures ran S-2 before finding --out unwritable");
+}
+
+/// A vanishing grid or CFL number made the time step collapse at once: exit code 1 with "the
+/// flow blew up" (and a grid 1e-6 kpc wide ran for hours).
+#[test]
+fn a_grid_too_small_or_a_cfl_near_zero_is_refused() {
+    let dir = fresh_scratch("bad-input/grid");
+    let d = dir.join("out");
+    let d = d.to_str().unwrap();
+    let base = [
+        "grid",
+        "data/runs/S-2.toml",
+        "--out",
+        d,
+        "--cells",
+        "16",
+        "--set",
+        "t_end=0.02",
+        "--set",
+        "output.every=0.02",
+    ];
+    for (option, value, shown) in [
+        ("--half-width", "1e-300", "--half-width 1e-300"),
+        ("--half-width", "1e-6", "--half-width 1e-6"),
+        ("--cfl", "1e-9", "--cfl 1e-9"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend([option, value]);
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &[shown]);
+    }
+    assert!(!Path::new(d).exists() || std::fs::read_dir(d).unwrap().count() == 0, "nothing written");
+}
+
+/// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`,
+/// options `critical` does not have.
+#[test]
+fn critical_names_its_own_grid_options() {
+    expect_input_error(&["critical", "data/models/S.toml", "--grid", "8"], &["--grid 8"]);
+    expect_input_error(
+        &["critical", "data/models/S.toml", "--grid", "16", "--grid-half-width", "0"],
+        &["--grid-half-width 0"],
+    );
+}
+
+/// `bench orbits --n 2^64-1` panicked (capacity overflow), 1e12 aborted on allocation;
+/// `bench accel --n 2^64-1` never ended.
+#[test]
+fn bench_counts_beyond_any_use_are_refused() {
+    let huge = u64::MAX.to_string();
+    for what in ["orbits", "accel"] {
+        let args = ["bench", what, "--n", &huge];
+        let out = barflow_within(&args, Duration::from_secs(60)).unwrap_or_else(|| panic!("{args:?} hung"));
+        assert_input_error(&args, &out, &[&format!("--n {huge}")]);
+    }
+    expect_input_error(&["bench", "orbits", "--n", "1000000000000"], &["--n 1000000000000"]);
+}
+
+/// `orbit` ignored a start state given beside --family, and an --ej given without it.
+#[test]
+fn orbit_refuses_a_start_state_beside_a_family() {
+    let s = "data/models/S.toml";
+    expect_input_error(
+        &["orbit", s, "--family", "x2", "--ej", "-190000", "--x", "3", "--t", "1"],
+        &["--family", "--x"],
+    );
+    expect_input_error(
+        &["orbit", s, "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.1", "--ej", "-190000"],
+        &["--ej -190000", "--family"],
+    );
+}
+
+/// A log row with fewer fields than the header was reported as a field holding "" ("`mdot…` =
+/// \"\" is not a number"), a value the file does not have.
+#[test]
+fn a_short_log_row_is_named_as_short() {
+    let dir = fresh_scratch("bad-input/log");
+    let log = dir.join("log.csv");
+    std::fs::write(
+        &log,
+        "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,mass_gas,mass_in_1kpc,\
+         mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s\n0.1,5,7\n",
+    )
+    .unwrap();
+    let log = log.to_str().unwrap();
+    expect_input_error(&["inflow", log], &[log, "line 2", "has 3 of the header's 16 columns"]);
+}
