@@ -73,7 +73,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
         // Before the tracing, which takes seconds: a bad --out must not waste them.
         check_output_dir("--out", dir)?;
-        super::check_writable("--out", dir, dir)?;
         for name in OUT_FILES {
             check_output_file("--out", &dir.join(name))?;
         }

@@ -27,21 +27,6 @@ pub fn write_json_file(path: &std::path::Path, v: &impl serde::Serialize) -> any
     crate::plots::style::write_atomic(path, |tmp| Ok(std::fs::write(tmp, &text)?))
 }
 
-/// Refuse an output folder that exists but takes no new files (read-only, another user's, a
-/// system folder such as /sys), before the work that would fill it: an input error naming
-/// `option`, the path and the system's reason. A file is created and removed to find out.
-pub fn check_writable(option: &str, shown: &std::path::Path, dir: &std::path::Path) -> anyhow::Result<()> {
-    let dir = if dir.as_os_str().is_empty() { std::path::Path::new(".") } else { dir };
-    let probe = dir.join(format!(".barflow-write-test-{}", std::process::id()));
-    match std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(&probe) {
-        Ok(_) => {
-            let _ = std::fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(crate::error::input_error(format!("{option}: cannot write {}: {e}", shown.display()))),
-    }
-}
-
 /// " with --set a=1 b=2" for a command's messages, or "" without overrides.
 pub fn with_overrides(set: &[String]) -> String {
     if set.is_empty() {

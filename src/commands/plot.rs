@@ -192,13 +192,7 @@ fn check_image_file(path: &Path) -> anyhow::Result<()> {
             path.display()
         )));
     }
-    check_writable_file("--out", path)
-}
-
-/// The folder of an output file must take files: checked before any of the outputs is written,
-/// so a failure to write the second never follows the replacement of the first.
-fn check_writable_file(option: &str, path: &Path) -> anyhow::Result<()> {
-    super::check_writable(option, path, path.parent().unwrap_or(Path::new(".")))
+    Ok(())
 }
 
 /// Both output files are checked before the snapshot is read, so a bad path costs nothing.
@@ -209,7 +203,6 @@ fn check_outputs(png: &Path, json: Option<&Path>) -> anyhow::Result<()> {
         if j == png {
             return Err(input_error(format!("--json {}: is the same file as --out", j.display())));
         }
-        check_writable_file("--json", j)?;
     }
     Ok(())
 }

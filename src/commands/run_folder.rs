@@ -24,8 +24,7 @@ pub enum Held {
 /// Create `dir` for output. A path that names a file, that cannot be created, or a folder that
 /// takes no files, is an input error naming it.
 pub fn prepare(dir: &Path) -> anyhow::Result<()> {
-    crate::plots::style::check_output_dir("--out", dir)?;
-    super::check_writable("--out", dir, dir)
+    crate::plots::style::check_output_dir("--out", dir)
 }
 
 /// The run files in `dir`: its snapshots in time order, then log.csv if there is one.

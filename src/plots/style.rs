@@ -184,7 +184,7 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Check an output file before the work that fills it: `path` must not be a directory, and its
-/// folder must be one (it is created if missing). Each problem is an input error naming
+/// folder must be one (it is created if missing) that takes files. Each problem is an input error naming
 /// `option` and the path, so a long computation never ends in an unwritable file.
 pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
     let shown = path.display();
@@ -198,19 +198,40 @@ pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
         Some(dir) if dir.exists() && !dir.is_dir() => {
             Err(input_error(format!("{option} {shown}: {} is not a directory", dir.display())))
         }
-        Some(dir) => std::fs::create_dir_all(dir)
-            .map_err(|e| input_error(format!("{option} {shown}: cannot create its directory {}: {e}", dir.display()))),
-        None => Ok(()),
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                input_error(format!("{option} {shown}: cannot create its directory {}: {e}", dir.display()))
+            })?;
+            check_writable(option, path, dir)
+        }
+        None => check_writable(option, path, Path::new(".")),
     }
 }
 
-/// Check (and create if missing) an output folder before the work, as [`check_output_file`].
+/// Check (and create if missing) an output folder that takes files before the work, as
+/// [`check_output_file`].
 pub fn check_output_dir(option: &str, dir: &Path) -> anyhow::Result<()> {
     let shown = dir.display();
     if dir.exists() && !dir.is_dir() {
         return Err(input_error(format!("{option} {shown}: is not a directory")));
     }
-    std::fs::create_dir_all(dir).map_err(|e| input_error(format!("{option} {shown}: cannot create the directory: {e}")))
+    std::fs::create_dir_all(dir)
+        .map_err(|e| input_error(format!("{option} {shown}: cannot create the directory: {e}")))?;
+    check_writable(option, dir, dir)
+}
+
+/// Refuse an output folder that exists but takes no new files (read-only, another user's, a
+/// system folder such as /sys), before the work that would fill it: an input error naming
+/// `option`, the path and the system's reason. A file is created and removed to find out.
+fn check_writable(option: &str, shown: &Path, dir: &Path) -> anyhow::Result<()> {
+    let probe = dir.join(format!(".barflow-write-test-{}", std::process::id()));
+    match std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(input_error(format!("{option}: cannot write {}: {e}", shown.display()))),
+    }
 }
 
 #[cfg(test)]
