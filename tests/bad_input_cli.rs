@@ -17,22 +17,8 @@ const UNWRITABLE: &str = "/proc/self";
 fn snapshot() -> &'static Path {
     static SNAP: OnceLock<PathBuf> = OnceLock::new();
     SNAP.get_or_init(|| {
-        let dir = fresh_scratch("bad-input/run");
-        let out = barflow(&[
-            "run",
-            "data/runs/S-2.toml",
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            "--set",
-            "particles=500",
-            "--set",
-            "t_end=0.02",
-            "--set",
-            "output.every=0.02",
-        ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        dir.join("snapshot_0001.hdf5")
+        common::small_run("bad-input/run", &["particles=500", "t_end=0.02", "output.every=0.02"])
+            .join("snapshot_0001.hdf5")
     })
 }
 

@@ -45,19 +45,8 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     // density Σ0 and h = ζ dx (ζ = 1.2 in S-2), on circular orbits: v_R = 0.
     // In the bar frame the circular speed is v_c(R) − Ω_p R, v_c the model's m = 0 curve (from
     // `barflow model --json`, 0.25 kpc steps, interpolated linearly: good to ~0.5 km/s).
-    let m = common::json_of(&["model", "data/models/S.toml", "--json"]);
-    let omega_p = m["pattern_speed"].as_f64().unwrap();
-    let curve: Vec<(f64, f64)> = m["rotation_curve"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
-        .collect();
-    let v_c = |r: f64| {
-        let k = curve.windows(2).position(|w| w[0].0 <= r && r <= w[1].0).expect("R inside the curve");
-        let ((r0, v0), (r1, v1)) = (curve[k], curve[k + 1]);
-        v0 + (v1 - v0) * (r - r0) / (r1 - r0)
-    };
+    let (curve, omega_p) = common::model_s_rotation_curve();
+    let v_c = |r: f64| common::interpolate(&curve, r);
     let s0 = sim::snapshot::read_snapshot(&snaps[0]).unwrap();
     assert_eq!(s0.pos.len(), 64 * 64);
     for (k, p) in s0.pos.iter().enumerate() {

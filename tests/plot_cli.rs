@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch, json_of};
+use common::{barflow, fresh_scratch};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -13,39 +13,13 @@ use std::sync::OnceLock;
 /// A 4000-particle Model S run's first snapshot (t = 0), made once for this file's tests.
 fn start_snapshot() -> &'static PathBuf {
     static SNAP: OnceLock<PathBuf> = OnceLock::new();
-    SNAP.get_or_init(|| {
-        let dir = fresh_scratch("plot/start");
-        let out = barflow(&[
-            "run",
-            "data/runs/S-2.toml",
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            "--set",
-            "particles=4000",
-            "--set",
-            "t_end=0.05",
-        ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        dir.join("snapshot_0000.hdf5")
-    })
+    SNAP.get_or_init(|| common::small_run("plot/start", &["particles=4000", "t_end=0.05"]).join("snapshot_0000.hdf5"))
 }
 
-/// v_c(R) of Model S from `barflow model --json` (0.25 kpc steps), linearly interpolated, and Ω_p.
+/// v_c(R) of Model S (its m = 0 curve, interpolated), and Ω_p.
 fn circular_speed() -> (impl Fn(f64) -> f64, f64) {
-    let m = json_of(&["model", "data/models/S.toml", "--json"]);
-    let curve: Vec<(f64, f64)> = m["rotation_curve"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
-        .collect();
-    let v_c = move |r: f64| {
-        let k = curve.windows(2).position(|w| w[0].0 <= r && r <= w[1].0).expect("R inside the curve");
-        let ((r0, v0), (r1, v1)) = (curve[k], curve[k + 1]);
-        v0 + (v1 - v0) * (r - r0) / (r1 - r0)
-    };
-    (v_c, m["pattern_speed"].as_f64().unwrap())
+    let (curve, omega_p) = common::model_s_rotation_curve();
+    (move |r: f64| common::interpolate(&curve, r), omega_p)
 }
 
 fn read_json(path: &Path) -> Value {

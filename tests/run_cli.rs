@@ -56,8 +56,7 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
     // L_z = Σ m R v_φ ≈ 2π Σ0 ∫ R² v_c(R) dR (the ring lattice is a midpoint rule of that).
     assert_eq!(rows[0][0], 0.0);
     let first = sim::snapshot::read_snapshot(&out.join("snapshot_0000.hdf5")).unwrap();
-    let model = common::json_of(&["model", "data/models/S.toml", "--json"]);
-    let omega_p = model["pattern_speed"].as_f64().unwrap();
+    let (curve, omega_p) = common::model_s_rotation_curve();
     let (mut mass, mut inside, mut lz, mut ek) = (0.0, 0.0, 0.0, 0.0);
     for ((p, v), m) in first.pos.iter().zip(&first.vel).zip(&first.mass) {
         let r = p[0].hypot(p[1]);
@@ -80,13 +79,7 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
     // 2π Σ0 ∫₀⁶ R² v_c dR by the trapezoid rule on the model's 0.25 kpc rotation curve (v_c(0) = 0);
     // the 2000-particle lattice gives it to 1.2e-3 (measured), 5e-3 allowed. The bar-frame L_z
     // would be 26% of it.
-    let curve: Vec<(f64, f64)> = model["rotation_curve"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
-        .filter(|p| p.0 <= 6.0)
-        .collect();
+    let curve: Vec<(f64, f64)> = curve.into_iter().filter(|p| p.0 <= 6.0).collect();
     let integrand = |(r, v): (f64, f64)| r * r * v;
     let integral: f64 = std::iter::once((0.0, 0.0))
         .chain(curve.iter().copied())

@@ -36,3 +36,36 @@ pub fn fresh_scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// A short S-2 run into the fresh scratch folder `name`, with `--set` overrides such as
+/// `"particles=500"`; its folder.
+pub fn small_run(name: &str, set: &[&str]) -> PathBuf {
+    let dir = fresh_scratch(name);
+    let mut args = vec!["run", "data/runs/S-2.toml", "--out", dir.to_str().unwrap(), "--quiet"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let out = barflow(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    dir
+}
+
+/// Model S's m = 0 rotation curve from `barflow model --json`, (R, v_c) in 0.25 kpc steps,
+/// and its pattern speed Ω_p.
+pub fn model_s_rotation_curve() -> (Vec<(f64, f64)>, f64) {
+    let m = json_of(&["model", "data/models/S.toml", "--json"]);
+    let curve = m["rotation_curve"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["r"].as_f64().unwrap(), p["v_total"].as_f64().unwrap()))
+        .collect();
+    (curve, m["pattern_speed"].as_f64().unwrap())
+}
+
+/// v_c at `r`, interpolated linearly in a rotation curve (good to ~0.5 km/s at 0.25 kpc steps).
+pub fn interpolate(curve: &[(f64, f64)], r: f64) -> f64 {
+    let k = curve.windows(2).position(|w| w[0].0 <= r && r <= w[1].0).expect("R inside the curve");
+    let ((r0, v0), (r1, v1)) = (curve[k], curve[k + 1]);
+    v0 + (v1 - v0) * (r - r0) / (r1 - r0)
+}
