@@ -1,6 +1,7 @@
 //! End-to-end checks of `barflow grid`: a small grid run writes snapshots that `classify` reads
 //! like SPH ones (one particle per cell, its mass Σ dx², h = ζ dx), the run's gas starts at Σ0 on
-//! the grid, a grid snapshot cannot restart SPH, and bad options are refused before any work.
+//! the grid, recycling refills a hole at eq. (5)'s rate, a grid snapshot cannot restart SPH, and
+//! bad options are refused before any work.
 
 mod common;
 
@@ -76,6 +77,43 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--overwrite"));
 }
 
+/// The run file's recycling reaches the grid, in the run file's units: S-6 started with a hole
+/// inside 3 kpc (Σ = 1e-4 Σ0 there) and α = 100 M☉⁻¹ pc² Gyr⁻¹, so α Σ0 t = 1 at 0.01 Gyr, when
+/// eq. (5) has refilled the hole to Σ0 (Σi + Σ0 τ)/(Σ0 + Σi τ), τ = tanh(1): 0.76 Σ0 (a unit
+/// slip, e.g. Gyr for kpc/(km/s), moves it by 1%). Measured at 1–2 kpc, where sound (15 km/s)
+/// from the hole's edge has not arrived (0.15 kpc) and the 0.25 kpc cells resolve the rotation
+/// (inside 0.5 kpc its truncation error moves Σ by 2%). With recycling off the hole stays empty.
+#[test]
+fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
+    let centre_sigma = |recycling: &str| {
+        let dir = fresh_scratch(&format!("grid/recycling-{recycling}"));
+        let d = dir.to_str().unwrap();
+        let set = ["r_inner=3", "t_end=0.01", "output.every=0.01", "recycling.alpha=100"];
+        let mut args = vec!["grid", "data/runs/S-6.toml", "--out", d, "--cells", "64"];
+        for s in set.iter().copied().chain([recycling]) {
+            args.extend(["--set", s]);
+        }
+        let out = barflow(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let snap = sim::snapshot::read_snapshot(&dir.join("snapshot_0001.hdf5")).unwrap();
+        let inner: Vec<f64> = snap
+            .pos
+            .iter()
+            .zip(&snap.density)
+            .filter(|(p, _)| (1.0..2.0).contains(&p[0].hypot(p[1])))
+            .map(|(_, s)| *s)
+            .collect();
+        assert!(!inner.is_empty());
+        inner.iter().sum::<f64>() / inner.len() as f64 / 1e6
+    };
+    let on = centre_sigma("recycling.enabled=true");
+    let (start, tau) = (1e-4, 1f64.tanh());
+    let exact = (start + tau) / (1.0 + start * tau);
+    assert!((on / exact - 1.0).abs() < 3e-3, "Σ/Σ0 at 1–2 kpc with recycling: {on}, eq. (5) {exact}");
+    let off = centre_sigma("recycling.enabled=false");
+    assert!(off < 1e-3, "Σ/Σ0 at 1–2 kpc without recycling: {off}");
+}
+
 #[test]
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");
@@ -84,7 +122,7 @@ fn bad_grid_options_are_refused_before_any_work() {
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
         (&["data/runs/S-2.toml", "--cfl", "0.9"], "--cfl 0.9"),
         (&["data/runs/S-2.toml", "--half-width", "-1"], "--half-width -1"),
-        (&["data/runs/S-6.toml"], "recycling"),
+        (&["data/runs/S-6.toml", "--set", "recycling.alpha=-1"], "recycling.alpha"),
         (&["data/runs/S-2.toml", "--set", "sound_speed=-3"], "sound_speed"),
     ];
     for (args, what) in cases {

@@ -9,6 +9,13 @@
 //! max(|u| + c_s, |v| + c_s). The sources of the rotating frame are added in both stages:
 //! −∇Φ + Ω_p² r − 2 Ω_p ẑ × v.
 //!
+//! **Recycling**, eq. (5), dΣ/dt = α (Σ0² − Σ²) with the velocity kept (as eq. 18 keeps the
+//! particles' velocities), when the run file turns it on: split from the hydro step (Strang:
+//! half a step of the source, the Runge–Kutta step, half a step of the source), each half step
+//! the exact solution of eq. (5) in every cell, Σ → Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ) with
+//! τ = tanh(α Σ0 dt/2). It is positive and stable however dense the cell, so the grid needs no
+//! counterpart of the particles' mass floor.
+//!
 //! **Set-up**, as the SPH runs (Section 2.2): Σ0 everywhere on the grid (the paper's r_cut,
 //! beyond which pressure gradients vanish, is the whole grid here), on circular orbits of the
 //! potential at t = 0, the bar's non-axisymmetric part (or the whole bar) grown by the same
@@ -50,6 +57,8 @@ pub struct Grid {
     ext: External,
     /// 1e-8 of the largest initial Σ: no cell goes below it.
     sigma_floor: f64,
+    /// Eq. (5)'s α (M☉⁻¹ kpc² per internal time) and Σ0 (M☉/kpc²), when recycling is on.
+    recycling: Option<(f64, f64)>,
 }
 
 /// One cell of the grid, in the bar frame.
@@ -168,7 +177,48 @@ impl Grid {
         );
         let omega_p = ext.omega_p;
         let sigma_floor = 1e-8 * u0.iter().map(|q| q[0]).fold(0.0, f64::max);
-        Grid { n, half_width, dx, cs, omega_p, cfl, t: 0.0, u: u0.clone(), u0, a_fixed, a_ramped, ext, sigma_floor }
+        Grid {
+            n,
+            half_width,
+            dx,
+            cs,
+            omega_p,
+            cfl,
+            t: 0.0,
+            u: u0.clone(),
+            u0,
+            a_fixed,
+            a_ramped,
+            ext,
+            sigma_floor,
+            recycling: None,
+        }
+    }
+
+    /// Turn on the recycling of eq. (5) with α in M☉⁻¹ kpc² per internal time unit (see
+    /// `recycling::alpha_internal`) towards Σ0 in M☉/kpc².
+    pub fn with_recycling(mut self, alpha: f64, sigma0: f64) -> Self {
+        self.recycling = Some((alpha, sigma0));
+        self
+    }
+
+    /// Advance eq. (5) by dt exactly in every interior cell, velocities kept.
+    /// eq. (5): the Riccati equation dΣ/dt = α (Σ0² − Σ²) has Σ(dt) = Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ),
+    /// τ = tanh(α Σ0 dt).
+    fn recycle(&mut self, dt: f64) {
+        let Some((alpha, sigma0)) = self.recycling else { return };
+        let tau = (alpha * sigma0 * dt).tanh();
+        let np = self.np();
+        self.u.par_chunks_mut(np).enumerate().for_each(|(iy, row)| {
+            if !(GHOSTS..np - GHOSTS).contains(&iy) {
+                return;
+            }
+            for q in &mut row[GHOSTS..np - GHOSTS] {
+                let s = q[0];
+                let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
+                *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
+            }
+        });
     }
 
     fn np(&self) -> usize {
@@ -268,8 +318,16 @@ impl Grid {
         });
     }
 
-    /// One Heun (SSP-RK2) step of length dt.
+    /// One step of length dt: a Heun (SSP-RK2) step of the hydrodynamics, between two half
+    /// steps of the recycling source when it is on.
     pub fn step(&mut self, dt: f64) {
+        self.recycle(0.5 * dt);
+        self.hydro_step(dt);
+        self.recycle(0.5 * dt);
+    }
+
+    /// One Heun (SSP-RK2) step of length dt of the flux divergence and the frame's sources.
+    fn hydro_step(&mut self, dt: f64) {
         let l0 = self.rate(&self.u, self.t);
         let mut u1: Vec<[f64; 3]> =
             self.u.par_iter().zip(&l0).map(|(q, l)| [q[0] + dt * l[0], q[1] + dt * l[1], q[2] + dt * l[2]]).collect();
@@ -382,6 +440,29 @@ mod tests {
         assert_eq!(f, [s * u, s * (u * u + c * c), s * u * v]);
         let f = interface_flux([s, -u, v], [s, -u, v], c);
         assert!((f[0] + s * u).abs() < 1e-12 && (f[1] - s * (u * u + c * c)).abs() < 1e-9);
+    }
+
+    /// Eq. (5) on a uniform flow with no galaxy and no rotation (so only the source acts far from
+    /// the box's fixed edges): Σ follows the exact Riccati solution from above and from below
+    /// Σ0, and the velocity stays (eq. 18 keeps it). The Strang halves must add up to the step
+    /// and each be exact: a doubled or a first-order source would miss by far more than 1e-12.
+    #[test]
+    fn recycling_follows_the_exact_solution_of_eq_5_and_keeps_the_velocity() {
+        let sigma0 = 1e6;
+        let alpha = 20.0 / sigma0; // α Σ0 = 20 per time unit: Σ moves most of the way in 0.05
+        let (n, t) = (64, 0.05);
+        for start in [2.0 * sigma0, 0.25 * sigma0] {
+            let g = Grid::with_initial(no_galaxy(), n, 100.0, 10.0, 0.4, |_, _| (start, [30.0, -7.0]));
+            let mut g = g.with_recycling(alpha, sigma0);
+            g.advance_to(t).unwrap();
+            // The centre cell; the edges' influence travels (30 + 10) × 0.05 = 2 kpc, a cell.
+            let c = g.cells()[(n / 2) * n + n / 2];
+            let tau = (alpha * sigma0 * t).tanh();
+            let exact = sigma0 * (start + sigma0 * tau) / (sigma0 + start * tau);
+            assert!((c.sigma / exact - 1.0).abs() < 1e-12, "Σ {} vs eq. (5) {exact}", c.sigma);
+            assert!((c.sigma - start).abs() > 0.5 * (sigma0 - start).abs(), "Σ hardly moved: {}", c.sigma);
+            assert!((c.vel[0] - 30.0).abs() < 1e-10 && (c.vel[1] + 7.0).abs() < 1e-10, "v {:?}", c.vel);
+        }
     }
 
     /// Model S without its bar: the uniform disc on circular orbits is a steady state of the

@@ -177,10 +177,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(g) => sim::grid::snapshot_config(&config, g.cells),
             None => config.clone(),
         };
-        if grid.is_some() {
-            // Before the folder is touched: a refused step must not have cleared it.
-            super::grid::check_config(&config, &label)?;
-        }
         run_folder::make_ready(&out, &held, &model, false)?;
         let t0 = std::time::Instant::now();
         let report = match &grid {

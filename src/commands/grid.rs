@@ -80,16 +80,6 @@ impl GridOptions {
     }
 }
 
-/// Refuse what the grid code does not do (recycling), naming the run file.
-pub fn check_config(config: &RunConfig, label: &str) -> anyhow::Result<()> {
-    if config.recycling.enabled {
-        return Err(input_error(format!(
-            "{label}: the grid code has no gas recycling; pass --set recycling.enabled=false"
-        )));
-    }
-    Ok(())
-}
-
 /// Run `config` on the grid into `out` (which must hold no run), writing a snapshot every
 /// output.every and calling `each` with it and its report; the last report is returned.
 pub fn run_grid(
@@ -104,6 +94,9 @@ pub fn run_grid(
     let ext = External::new(model, tau_on, config.bar_growth);
     let sigma0 = config.sigma0 * orbits::units::MSUN_PER_PC2;
     let mut grid = Grid::new(ext, opts.cells, opts.half_width, config.sound_speed, sigma0, config.r_inner, opts.cfl);
+    if config.recycling.enabled {
+        grid = grid.with_recycling(sim::recycling::alpha_internal(config.recycling.alpha), sigma0);
+    }
     let n_out = (config.t_end / config.output.every).round() as usize;
     let mut last = None;
     for k in 0..=n_out {
@@ -122,7 +115,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let opts = GridOptions { cells: args.cells, half_width: args.half_width, cfl: args.cfl };
     opts.check()?;
     let (config, model) = load_run(&args.runfile, &args.set)?;
-    check_config(&config, &args.runfile.display().to_string())?;
     run_folder::prepare(&args.out)?;
     run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
     let started = Instant::now();
