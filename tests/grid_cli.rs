@@ -114,6 +114,64 @@ fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
     assert!(off < 1e-3, "Σ/Σ0 at 1–2 kpc without recycling: {off}");
 }
 
+/// `grid --restart` continues a grid run: restarted at 0.02 Gyr, the run's 0.04 Gyr snapshot is
+/// the uninterrupted run's to rounding (the momentum is rebuilt from Σ and v); an override
+/// (c_s = 30 km/s) takes effect; the snapshot's own folder, an SPH snapshot and a changed disc
+/// are refused.
+#[test]
+fn a_grid_run_continues_from_its_snapshot() {
+    let dir = fresh_scratch("grid/restart");
+    let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
+    let set = ["--set", "t_end=0.04", "--set", "output.every=0.02"];
+    let mut args = vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--out", a.to_str().unwrap()];
+    args.extend(set);
+    let out = barflow(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let from = a.join("snapshot_0001.hdf5");
+    let from = from.to_str().unwrap();
+    let restart = |to: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["grid", "--restart", from, "--out", to.to_str().unwrap()];
+        args.extend(extra);
+        barflow(&args)
+    };
+    let out = restart(&b, &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The restart writes its own start (t = 0.02) and goes on from there.
+    assert!(!b.join("snapshot_0000.hdf5").exists() && b.join("snapshot_0001.hdf5").is_file());
+    let read = |p: std::path::PathBuf| sim::snapshot::read_snapshot(&p).unwrap();
+    let (whole, continued) = (read(a.join("snapshot_0002.hdf5")), read(b.join("snapshot_0002.hdf5")));
+    assert_eq!(continued.time_gyr, whole.time_gyr);
+    let worst = whole.density.iter().zip(&continued.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-10, "Σ of the continued run differs by {worst:e}");
+    let dv = whole.vel.iter().zip(&continued.vel).map(|(x, y)| (x[0] - y[0]).hypot(x[1] - y[1])).fold(0.0, f64::max);
+    assert!(dv < 1e-8, "v differs by {dv:e} km/s");
+    // An override is the run's from the restart on: hotter gas moves differently.
+    let out = restart(&c, &["--set", "sound_speed=30"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let hot = read(c.join("snapshot_0002.hdf5"));
+    assert!(hot.run_toml.contains("sound_speed = 30.0"), "{}", hot.run_toml);
+    let moved = whole.density.iter().zip(&hot.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-4, "c_s = 30 km/s left Σ as it was ({moved:e})");
+    // Refused, exit 2, naming the reason.
+    let sph = common::small_run("grid/restart-sph", &["particles=500", "t_end=0.02", "output.every=0.02"]);
+    let sph_snap = sph.join("snapshot_0001.hdf5");
+    let other = dir.join("other");
+    for (args, what) in [
+        (vec!["grid", "--restart", from, "--out", a.to_str().unwrap()], "another --out"),
+        (
+            vec!["grid", "--restart", sph_snap.to_str().unwrap(), "--out", other.to_str().unwrap()],
+            "not a grid snapshot",
+        ),
+        (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "r_inner=1"], "r_inner"),
+        (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
+    ] {
+        let out = barflow(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(what) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
 #[test]
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");

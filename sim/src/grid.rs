@@ -26,8 +26,10 @@
 
 use crate::config::RunConfig;
 use crate::external::External;
+use crate::recycling;
+use crate::run::{model_and_config, SimError};
 use crate::snapshot::{ParamValue, Snapshot};
-use orbits::units::GYR_PER_TIME_UNIT;
+use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
 use rayon::prelude::*;
 
@@ -128,6 +130,77 @@ pub fn snapshot_config(config: &RunConfig, n: usize) -> RunConfig {
     c.particles = n * n;
     c.point_symmetry = false;
     c
+}
+
+/// The grid a run file asks for at t = 0: its disc on `n` × `n` cells over ±`half_width` kpc,
+/// the model's bar grown as the run file says, and its recycling if it has any.
+pub fn for_run(config: &RunConfig, model: &Model, n: usize, half_width: f64, cfl: f64) -> Grid {
+    let tau_on = config.tau_on_gyr(model) / GYR_PER_TIME_UNIT;
+    let ext = External::new(model, tau_on, config.bar_growth);
+    let sigma0 = config.sigma0 * MSUN_PER_PC2;
+    let grid = Grid::new(ext, n, half_width, config.sound_speed, sigma0, config.r_inner, cfl);
+    if config.recycling.enabled {
+        grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0)
+    } else {
+        grid
+    }
+}
+
+/// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
+/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size and CFL
+/// number are the snapshot's, the ghost cells hold the run's initial disc again, and the
+/// interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
+/// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
+/// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
+pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig, Model), SimError> {
+    let bad = |m: String| SimError::Input(m);
+    let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
+    match param("solver") {
+        Some(ParamValue::Str(s)) if s == "grid" => {}
+        _ => return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into())),
+    }
+    let n = match param("grid.cells") {
+        Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
+        v => return Err(bad(format!("/Parameters grid.cells = {v:?}: must be a whole number 16 to 4096"))),
+    };
+    let float = |key: &str, lo: f64, hi: f64| match param(key) {
+        Some(ParamValue::Float(x)) if (lo..=hi).contains(x) => Ok(*x),
+        v => Err(bad(format!("/Parameters {key} = {v:?}: must be a number in [{lo}, {hi}]"))),
+    };
+    let (half_width, cfl) = (float("grid.half_width_kpc", 0.1, 1e3)?, float("grid.cfl", 1e-3, 0.5)?);
+    let (model, config) = model_and_config(snap, overrides)?;
+    let (_, old) = model_and_config(snap, &[])?;
+    crate::run::restart::check_fixed_keys(&old, &config)?;
+    if config.bar_growth != old.bar_growth {
+        return Err(bad(format!(
+            "bar_growth cannot change on a grid restart (the snapshot's value is {:?}; the edge cells keep its orbits)",
+            old.bar_growth
+        )));
+    }
+    if snap.time_gyr > config.t_end {
+        return Err(bad(format!(
+            "snapshot time {} Gyr is after t_end = {} Gyr; pass --set t_end=...",
+            snap.time_gyr, config.t_end
+        )));
+    }
+    if snap.pos.len() != n * n {
+        return Err(bad(format!("snapshot has {} cells, not grid.cells² = {}", snap.pos.len(), n * n)));
+    }
+    let mut grid = for_run(&config, &model, n, half_width, cfl);
+    let np = grid.np();
+    for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
+        let (ix, iy) = (k % n + GHOSTS, k / n + GHOSTS);
+        let centre = [cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)];
+        if (p[0] - centre[0]).abs() > 1e-9 * half_width || (p[1] - centre[1]).abs() > 1e-9 * half_width {
+            return Err(bad(format!("snapshot row {k} at {p:?} is not the centre {centre:?} of grid cell {k}")));
+        }
+        if !(sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite()) {
+            return Err(bad(format!("snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0")));
+        }
+        grid.u[iy * np + ix] = [sigma, sigma * v[0], sigma * v[1]];
+    }
+    grid.t = snap.time_gyr / GYR_PER_TIME_UNIT;
+    Ok((grid, config, model))
 }
 
 impl Grid {

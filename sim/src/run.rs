@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod log;
-mod restart;
+pub(crate) mod restart;
 
 pub use log::rows_continued;
 pub use restart::model_and_config;

@@ -1,15 +1,16 @@
-//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--set key=value ...]`:
-//! the same run with the grid code of `sim::grid` instead of SPH, as an independent check. It
-//! writes snapshots that `classify` and the plots read, and prints each one's verdict.
+//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--set key=value ...]`
+//! and `barflow grid --restart SNAPSHOT --out DIR [--set key=value ...]`: the same run with the
+//! grid code of `sim::grid` instead of SPH, as an independent check. It writes snapshots that
+//! `classify` and the plots read, and prints each one's verdict.
 
 use super::classify::{kpc_or_dash, mode_label};
-use super::{load_run, run_folder};
+use super::run::same_folder;
+use super::{load_run, run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::external::External;
 use sim::grid::Grid;
 use sim::snapshot::{snapshot_path, write_snapshot};
 use std::path::{Path, PathBuf};
@@ -18,20 +19,25 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct Args {
     /// Run file (TOML), e.g. data/runs/S-4.toml: model, sound speed, τ_on, bar growth, Σ0,
-    /// t_end and output.every are used; the SPH keys (particles, viscosity, time-step factors)
-    /// have no meaning here.
-    pub runfile: PathBuf,
+    /// r_inner, recycling, t_end and output.every are used; the SPH keys (particles, viscosity,
+    /// time-step factors) have no meaning here.
+    #[arg(required_unless_present = "restart", conflicts_with = "restart")]
+    pub runfile: Option<PathBuf>,
+    /// Continue a grid run from one of its snapshots, into another --out (its grid size and CFL
+    /// number; --set may change e.g. sound_speed, recycling, t_end).
+    #[arg(long, value_name = "SNAPSHOT")]
+    pub restart: Option<PathBuf>,
     /// Output folder for snapshot_NNNN.hdf5.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Cells along each side (16 to 4096).
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, conflicts_with = "restart")]
     pub cells: usize,
     /// Half-width of the square grid, kpc (0.1 to 1000).
-    #[arg(long, default_value_t = 8.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 8.0, allow_hyphen_values = true, conflicts_with = "restart")]
     pub half_width: f64,
     /// CFL number of the time step (1e-3 to 0.5).
-    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true, conflicts_with = "restart")]
     pub cfl: f64,
     /// Override a run-file key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -88,19 +94,29 @@ pub fn run_grid(
     ctx: &ModelContext,
     opts: &GridOptions,
     out: &Path,
+    each: impl FnMut(&FlowReport),
+) -> anyhow::Result<FlowReport> {
+    let grid = sim::grid::for_run(config, model, opts.cells, opts.half_width, opts.cfl);
+    continue_grid(grid, config, model, ctx, out, each)
+}
+
+/// Advance `grid` to `config.t_end`, writing the snapshots of output.every from its present
+/// time on (that time's own one too, when it is an output time) and calling `each` with each
+/// snapshot's report; the last report is returned.
+fn continue_grid(
+    mut grid: Grid,
+    config: &RunConfig,
+    model: &Model,
+    ctx: &ModelContext,
+    out: &Path,
     mut each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
-    let tau_on = config.tau_on_gyr(model) / GYR_PER_TIME_UNIT;
-    let ext = External::new(model, tau_on, config.bar_growth);
-    let sigma0 = config.sigma0 * orbits::units::MSUN_PER_PC2;
-    let mut grid = Grid::new(ext, opts.cells, opts.half_width, config.sound_speed, sigma0, config.r_inner, opts.cfl);
-    if config.recycling.enabled {
-        grid = grid.with_recycling(sim::recycling::alpha_internal(config.recycling.alpha), sigma0);
-    }
-    let n_out = (config.t_end / config.output.every).round() as usize;
+    let every = config.output.every;
+    let first = (grid.t * GYR_PER_TIME_UNIT / every - 1e-9).ceil().max(0.0) as usize;
+    let n_out = (config.t_end / every + 1e-9).floor() as usize;
     let mut last = None;
-    for k in 0..=n_out {
-        grid.advance_to(k as f64 * config.output.every / GYR_PER_TIME_UNIT).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for k in first..=n_out {
+        grid.advance_to(k as f64 * every / GYR_PER_TIME_UNIT).map_err(|e| anyhow::anyhow!("{e}"))?;
         let snap = grid.snapshot(config, model);
         write_snapshot(&snapshot_path(out, k), &snap).map_err(|e| anyhow::anyhow!("{e}"))?;
         // As `classify` will read the file: with the snapshot's own run file (no partners).
@@ -108,32 +124,44 @@ pub fn run_grid(
         each(&r);
         last = Some(r);
     }
-    Ok(last.expect("at least the snapshot at t = 0"))
+    last.ok_or_else(|| input_error(format!("no output time between the start and t_end = {} Gyr", config.t_end)))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let opts = GridOptions { cells: args.cells, half_width: args.half_width, cfl: args.cfl };
-    opts.check()?;
-    let (config, model) = load_run(&args.runfile, &args.set)?;
+    let (grid, config, model) = match (&args.restart, &args.runfile) {
+        (Some(path), _) => {
+            let label = path.display().to_string();
+            let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
+            let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
+            if path.parent().is_some_and(|d| same_folder(d, &args.out)) {
+                return Err(input_error(format!(
+                    "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"
+                )));
+            }
+            println!("# restart from {label} at t = {} Gyr", snap.time_gyr);
+            (grid, config, model)
+        }
+        (None, Some(runfile)) => {
+            let opts = GridOptions { cells: args.cells, half_width: args.half_width, cfl: args.cfl };
+            opts.check()?;
+            let (config, model) = load_run(runfile, &args.set)?;
+            (sim::grid::for_run(&config, &model, opts.cells, opts.half_width, opts.cfl), config, model)
+        }
+        (None, None) => return Err(input_error("give a RUNFILE or --restart SNAPSHOT".to_string())),
+    };
     run_folder::prepare(&args.out)?;
     run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
     let started = Instant::now();
     let ctx = ModelContext::new(&model);
     println!(
         "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}; model {4}, c_s = {5} km/s, t_end = {6} Gyr",
-        opts.cells,
-        2.0 * opts.half_width / opts.cells as f64,
-        opts.half_width,
-        opts.cfl,
-        model.name,
-        config.sound_speed,
-        config.t_end
+        grid.n, grid.dx, grid.half_width, grid.cfl, model.name, config.sound_speed, config.t_end
     );
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>8}",
         "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "wall [s]"
     );
-    run_grid(&config, &model, &ctx, &opts, &args.out, |r| {
+    continue_grid(grid, &config, &model, &ctx, &args.out, |r| {
         println!(
             "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>8.1}",
             r.time_gyr,

@@ -146,7 +146,8 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
     run_folder::replace_or_refuse(out, &stale, what, args.overwrite)
 }
 
-fn same_folder(a: &Path, b: &Path) -> bool {
+/// Do `a` and `b` name the same existing folder?
+pub fn same_folder(a: &Path, b: &Path) -> bool {
     let a = if a.as_os_str().is_empty() { Path::new(".") } else { a };
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,

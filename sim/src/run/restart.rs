@@ -48,7 +48,7 @@ const FIXED_ON_RESTART: [(&str, ConfigValue); 7] = [
 ];
 
 /// Refuse overrides of [`FIXED_ON_RESTART`] keys that differ from the snapshot's own run_toml.
-fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), SimError> {
+pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), SimError> {
     for (key, value) in FIXED_ON_RESTART {
         let was = value(old);
         if value(new) != was {
