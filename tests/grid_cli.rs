@@ -115,14 +115,15 @@ fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
 }
 
 /// `grid --restart` continues a grid run: restarted at 0.02 Gyr, the run's 0.04 Gyr snapshot is
-/// the uninterrupted run's to rounding (the momentum is rebuilt from Σ and v); an override
-/// (c_s = 30 km/s) takes effect; the snapshot's own folder, an SPH snapshot and a changed disc
-/// are refused.
+/// the uninterrupted run's to rounding (the momentum is rebuilt from Σ and v); overrides (c_s =
+/// 30 km/s, recycling on) take effect; the snapshot's own folder, an SPH snapshot, a changed
+/// disc or bar growth and a t_end before the snapshot are refused.
 #[test]
 fn a_grid_run_continues_from_its_snapshot() {
     let dir = fresh_scratch("grid/restart");
     let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
-    let set = ["--set", "t_end=0.04", "--set", "output.every=0.02"];
+    // t_end a hair below 0.04 (the run file allows 1e-6 of output.every): still three outputs.
+    let set = ["--set", "t_end=0.03999999", "--set", "output.every=0.02"];
     let mut args = vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--out", a.to_str().unwrap()];
     args.extend(set);
     let out = barflow(&args);
@@ -152,6 +153,13 @@ fn a_grid_run_continues_from_its_snapshot() {
     assert!(hot.run_toml.contains("sound_speed = 30.0"), "{}", hot.run_toml);
     let moved = whole.density.iter().zip(&hot.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
     assert!(moved > 1e-4, "c_s = 30 km/s left Σ as it was ({moved:e})");
+    // Recycling turned on at the restart (Fig. 6's last phase) acts from there.
+    let recycled = dir.join("recycled");
+    let out = restart(&recycled, &["--set", "recycling.enabled=true", "--set", "recycling.alpha=100"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = read(recycled.join("snapshot_0002.hdf5"));
+    let pulled = whole.density.iter().zip(&r.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
+    assert!(pulled > 1e-3, "recycling at the restart left Σ as it was ({pulled:e})");
     // Refused, exit 2, naming the reason.
     let sph = common::small_run("grid/restart-sph", &["particles=500", "t_end=0.02", "output.every=0.02"]);
     let sph_snap = sph.join("snapshot_0001.hdf5");
@@ -164,6 +172,21 @@ fn a_grid_run_continues_from_its_snapshot() {
         ),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "r_inner=1"], "r_inner"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
+        (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "bar_growth=whole"], "bar_growth"),
+        (
+            vec![
+                "grid",
+                "--restart",
+                from,
+                "--out",
+                other.to_str().unwrap(),
+                "--set",
+                "t_end=0.01",
+                "--set",
+                "output.every=0.01",
+            ],
+            "after t_end",
+        ),
     ] {
         let out = barflow(&args);
         let err = String::from_utf8_lossy(&out.stderr);

@@ -34,6 +34,12 @@ use orbits::Model;
 use rayon::prelude::*;
 
 const GHOSTS: usize = 2;
+/// The smallest half-width, kpc: the time step shrinks with the cells, so a grid of 1e-6 kpc ran
+/// for hours and one of 1e-300 stopped at once with "the flow blew up".
+pub const MIN_HALF_WIDTH: f64 = 0.1;
+/// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
+/// t = 0 with "the flow blew up").
+pub const MIN_CFL: f64 = 1e-3;
 /// Σ/Σ0 inside r_inner at the start.
 pub const INNER_FLOOR: f64 = 1e-4;
 
@@ -167,20 +173,16 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
         Some(ParamValue::Float(x)) if (lo..=hi).contains(x) => Ok(*x),
         v => Err(bad(format!("/Parameters {key} = {v:?}: must be a number in [{lo}, {hi}]"))),
     };
-    let (half_width, cfl) = (float("grid.half_width_kpc", 0.1, 1e3)?, float("grid.cfl", 1e-3, 0.5)?);
+    let (half_width, cfl) = (float("grid.half_width_kpc", MIN_HALF_WIDTH, 1e3)?, float("grid.cfl", MIN_CFL, 0.5)?);
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
     crate::run::restart::check_fixed_keys(&old, &config)?;
+    crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
+    // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
     if config.bar_growth != old.bar_growth {
         return Err(bad(format!(
-            "bar_growth cannot change on a grid restart (the snapshot's value is {:?}; the edge cells keep its orbits)",
-            old.bar_growth
-        )));
-    }
-    if snap.time_gyr > config.t_end {
-        return Err(bad(format!(
-            "snapshot time {} Gyr is after t_end = {} Gyr; pass --set t_end=...",
-            snap.time_gyr, config.t_end
+            "bar_growth cannot change on a grid restart (the snapshot's value is {}; the edge cells keep its orbits)",
+            old.bar_growth.name()
         )));
     }
     if snap.pos.len() != n * n {

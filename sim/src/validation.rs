@@ -562,13 +562,16 @@ mod tests {
     }
 
     #[test]
-    fn a_restart_cannot_switch_bar_growth_while_the_bar_grows() {
+    fn a_restart_cannot_switch_bar_growth_or_tau_on_while_the_bar_grows() {
         // τ_on = 0.01 Gyr: at t = 0 the ramp is still to come, at 0.02 Gyr it is over and the
         // two growth modes give the same potential.
         let mut sim = Simulation::with_model(short_barred_config(), model("S")).unwrap();
         let young = sim.snapshot();
         let err = Simulation::from_snapshot(&young, &["bar_growth=whole".into()]).err().expect("refused");
         assert!(err.to_string().contains("bar_growth"), "{err}");
+        // Nor how long it grows: the amplitude A(t) would jump at the restart.
+        let err = Simulation::from_snapshot(&young, &["tau_on=0.005".into()]).err().expect("refused");
+        assert!(err.to_string().contains("tau_on"), "{err}");
         let hotter = Simulation::from_snapshot(&young, &["sound_speed=20".into()]).unwrap();
         assert_eq!(hotter.config.sound_speed, 20.0);
         sim.advance_to(0.02).unwrap();

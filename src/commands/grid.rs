@@ -11,7 +11,7 @@ use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::grid::Grid;
+use sim::grid::{Grid, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -46,13 +46,6 @@ pub struct Args {
     #[arg(long)]
     pub overwrite: bool,
 }
-
-/// The smallest half-width, kpc: the time step shrinks with the cells, so a grid of 1e-6 kpc ran
-/// for hours and one of 1e-300 stopped at once with "the flow blew up".
-pub const MIN_HALF_WIDTH: f64 = 0.1;
-/// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
-/// t = 0 with "the flow blew up").
-pub const MIN_CFL: f64 = 1e-3;
 
 /// The grid's size and time step.
 #[derive(Clone, Copy, Debug)]
@@ -113,7 +106,8 @@ fn continue_grid(
 ) -> anyhow::Result<FlowReport> {
     let every = config.output.every;
     let first = (grid.t * GYR_PER_TIME_UNIT / every - 1e-9).ceil().max(0.0) as usize;
-    let n_out = (config.t_end / every + 1e-9).floor() as usize;
+    // The run file holds t_end to a whole number of output.every (to 1e-6 of one).
+    let n_out = (config.t_end / every).round() as usize;
     let mut last = None;
     for k in first..=n_out {
         grid.advance_to(k as f64 * every / GYR_PER_TIME_UNIT).map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -224,8 +224,12 @@ pub fn check_output_dir(option: &str, dir: &Path) -> anyhow::Result<()> {
 /// system folder such as /sys), before the work that would fill it: an input error naming
 /// `option`, the path and the system's reason. A file is created and removed to find out.
 fn check_writable(option: &str, shown: &Path, dir: &Path) -> anyhow::Result<()> {
-    let probe = dir.join(format!(".barflow-write-test-{}", std::process::id()));
-    match std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(&probe) {
+    // A name of its own per call, created new: an existing file of that name (or a link planted
+    // there) is never opened, let alone truncated.
+    static PROBES: AtomicU64 = AtomicU64::new(0);
+    let n = PROBES.fetch_add(1, Ordering::Relaxed);
+    let probe = dir.join(format!(".barflow-write-test-{}-{n}", std::process::id()));
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);
             Ok(())

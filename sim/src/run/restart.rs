@@ -58,6 +58,39 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
     Ok(())
 }
 
+/// What a restart at `t_gyr` may change of the bar and the end time (SPH and grid alike): t_end
+/// not before t (to rounding: 12 × 0.05 is 0.6000000000000001), and while the bar still grows,
+/// neither how (`bar_growth`) nor how long (`tau_on`), since its amplitude A(t) would jump.
+pub(crate) fn check_time_and_growth(
+    t_gyr: f64,
+    old: &RunConfig,
+    new: &RunConfig,
+    model: &Model,
+) -> Result<(), SimError> {
+    // (The caller words t = t_end; a time far past it would overflow the tick count.)
+    if t_gyr > new.t_end * (1.0 + 1e-9) {
+        return Err(SimError::Input(format!(
+            "snapshot time {t_gyr} Gyr is after t_end = {} Gyr; pass --set t_end=...",
+            new.t_end
+        )));
+    }
+    let tau_on = old.tau_on_gyr(model);
+    if t_gyr < tau_on {
+        let growing = |key: &str, was: String| {
+            SimError::Input(format!(
+                "{key} cannot change on a restart while the bar is still growing (t = {t_gyr} Gyr < tau_on = {tau_on} Gyr; the snapshot's value is {was})"
+            ))
+        };
+        if old.bar_growth != new.bar_growth {
+            return Err(growing("bar_growth", old.bar_growth.name().to_string()));
+        }
+        if new.tau_on_gyr(model) != tau_on {
+            return Err(growing("tau_on", format!("{tau_on} Gyr")));
+        }
+    }
+    Ok(())
+}
+
 /// A restart integrates the snapshot's particles: at least 2, and pairs with point symmetry.
 fn check_particle_count(n_all: usize, point_symmetry: bool) -> Result<(), SimError> {
     if n_all < 2 {
@@ -175,20 +208,7 @@ impl Simulation {
         // `particles` stays the initial number the run file gave (a sink may have taken some
         // since), so that the run's snapshots keep describing the same run.
         check_particle_count(snap.pos.len(), config.point_symmetry)?;
-        // (The caller words t = t_end; a time far past it would overflow the tick count.)
-        if snap.time_gyr > config.t_end {
-            return Err(SimError::Input(format!(
-                "snapshot time {} Gyr is after t_end = {} Gyr; pass --set t_end=...",
-                snap.time_gyr, config.t_end
-            )));
-        }
-        let tau_on = old.tau_on_gyr(&model);
-        if old.bar_growth != config.bar_growth && snap.time_gyr < tau_on {
-            return Err(SimError::Input(format!(
-                "bar_growth cannot change on a restart while the bar is still growing (t = {} Gyr < tau_on = {tau_on} Gyr)",
-                snap.time_gyr
-            )));
-        }
+        check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
         let n_all = snap.pos.len();
         let n = if config.point_symmetry { n_all / 2 } else { n_all };
         let get = |name: &str| -> Result<&[f64], SimError> {
