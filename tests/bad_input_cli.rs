@@ -3,11 +3,11 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch};
+use common::{barflow, barflow_within, fresh_scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// A folder that exists but takes no files, whoever runs the tests (root included).
 const UNWRITABLE: &str = "/proc/self";
@@ -20,27 +20,6 @@ fn snapshot() -> &'static Path {
         common::small_run("bad-input/run", &["particles=500", "t_end=0.02", "output.every=0.02"])
             .join("snapshot_0001.hdf5")
     })
-}
-
-/// Run `barflow` and kill it after `limit`: `None` if it was still running then.
-fn barflow_within(args: &[&str], limit: Duration) -> Option<Output> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run barflow");
-    let t0 = Instant::now();
-    while t0.elapsed() < limit {
-        if child.try_wait().expect("wait for barflow").is_some() {
-            return Some(child.wait_with_output().expect("barflow's output"));
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    None
 }
 
 /// Exit code 2, no panic, and a message holding every one of `want`.

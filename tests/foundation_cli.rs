@@ -6,8 +6,7 @@ mod common;
 use barflow::reference::number;
 use common::{barflow, fresh_scratch, json_of, scratch};
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const MODELS: [&str; 2] = ["data/models/S.toml", "data/models/A.toml"];
 
@@ -205,21 +204,10 @@ fn a_model_without_a_bar_is_axisymmetric() {
 /// Run `barflow` from the repository root, killed after `secs` (a bad value once hung it): the
 /// exit code (None if killed) and stderr.
 fn barflow_within(secs: u64, args: &[&str]) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run barflow");
-    let deadline = Instant::now() + Duration::from_secs(secs);
-    while child.try_wait().unwrap().is_none() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(20));
+    match common::barflow_within(args, Duration::from_secs(secs)) {
+        Some(out) => (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned()),
+        None => (None, String::new()),
     }
-    let _ = child.kill();
-    let out = child.wait_with_output().unwrap();
-    // Killed by the signal, the status has no code.
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 /// The files in `dir`, hidden temporaries included.

@@ -3,7 +3,8 @@
 
 use serde_json::Value;
 use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// Run `barflow` with `args` from the repository root.
 pub fn barflow(args: &[&str]) -> Output {
@@ -68,4 +69,25 @@ pub fn interpolate(curve: &[(f64, f64)], r: f64) -> f64 {
     let k = curve.windows(2).position(|w| w[0].0 <= r && r <= w[1].0).expect("R inside the curve");
     let ((r0, v0), (r1, v1)) = (curve[k], curve[k + 1]);
     v0 + (v1 - v0) * (r - r0) / (r1 - r0)
+}
+
+/// Run `barflow` and kill it after `limit`: `None` if it was still running then.
+pub fn barflow_within(args: &[&str], limit: Duration) -> Option<Output> {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run barflow");
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        if child.try_wait().expect("wait for barflow").is_some() {
+            return Some(child.wait_with_output().expect("barflow's output"));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
 }
