@@ -1,0 +1,343 @@
+//! A second hydrodynamic method for the same problem: the isothermal Euler equations, eq. (4),
+//! on a uniform Cartesian grid in the bar frame, as grid codes solve it (Athanassoula 1992 used
+//! one for Model A). It exists to tell what in a result is the flow's and what is SPH's.
+//!
+//! **Scheme** (in `grid/scheme.rs`): finite volumes, second order in space and time, on the
+//! isothermal Euler equations with the rotating frame's sources.
+//!
+//! **Recycling**, eq. (5), dΣ/dt = α (Σ0² − Σ²) with the velocity kept (as eq. 18 keeps the
+//! particles' velocities), when the run file turns it on: split from the hydro step (Strang:
+//! half a step of the source, the Runge–Kutta step, half a step of the source), each half step
+//! the exact solution of eq. (5) in every cell, Σ → Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ) with
+//! τ = tanh(α Σ0 dt/2). It is positive and stable however dense the cell, so the grid needs no
+//! counterpart of the particles' mass floor.
+//!
+//! **Set-up**, as the SPH runs (Section 2.2): Σ0 everywhere on the grid (the paper's r_cut,
+//! beyond which pressure gradients vanish, is the whole grid here), on circular orbits of the
+//! potential at t = 0, the bar's non-axisymmetric part (or the whole bar) grown by the same
+//! ramp A(t) as [`External`]. Two ghost layers on each side hold the initial state, so gas
+//! flows in and out of the box as the undisturbed disc would.
+//!
+//! Units are the simulator's: kpc, km/s, M☉/kpc², time in kpc/(km/s).
+
+use crate::config::RunConfig;
+use crate::external::External;
+use crate::recycling;
+use crate::run::{model_and_config, SimError};
+use crate::snapshot::{ParamValue, Snapshot};
+use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
+use orbits::Model;
+use rayon::prelude::*;
+
+mod scheme;
+use scheme::Scratch;
+
+const GHOSTS: usize = 2;
+/// The smallest half-width, kpc: the time step shrinks with the cells, so a grid of 1e-6 kpc ran
+/// for hours and one of 1e-300 stopped at once with "the flow blew up".
+pub const MIN_HALF_WIDTH: f64 = 0.1;
+/// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
+/// t = 0 with "the flow blew up").
+pub const MIN_CFL: f64 = 1e-3;
+/// Σ/Σ0 inside r_inner at the start.
+pub const INNER_FLOOR: f64 = 1e-4;
+
+/// The grid's state and the fixed parts of the force.
+pub struct Grid {
+    /// Cells per side (without ghosts).
+    pub n: usize,
+    /// Half-width of the square box, kpc; cell k spans −L + k dx … −L + (k + 1) dx.
+    pub half_width: f64,
+    pub dx: f64,
+    pub cs: f64,
+    pub omega_p: f64,
+    pub cfl: f64,
+    /// Internal time.
+    pub t: f64,
+    /// Conserved variables (Σ, Σu, Σv) per padded cell, row-major with (n + 4)² cells.
+    u: Vec<[f64; 3]>,
+    /// The initial state, which the ghost cells keep.
+    u0: Vec<[f64; 3]>,
+    /// −∇Φ at ramp 0 and its change at ramp 1, per padded cell (the force is linear in A(t)).
+    a_fixed: Vec<[f64; 2]>,
+    a_ramped: Vec<[f64; 2]>,
+    ext: External,
+    /// 1e-8 of the largest initial Σ: no cell goes below it.
+    sigma_floor: f64,
+    /// Eq. (5)'s α (M☉⁻¹ kpc² per internal time) and Σ0 (M☉/kpc²), when recycling is on.
+    recycling: Option<(f64, f64)>,
+    scratch: Scratch,
+}
+
+/// One cell of the grid, in the bar frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    pub pos: [f64; 2],
+    /// Σ, M☉/kpc².
+    pub sigma: f64,
+    /// Bar-frame velocity, km/s.
+    pub vel: [f64; 2],
+}
+
+/// Centre of padded cell index k (ghosts included) along either axis, kpc.
+fn cell_centre(k: usize, half_width: f64, dx: f64) -> f64 {
+    -half_width + (k as f64 - GHOSTS as f64 + 0.5) * dx
+}
+
+/// [`Grid::snapshot_config`] for an n × n grid.
+pub fn snapshot_config(config: &RunConfig, n: usize) -> RunConfig {
+    let mut c = config.clone();
+    c.particles = n * n;
+    c.point_symmetry = false;
+    c
+}
+
+/// The grid a run file asks for at t = 0: its disc on `n` × `n` cells over ±`half_width` kpc,
+/// the model's bar grown as the run file says, and its recycling if it has any.
+pub fn for_run(config: &RunConfig, model: &Model, n: usize, half_width: f64, cfl: f64) -> Grid {
+    let tau_on = config.tau_on_gyr(model) / GYR_PER_TIME_UNIT;
+    let ext = External::new(model, tau_on, config.bar_growth);
+    let sigma0 = config.sigma0 * MSUN_PER_PC2;
+    let grid = Grid::new(ext, n, half_width, config.sound_speed, sigma0, config.r_inner, cfl);
+    if config.recycling.enabled {
+        grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0)
+    } else {
+        grid
+    }
+}
+
+/// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
+/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size and CFL
+/// number are the snapshot's, the ghost cells hold the run's initial disc again, and the
+/// interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
+/// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
+/// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
+pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig, Model), SimError> {
+    let bad = |m: String| SimError::Input(m);
+    let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
+    match param("solver") {
+        Some(ParamValue::Str(s)) if s == "grid" => {}
+        _ => return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into())),
+    }
+    let n = match param("grid.cells") {
+        Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
+        v => return Err(bad(format!("/Parameters grid.cells = {v:?}: must be a whole number 16 to 4096"))),
+    };
+    let float = |key: &str, lo: f64, hi: f64| match param(key) {
+        Some(ParamValue::Float(x)) if (lo..=hi).contains(x) => Ok(*x),
+        v => Err(bad(format!("/Parameters {key} = {v:?}: must be a number in [{lo}, {hi}]"))),
+    };
+    let (half_width, cfl) = (float("grid.half_width_kpc", MIN_HALF_WIDTH, 1e3)?, float("grid.cfl", MIN_CFL, 0.5)?);
+    let (model, config) = model_and_config(snap, overrides)?;
+    let (_, old) = model_and_config(snap, &[])?;
+    crate::run::restart::check_fixed_keys(&old, &config)?;
+    crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
+    // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
+    if config.bar_growth != old.bar_growth {
+        return Err(bad(format!(
+            "bar_growth cannot change on a grid restart (the snapshot's value is {}; the edge cells keep its orbits)",
+            old.bar_growth.name()
+        )));
+    }
+    if snap.pos.len() != n * n {
+        return Err(bad(format!("snapshot has {} cells, not grid.cells² = {}", snap.pos.len(), n * n)));
+    }
+    let mut grid = for_run(&config, &model, n, half_width, cfl);
+    let np = grid.np();
+    for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
+        let (ix, iy) = (k % n + GHOSTS, k / n + GHOSTS);
+        let centre = [cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)];
+        if (p[0] - centre[0]).abs() > 1e-9 * half_width || (p[1] - centre[1]).abs() > 1e-9 * half_width {
+            return Err(bad(format!("snapshot row {k} at {p:?} is not the centre {centre:?} of grid cell {k}")));
+        }
+        if !(sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite()) {
+            return Err(bad(format!("snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0")));
+        }
+        grid.u[iy * np + ix] = [sigma, sigma * v[0], sigma * v[1]];
+    }
+    grid.t = snap.time_gyr / GYR_PER_TIME_UNIT;
+    Ok((grid, config, model))
+}
+
+impl Grid {
+    /// A disc of uniform Σ0 (M☉/kpc²) on circular orbits of the potential at t = 0, on n × n
+    /// cells over [−half_width, half_width]². Inside `r_inner` (the run file's key) Σ is
+    /// `INNER_FLOOR` Σ0 instead: a grid cannot hold a vacuum, and gas that thin carries no weight.
+    pub fn new(ext: External, n: usize, half_width: f64, cs: f64, sigma0: f64, r_inner: f64, cfl: f64) -> Self {
+        let omega_p = ext.omega_p;
+        Self::with_initial(ext, n, half_width, cs, cfl, |x, a0| {
+            // Circular in the potential of t = 0, where the ramp is 0: v_c² = −R a·R̂.
+            let r = x[0].hypot(x[1]);
+            let sigma = if r < r_inner { INNER_FLOOR * sigma0 } else { sigma0 };
+            if r == 0.0 {
+                return (sigma, [0.0; 2]);
+            }
+            let vc = (-(a0[0] * x[0] + a0[1] * x[1])).max(0.0).sqrt();
+            let vphi = vc - omega_p * r;
+            (sigma, [-vphi * x[1] / r, vphi * x[0] / r])
+        })
+    }
+
+    /// Any initial state: `init(x, a)` gives Σ and the bar-frame velocity at cell centre x, where
+    /// the force at t = 0 is a.
+    pub fn with_initial(
+        ext: External,
+        n: usize,
+        half_width: f64,
+        cs: f64,
+        cfl: f64,
+        init: impl Fn([f64; 2], [f64; 2]) -> (f64, [f64; 2]) + Sync,
+    ) -> Self {
+        let np = n + 2 * GHOSTS;
+        let dx = 2.0 * half_width / n as f64;
+        let centre = |k: usize| cell_centre(k, half_width, dx);
+        let mut a_fixed = vec![[0.0; 2]; np * np];
+        let mut a_ramped = vec![[0.0; 2]; np * np];
+        let mut u0 = vec![[0.0; 3]; np * np];
+        a_fixed.par_iter_mut().zip(a_ramped.par_iter_mut()).zip(u0.par_iter_mut()).enumerate().for_each(
+            |(k, ((af, ar), q))| {
+                let x = [centre(k % np), centre(k / np)];
+                let (a0, a1) = (ext.accel_bar(x, 0.0), ext.accel_bar(x, 1.0));
+                *af = a0;
+                *ar = [a1[0] - a0[0], a1[1] - a0[1]];
+                let (sigma, v) = init(x, a0);
+                *q = [sigma, sigma * v[0], sigma * v[1]];
+            },
+        );
+        let omega_p = ext.omega_p;
+        let sigma_floor = 1e-8 * u0.iter().map(|q| q[0]).fold(0.0, f64::max);
+        Grid {
+            n,
+            half_width,
+            dx,
+            cs,
+            omega_p,
+            cfl,
+            t: 0.0,
+            u: u0.clone(),
+            u0,
+            a_fixed,
+            a_ramped,
+            ext,
+            sigma_floor,
+            recycling: None,
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Turn on the recycling of eq. (5) with α in M☉⁻¹ kpc² per internal time unit (see
+    /// `recycling::alpha_internal`) towards Σ0 in M☉/kpc².
+    pub fn with_recycling(mut self, alpha: f64, sigma0: f64) -> Self {
+        self.recycling = Some((alpha, sigma0));
+        self
+    }
+
+    /// Advance eq. (5) by dt exactly in every interior cell, velocities kept.
+    /// eq. (5): the Riccati equation dΣ/dt = α (Σ0² − Σ²) has Σ(dt) = Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ),
+    /// τ = tanh(α Σ0 dt).
+    fn recycle(&mut self, dt: f64) {
+        let Some((alpha, sigma0)) = self.recycling else { return };
+        let tau = (alpha * sigma0 * dt).tanh();
+        let np = self.np();
+        self.u.par_chunks_mut(np).enumerate().for_each(|(iy, row)| {
+            if !(GHOSTS..np - GHOSTS).contains(&iy) {
+                return;
+            }
+            for q in &mut row[GHOSTS..np - GHOSTS] {
+                let s = q[0];
+                let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
+                *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
+            }
+        });
+    }
+
+    fn np(&self) -> usize {
+        self.n + 2 * GHOSTS
+    }
+
+    /// One step of length dt: a Heun (SSP-RK2) step of the hydrodynamics, between two half
+    /// steps of the recycling source when it is on.
+    pub fn step(&mut self, dt: f64) {
+        self.recycle(0.5 * dt);
+        self.hydro_step(dt);
+        self.recycle(0.5 * dt);
+    }
+
+    /// Steps of at most max_dt() until internal time t_end; returns the number of steps.
+    /// Fails, naming the time, when the state stops being finite or the step collapses below
+    /// 1e-9 of the time left (a blown-up flow), instead of running on or hanging.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<usize, String> {
+        let mut steps = 0;
+        while self.t < t_end * (1.0 - 1e-12) {
+            let left = t_end - self.t;
+            let dt = self.max_dt();
+            if !(dt.is_finite() && dt > 1e-9 * left) {
+                let t_gyr = self.t * GYR_PER_TIME_UNIT;
+                return Err(format!("grid: the flow blew up at t = {t_gyr:.4} Gyr (time step {dt:e})"));
+            }
+            self.step(dt.min(left));
+            steps += 1;
+        }
+        Ok(steps)
+    }
+
+    /// The interior cells, bar frame.
+    pub fn cells(&self) -> Vec<Cell> {
+        let np = self.np();
+        let mut v = Vec::with_capacity(self.n * self.n);
+        for iy in GHOSTS..np - GHOSTS {
+            for ix in GHOSTS..np - GHOSTS {
+                let q = self.u[iy * np + ix];
+                let c = |k: usize| cell_centre(k, self.half_width, self.dx);
+                v.push(Cell { pos: [c(ix), c(iy)], sigma: q[0], vel: [q[1] / q[0], q[2] / q[0]] });
+            }
+        }
+        v
+    }
+
+    /// The grid as a snapshot that `classify` and the plots read like an SPH one: one particle
+    /// per interior cell at its centre, with the cell's mass Σ dx², its Σ and velocity, and
+    /// h = ζ dx, which is eq. (10)'s ζ √(m/Σ) for a cell. `/Parameters` hold the run file and
+    /// model as for SPH (with `particles` = the number of cells and no point symmetry), plus
+    /// `solver = "grid"` and the grid's size; the snapshot holds no SPH restart state, so
+    /// `barflow run --restart` refuses it.
+    pub fn snapshot(&self, config: &RunConfig, model: &Model) -> Snapshot {
+        let cells = self.cells();
+        let area = self.dx * self.dx;
+        // The run file as it holds for this snapshot: one "particle" per cell, no partners.
+        let config = self.snapshot_config(config);
+        let mut s = Snapshot { time_gyr: self.t * GYR_PER_TIME_UNIT, ..Default::default() };
+        for (k, c) in cells.iter().enumerate() {
+            s.pos.push(c.pos);
+            s.vel.push(c.vel);
+            s.mass.push(c.sigma * area);
+            s.h.push(config.zeta * self.dx);
+            s.density.push(c.sigma);
+            s.ids.push(k as u64);
+        }
+        s.run_toml = config.to_toml_string();
+        s.model_toml = model.to_toml_string();
+        s.parameters = config.flat_parameters();
+        s.parameters.extend([
+            ("model.name".to_string(), ParamValue::Str(model.name.clone())),
+            ("model.pattern_speed".to_string(), ParamValue::Float(model.pattern_speed)),
+            ("model.bar_period_gyr".to_string(), ParamValue::Float(model.bar_period_gyr())),
+            ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
+            ("derived.bar_amplitude".to_string(), ParamValue::Float(self.ext.ramp(self.t))),
+            ("solver".to_string(), ParamValue::Str("grid".into())),
+            ("grid.cells".to_string(), ParamValue::Int(self.n as i64)),
+            ("grid.half_width_kpc".to_string(), ParamValue::Float(self.half_width)),
+            ("grid.cfl".to_string(), ParamValue::Float(self.cfl)),
+        ]);
+        s
+    }
+
+    /// The run file as it holds for this grid's snapshots: one "particle" per cell, no partners.
+    /// Analyse a grid snapshot with this, as `classify` reading the file will.
+    pub fn snapshot_config(&self, config: &RunConfig) -> RunConfig {
+        snapshot_config(config, self.n)
+    }
+}
+
+#[cfg(test)]
+mod tests;

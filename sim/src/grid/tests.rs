@@ -1,0 +1,157 @@
+use super::scheme::interface_flux;
+use super::*;
+use crate::config::BarGrowth;
+use orbits::Model;
+
+fn no_galaxy() -> External {
+    let m = Model { name: "empty".into(), pattern_speed: 0.0, bulge: None, disk: None, bar: None };
+    External::new(&m, 0.0, BarGrowth::NonAxisymmetric)
+}
+
+#[test]
+fn flux_of_a_uniform_state_is_the_exact_euler_flux() {
+    let (s, u, v, c) = (2.0, 30.0, -7.0, 10.0);
+    let f = interface_flux([s, u, v], [s, u, v], c);
+    assert_eq!(f, [s * u, s * (u * u + c * c), s * u * v]);
+    let f = interface_flux([s, -u, v], [s, -u, v], c);
+    assert!((f[0] + s * u).abs() < 1e-12 && (f[1] - s * (u * u + c * c)).abs() < 1e-9);
+}
+
+/// Eq. (5) on a uniform flow with no galaxy and no rotation (so only the source acts far from
+/// the box's fixed edges): Σ follows the exact Riccati solution from above and from below
+/// Σ0, and the velocity stays (eq. 18 keeps it). The Strang halves must add up to the step
+/// and each be exact: a doubled or a first-order source would miss by far more than 1e-12.
+#[test]
+fn recycling_follows_the_exact_solution_of_eq_5_and_keeps_the_velocity() {
+    let sigma0 = 1e6;
+    let alpha = 20.0 / sigma0; // α Σ0 = 20 per time unit: Σ moves most of the way in 0.05
+    let (n, t) = (64, 0.05);
+    for start in [2.0 * sigma0, 0.25 * sigma0] {
+        let g = Grid::with_initial(no_galaxy(), n, 100.0, 10.0, 0.4, |_, _| (start, [30.0, -7.0]));
+        let mut g = g.with_recycling(alpha, sigma0);
+        g.advance_to(t).unwrap();
+        // The centre cell; the edges' influence travels (30 + 10) × 0.05 = 2 kpc, a cell.
+        let c = g.cells()[(n / 2) * n + n / 2];
+        let tau = (alpha * sigma0 * t).tanh();
+        let exact = sigma0 * (start + sigma0 * tau) / (sigma0 + start * tau);
+        assert!((c.sigma / exact - 1.0).abs() < 1e-12, "Σ {} vs eq. (5) {exact}", c.sigma);
+        assert!((c.sigma - start).abs() > 0.5 * (sigma0 - start).abs(), "Σ hardly moved: {}", c.sigma);
+        assert!((c.vel[0] - 30.0).abs() < 1e-10 && (c.vel[1] + 7.0).abs() < 1e-10, "v {:?}", c.vel);
+    }
+}
+
+/// Model S without its bar: the uniform disc on circular orbits is a steady state of the
+/// rotating-frame equations (gravity, centrifugal and Coriolis forces balance the bar-frame
+/// rotation (v_c − Ω_p R)), so after a bar period on a coarse 128² grid (dx = 0.125 kpc) Σ and
+/// the velocity must still be those of the start, to the scheme's truncation error, outside
+/// 1 kpc (8 cells; nearer the centre the fast rotation is resolved by too few cells).
+#[test]
+fn the_axisymmetric_disc_stays_in_equilibrium_in_the_rotating_frame() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+    let mut m = Model::from_file(path).unwrap();
+    m.bar = None;
+    let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
+    let sigma0 = 1e6;
+    let mut g = Grid::new(ext, 128, 8.0, 15.0, sigma0, 0.0, 0.4);
+    let start = g.cells();
+    g.advance_to(0.2).unwrap();
+    let (mut ds, mut dv) = (0.0f64, 0.0f64);
+    let end = g.cells();
+    assert!(end.iter().all(|c| c.sigma.is_finite() && c.vel[0].is_finite() && c.vel[1].is_finite()));
+    for (a, b) in start.iter().zip(end) {
+        let r = a.pos[0].hypot(a.pos[1]);
+        if (1.0..6.0).contains(&r) {
+            ds = ds.max((b.sigma / a.sigma - 1.0).abs());
+            dv = dv.max((b.vel[0] - a.vel[0]).hypot(b.vel[1] - a.vel[1]));
+        }
+    }
+    eprintln!("max |ΔΣ/Σ| {ds:.2e}, max |Δv| {dv:.2e} km/s");
+    assert!(ds < 0.015 && dv < 1.0, "max |ΔΣ/Σ| {ds}, max |Δv| {dv} km/s");
+}
+
+/// The force is exactly linear in the ramp A(t): the two precomputed parts give
+/// `External::accel_bar` at any A, with the bar on (Model S); and a state that stops being
+/// finite makes `advance_to` fail instead of running on.
+#[test]
+fn the_ramped_force_is_the_model_force_and_a_blown_up_state_is_refused() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+    let m = Model::from_file(path).unwrap();
+    for growth in [BarGrowth::NonAxisymmetric, BarGrowth::Whole] {
+        let g = Grid::new(External::new(&m, 0.1, growth), 32, 8.0, 15.0, 1e6, 0.0, 0.4);
+        let np = g.np();
+        for k in [np * 5 + 7, np * 17 + 20, np * 30 + 3] {
+            let x = [-8.0 + ((k % np) as f64 - 1.5) * g.dx, -8.0 + ((k / np) as f64 - 1.5) * g.dx];
+            for ramp in [0.0, 0.37, 1.0] {
+                let want = g.ext.accel_bar(x, ramp);
+                let got = [g.a_fixed[k][0] + ramp * g.a_ramped[k][0], g.a_fixed[k][1] + ramp * g.a_ramped[k][1]];
+                let scale = want[0].hypot(want[1]);
+                assert!((got[0] - want[0]).hypot(got[1] - want[1]) < 1e-12 * scale, "{growth:?} {x:?} {ramp}");
+            }
+        }
+    }
+    let mut g = Grid::new(External::new(&m, 0.1, BarGrowth::NonAxisymmetric), 32, 8.0, 15.0, 1e6, 0.0, 0.4);
+    let k = g.np() * 10 + 10;
+    g.u[k][1] = f64::NAN;
+    let e = g.advance_to(0.01).unwrap_err();
+    assert!(e.contains("blew up at t = 0.0000 Gyr"), "{e}");
+}
+
+/// The isothermal shock tube: Σ 4 : 1 at rest, c = 10. The exact solution has a rarefaction
+/// to the left and a shock to the right around a plateau (Σ*, u*) with
+/// c ln(Σ_L/Σ*) = (Σ* − Σ_R) c / √(Σ* Σ_R) = u*, the shock moving at c √(Σ*/Σ_R). A shear
+/// v = ±20 across the contact must stay a step carried at u* (not smeared as plain HLL does).
+#[test]
+fn shock_tube_matches_the_exact_isothermal_solution() {
+    let c = 10.0;
+    let (sl, sr) = (4.0, 1.0);
+    // Σ* by bisection on the velocity balance.
+    let mismatch = |s: f64| c * (sl / s).ln() - (s - sr) * c / (s * sr).sqrt();
+    let (mut lo, mut hi) = (sr, sl);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if mismatch(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let s_star = 0.5 * (lo + hi);
+    let u_star = c * (sl / s_star).ln();
+    let shock_speed = c * (s_star / sr).sqrt();
+    let mut g = Grid::with_initial(no_galaxy(), 400, 1.0, c, 0.4, |x, _| {
+        if x[0] < 0.0 {
+            (sl, [0.0, 20.0])
+        } else {
+            (sr, [0.0, -20.0])
+        }
+    });
+    let t = 0.025;
+    g.advance_to(t).unwrap();
+    let row: Vec<Cell> = g.cells().into_iter().filter(|cl| (cl.pos[1] - 0.0025).abs() < 1e-9).collect();
+    assert_eq!(row.len(), 400);
+    // The plateau: between the rarefaction's tail (u* − c) t and the contact u* t.
+    let plateau: Vec<&Cell> =
+        row.iter().filter(|cl| cl.pos[0] > (u_star - c) * t + 0.02 && cl.pos[0] < shock_speed * t - 0.02).collect();
+    assert!(plateau.len() > 5);
+    for cl in &plateau {
+        assert!((cl.sigma - s_star).abs() < 0.01 * s_star, "Σ {} vs Σ* {s_star} at x {}", cl.sigma, cl.pos[0]);
+        assert!((cl.vel[0] - u_star).abs() < 0.02 * u_star, "u {} vs u* {u_star}", cl.vel[0]);
+        let v_side = if cl.pos[0] < u_star * t { 20.0 } else { -20.0 };
+        if (cl.pos[0] - u_star * t).abs() > 7.0 * g.dx {
+            assert!((cl.vel[1] - v_side).abs() < 0.1, "v {} at {}", cl.vel[1], cl.pos[0]);
+        }
+    }
+    // The shear layer at the contact u* t: from 10% to 90% of the jump within 6 cells.
+    let inside = row.iter().filter(|cl| cl.vel[1].abs() < 16.0).collect::<Vec<_>>();
+    assert!(inside.len() <= 6, "shear layer {} cells wide", inside.len());
+    assert!(inside.iter().all(|cl| (cl.pos[0] - u_star * t).abs() < 3.0 * g.dx));
+    // The shock: where Σ falls through the middle of Σ* and Σ_R, within two cells.
+    let mid = 0.5 * (s_star + sr);
+    let w = row.windows(2).find(|w| w[0].sigma > mid && w[1].sigma <= mid).expect("a shock");
+    let x_shock = 0.5 * (w[0].pos[0] + w[1].pos[0]);
+    assert!((x_shock - shock_speed * t).abs() < 2.0 * g.dx, "shock at {x_shock}, exact {}", shock_speed * t);
+    // Mass along the row: the waves have not reached the ends, and the y-fluxes of a flow
+    // uniform in y cancel, so it is conserved to rounding.
+    let row_mass: f64 = row.iter().map(|cl| cl.sigma).sum::<f64>() * g.dx;
+    assert!((row_mass - (sl + sr)).abs() < 1e-12 * (sl + sr), "{row_mass}");
+}
