@@ -26,8 +26,8 @@ fn mc_slope(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Reusable arrays of a step, one entry per padded cell: allocated once, as fresh ones every
-/// stage cost page faults comparable to the arithmetic.
+/// Work arrays of a step, one entry per padded cell, allocated once and kept between steps
+/// (not once per stage: arrays of this size come fresh from the system, page by page).
 #[derive(Default)]
 pub(super) struct Scratch {
     /// Primitive variables (Σ, u, v).
