@@ -45,14 +45,16 @@ pub(super) struct Scratch {
 /// The limited slopes of `w` along rows (`stride` 1) or columns (`stride` = row length) for
 /// the cells of padded row `iy`; the outermost cells of the padding, which no face needs, get 0.
 fn slopes_of_row(w: &[[f64; 3]], np: usize, iy: usize, stride: usize, out: &mut [[f64; 3]]) {
-    out.fill([0.0; 3]);
     let (lo, hi) = if stride == 1 {
         (1, np - 1)
     } else if iy == 0 || iy == np - 1 {
-        return;
+        (0, 0)
     } else {
         (0, np)
     };
+    // Only the cells without a slope are zeroed; the rest are written below.
+    out[..lo].fill([0.0; 3]);
+    out[hi..].fill([0.0; 3]);
     let row = iy * np;
     for (ix, sl) in out.iter_mut().enumerate().take(hi).skip(lo) {
         let k = row + ix;
