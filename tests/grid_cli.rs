@@ -116,8 +116,9 @@ fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
 
 /// `grid --restart` continues a grid run: restarted at 0.02 Gyr, the run's 0.04 Gyr snapshot is
 /// the uninterrupted run's to rounding (the momentum is rebuilt from Σ and v); overrides (c_s =
-/// 30 km/s, recycling on) take effect; the snapshot's own folder, an SPH snapshot, a changed
-/// disc or bar growth and a t_end before the snapshot are refused.
+/// 30 km/s, recycling on) take effect; a minmod run continues with minmod (its own uninterrupted
+/// run's to rounding, not the MC run's); the snapshot's own folder, an SPH snapshot, a changed
+/// disc, grid or bar growth and a t_end before the snapshot are refused.
 #[test]
 fn a_grid_run_continues_from_its_snapshot() {
     let dir = fresh_scratch("grid/restart");
@@ -160,6 +161,22 @@ fn a_grid_run_continues_from_its_snapshot() {
     let r = read(recycled.join("snapshot_0002.hdf5"));
     let pulled = whole.density.iter().zip(&r.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
     assert!(pulled > 1e-3, "recycling at the restart left Σ as it was ({pulled:e})");
+    // The limiter is the snapshot's.
+    let (mm, mm_b) = (dir.join("minmod"), dir.join("minmod-b"));
+    let mut args =
+        vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--limiter", "minmod", "--out", mm.to_str().unwrap()];
+    args.extend(set);
+    let out = barflow(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mm_from = mm.join("snapshot_0001.hdf5");
+    let out = barflow(&["grid", "--restart", mm_from.to_str().unwrap(), "--out", mm_b.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (mm_whole, mm_cont) = (read(mm.join("snapshot_0002.hdf5")), read(mm_b.join("snapshot_0002.hdf5")));
+    let rel = |a: &sim::snapshot::Snapshot, b: &sim::snapshot::Snapshot| {
+        a.density.iter().zip(&b.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max)
+    };
+    assert!(rel(&mm_whole, &mm_cont) < 1e-10, "minmod continued differs by {:e}", rel(&mm_whole, &mm_cont));
+    assert!(rel(&mm_whole, &whole) > 1e-6, "minmod and MC runs agree to {:e}", rel(&mm_whole, &whole));
     // Refused, exit 2, naming the reason.
     let sph = common::small_run("grid/restart-sph", &["particles=500", "t_end=0.02", "output.every=0.02"]);
     let sph_snap = sph.join("snapshot_0001.hdf5");
@@ -172,6 +189,7 @@ fn a_grid_run_continues_from_its_snapshot() {
         ),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "r_inner=1"], "r_inner"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
+        (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--limiter", "minmod"], "--limiter"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "bar_growth=whole"], "bar_growth"),
         (
             vec![
@@ -199,10 +217,11 @@ fn a_grid_run_continues_from_its_snapshot() {
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");
     let d = dir.join("out");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
         (&["data/runs/S-2.toml", "--cfl", "0.9"], "--cfl 0.9"),
         (&["data/runs/S-2.toml", "--half-width", "-1"], "--half-width -1"),
+        (&["data/runs/S-2.toml", "--limiter", "superbee"], "\"superbee\" is not a limiter; one of mc, minmod"),
         (&["data/runs/S-6.toml", "--set", "recycling.alpha=-1"], "recycling.alpha"),
         (&["data/runs/S-2.toml", "--set", "sound_speed=-3"], "sound_speed"),
     ];

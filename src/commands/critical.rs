@@ -139,9 +139,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
         )));
     }
-    let grid = args.grid.map(|cells| super::grid::GridOptions { cells, half_width: args.grid_half_width, cfl: 0.4 });
+    let grid =
+        args.grid.map(|cells| sim::grid::GridSpec { cells, half_width: args.grid_half_width, ..Default::default() });
     if let Some(g) = &grid {
-        g.check_named("--grid", "--grid-half-width")?;
+        super::grid::check_spec(g, "--grid", "--grid-half-width")?;
     }
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();

@@ -1,4 +1,5 @@
-//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--set key=value ...]`
+//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--limiter mc|minmod]
+//! [--set key=value ...]`
 //! and `barflow grid --restart SNAPSHOT --out DIR [--set key=value ...]`: the same run with the
 //! grid code of `sim::grid` instead of SPH, as an independent check. It writes snapshots that
 //! `classify` and the plots read, and prints each one's verdict. `barflow grid --from-sph
@@ -15,7 +16,7 @@ use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::grid::{Grid, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
+use sim::grid::{Grid, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -27,8 +28,8 @@ pub struct Args {
     /// time-step factors) have no meaning here.
     #[arg(required_unless_present_any = ["restart", "from_sph"], conflicts_with_all = ["restart", "from_sph"])]
     pub runfile: Option<PathBuf>,
-    /// Continue a grid run from one of its snapshots, into another --out (its grid size and CFL
-    /// number; --set may change e.g. sound_speed, recycling, t_end).
+    /// Continue a grid run from one of its snapshots, into another --out (its grid size, CFL
+    /// number and limiter; --set may change e.g. sound_speed, recycling, t_end).
     #[arg(long, value_name = "SNAPSHOT", conflicts_with = "from_sph")]
     pub restart: Option<PathBuf>,
     /// Carry an SPH run on with the grid from one of its snapshots (its run file and model, with
@@ -52,6 +53,11 @@ pub struct Args {
     /// CFL number of the time step (1e-3 to 0.5).
     #[arg(long, default_value_t = 0.4, allow_hyphen_values = true, conflicts_with = "restart")]
     pub cfl: f64,
+    /// Slope limiter of the reconstruction: `mc` (monotonized central, the least dissipative) or
+    /// `minmod` (the most dissipative TVD limiter), to test a result against the scheme's
+    /// numerical dissipation.
+    #[arg(long, default_value = "mc", value_parser = parse_limiter, conflicts_with = "restart")]
+    pub limiter: Limiter,
     /// Override a run-file key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -60,36 +66,29 @@ pub struct Args {
     pub overwrite: bool,
 }
 
-/// The grid's size and time step.
-#[derive(Clone, Copy, Debug)]
-pub struct GridOptions {
-    pub cells: usize,
-    pub half_width: f64,
-    pub cfl: f64,
+fn parse_limiter(name: &str) -> Result<Limiter, String> {
+    Limiter::from_name(name).ok_or_else(|| {
+        let names: Vec<_> = Limiter::ALL.iter().map(|l| l.name()).collect();
+        format!("{name:?} is not a limiter; one of {}", names.join(", "))
+    })
 }
 
-impl GridOptions {
-    pub fn check(&self) -> anyhow::Result<()> {
-        self.check_named("--cells", "--half-width")
+/// Refuse a grid the code cannot run, naming the options as the command calls them (`--cells`
+/// and `--half-width` here, `--grid` and `--grid-half-width` for `critical`).
+pub fn check_spec(spec: &GridSpec, cells: &str, half_width: &str) -> anyhow::Result<()> {
+    if !(16..=4096).contains(&spec.cells) {
+        return Err(input_error(format!("{cells} {}: must be 16 to 4096", spec.cells)));
     }
-
-    /// [`check`](Self::check) for a command whose options for the cells and the half-width
-    /// have other names (`critical --grid`, `--grid-half-width`).
-    pub fn check_named(&self, cells: &str, half_width: &str) -> anyhow::Result<()> {
-        if !(16..=4096).contains(&self.cells) {
-            return Err(input_error(format!("{cells} {}: must be 16 to 4096", self.cells)));
-        }
-        if !(self.half_width >= MIN_HALF_WIDTH && self.half_width <= 1e3) {
-            return Err(input_error(format!(
-                "{half_width} {:?}: must be a length in kpc, >= {MIN_HALF_WIDTH} and <= 1000",
-                self.half_width
-            )));
-        }
-        if !(self.cfl >= MIN_CFL && self.cfl <= 0.5) {
-            return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", self.cfl)));
-        }
-        Ok(())
+    if !(spec.half_width >= MIN_HALF_WIDTH && spec.half_width <= 1e3) {
+        return Err(input_error(format!(
+            "{half_width} {:?}: must be a length in kpc, >= {MIN_HALF_WIDTH} and <= 1000",
+            spec.half_width
+        )));
     }
+    if !(spec.cfl >= MIN_CFL && spec.cfl <= 0.5) {
+        return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", spec.cfl)));
+    }
+    Ok(())
 }
 
 /// Run `config` on the grid into `out` (which must hold no run), writing a snapshot every
@@ -98,11 +97,11 @@ pub fn run_grid(
     config: &RunConfig,
     model: &Model,
     ctx: &ModelContext,
-    opts: &GridOptions,
+    spec: &GridSpec,
     out: &Path,
     each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
-    let grid = sim::grid::for_run(config, model, opts.cells, opts.half_width, opts.cfl);
+    let grid = sim::grid::for_run(config, model, spec);
     continue_grid(grid, config, model, ctx, out, each)
 }
 
@@ -134,7 +133,7 @@ fn continue_grid(
     last.ok_or_else(|| input_error(format!("no output time between the start and t_end = {} Gyr", config.t_end)))
 }
 
-/// The grid of `opts` at the time of SPH snapshot `snap` (read from `label`): inside `within`
+/// The grid of `spec` at the time of SPH snapshot `snap` (read from `label`): inside `within`
 /// kpc (default r_disk) each cell takes the snapshot's smoothed Σ and velocity, eqs. (6)–(7); a
 /// cell no particle reaches takes INNER_FLOOR Σ0 (the grid's vacuum, as inside r_inner) and the
 /// start's velocity, and cells outside keep the run's t = 0 disc. Where the SPH disc ends, at
@@ -144,7 +143,7 @@ fn from_sph(
     snap: &Snapshot,
     label: &str,
     set: &[String],
-    opts: &GridOptions,
+    spec: &GridSpec,
     within: Option<f64>,
 ) -> anyhow::Result<(Grid, RunConfig, Model)> {
     let (model, config) = sim::grid::sph_start(snap, set).map_err(|e| sim_error(e, &format!("--from-sph {label}")))?;
@@ -154,31 +153,30 @@ fn from_sph(
     }
     let smoother = Smoother::new(snap);
     let floor = INNER_FLOOR * config.sigma0 * orbits::units::MSUN_PER_PC2;
-    let grid =
-        sim::grid::with_state(&config, &model, opts.cells, opts.half_width, opts.cfl, snap.time_gyr, |x, start| {
-            if x[0].hypot(x[1]) >= within {
-                return start;
-            }
-            let s = smoother.sample(x);
-            if s.coverage > 0.0 && s.sigma > 0.0 {
-                (s.sigma, s.vel)
-            } else {
-                (floor, start.1)
-            }
-        })
-        .map_err(|e| sim_error(e, label))?;
+    let grid = sim::grid::with_state(&config, &model, spec, snap.time_gyr, |x, start| {
+        if x[0].hypot(x[1]) >= within {
+            return start;
+        }
+        let s = smoother.sample(x);
+        if s.coverage > 0.0 && s.sigma > 0.0 {
+            (s.sigma, s.vel)
+        } else {
+            (floor, start.1)
+        }
+    })
+    .map_err(|e| sim_error(e, label))?;
     Ok((grid, config, model))
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let opts = GridOptions { cells: args.cells, half_width: args.half_width, cfl: args.cfl };
+    let spec = GridSpec { cells: args.cells, half_width: args.half_width, cfl: args.cfl, limiter: args.limiter };
     let (grid, config, model) = match (&args.restart, &args.runfile) {
         (None, None) if args.from_sph.is_some() => {
             let path = args.from_sph.as_ref().expect("matched");
-            opts.check()?;
+            check_spec(&spec, "--cells", "--half-width")?;
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
-            let started = from_sph(&snap, &label, &args.set, &opts, args.within)?;
+            let started = from_sph(&snap, &label, &args.set, &spec, args.within)?;
             println!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
             started
         }
@@ -195,9 +193,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (grid, config, model)
         }
         (None, Some(runfile)) => {
-            opts.check()?;
+            check_spec(&spec, "--cells", "--half-width")?;
             let (config, model) = load_run(runfile, &args.set)?;
-            (sim::grid::for_run(&config, &model, opts.cells, opts.half_width, opts.cfl), config, model)
+            (sim::grid::for_run(&config, &model, &spec), config, model)
         }
         (None, None) => {
             return Err(input_error("give a RUNFILE, --restart SNAPSHOT or --from-sph SNAPSHOT".to_string()))
@@ -208,8 +206,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let ctx = ModelContext::new(&model);
     println!(
-        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}; model {4}, c_s = {5} km/s, t_end = {6} Gyr",
-        grid.n, grid.dx, grid.half_width, grid.cfl, model.name, config.sound_speed, config.t_end
+        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter; model {5}, c_s = {6} km/s, t_end = {7} Gyr",
+        grid.n,
+        grid.dx,
+        grid.half_width,
+        grid.cfl,
+        grid.limiter.name(),
+        model.name,
+        config.sound_speed,
+        config.t_end
     );
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>8}",

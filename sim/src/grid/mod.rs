@@ -30,6 +30,7 @@ use orbits::Model;
 use rayon::prelude::*;
 
 mod scheme;
+pub use scheme::Limiter;
 use scheme::Scratch;
 
 const GHOSTS: usize = 2;
@@ -42,6 +43,26 @@ pub const MIN_CFL: f64 = 1e-3;
 /// Σ/Σ0 inside r_inner at the start.
 pub const INNER_FLOOR: f64 = 1e-4;
 
+/// The grid a run is solved on: its size, time step and reconstruction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridSpec {
+    /// Cells per side (16 to 4096).
+    pub cells: usize,
+    /// Half-width of the square box, kpc.
+    pub half_width: f64,
+    /// CFL number of the time step.
+    pub cfl: f64,
+    pub limiter: Limiter,
+}
+
+impl Default for GridSpec {
+    /// `barflow grid`'s defaults: 256² cells over ±8 kpc (62.5 pc, finer than the SPH's initial
+    /// h of 90 pc), CFL 0.4, the monotonized-central limiter.
+    fn default() -> Self {
+        GridSpec { cells: 256, half_width: 8.0, cfl: 0.4, limiter: Limiter::MonotonizedCentral }
+    }
+}
+
 /// The grid's state and the fixed parts of the force.
 pub struct Grid {
     /// Cells per side (without ghosts).
@@ -52,6 +73,7 @@ pub struct Grid {
     pub cs: f64,
     pub omega_p: f64,
     pub cfl: f64,
+    pub limiter: Limiter,
     /// Internal time.
     pub t: f64,
     /// Conserved variables (Σ, Σu, Σv) per padded cell, row-major with (n + 4)² cells.
@@ -92,12 +114,13 @@ pub fn snapshot_config(config: &RunConfig, n: usize) -> RunConfig {
     c
 }
 
-/// The grid a run file asks for at t = 0: its disc on `n` × `n` cells over ±`half_width` kpc,
-/// the model's bar grown as the run file says, and its recycling if it has any.
-pub fn for_run(config: &RunConfig, model: &Model, n: usize, half_width: f64, cfl: f64) -> Grid {
+/// The grid a run file asks for at t = 0: its disc on the cells of `spec`, the model's bar
+/// grown as the run file says, and its recycling if it has any.
+pub fn for_run(config: &RunConfig, model: &Model, spec: &GridSpec) -> Grid {
     let ext = External::for_run(model, config);
     let sigma0 = config.sigma0 * MSUN_PER_PC2;
-    let grid = Grid::new(ext, n, half_width, config.sound_speed, sigma0, config.r_inner, cfl);
+    let grid = Grid::new(ext, spec.cells, spec.half_width, config.sound_speed, sigma0, config.r_inner, spec.cfl)
+        .with_limiter(spec.limiter);
     if config.recycling.enabled {
         grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0)
     } else {
@@ -137,8 +160,9 @@ pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
 }
 
 /// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
-/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size and CFL
-/// number are the snapshot's, the ghost cells hold the run's initial disc again, and the
+/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size, CFL
+/// number and limiter are the snapshot's (a snapshot without `grid.limiter` was written before
+/// the limiter could be chosen, with the monotonized-central one), the ghost cells hold the run's initial disc again, and the
 /// interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
 /// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
 /// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
@@ -150,6 +174,15 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
         Some(ParamValue::Float(x)) if (MIN_CFL..=0.5).contains(x) => *x,
         v => return Err(bad(format!("/Parameters grid.cfl = {v:?}: must be a number in [{MIN_CFL}, 0.5]"))),
     };
+    let limiter = match param("grid.limiter") {
+        None => Limiter::MonotonizedCentral,
+        Some(ParamValue::Str(name)) if Limiter::from_name(name).is_some() => Limiter::from_name(name).expect("checked"),
+        Some(v) => {
+            let names: Vec<_> = Limiter::ALL.iter().map(|l| l.name()).collect();
+            return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {names:?}")));
+        }
+    };
+    let spec = GridSpec { cells: n, half_width, cfl, limiter };
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
     crate::run::restart::check_fixed_keys(&old, &config)?;
@@ -161,7 +194,7 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
             old.bar_growth.name()
         )));
     }
-    let mut grid = for_run(&config, &model, n, half_width, cfl);
+    let mut grid = for_run(&config, &model, &spec);
     let np = grid.np();
     for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
         let (ix, iy) = (k % n + GHOSTS, k / n + GHOSTS);
@@ -196,24 +229,21 @@ pub fn sph_start(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunCon
     Ok((model, config))
 }
 
-/// The run's grid (as [`for_run`]) started at `t_gyr` from another state: each interior cell
+/// The run's grid on `spec` (as [`for_run`]) started at `t_gyr` from another state: each interior cell
 /// takes `state(x, start)`, Σ in M☉/kpc² and the bar-frame velocity in km/s at its centre x,
 /// where `start` is what the run's own t = 0 disc has there (so a caller can keep it). The
 /// ghosts keep the t = 0 disc. `barflow grid --from-sph` starts a grid from an SPH snapshot with
 /// this, to tell whether a difference between the methods lies in the state they reach or in
 /// how they carry it on. A state not finite, or Σ ≤ 0, is refused naming the cell.
-#[allow(clippy::too_many_arguments)] // the grid's size and time step, as for_run, plus the start
 pub fn with_state(
     config: &RunConfig,
     model: &Model,
-    n: usize,
-    half_width: f64,
-    cfl: f64,
+    spec: &GridSpec,
     t_gyr: f64,
     state: impl Fn([f64; 2], (f64, [f64; 2])) -> (f64, [f64; 2]),
 ) -> Result<Grid, SimError> {
-    let mut grid = for_run(config, model, n, half_width, cfl);
-    let np = grid.np();
+    let mut grid = for_run(config, model, spec);
+    let (np, half_width) = (grid.np(), grid.half_width);
     for iy in GHOSTS..np - GHOSTS {
         for ix in GHOSTS..np - GHOSTS {
             let k = iy * np + ix;
@@ -286,6 +316,7 @@ impl Grid {
             cs,
             omega_p,
             cfl,
+            limiter: Limiter::MonotonizedCentral,
             t: 0.0,
             u: u0.clone(),
             u0,
@@ -296,6 +327,12 @@ impl Grid {
             recycling: None,
             scratch: Scratch::default(),
         }
+    }
+
+    /// Reconstruct with `limiter` instead of the monotonized-central one.
+    pub fn with_limiter(mut self, limiter: Limiter) -> Self {
+        self.limiter = limiter;
+        self
     }
 
     /// Turn on the recycling of eq. (5) with α in M☉⁻¹ kpc² per internal time unit (see
@@ -401,6 +438,7 @@ impl Grid {
             ("grid.cells".to_string(), ParamValue::Int(self.n as i64)),
             ("grid.half_width_kpc".to_string(), ParamValue::Float(self.half_width)),
             ("grid.cfl".to_string(), ParamValue::Float(self.cfl)),
+            ("grid.limiter".to_string(), ParamValue::Str(self.limiter.name().into())),
         ]);
         s
     }

@@ -1,7 +1,8 @@
 //! The grid's hydrodynamics, one place for the whole scheme.
 //!
 //! Finite volumes, second order in space and time: piecewise-linear primitive variables
-//! (Σ, u, v) with the monotonized-central limiter, an HLL flux for the mass and the normal
+//! (Σ, u, v) with a slope limiter ([`Limiter`]: monotonized central by default, or minmod), an
+//! HLL flux for the mass and the normal
 //! momentum, the transverse momentum carried upwind with the HLL mass flux (so a shear layer is
 //! not smeared as plain HLL smears it), and two-stage SSP Runge–Kutta (Heun) steps at CFL number `cfl` on
 //! max(|u| + c_s, |v| + c_s). The sources of the rotating frame are added in both stages:
@@ -13,12 +14,59 @@
 use super::{cell_centre, Grid, GHOSTS};
 use rayon::prelude::*;
 
+/// The slope limiter of the piecewise-linear reconstruction. Both are TVD and second order in
+/// smooth monotone flow; they differ in how much they clip the slopes at extrema and steep
+/// gradients, i.e. in the scheme's numerical dissipation there.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Limiter {
+    /// Monotonized central (van Leer 1977): the least dissipative of the two.
+    #[default]
+    MonotonizedCentral,
+    /// Minmod (Roe 1986): the smaller one-sided difference, the most dissipative TVD limiter.
+    Minmod,
+}
+
+impl Limiter {
+    pub const ALL: [Limiter; 2] = [Limiter::MonotonizedCentral, Limiter::Minmod];
+
+    /// The name in `--limiter` and in a snapshot's `/Parameters grid.limiter`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limiter::MonotonizedCentral => "mc",
+            Limiter::Minmod => "minmod",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Limiter> {
+        Self::ALL.into_iter().find(|l| l.name() == name)
+    }
+
+    /// The limited slope of a cell from its backward and forward differences `a` and `b`.
+    pub fn slope(self, a: f64, b: f64) -> f64 {
+        match self {
+            Limiter::MonotonizedCentral => mc_slope(a, b),
+            Limiter::Minmod => minmod_slope(a, b),
+        }
+    }
+}
+
 /// The monotonized-central slope limiter (van Leer 1977): the central difference, bounded by
 /// twice each one-sided difference, zero at extrema. Written as a select rather than a branch:
 /// in a turbulent flow the sign test is unpredictable.
 #[inline(always)]
 fn mc_slope(a: f64, b: f64) -> f64 {
     let m = (2.0 * a.abs()).min(2.0 * b.abs()).min(0.5 * (a + b).abs());
+    if a * b <= 0.0 {
+        0.0
+    } else {
+        m.copysign(a)
+    }
+}
+
+/// The minmod slope limiter: the one-sided difference of smaller size, zero at extrema.
+#[inline(always)]
+fn minmod_slope(a: f64, b: f64) -> f64 {
+    let m = a.abs().min(b.abs());
     if a * b <= 0.0 {
         0.0
     } else {
@@ -42,9 +90,17 @@ pub(super) struct Scratch {
     u1: Vec<[f64; 3]>,
 }
 
-/// The limited slopes of `w` along rows (`stride` 1) or columns (`stride` = row length) for
-/// the cells of padded row `iy`; the outermost cells of the padding, which no face needs, get 0.
-fn slopes_of_row(w: &[[f64; 3]], np: usize, iy: usize, stride: usize, out: &mut [[f64; 3]]) {
+/// The slopes of `w` limited by `slope` along rows (`stride` 1) or columns (`stride` = row
+/// length) for the cells of padded row `iy`; the outermost cells of the padding, which no face
+/// needs, get 0. Generic in the limiter so that each is inlined in its own loop.
+fn slopes_of_row(
+    slope: impl Fn(f64, f64) -> f64,
+    w: &[[f64; 3]],
+    np: usize,
+    iy: usize,
+    stride: usize,
+    out: &mut [[f64; 3]],
+) {
     let (lo, hi) = if stride == 1 {
         (1, np - 1)
     } else if iy == 0 || iy == np - 1 {
@@ -59,11 +115,7 @@ fn slopes_of_row(w: &[[f64; 3]], np: usize, iy: usize, stride: usize, out: &mut 
     for (ix, sl) in out.iter_mut().enumerate().take(hi).skip(lo) {
         let k = row + ix;
         let (a, b, c) = (w[k - stride], w[k], w[k + stride]);
-        *sl = [
-            mc_slope(b[0] - a[0], c[0] - b[0]),
-            mc_slope(b[1] - a[1], c[1] - b[1]),
-            mc_slope(b[2] - a[2], c[2] - b[2]),
-        ];
+        *sl = [slope(b[0] - a[0], c[0] - b[0]), slope(b[1] - a[1], c[1] - b[1]), slope(b[2] - a[2], c[2] - b[2])];
     }
 }
 
@@ -124,9 +176,16 @@ impl Grid {
         // Primitives once per cell, then each cell's limited slopes once per axis.
         sc.w.par_iter_mut().zip(u).for_each(|(w, q)| *w = [q[0], q[1] / q[0], q[2] / q[0]]);
         let w = &sc.w;
-        sc.sx.par_chunks_mut(np).zip(sc.sy.par_chunks_mut(np)).enumerate().for_each(|(iy, (sx, sy))| {
-            slopes_of_row(w, np, iy, 1, sx);
-            slopes_of_row(w, np, iy, np, sy);
+        let limiter = self.limiter;
+        sc.sx.par_chunks_mut(np).zip(sc.sy.par_chunks_mut(np)).enumerate().for_each(|(iy, (sx, sy))| match limiter {
+            Limiter::MonotonizedCentral => {
+                slopes_of_row(mc_slope, w, np, iy, 1, sx);
+                slopes_of_row(mc_slope, w, np, iy, np, sy);
+            }
+            Limiter::Minmod => {
+                slopes_of_row(minmod_slope, w, np, iy, 1, sx);
+                slopes_of_row(minmod_slope, w, np, iy, np, sy);
+            }
         });
         let (sx, sy) = (&sc.sx, &sc.sy);
         // The flux through the low x-face of cell k (between k − 1 and k), in (Σ, Σu, Σv).

@@ -96,12 +96,48 @@ fn the_ramped_force_is_the_model_force_and_a_blown_up_state_is_refused() {
     assert!(e.contains("blew up at t = 0.0000 Gyr"), "{e}");
 }
 
+/// The limiters' defining properties on pairs of one-sided differences (a, b): zero at an
+/// extremum (a b ≤ 0), the exact slope of linear data (a = b), minmod the smaller difference,
+/// MC the central one where it lies within twice each difference and bounded by that otherwise,
+/// so that MC's slope is never smaller than minmod's (MC is the less dissipative).
+#[test]
+fn the_limiters_clip_slopes_as_defined() {
+    for l in Limiter::ALL {
+        assert_eq!(Limiter::from_name(l.name()), Some(l));
+        for (a, b) in [(1.0, -2.0), (-0.5, 3.0), (0.0, 4.0), (2.0, 0.0)] {
+            assert_eq!(l.slope(a, b), 0.0, "{l:?} at an extremum ({a}, {b})");
+        }
+        for a in [-3.0, 0.25, 7.0] {
+            assert_eq!(l.slope(a, a), a, "{l:?} on linear data");
+        }
+    }
+    let (mc, mm) = (Limiter::MonotonizedCentral, Limiter::Minmod);
+    assert_eq!(mm.slope(1.0, 3.0), 1.0);
+    assert_eq!(mm.slope(-3.0, -1.0), -1.0);
+    assert_eq!(mc.slope(1.0, 2.0), 1.5); // central, within 2 × 1
+    assert_eq!(mc.slope(1.0, 5.0), 2.0); // central 3 clipped to 2 × 1
+    assert_eq!(mc.slope(-5.0, -1.0), -2.0);
+    for (a, b) in [(0.3, 0.9), (2.0, 0.1), (-1.0, -1.7), (5.0, 5.5)] {
+        assert!(mc.slope(a, b).abs() >= mm.slope(a, b).abs(), "({a}, {b})");
+    }
+    assert_eq!(Limiter::from_name("superbee"), None);
+}
+
 /// The isothermal shock tube: Σ 4 : 1 at rest, c = 10. The exact solution has a rarefaction
 /// to the left and a shock to the right around a plateau (Σ*, u*) with
 /// c ln(Σ_L/Σ*) = (Σ* − Σ_R) c / √(Σ* Σ_R) = u*, the shock moving at c √(Σ*/Σ_R). A shear
-/// v = ±20 across the contact must stay a step carried at u* (not smeared as plain HLL does).
+/// v = ±20 across the contact must stay a step carried at u* (not smeared as plain HLL does):
+/// 10–90% within 6 cells with MC (4 measured) and 10 with minmod (7), which must smear it more.
 #[test]
 fn shock_tube_matches_the_exact_isothermal_solution() {
+    let mc = shock_tube(Limiter::MonotonizedCentral, 6);
+    let minmod = shock_tube(Limiter::Minmod, 10);
+    assert!(minmod > mc, "shear layer {minmod} cells with minmod, {mc} with MC");
+}
+
+/// One shock tube with `limiter`, its checks asserted with the shear layer at most `max_width`
+/// cells wide; returns that width.
+fn shock_tube(limiter: Limiter, max_width: usize) -> usize {
     let c = 10.0;
     let (sl, sr) = (4.0, 1.0);
     // Σ* by bisection on the velocity balance.
@@ -124,7 +160,8 @@ fn shock_tube_matches_the_exact_isothermal_solution() {
         } else {
             (sr, [0.0, -20.0])
         }
-    });
+    })
+    .with_limiter(limiter);
     let t = 0.025;
     g.advance_to(t).unwrap();
     let row: Vec<Cell> = g.cells().into_iter().filter(|cl| (cl.pos[1] - 0.0025).abs() < 1e-9).collect();
@@ -137,14 +174,14 @@ fn shock_tube_matches_the_exact_isothermal_solution() {
         assert!((cl.sigma - s_star).abs() < 0.01 * s_star, "Σ {} vs Σ* {s_star} at x {}", cl.sigma, cl.pos[0]);
         assert!((cl.vel[0] - u_star).abs() < 0.02 * u_star, "u {} vs u* {u_star}", cl.vel[0]);
         let v_side = if cl.pos[0] < u_star * t { 20.0 } else { -20.0 };
-        if (cl.pos[0] - u_star * t).abs() > 7.0 * g.dx {
-            assert!((cl.vel[1] - v_side).abs() < 0.1, "v {} at {}", cl.vel[1], cl.pos[0]);
+        if (cl.pos[0] - u_star * t).abs() > (max_width + 1) as f64 * g.dx {
+            assert!((cl.vel[1] - v_side).abs() < 0.1, "{limiter:?}: v {} at {}", cl.vel[1], cl.pos[0]);
         }
     }
-    // The shear layer at the contact u* t: from 10% to 90% of the jump within 6 cells.
+    // The shear layer at the contact u* t: from 10% to 90% of the jump within max_width cells.
     let inside = row.iter().filter(|cl| cl.vel[1].abs() < 16.0).collect::<Vec<_>>();
-    assert!(inside.len() <= 6, "shear layer {} cells wide", inside.len());
-    assert!(inside.iter().all(|cl| (cl.pos[0] - u_star * t).abs() < 3.0 * g.dx));
+    assert!(inside.len() <= max_width, "{limiter:?}: shear layer {} cells wide", inside.len());
+    assert!(inside.iter().all(|cl| (cl.pos[0] - u_star * t).abs() < 0.5 * max_width as f64 * g.dx));
     // The shock: where Σ falls through the middle of Σ* and Σ_R, within two cells.
     let mid = 0.5 * (s_star + sr);
     let w = row.windows(2).find(|w| w[0].sigma > mid && w[1].sigma <= mid).expect("a shock");
@@ -154,6 +191,7 @@ fn shock_tube_matches_the_exact_isothermal_solution() {
     // uniform in y cancel, so it is conserved to rounding.
     let row_mass: f64 = row.iter().map(|cl| cl.sigma).sum::<f64>() * g.dx;
     assert!((row_mass - (sl + sr)).abs() < 1e-12 * (sl + sr), "{row_mass}");
+    inside.len()
 }
 
 /// A grid started from a state: the identity keeps the run's t = 0 disc to rounding (the
@@ -164,16 +202,17 @@ fn a_grid_started_from_a_state_holds_that_state() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
     let m = Model::from_file(path).unwrap();
     let config = RunConfig::default();
-    let start = for_run(&config, &m, 32, 8.0, 0.4);
-    let same = with_state(&config, &m, 32, 8.0, 0.4, 0.45, |_, s| s).unwrap();
+    let spec = GridSpec { cells: 32, ..GridSpec::default() };
+    let start = for_run(&config, &m, &spec);
+    let same = with_state(&config, &m, &spec, 0.45, |_, s| s).unwrap();
     assert!((same.t * GYR_PER_TIME_UNIT - 0.45).abs() < 1e-12);
     for (a, b) in start.u.iter().zip(&same.u) {
         for i in 0..3 {
             assert!((a[i] - b[i]).abs() <= 1e-12 * a[0].abs().max(a[i].abs()), "{a:?} {b:?}");
         }
     }
-    let hot = with_state(&config, &m, 32, 8.0, 0.4, 0.0, |x, s| if x[0] > 0.0 { (2.0 * s.0, [5.0, -3.0]) } else { s })
-        .unwrap();
+    let hot =
+        with_state(&config, &m, &spec, 0.0, |x, s| if x[0] > 0.0 { (2.0 * s.0, [5.0, -3.0]) } else { s }).unwrap();
     for (c, s) in hot.cells().iter().zip(start.cells()) {
         if c.pos[0] > 0.0 {
             assert!((c.vel[0] - 5.0).abs() < 1e-12 && (c.vel[1] + 3.0).abs() < 1e-12, "{c:?}");
@@ -182,8 +221,31 @@ fn a_grid_started_from_a_state_holds_that_state() {
             assert!((c.sigma / s.sigma - 1.0).abs() < 1e-12, "{c:?}");
         }
     }
-    let Err(e) = with_state(&config, &m, 32, 8.0, 0.4, 0.0, |x, s| if x[1] > 7.0 { (0.0, s.1) } else { s }) else {
+    let Err(e) = with_state(&config, &m, &spec, 0.0, |x, s| if x[1] > 7.0 { (0.0, s.1) } else { s }) else {
         panic!("a start with Σ = 0 was taken");
     };
     assert!(e.to_string().contains("Σ = 0"), "{e}");
+}
+
+/// A grid snapshot carries its limiter, and a restart takes it back; a snapshot naming no known
+/// limiter is refused, naming the key and the value; one without the key (written before the
+/// limiter could be chosen) restarts with the monotonized-central one it was run with.
+#[test]
+fn a_restart_keeps_the_snapshots_limiter() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+    let m = Model::from_file(path).unwrap();
+    let config = RunConfig::default();
+    let spec = GridSpec { cells: 32, limiter: Limiter::Minmod, ..GridSpec::default() };
+    let snap = for_run(&config, &m, &spec).snapshot(&config, &m);
+    let (g, _, _) = restart(&snap, &[]).unwrap();
+    assert_eq!(g.limiter, Limiter::Minmod);
+    let with = |value: Option<ParamValue>| {
+        let mut s = snap.clone();
+        s.parameters.retain(|(k, _)| k != "grid.limiter");
+        s.parameters.extend(value.map(|v| ("grid.limiter".to_string(), v)));
+        restart(&s, &[])
+    };
+    assert_eq!(with(None).unwrap().0.limiter, Limiter::MonotonizedCentral);
+    let Err(e) = with(Some(ParamValue::Str("superbee".into()))) else { panic!("an unknown limiter was taken") };
+    assert!(e.to_string().contains("grid.limiter") && e.to_string().contains("superbee"), "{e}");
 }
