@@ -14,6 +14,7 @@
 //! random start, one realization per seed, for checking that a result does not hang on the
 //! lattice. Partners stay at the exact negation.
 
+use crate::particles::ParticleState;
 use std::f64::consts::PI;
 
 /// Positions and masses of the ring lattice, `n` particles in all.
@@ -77,14 +78,6 @@ impl SplitMix64 {
 /// cell given the whole number of particles its mass carries forward (error diffusion along the
 /// cells, so the mass is kept to one particle's), each at a random point of its cell with the
 /// cell's velocity and Σ. How `barflow run --from-grid` turns a grid snapshot into SPH particles.
-#[derive(Clone, Debug, Default)]
-pub struct FromCells {
-    pub pos: Vec<[f64; 2]>,
-    pub vel: Vec<[f64; 2]>,
-    pub mass: Vec<f64>,
-    pub sigma: Vec<f64>,
-}
-
 #[allow(clippy::too_many_arguments)] // the cells, their size, and how many particles from where
 pub fn particles_from_cells(
     pos: &[[f64; 2]],
@@ -95,7 +88,7 @@ pub fn particles_from_cells(
     n: usize,
     upper_half: bool,
     seed: u64,
-) -> FromCells {
+) -> ParticleState {
     // The part of each cell's height that is drawn from: with point symmetry only y > 0, so a
     // cell across the axis (odd cell counts) gives its upper part and its partners the rest.
     let rows = |k: usize| {
@@ -109,7 +102,7 @@ pub fn particles_from_cells(
     let take = |k: usize| pos[k][0].hypot(pos[k][1]) < radius && rows(k).1 > rows(k).0;
     let cell_mass = |k: usize| sigma[k] * dx * (rows(k).1 - rows(k).0);
     let total: f64 = (0..pos.len()).filter(|&k| take(k)).map(cell_mass).sum();
-    let mut out = FromCells::default();
+    let mut out = ParticleState::default();
     if !total.is_finite() || total <= 0.0 || n == 0 {
         return out;
     }

@@ -6,6 +6,17 @@
 //! *kick* velocity v(t_begin) + acc (t_end − t_begin)/2 that drifts the position over the step.
 //! Its velocity predicted to time t is vel + acc (t − t_mid), with t_mid the middle of the step.
 
+/// The particles a new run starts from: positions, velocities, masses (M☉) and a first guess
+/// of Σ at each (M☉/kpc², for the first h of eq. 10), of the integrated particles only (with
+/// point symmetry the run adds their partners). The frame is the caller's to say.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleState {
+    pub pos: Vec<[f64; 2]>,
+    pub vel: Vec<[f64; 2]>,
+    pub mass: Vec<f64>,
+    pub sigma: Vec<f64>,
+}
+
 /// All per-particle state, indexed by particle.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Particles {

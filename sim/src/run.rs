@@ -28,7 +28,7 @@ use crate::external::External;
 use crate::hydro::{self, ForceOut, HydroParams, Slots};
 use crate::ic;
 use crate::neighbours::Tree;
-use crate::particles::Particles;
+use crate::particles::{ParticleState, Particles};
 use crate::prediction::{Clock, Kin};
 use crate::recycling;
 use crate::snapshot;
@@ -192,23 +192,19 @@ impl Simulation {
         mass: Vec<f64>,
     ) -> Result<Self, SimError> {
         let sigma = vec![config.sigma0 * MSUN_PER_PC2; pos.len()];
-        Self::from_particles(config, model, 0, pos, vel, mass, sigma)
+        let ext = External::for_run(&model, &config);
+        Self::from_particles(config, model, ext, 0, ParticleState { pos, vel, mass, sigma })
     }
 
     /// A new run from given particles at time `t_gyr` (a multiple of the run's largest step):
-    /// bar-frame positions (kpc) and velocities (km/s), masses (M☉) and a first guess of Σ at
-    /// each (M☉/kpc², for the first h of eq. 10) of the integrated particles, turned into the
-    /// inertial frame of that time; with point symmetry their partners are added at −r, −v.
+    /// their bar-frame state (positions in kpc, velocities in km/s), turned into the inertial
+    /// frame of that time; with point symmetry their partners are added at −r, −v.
     /// `barflow run --from-grid` starts SPH from a grid snapshot with this.
-    #[allow(clippy::too_many_arguments)] // the state of each particle, as with_state, plus t and Σ
     pub fn with_state_at(
         config: RunConfig,
         model: Model,
         t_gyr: f64,
-        pos_bar: Vec<[f64; 2]>,
-        vel_bar: Vec<[f64; 2]>,
-        mass: Vec<f64>,
-        sigma: Vec<f64>,
+        bar_frame: ParticleState,
     ) -> Result<Self, SimError> {
         let tl = TimeLine::new(config.output.every, config.dt_max);
         let tick = tl.sync_ticks_of_gyr(t_gyr).ok_or_else(|| {
@@ -222,20 +218,20 @@ impl Simulation {
         }
         let ext = External::for_run(&model, &config);
         let frame = ext.frame(t_gyr / GYR_PER_TIME_UNIT);
-        let (pos, vel) = pos_bar.iter().zip(&vel_bar).map(|(&x, &v)| frame.state_to_inertial(x, v)).unzip();
-        Self::from_particles(config, model, tick, pos, vel, mass, sigma)
+        let ParticleState { pos, vel, mass, sigma } = bar_frame;
+        let (pos, vel) = pos.iter().zip(&vel).map(|(&x, &v)| frame.state_to_inertial(x, v)).unzip();
+        Self::from_particles(config, model, ext, tick, ParticleState { pos, vel, mass, sigma })
     }
 
-    /// The particles of a new run at `tick`, inertial frame, with Σ guesses for the first h.
+    /// The particles of a new run at `tick` in the inertial frame, with the run's force `ext`.
     fn from_particles(
         mut config: RunConfig,
         model: Model,
+        ext: External,
         tick: u64,
-        pos: Vec<[f64; 2]>,
-        vel: Vec<[f64; 2]>,
-        mass: Vec<f64>,
-        sigma: Vec<f64>,
+        state: ParticleState,
     ) -> Result<Self, SimError> {
+        let ParticleState { pos, vel, mass, sigma } = state;
         let n = pos.len();
         if vel.len() != n || mass.len() != n || sigma.len() != n || n == 0 {
             return Err(SimError::Input(
@@ -264,7 +260,7 @@ impl Simulation {
             t_begin: vec![tick; n],
             t_end: vec![tick; n],
         };
-        let mut sim = Self::assemble(config, model, p, n as u64, tick)?;
+        let mut sim = Self::assemble(config, model, ext, p, n as u64, tick)?;
         // eq. (10): h_i = ζ √(m_i/Σ_i), iterated with the density of the initial state.
         for _ in 0..4 {
             sim.prepare_step(true);
@@ -281,10 +277,17 @@ impl Simulation {
         Ok(sim)
     }
 
-    fn assemble(config: RunConfig, model: Model, p: Particles, id_offset: u64, tick: u64) -> Result<Self, SimError> {
+    /// The run of `config` with force `ext` (the run's own, `External::for_run`) and particles `p`.
+    fn assemble(
+        config: RunConfig,
+        model: Model,
+        ext: External,
+        p: Particles,
+        id_offset: u64,
+        tick: u64,
+    ) -> Result<Self, SimError> {
         let tl = TimeLine::new(config.output.every, config.dt_max);
         let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
-        let ext = External::for_run(&model, &config);
         let hp = HydroParams {
             cs: config.sound_speed,
             alpha: config.viscosity.alpha,

@@ -4,6 +4,7 @@
 
 use super::{SimError, Simulation};
 use crate::config::RunConfig;
+use crate::external::External;
 use crate::particles::Particles;
 use crate::snapshot::{ParamValue, Snapshot};
 use crate::timestep::{self, TimeLine};
@@ -253,7 +254,7 @@ impl Simulation {
         if c.pos.is_empty() {
             return Err(SimError::Input(format!("no gas inside r_disk = {} kpc", config.r_disk)));
         }
-        Self::with_state_at(config, model, t, c.pos, c.vel, c.mass, c.sigma)
+        Self::with_state_at(config, model, t, c)
     }
 
     /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
@@ -323,7 +324,8 @@ impl Simulation {
             }
         }
         let c = Counters::read(snap, n, config.point_symmetry)?;
-        let mut sim = Self::assemble(config, model, p, c.id_offset, tick)?;
+        let ext = External::for_run(&model, &config);
+        let mut sim = Self::assemble(config, model, ext, p, c.id_offset, tick)?;
         sim.steps = c.steps;
         sim.updates = c.updates;
         sim.pairs = c.pairs;
@@ -421,6 +423,7 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::particles::ParticleState;
 
     const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
 
@@ -446,16 +449,8 @@ mod tests {
         let vel: Vec<[f64; 2]> =
             pos.iter().map(|p| [-100.0 * p[1] + 10.0 * p[0], 100.0 * p[0] + 10.0 * p[1]]).collect();
         let sigma = vec![1e6; n];
-        let sim = Simulation::with_state_at(
-            config,
-            Model::from_file(MODEL).unwrap(),
-            0.5,
-            pos.clone(),
-            vel.clone(),
-            lat.mass[..n].to_vec(),
-            sigma,
-        )
-        .unwrap();
+        let state = ParticleState { pos: pos.clone(), vel: vel.clone(), mass: lat.mass[..n].to_vec(), sigma };
+        let sim = Simulation::with_state_at(config, Model::from_file(MODEL).unwrap(), 0.5, state).unwrap();
         let s = sim.snapshot();
         assert!((s.time_gyr - 0.5).abs() < 1e-12, "{}", s.time_gyr);
         assert_eq!(s.pos.len(), 2 * n);
@@ -468,15 +463,8 @@ mod tests {
         }
         // A start time off the step grid is refused.
         let config = RunConfig::from_toml_str(&text, "test", &[]).unwrap();
-        let e = Simulation::with_state_at(
-            config,
-            Model::from_file(MODEL).unwrap(),
-            0.50001,
-            pos,
-            vel,
-            vec![1.0; n],
-            vec![1e6; n],
-        );
+        let state = ParticleState { pos, vel, mass: vec![1.0; n], sigma: vec![1e6; n] };
+        let e = Simulation::with_state_at(config, Model::from_file(MODEL).unwrap(), 0.50001, state);
         assert!(e.is_err_and(|e| e.to_string().contains("not a multiple of the largest step")));
     }
 
