@@ -221,7 +221,7 @@ fn bad_grid_options_are_refused_before_any_work() {
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
         (&["data/runs/S-2.toml", "--cfl", "0.9"], "--cfl 0.9"),
         (&["data/runs/S-2.toml", "--half-width", "-1"], "--half-width -1"),
-        (&["data/runs/S-2.toml", "--limiter", "superbee"], "\"superbee\" is not a limiter; one of mc, minmod"),
+        (&["data/runs/S-2.toml", "--limiter", "superbee"], "\"superbee\" is not a limiter; one of mc, vanleer, minmod"),
         (&["data/runs/S-6.toml", "--set", "recycling.alpha=-1"], "recycling.alpha"),
         (&["data/runs/S-2.toml", "--set", "sound_speed=-3"], "sound_speed"),
     ];

@@ -1,4 +1,4 @@
-//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--limiter mc|minmod]
+//! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--limiter mc|vanleer|minmod]
 //! [--set key=value ...]`
 //! and `barflow grid --restart SNAPSHOT --out DIR [--set key=value ...]`: the same run with the
 //! grid code of `sim::grid` instead of SPH, as an independent check. It writes snapshots that
@@ -53,9 +53,9 @@ pub struct Args {
     /// CFL number of the time step (1e-3 to 0.5).
     #[arg(long, default_value_t = 0.4, allow_hyphen_values = true, conflicts_with = "restart")]
     pub cfl: f64,
-    /// Slope limiter of the reconstruction: `mc` (monotonized central, the least dissipative) or
-    /// `minmod` (the most dissipative TVD limiter), to test a result against the scheme's
-    /// numerical dissipation.
+    /// Slope limiter of the reconstruction: `mc` (monotonized central, the least dissipative),
+    /// `vanleer` (van Leer's harmonic one) or `minmod` (the most dissipative TVD limiter), to
+    /// test a result against the scheme's numerical dissipation.
     #[arg(long, default_value = "mc", value_parser = parse_limiter, conflicts_with = "restart")]
     pub limiter: Limiter,
     /// Override a run-file key (repeatable).

@@ -1,8 +1,8 @@
 //! The grid's hydrodynamics, one place for the whole scheme.
 //!
 //! Finite volumes, second order in space and time: piecewise-linear primitive variables
-//! (Σ, u, v) with a slope limiter ([`Limiter`]: monotonized central by default, or minmod), an
-//! HLL flux for the mass and the normal
+//! (Σ, u, v) with a slope limiter ([`Limiter`]: monotonized central by default, van Leer's or
+//! minmod), an HLL flux for the mass and the normal
 //! momentum, the transverse momentum carried upwind with the HLL mass flux (so a shear layer is
 //! not smeared as plain HLL smears it), and two-stage SSP Runge–Kutta (Heun) steps at CFL number `cfl` on
 //! max(|u| + c_s, |v| + c_s). The sources of the rotating frame are added in both stages:
@@ -19,20 +19,23 @@ use rayon::prelude::*;
 /// gradients, i.e. in the scheme's numerical dissipation there.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Limiter {
-    /// Monotonized central (van Leer 1977): the least dissipative of the two.
+    /// Monotonized central (van Leer 1977): the least dissipative of the three.
     #[default]
     MonotonizedCentral,
+    /// Van Leer's (1974) harmonic mean of the one-sided differences: between the other two.
+    VanLeer,
     /// Minmod (Roe 1986): the smaller one-sided difference, the most dissipative TVD limiter.
     Minmod,
 }
 
 impl Limiter {
-    pub const ALL: [Limiter; 2] = [Limiter::MonotonizedCentral, Limiter::Minmod];
+    pub const ALL: [Limiter; 3] = [Limiter::MonotonizedCentral, Limiter::VanLeer, Limiter::Minmod];
 
     /// The name in `--limiter` and in a snapshot's `/Parameters grid.limiter`.
     pub fn name(self) -> &'static str {
         match self {
             Limiter::MonotonizedCentral => "mc",
+            Limiter::VanLeer => "vanleer",
             Limiter::Minmod => "minmod",
         }
     }
@@ -45,6 +48,7 @@ impl Limiter {
     pub fn slope(self, a: f64, b: f64) -> f64 {
         match self {
             Limiter::MonotonizedCentral => mc_slope(a, b),
+            Limiter::VanLeer => van_leer_slope(a, b),
             Limiter::Minmod => minmod_slope(a, b),
         }
     }
@@ -60,6 +64,16 @@ fn mc_slope(a: f64, b: f64) -> f64 {
         0.0
     } else {
         m.copysign(a)
+    }
+}
+
+/// Van Leer's harmonic limiter: 2ab/(a + b) for differences of one sign, zero at extrema.
+#[inline(always)]
+fn van_leer_slope(a: f64, b: f64) -> f64 {
+    if a * b <= 0.0 {
+        0.0
+    } else {
+        2.0 * a * b / (a + b)
     }
 }
 
@@ -181,6 +195,10 @@ impl Grid {
             Limiter::MonotonizedCentral => {
                 slopes_of_row(mc_slope, w, np, iy, 1, sx);
                 slopes_of_row(mc_slope, w, np, iy, np, sy);
+            }
+            Limiter::VanLeer => {
+                slopes_of_row(van_leer_slope, w, np, iy, 1, sx);
+                slopes_of_row(van_leer_slope, w, np, iy, np, sy);
             }
             Limiter::Minmod => {
                 slopes_of_row(minmod_slope, w, np, iy, 1, sx);

@@ -99,7 +99,8 @@ fn the_ramped_force_is_the_model_force_and_a_blown_up_state_is_refused() {
 /// The limiters' defining properties on pairs of one-sided differences (a, b): zero at an
 /// extremum (a b ≤ 0), the exact slope of linear data (a = b), minmod the smaller difference,
 /// MC the central one where it lies within twice each difference and bounded by that otherwise,
-/// so that MC's slope is never smaller than minmod's (MC is the less dissipative).
+/// van Leer's their harmonic mean, so that |minmod| ≤ |van Leer| ≤ |MC| (in that order the
+/// limiters clip less and dissipate less).
 #[test]
 fn the_limiters_clip_slopes_as_defined() {
     for l in Limiter::ALL {
@@ -111,14 +112,17 @@ fn the_limiters_clip_slopes_as_defined() {
             assert_eq!(l.slope(a, a), a, "{l:?} on linear data");
         }
     }
-    let (mc, mm) = (Limiter::MonotonizedCentral, Limiter::Minmod);
+    let (mc, vl, mm) = (Limiter::MonotonizedCentral, Limiter::VanLeer, Limiter::Minmod);
     assert_eq!(mm.slope(1.0, 3.0), 1.0);
     assert_eq!(mm.slope(-3.0, -1.0), -1.0);
     assert_eq!(mc.slope(1.0, 2.0), 1.5); // central, within 2 × 1
     assert_eq!(mc.slope(1.0, 5.0), 2.0); // central 3 clipped to 2 × 1
     assert_eq!(mc.slope(-5.0, -1.0), -2.0);
-    for (a, b) in [(0.3, 0.9), (2.0, 0.1), (-1.0, -1.7), (5.0, 5.5)] {
-        assert!(mc.slope(a, b).abs() >= mm.slope(a, b).abs(), "({a}, {b})");
+    assert_eq!(vl.slope(1.0, 3.0), 1.5);
+    assert_eq!(vl.slope(-2.0, -2.0 / 3.0), -1.0);
+    for (a, b) in [(0.3, 0.9), (2.0, 0.1), (-1.0, -1.7), (5.0, 5.5), (1e-3, 40.0)] {
+        let (c, v, m) = (mc.slope(a, b).abs(), vl.slope(a, b).abs(), mm.slope(a, b).abs());
+        assert!(m <= v && v <= c, "({a}, {b}): minmod {m}, van Leer {v}, MC {c}");
     }
     assert_eq!(Limiter::from_name("superbee"), None);
 }
@@ -127,12 +131,17 @@ fn the_limiters_clip_slopes_as_defined() {
 /// to the left and a shock to the right around a plateau (Σ*, u*) with
 /// c ln(Σ_L/Σ*) = (Σ* − Σ_R) c / √(Σ* Σ_R) = u*, the shock moving at c √(Σ*/Σ_R). A shear
 /// v = ±20 across the contact must stay a step carried at u* (not smeared as plain HLL does):
-/// 10–90% within 6 cells with MC (4 measured) and 10 with minmod (7), which must smear it more.
+/// 10–90% within 6 cells with MC (4 measured) and 10 with van Leer's (5) and minmod (7), in
+/// that order no narrower, minmod wider than MC.
 #[test]
 fn shock_tube_matches_the_exact_isothermal_solution() {
     let mc = shock_tube(Limiter::MonotonizedCentral, 6);
+    let van_leer = shock_tube(Limiter::VanLeer, 10);
     let minmod = shock_tube(Limiter::Minmod, 10);
-    assert!(minmod > mc, "shear layer {minmod} cells with minmod, {mc} with MC");
+    assert!(
+        mc <= van_leer && van_leer <= minmod && minmod > mc,
+        "shear layer: MC {mc}, van Leer {van_leer}, minmod {minmod} cells"
+    );
 }
 
 /// One shock tube with `limiter`, its checks asserted with the shear layer at most `max_width`
