@@ -238,7 +238,8 @@ fn bad_grid_options_are_refused_before_any_work() {
 }
 
 /// `critical --grid` runs every step on the grid: each step's folder holds grid snapshots (one
-/// particle per cell, 64² of them; at this coarse size the verdicts themselves mean little).
+/// particle per cell, 64² of them; at this coarse size the verdicts themselves mean little), and
+/// `--grid-limiter` is each step's limiter.
 #[test]
 fn critical_with_grid_bisects_on_grid_runs() {
     let dir = fresh_scratch("grid/critical");
@@ -262,6 +263,18 @@ fn critical_with_grid_bisects_on_grid_runs() {
     assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
     let w: Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(w["bracket"], v["bracket"], "deterministic");
+    // --grid-limiter reaches every step's grid, and needs --grid.
+    let mm = dir.join("minmod");
+    let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];
+    all.extend(["--lo", "10", "--hi", "30", "--tol", "15", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
+    all.extend(["--out", mm.to_str().unwrap()]);
+    let out = barflow(&all);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let snap = sim::snapshot::read_snapshot(&mm.join("cs10.000").join("snapshot_0001.hdf5")).unwrap();
+    let limiter = snap.parameters.iter().find(|(k, _)| k == "grid.limiter").map(|(_, v)| v.clone());
+    assert_eq!(limiter, Some(sim::snapshot::ParamValue::Str("minmod".into())));
+    let out = barflow(&["critical", "data/models/A.toml", "--grid-limiter", "minmod", "--out", mm.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 /// `grid --from-sph` carries an SPH run on from its snapshot. Started from a run's t = 0

@@ -58,6 +58,9 @@ pub struct Args {
     /// With --grid: half-width of the grid, kpc (0.1 to 1000).
     #[arg(long, default_value_t = 8.0, requires = "grid")]
     pub grid_half_width: f64,
+    /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
+    #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]
+    pub grid_limiter: sim::grid::Limiter,
 }
 
 /// Above this local power n (f ∝ c_s^−n across the final bracket) the transition is sharp. The
@@ -139,8 +142,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
         )));
     }
-    let grid =
-        args.grid.map(|cells| sim::grid::GridSpec { cells, half_width: args.grid_half_width, ..Default::default() });
+    let grid = args.grid.map(|cells| sim::grid::GridSpec {
+        cells,
+        half_width: args.grid_half_width,
+        limiter: args.grid_limiter,
+        ..Default::default()
+    });
     if let Some(g) = &grid {
         super::grid::check_spec(g, "--grid", "--grid-half-width")?;
     }
@@ -152,7 +159,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let mut named = args.set.clone();
     if let Some(cells) = args.grid {
-        named.insert(0, format!("grid{cells}-hw{}", args.grid_half_width));
+        let limiter = match args.grid_limiter {
+            sim::grid::Limiter::MonotonizedCentral => String::new(),
+            other => format!("-{}", other.name()),
+        };
+        named.insert(0, format!("grid{cells}-hw{}{limiter}", args.grid_half_width));
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
     let ctx = ModelContext::new(&model);

@@ -66,7 +66,7 @@ pub struct Args {
     pub overwrite: bool,
 }
 
-fn parse_limiter(name: &str) -> Result<Limiter, String> {
+pub fn parse_limiter(name: &str) -> Result<Limiter, String> {
     Limiter::from_name(name).ok_or_else(|| {
         let names: Vec<_> = Limiter::ALL.iter().map(|l| l.name()).collect();
         format!("{name:?} is not a limiter; one of {}", names.join(", "))
