@@ -66,11 +66,9 @@ pub struct Args {
     pub overwrite: bool,
 }
 
+/// `--limiter NAME` (and `critical --grid-limiter`).
 pub fn parse_limiter(name: &str) -> Result<Limiter, String> {
-    Limiter::from_name(name).ok_or_else(|| {
-        let names: Vec<_> = Limiter::ALL.iter().map(|l| l.name()).collect();
-        format!("{name:?} is not a limiter; one of {}", names.join(", "))
-    })
+    Limiter::from_name(name).ok_or_else(|| format!("{name:?} is not a limiter; one of {}", Limiter::names()))
 }
 
 /// Refuse a grid the code cannot run, naming the options as the command calls them (`--cells`

@@ -162,8 +162,8 @@ pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
 /// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
 /// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size, CFL
 /// number and limiter are the snapshot's (a snapshot without `grid.limiter` was written before
-/// the limiter could be chosen, with the monotonized-central one), the ghost cells hold the run's initial disc again, and the
-/// interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
+/// the limiter could be chosen, with the monotonized-central one), the ghost cells hold the
+/// run's initial disc again, and the interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
 /// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
 /// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
 pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig, Model), SimError> {
@@ -175,12 +175,13 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
         v => return Err(bad(format!("/Parameters grid.cfl = {v:?}: must be a number in [{MIN_CFL}, 0.5]"))),
     };
     let limiter = match param("grid.limiter") {
-        None => Limiter::MonotonizedCentral,
-        Some(ParamValue::Str(name)) if Limiter::from_name(name).is_some() => Limiter::from_name(name).expect("checked"),
-        Some(v) => {
-            let names: Vec<_> = Limiter::ALL.iter().map(|l| l.name()).collect();
-            return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {names:?}")));
-        }
+        None => Some(Limiter::MonotonizedCentral),
+        Some(ParamValue::Str(name)) => Limiter::from_name(name),
+        Some(_) => None,
+    };
+    let Some(limiter) = limiter else {
+        let v = param("grid.limiter");
+        return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {}", Limiter::names())));
     };
     let spec = GridSpec { cells: n, half_width, cfl, limiter };
     let (model, config) = model_and_config(snap, overrides)?;

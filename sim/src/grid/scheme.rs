@@ -44,6 +44,11 @@ impl Limiter {
         Self::ALL.into_iter().find(|l| l.name() == name)
     }
 
+    /// The names of all, for an error message: "mc, vanleer, minmod".
+    pub fn names() -> String {
+        Self::ALL.map(|l| l.name()).join(", ")
+    }
+
     /// The limited slope of a cell from its backward and forward differences `a` and `b`.
     pub fn slope(self, a: f64, b: f64) -> f64 {
         match self {
