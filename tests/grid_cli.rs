@@ -7,6 +7,16 @@ mod common;
 
 use common::{barflow, fresh_scratch};
 use serde_json::Value;
+use std::path::Path;
+
+/// `barflow grid data/runs/S-2.toml --out OUT` with `args` (cells, limiter, --set ...), which
+/// must succeed.
+fn grid_run_of_s2(out: &Path, args: &[&str]) {
+    let mut all = vec!["grid", "data/runs/S-2.toml", "--out", out.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let o = barflow(&all);
+    assert!(o.status.success(), "{all:?}: {}", String::from_utf8_lossy(&o.stderr));
+}
 
 #[test]
 fn a_grid_run_writes_snapshots_that_classify_reads() {
@@ -125,13 +135,10 @@ fn a_grid_run_continues_from_its_snapshot() {
     let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
     // t_end a hair below 0.04 (the run file allows 1e-6 of output.every): still three outputs.
     let set = ["--set", "t_end=0.03999999", "--set", "output.every=0.02"];
-    let mut args = vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--out", a.to_str().unwrap()];
-    args.extend(set);
-    let out = barflow(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    grid_run_of_s2(&a, &[&["--cells", "32"][..], &set].concat());
     let from = a.join("snapshot_0001.hdf5");
     let from = from.to_str().unwrap();
-    let restart = |to: &std::path::Path, extra: &[&str]| {
+    let restart = |to: &Path, extra: &[&str]| {
         let mut args = vec!["grid", "--restart", from, "--out", to.to_str().unwrap()];
         args.extend(extra);
         barflow(&args)
@@ -163,11 +170,7 @@ fn a_grid_run_continues_from_its_snapshot() {
     assert!(pulled > 1e-3, "recycling at the restart left Σ as it was ({pulled:e})");
     // The limiter is the snapshot's.
     let (mm, mm_b) = (dir.join("minmod"), dir.join("minmod-b"));
-    let mut args =
-        vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--limiter", "minmod", "--out", mm.to_str().unwrap()];
-    args.extend(set);
-    let out = barflow(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    grid_run_of_s2(&mm, &[&["--cells", "32", "--limiter", "minmod"][..], &set].concat());
     let mm_from = mm.join("snapshot_0001.hdf5");
     let out = barflow(&["grid", "--restart", mm_from.to_str().unwrap(), "--out", mm_b.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -286,11 +289,7 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
     let sph = common::small_run("grid/from-sph-run", &["particles=20000", "t_end=0.02", "output.every=0.02"]);
     let dir = fresh_scratch("grid/from-sph");
     let (own, from) = (dir.join("own"), dir.join("from"));
-    let set = ["--set", "t_end=0.02", "--set", "output.every=0.02"];
-    let mut args = vec!["grid", "data/runs/S-2.toml", "--cells", "64", "--out", own.to_str().unwrap()];
-    args.extend(set);
-    let out = barflow(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    grid_run_of_s2(&own, &["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     let start = sph.join("snapshot_0000.hdf5");
     let start = start.to_str().unwrap();
     let args = ["grid", "--from-sph", start, "--cells", "64", "--within", "4", "--out", from.to_str().unwrap()];
@@ -344,11 +343,7 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
 fn sph_carries_a_grid_run_on_from_its_snapshot() {
     let dir = fresh_scratch("grid/from-grid");
     let (grid, sph) = (dir.join("grid"), dir.join("sph"));
-    let set = ["--set", "t_end=0.02", "--set", "output.every=0.02"];
-    let mut args = vec!["grid", "data/runs/S-2.toml", "--cells", "64", "--out", grid.to_str().unwrap()];
-    args.extend(set);
-    let out = barflow(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    grid_run_of_s2(&grid, &["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     let from = grid.join("snapshot_0001.hdf5");
     let from = from.to_str().unwrap();
     let out = barflow(&[
