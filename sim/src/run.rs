@@ -218,9 +218,11 @@ impl Simulation {
         }
         let ext = External::for_run(&model, &config);
         let frame = ext.frame(t_gyr / GYR_PER_TIME_UNIT);
-        let ParticleState { pos, vel, mass, sigma } = bar_frame;
-        let (pos, vel) = pos.iter().zip(&vel).map(|(&x, &v)| frame.state_to_inertial(x, v)).unzip();
-        Self::from_particles(config, model, ext, tick, ParticleState { pos, vel, mass, sigma })
+        let mut state = bar_frame;
+        for (x, v) in state.pos.iter_mut().zip(&mut state.vel) {
+            (*x, *v) = frame.state_to_inertial(*x, *v);
+        }
+        Self::from_particles(config, model, ext, tick, state)
     }
 
     /// The particles of a new run at `tick` in the inertial frame, with the run's force `ext`.
