@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{barflow, barflow_within, fresh_scratch};
+use common::{barflow, barflow_ok, barflow_within, fresh_scratch};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
@@ -52,8 +52,8 @@ fn an_image_name_without_a_known_ending_is_refused_before_any_work() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing written");
     // The endings the encoder has, in either case, still work.
     let jpg = dir.join("fig.JPG");
-    let out = barflow(&["plot", "rotation-curve", "data/models/S.toml", "--out", jpg.to_str().unwrap()]);
-    assert!(out.status.success() && jpg.is_file(), "{}", String::from_utf8_lossy(&out.stderr));
+    barflow_ok(&["plot", "rotation-curve", "data/models/S.toml", "--out", jpg.to_str().unwrap()]);
+    assert!(jpg.is_file());
 }
 
 /// A slit from (-1e308, 0) to (1e308, 0) has an infinite length: plotters hung on it.

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::barflow;
+use common::{barflow, barflow_ok};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -19,14 +19,12 @@ fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {
     for s in set {
         args.extend(["--set", s]);
     }
-    let out = barflow(&args);
-    assert!(out.status.success(), "run {name}: {}", String::from_utf8_lossy(&out.stderr));
+    barflow_ok(&args);
     dir
 }
 
 fn classify(snap: &Path) -> Value {
-    let out = barflow(&["classify", snap.to_str().unwrap(), "--json"]);
-    assert!(out.status.success(), "classify: {}", String::from_utf8_lossy(&out.stderr));
+    let out = barflow_ok(&["classify", snap.to_str().unwrap(), "--json"]);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -47,8 +45,7 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     assert!(v["reasons"][0].as_str().unwrap().contains("too young"), "{v}");
 
     // A run folder: every snapshot in time order, each with the evidence a single call gives.
-    let out = barflow(&["classify", dir.to_str().unwrap(), "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = barflow_ok(&["classify", dir.to_str().unwrap(), "--json"]);
     let all: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(all.len(), 2, "snapshots at t = 0 and 0.05 Gyr");
     assert!(all[0]["time_gyr"].as_f64() < all[1]["time_gyr"].as_f64());
@@ -121,8 +118,7 @@ fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
 /// window (from particles crossing the circle) equals the change of the mass inside 1 kpc (from
 /// positions): mass conservation, checked window by window.
 fn inflow_conserves_mass(dir: &Path) {
-    let out = barflow(&["inflow", dir.to_str().unwrap(), "--window", "0.1", "--json"]);
-    assert!(out.status.success(), "inflow: {}", String::from_utf8_lossy(&out.stderr));
+    let out = barflow_ok(&["inflow", dir.to_str().unwrap(), "--window", "0.1", "--json"]);
     let w: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(w.len(), 4, "{w:?}");
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
@@ -199,7 +195,7 @@ fn an_x1_disc_keeps_the_flow_on_axis_when_cs_drops() {
         let restarted = s.spawn(|| {
             let dir = scratch("cs30-to-15");
             let snap = hot.join("snapshot_0008.hdf5");
-            let out = barflow(&[
+            barflow_ok(&[
                 "run",
                 "--restart",
                 snap.to_str().unwrap(),
@@ -211,7 +207,6 @@ fn an_x1_disc_keeps_the_flow_on_axis_when_cs_drops() {
                 dir.to_str().unwrap(),
                 "--quiet",
             ]);
-            assert!(out.status.success(), "restart: {}", String::from_utf8_lossy(&out.stderr));
             classify(&dir.join("snapshot_0012.hdf5"))
         });
         (cold.join().unwrap(), restarted.join().unwrap())

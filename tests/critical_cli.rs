@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch, json_of};
+use common::{barflow, barflow_ok, fresh_scratch, json_of};
 use serde_json::Value;
 
 /// Small, fast steps: 8000 particles to 0.4 Gyr (past the bar's full strength plus one period).
@@ -43,8 +43,7 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     assert!(c < 20.0, "{v}");
     // A second call runs the steps again (into their own folders, replaced) and, the runs being
     // deterministic, reports the same bracket in its table.
-    let text = barflow(&args[..args.len() - 1].iter().map(String::as_str).collect::<Vec<_>>());
-    assert!(text.status.success());
+    let text = barflow_ok(&args[..args.len() - 1].iter().map(String::as_str).collect::<Vec<_>>());
     let line = String::from_utf8_lossy(&text.stdout);
     assert!(line.contains(&format!("c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}]")), "{line}");
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch};
+use common::{barflow, barflow_ok, fresh_scratch};
 use std::path::Path;
 
 /// Width and height from a PNG's IHDR chunk, after checking the signature.
@@ -37,8 +37,7 @@ fn only_the_figures_asked_for_and_the_same_bytes_again() {
         "--out",
         figs.to_str().unwrap(),
     ];
-    let first = barflow(&args);
-    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    barflow_ok(&args);
     let mut written: Vec<String> =
         std::fs::read_dir(&figs).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     written.sort();
@@ -50,8 +49,7 @@ fn only_the_figures_asked_for_and_the_same_bytes_again() {
     let last = runs.join("S-2").join("snapshot_0006.hdf5");
     let stamp = std::fs::metadata(&last).unwrap().modified().unwrap();
     let bytes: Vec<Vec<u8>> = written.iter().map(|f| std::fs::read(figs.join(f)).unwrap()).collect();
-    let second = barflow(&args);
-    assert!(second.status.success(), "{}", String::from_utf8_lossy(&second.stderr));
+    barflow_ok(&args);
     assert_eq!(std::fs::metadata(&last).unwrap().modified().unwrap(), stamp, "S-2 reused, not run again");
     for (f, b) in written.iter().zip(&bytes) {
         assert!(std::fs::read(figs.join(f)).unwrap() == *b, "{f} redrawn identically");

@@ -4,7 +4,7 @@
 mod common;
 
 use barflow::reference::number;
-use common::{barflow, fresh_scratch, json_of, scratch};
+use common::{barflow, barflow_ok, fresh_scratch, json_of, scratch, succeeded};
 use std::path::Path;
 use std::time::Duration;
 
@@ -93,8 +93,7 @@ fn rotation_curves_are_flat_near_200_km_s() {
 
 #[test]
 fn text_output_is_a_readable_table() {
-    let out = barflow(&["resonances", MODELS[0]]);
-    assert!(out.status.success());
+    let out = barflow_ok(&["resonances", MODELS[0]]);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("corotation") && text.contains("L1") && text.contains("ILR"));
     let out = barflow(&["model", MODELS[0]]);
@@ -106,8 +105,7 @@ fn text_output_is_a_readable_table() {
 fn fig1_is_written_as_a_png() {
     let dir = scratch("fig1");
     let out = dir.join("fig1.png");
-    let o = barflow(&["plot", "rotation-curve", MODELS[0], MODELS[1], "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&["plot", "rotation-curve", MODELS[0], MODELS[1], "--out", out.to_str().unwrap()]);
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
     assert!(bytes.len() > 20_000, "a figure with curves and text, not a blank canvas");
@@ -222,7 +220,7 @@ fn files_in(dir: &Path) -> Vec<String> {
 fn plot_options_and_output_paths_are_checked_before_drawing() {
     let dir = fresh_scratch("plot-checks");
     let run = dir.join("run");
-    let o = barflow(&[
+    barflow_ok(&[
         "run",
         "data/runs/S-2.toml",
         "--out",
@@ -235,7 +233,6 @@ fn plot_options_and_output_paths_are_checked_before_drawing() {
         "--set",
         "output.every=0.02",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let snap = run.join("snapshot_0000.hdf5");
     let figs = dir.join("figs");
     std::fs::create_dir_all(&figs).unwrap();
@@ -248,8 +245,7 @@ fn plot_options_and_output_paths_are_checked_before_drawing() {
         assert!(err.contains(&format!("--extent {shown}")) && err.lines().count() == 1, "{value}: {err}");
     }
     assert!(files_in(&figs).is_empty(), "nothing written, no temporary left: {:?}", files_in(&figs));
-    let o = barflow(&["plot", "particles", snap.to_str().unwrap(), "--extent", "8", "--out", png.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&["plot", "particles", snap.to_str().unwrap(), "--extent", "8", "--out", png.to_str().unwrap()]);
     assert_eq!(files_in(&figs), ["p.png"]);
 
     // --out a directory, under a file, or in a folder still to be made.
@@ -261,7 +257,7 @@ fn plot_options_and_output_paths_are_checked_before_drawing() {
         assert!(err.contains(out.to_str().unwrap()) && err.contains(why) && err.lines().count() == 1, "{err}");
     }
     assert_eq!(files_in(&dir), ["figs", "run"], "no temporary beside the directory");
-    assert!(curve(&dir.join("new/fig1.png")).status.success());
+    succeeded(curve(&dir.join("new/fig1.png")));
     assert_eq!(files_in(&dir.join("new")), ["fig1.png"]);
 }
 

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch};
+use common::{barflow, barflow_ok, fresh_scratch, succeeded};
 use serde_json::Value;
 use std::path::Path;
 
@@ -14,24 +14,21 @@ use std::path::Path;
 fn grid_run_of_s2(out: &Path, args: &[&str]) {
     let mut all = vec!["grid", "data/runs/S-2.toml", "--out", out.to_str().unwrap()];
     all.extend_from_slice(args);
-    let o = barflow(&all);
-    assert!(o.status.success(), "{all:?}: {}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&all);
 }
 
 #[test]
 fn a_grid_run_writes_snapshots_that_classify_reads() {
     let dir = fresh_scratch("grid/small");
     let d = dir.to_str().unwrap();
-    let out = barflow(&["grid", "data/runs/S-2.toml", "--out", d, "--cells", "64", "--set", "t_end=0.1"]);
+    let out = barflow_ok(&["grid", "data/runs/S-2.toml", "--out", d, "--cells", "64", "--set", "t_end=0.1"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("64 x 64 cells of 0.2500 kpc"), "{text}");
     let snaps: Vec<_> = (0..3).map(|k| dir.join(format!("snapshot_{k:04}.hdf5"))).collect();
     assert!(snaps.iter().all(|p| p.is_file()) && !dir.join("snapshot_0003.hdf5").exists());
 
     // classify reads the grid's snapshot alone: young, so unsettled, with the run's c_s.
-    let out = barflow(&["classify", snaps[2].to_str().unwrap(), "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = barflow_ok(&["classify", snaps[2].to_str().unwrap(), "--json"]);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["mode"].as_str(), v["unsettled_because"].as_str()), (Some("unsettled"), Some("too-young")));
     assert_eq!(v["sound_speed"], 15.0);
@@ -103,8 +100,7 @@ fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
         for s in set.iter().copied().chain([recycling]) {
             args.extend(["--set", s]);
         }
-        let out = barflow(&args);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        barflow_ok(&args);
         let snap = sim::snapshot::read_snapshot(&dir.join("snapshot_0001.hdf5")).unwrap();
         let inner: Vec<f64> = snap
             .pos
@@ -143,8 +139,7 @@ fn a_grid_run_continues_from_its_snapshot() {
         args.extend(extra);
         barflow(&args)
     };
-    let out = restart(&b, &[]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    succeeded(restart(&b, &[]));
     // The restart writes its own start (t = 0.02) and goes on from there.
     assert!(!b.join("snapshot_0000.hdf5").exists() && b.join("snapshot_0001.hdf5").is_file());
     let read = |p: std::path::PathBuf| sim::snapshot::read_snapshot(&p).unwrap();
@@ -155,16 +150,14 @@ fn a_grid_run_continues_from_its_snapshot() {
     let dv = whole.vel.iter().zip(&continued.vel).map(|(x, y)| (x[0] - y[0]).hypot(x[1] - y[1])).fold(0.0, f64::max);
     assert!(dv < 1e-8, "v differs by {dv:e} km/s");
     // An override is the run's from the restart on: hotter gas moves differently.
-    let out = restart(&c, &["--set", "sound_speed=30"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    succeeded(restart(&c, &["--set", "sound_speed=30"]));
     let hot = read(c.join("snapshot_0002.hdf5"));
     assert!(hot.run_toml.contains("sound_speed = 30.0"), "{}", hot.run_toml);
     let moved = whole.density.iter().zip(&hot.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
     assert!(moved > 1e-4, "c_s = 30 km/s left Σ as it was ({moved:e})");
     // Recycling turned on at the restart (Fig. 6's last phase) acts from there.
     let recycled = dir.join("recycled");
-    let out = restart(&recycled, &["--set", "recycling.enabled=true", "--set", "recycling.alpha=100"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    succeeded(restart(&recycled, &["--set", "recycling.enabled=true", "--set", "recycling.alpha=100"]));
     let r = read(recycled.join("snapshot_0002.hdf5"));
     let pulled = whole.density.iter().zip(&r.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
     assert!(pulled > 1e-3, "recycling at the restart left Σ as it was ({pulled:e})");
@@ -172,8 +165,7 @@ fn a_grid_run_continues_from_its_snapshot() {
     let (mm, mm_b) = (dir.join("minmod"), dir.join("minmod-b"));
     grid_run_of_s2(&mm, &[&["--cells", "32", "--limiter", "minmod"][..], &set].concat());
     let mm_from = mm.join("snapshot_0001.hdf5");
-    let out = barflow(&["grid", "--restart", mm_from.to_str().unwrap(), "--out", mm_b.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    barflow_ok(&["grid", "--restart", mm_from.to_str().unwrap(), "--out", mm_b.to_str().unwrap()]);
     let (mm_whole, mm_cont) = (read(mm.join("snapshot_0002.hdf5")), read(mm_b.join("snapshot_0002.hdf5")));
     let rel = |a: &sim::snapshot::Snapshot, b: &sim::snapshot::Snapshot| {
         a.density.iter().zip(&b.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max)
@@ -250,8 +242,7 @@ fn critical_with_grid_bisects_on_grid_runs() {
     let args = ["critical", "data/models/A.toml", "--grid", "64", "--lo", "10", "--hi", "30", "--tol", "15"];
     let mut all: Vec<&str> = args.to_vec();
     all.extend(["--set", "t_end=0.3", "--out", d, "--json"]);
-    let out = barflow(&all);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = barflow_ok(&all);
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let steps = v["steps"].as_array().unwrap();
     assert!(steps.len() >= 2, "10 and 30 km/s at least: {v}");
@@ -262,8 +253,7 @@ fn critical_with_grid_bisects_on_grid_runs() {
         assert!(dir.join(format!("cs{cs}")).join("snapshot_0006.hdf5").is_file(), "{cs}");
     }
     // The same bisection again into the same folders: its own grid runs are not "another run".
-    let again = barflow(&all);
-    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let again = barflow_ok(&all);
     let w: Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(w["bracket"], v["bracket"], "deterministic");
     // --grid-limiter reaches every step's grid, and needs --grid.
@@ -271,8 +261,7 @@ fn critical_with_grid_bisects_on_grid_runs() {
     let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];
     all.extend(["--lo", "10", "--hi", "30", "--tol", "15", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     all.extend(["--out", mm.to_str().unwrap()]);
-    let out = barflow(&all);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    barflow_ok(&all);
     let snap = sim::snapshot::read_snapshot(&mm.join("cs10.000").join("snapshot_0001.hdf5")).unwrap();
     let limiter = snap.parameters.iter().find(|(k, _)| k == "grid.limiter").map(|(_, v)| v.clone());
     assert_eq!(limiter, Some(sim::snapshot::ParamValue::Str("minmod".into())));
@@ -293,9 +282,8 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
     let start = sph.join("snapshot_0000.hdf5");
     let start = start.to_str().unwrap();
     let args = ["grid", "--from-sph", start, "--cells", "64", "--within", "4", "--out", from.to_str().unwrap()];
-    let out = barflow(&args);
+    let out = barflow_ok(&args);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("started from the SPH snapshot"), "{text}");
     let read = |p: std::path::PathBuf| sim::snapshot::read_snapshot(&p).unwrap();
     let (disc, carried) = (read(own.join("snapshot_0000.hdf5")), read(from.join("snapshot_0000.hdf5")));
@@ -346,7 +334,7 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
     grid_run_of_s2(&grid, &["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     let from = grid.join("snapshot_0001.hdf5");
     let from = from.to_str().unwrap();
-    let out = barflow(&[
+    let out = barflow_ok(&[
         "run",
         "--from-grid",
         from,
@@ -358,7 +346,6 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
         "t_end=0.04",
         "--quiet",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("started from the grid snapshot"));
     assert!(!sph.join("snapshot_0000.hdf5").exists() && sph.join("snapshot_0002.hdf5").is_file());
     let budget = |p: &str| common::json_of(&["nuclear", p, "--rings", "0,3", "--json"]);

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{barflow, json_of};
+use common::{barflow, barflow_ok, json_of};
 use serde_json::Value;
 
 fn scratch(name: &str) -> std::path::PathBuf {
@@ -296,8 +296,7 @@ fn families_out_is_checked_before_tracing_and_written_atomically() {
     assert_eq!(files_in(&taken), ["families.json"]);
     // A good folder (made on the way) gets exactly the three files, no temporaries.
     let out = dir.join("new/deeper");
-    let o = barflow(&["families", s, "--points", "10", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&["families", s, "--points", "10", "--out", out.to_str().unwrap()]);
     assert_eq!(files_in(&out), ["characteristic.png", "families.json", "orbits.png"]);
 }
 
@@ -338,8 +337,7 @@ fn orbit_csv_is_written_atomically_and_a_bad_out_is_refused_first() {
     let dir = scratch("orbit-out");
     let start = ["orbit", "data/models/S.toml", "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.1"];
     let csv = dir.join("o.csv");
-    let o = barflow(&[&start[..], &["--samples", "4", "--out", csv.to_str().unwrap()]].concat());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&[&start[..], &["--samples", "4", "--out", csv.to_str().unwrap()]].concat());
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 6, "header and 5 samples: {text}");
     assert!(text.starts_with("t_gyr,x,y,vx,vy,ej\n0,2,0,0,150,"), "{text}");

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{barflow, fresh_scratch};
+use common::{barflow, barflow_ok, fresh_scratch};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -35,7 +35,7 @@ fn the_velocity_field_of_circular_gas_is_circular_at_vc_in_the_bar_frame() {
     let dir = fresh_scratch("plot/field");
     let (png, json) = (dir.join("vf.png"), dir.join("vf.json"));
     let snap = start_snapshot().to_str().unwrap();
-    let out = barflow(&[
+    barflow_ok(&[
         "plot",
         "velocity-field",
         snap,
@@ -46,7 +46,6 @@ fn the_velocity_field_of_circular_gas_is_circular_at_vc_in_the_bar_frame() {
         "--json",
         json.to_str().unwrap(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     let g = read_json(&json);
     let (v_c, omega_p) = circular_speed();
@@ -85,8 +84,7 @@ fn a_slit_along_the_major_axis_sees_circular_orbits_in_both_frames() {
         if inertial {
             args.push("--inertial");
         }
-        let out = barflow(&args);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        barflow_ok(&args);
         read_json(&json)
     };
     let (bar, inertial, wide) = (slit("1", false), slit("1", true), slit("2", false));

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::barflow;
+use common::{barflow, barflow_ok, succeeded};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -28,9 +28,8 @@ fn run_small(out: &Path, extra: &[&str]) -> Output {
 #[test]
 fn a_short_run_writes_snapshots_log_and_parameters() {
     let out = tmp("short");
-    let o = run_small(&out, &[]);
+    let o = succeeded(run_small(&out, &[]));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(stdout.contains("sound_speed = 15.0") && stdout.contains("particles = 2000"), "{stdout}");
     for k in 0..3 {
         assert!(out.join(format!("snapshot_{k:04}.hdf5")).is_file(), "snapshot {k}");
@@ -125,15 +124,14 @@ fn bad_input_exits_with_code_2_naming_key_and_value() {
 #[test]
 fn restart_reproduces_the_uninterrupted_run_byte_for_byte() {
     let (a, b, c) = (tmp("full"), tmp("restart"), tmp("restart-cs"));
-    assert!(run_small(&a, &[]).status.success());
+    succeeded(run_small(&a, &[]));
     let mid = a.join("snapshot_0001.hdf5");
-    let o = barflow(&["run", "--restart", mid.to_str().unwrap(), "--out", b.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&["run", "--restart", mid.to_str().unwrap(), "--out", b.to_str().unwrap()]);
     let (x, y) =
         (std::fs::read(a.join("snapshot_0002.hdf5")).unwrap(), std::fs::read(b.join("snapshot_0002.hdf5")).unwrap());
     assert!(x == y, "restarted snapshot differs from the uninterrupted one");
     // Section 4.3: restart with another sound speed; the parameters in effect say so.
-    let o = barflow(&[
+    let o = barflow_ok(&[
         "run",
         "--restart",
         mid.to_str().unwrap(),
@@ -144,7 +142,6 @@ fn restart_reproduces_the_uninterrupted_run_byte_for_byte() {
         "--set",
         "t_end=0.06",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("sound_speed = 10.0"));
     assert!(c.join("snapshot_0003.hdf5").is_file());
     let s = sim::snapshot::read_snapshot(&c.join("snapshot_0003.hdf5")).unwrap();
@@ -161,8 +158,8 @@ fn restart_reproduces_the_uninterrupted_run_byte_for_byte() {
 fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     let (a, b) = (tmp("folder-full"), tmp("folder-in-place"));
     // The uninterrupted run to 0.04 Gyr, and the same run stopped at 0.02 Gyr.
-    assert!(run_small(&a, &[]).status.success());
-    assert!(run_small(&b, &["--set", "t_end=0.02"]).status.success());
+    succeeded(run_small(&a, &[]));
+    succeeded(run_small(&b, &["--set", "t_end=0.02"]));
     let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
         let mut v: Vec<_> = std::fs::read_dir(d)
             .unwrap()
@@ -181,8 +178,7 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     // Continue the stopped run in place to 0.04 Gyr: the same files as the uninterrupted run
     // (the log's wall-clock column aside).
     let last = b.join("snapshot_0001.hdf5");
-    let o = barflow(&["run", "--restart", last.to_str().unwrap(), "--out", b.to_str().unwrap(), "--set", "t_end=0.04"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&["run", "--restart", last.to_str().unwrap(), "--out", b.to_str().unwrap(), "--set", "t_end=0.04"]);
     let no_wall = |d: &Path| -> Vec<String> {
         let log = std::fs::read_to_string(d.join("log.csv")).unwrap();
         log.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
@@ -200,8 +196,7 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("snapshot_0002.hdf5"), "{err}");
-    let o = barflow(&[&args[..], &["--overwrite"]].concat());
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    barflow_ok(&[&args[..], &["--overwrite"]].concat());
     let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"));
     // A log cut short before the restart time cannot be continued: refused, not replaced.
@@ -236,12 +231,10 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
         args.extend_from_slice(extra);
         barflow(&args)
     };
-    let o = table1(&[]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeded(table1(&[]));
     let snap = out.join("S-2").join("snapshot_0001.hdf5");
     let written = std::fs::metadata(&snap).unwrap().modified().unwrap();
-    let o = table1(&[]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeded(table1(&[]));
     assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the finished run was run again");
     let o = table1(&["--set", "sound_speed=30"]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -15,11 +15,25 @@ pub fn barflow(args: &[&str]) -> Output {
         .expect("run barflow")
 }
 
-/// Run `barflow`, require success, and parse its stdout as JSON.
-pub fn json_of(args: &[&str]) -> Value {
+/// Require that a call of `barflow` succeeded, with its stderr in the failure message; the output.
+#[track_caller]
+pub fn succeeded(out: Output) -> Output {
+    assert!(out.status.success(), "barflow failed ({}): {}", out.status, String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+/// Run `barflow` with `args` and require success; its output.
+#[track_caller]
+pub fn barflow_ok(args: &[&str]) -> Output {
     let out = barflow(args);
     assert!(out.status.success(), "barflow {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
+    out
+}
+
+/// Run `barflow`, require success, and parse its stdout as JSON.
+#[track_caller]
+pub fn json_of(args: &[&str]) -> Value {
+    serde_json::from_slice(&barflow_ok(args).stdout).expect("valid JSON")
 }
 
 /// A scratch folder under the target's temporary directory, created if missing and kept as it is
@@ -46,8 +60,7 @@ pub fn small_run(name: &str, set: &[&str]) -> PathBuf {
     for s in set {
         args.extend(["--set", s]);
     }
-    let out = barflow(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    barflow_ok(&args);
     dir
 }
 
