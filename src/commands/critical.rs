@@ -109,18 +109,13 @@ pub struct Critical {
 /// folders (named by c_s to 0.001) never coincide.
 const MIN_TOL: f64 = 0.01;
 
-/// out/critical/NAME[-BASE][-KEY=VALUE...], with characters unfit for a file name replaced.
+/// out/critical/NAME[-BASE][-KEY=VALUE...] (see [`run_folder::folder_named`]).
 fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> PathBuf {
     let mut name = model.to_string();
     if let Some(stem) = base.and_then(|b| b.file_stem()) {
         name += &format!("-{}", stem.to_string_lossy());
     }
-    for o in set {
-        name += &format!("-{o}");
-    }
-    let name: String =
-        name.chars().map(|c| if c.is_ascii_alphanumeric() || "._=-".contains(c) { c } else { '_' }).collect();
-    PathBuf::from("out/critical").join(name)
+    super::run_folder::folder_named("out/critical", &name, set)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -22,9 +22,10 @@ pub struct Args {
     /// Output folder for fig1.png … fig9.png.
     #[arg(long, default_value = "out/figures")]
     pub out: PathBuf,
-    /// Folder of the Table 1 runs (reused when finished, run otherwise).
-    #[arg(long, default_value = "out/table1")]
-    pub runs: PathBuf,
+    /// Folder of the Table 1 runs (reused when finished, run otherwise); default that of
+    /// `barflow table1` with the same --set overrides: out/table1[-KEY=VALUE...].
+    #[arg(long)]
+    pub runs: Option<PathBuf>,
     /// Folder holding the run files.
     #[arg(long, default_value = "data/runs")]
     pub runfiles: PathBuf,
@@ -41,6 +42,8 @@ pub struct Args {
 
 struct Runs<'a> {
     args: &'a Args,
+    /// Where the Table 1 runs are, or go.
+    dir: PathBuf,
 }
 
 impl Runs<'_> {
@@ -51,7 +54,7 @@ impl Runs<'_> {
             return Err(input_error(format!("{}: run file missing", file.display())));
         }
         let (config, model) = load_run(&file, &self.args.set)?;
-        let (path, _) = run_to_end(config, model, &file.display().to_string(), &self.args.runs.join(run), true)?;
+        let (path, _) = run_to_end(config, model, &file.display().to_string(), &self.dir.join(run), true)?;
         super::classify::load(&path)
     }
 }
@@ -66,7 +69,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     run_folder::prepare(&args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
-    let runs = Runs { args: &args };
+    let runs = Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set)) };
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
     if want(1) {
         let out = args.out.join("fig1.png");
@@ -93,7 +96,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
     }
     if want(6) {
-        restart_experiment(&args, &args.out.join("fig6.png"))?;
+        restart_experiment(&args, &runs.dir, &args.out.join("fig6.png"))?;
     }
     if want(7) {
         let mut panels = Vec::new();
@@ -217,9 +220,9 @@ fn slits(
 /// Fig. 6, the restart experiment of Section 4.3 (Model A, bar period 0.174 Gyr): an on-axis
 /// flow (A-3's parameters without recycling, 0.6 Gyr), then c_s dropped to 10 km/s for 0.3 Gyr,
 /// then recycling with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more.
-fn restart_experiment(args: &Args, out: &Path) -> anyhow::Result<()> {
+fn restart_experiment(args: &Args, runs: &Path, out: &Path) -> anyhow::Result<()> {
     let base = args.runfiles.join("A-3.toml");
-    let dir = args.runs.join("restart-experiment");
+    let dir = runs.join("restart-experiment");
     let mut set = args.set.clone();
     set.push("recycling.enabled=false".into());
     let (config, model) = load_run(&base, &set)?;

@@ -21,6 +21,19 @@ pub enum Held {
     Other(String),
 }
 
+/// `root/NAME`, NAME being `name` followed by `-KEY=VALUE` for each override in `set`, with
+/// characters unfit for a file name replaced: runs of other parameters get folders of their own,
+/// so a default folder never holds another run's snapshots.
+pub fn folder_named(root: &str, name: &str, set: &[String]) -> PathBuf {
+    let mut name = name.to_string();
+    for o in set {
+        name += &format!("-{o}");
+    }
+    let name: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || "._=-".contains(c) { c } else { '_' }).collect();
+    PathBuf::from(root).join(name)
+}
+
 /// Create `dir` for output. A path that names a file, that cannot be created, or a folder that
 /// takes no files, is an input error naming it.
 pub fn prepare(dir: &Path) -> anyhow::Result<()> {
@@ -163,6 +176,21 @@ mod tests {
             "model = {MODEL:?}\nsound_speed = {cs:?}\nparticles = 400\nt_end = 0.04\ntau_on = 0.01\n[output]\nevery = 0.02\n"
         );
         RunConfig::from_toml_str(&text, "test", &[]).unwrap()
+    }
+
+    /// The standard parameters keep the plain name; each override gets a folder of its own, one
+    /// path component below the root whatever its value holds.
+    #[test]
+    fn overrides_name_a_folder_of_their_own() {
+        assert_eq!(folder_named("out", "table1", &[]), PathBuf::from("out/table1"));
+        let set = |s: &[&str]| s.iter().map(|o| o.to_string()).collect::<Vec<_>>();
+        let a = folder_named("out", "table1", &set(&["particles=4000"]));
+        assert_eq!(a, PathBuf::from("out/table1-particles=4000"));
+        assert_ne!(a, folder_named("out", "table1", &set(&["particles=8000"])));
+        assert_ne!(a, folder_named("out", "table1", &set(&["particles=4000", "ic_seed=1"])));
+        let odd = folder_named("out/critical", "S", &set(&["model=../models/A b.toml"]));
+        assert_eq!(odd.parent(), Some(Path::new("out/critical")));
+        assert_eq!(odd.file_name().unwrap(), "S-model=.._models_A_b.toml");
     }
 
     /// A finished run is recognised as itself and as nothing else; one restarted in place with

@@ -19,9 +19,11 @@ pub struct Args {
     /// Folder holding the run files S-1.toml … A-3.toml.
     #[arg(long, default_value = "data/runs")]
     pub runs: PathBuf,
-    /// Output folder: one sub-folder of snapshots per run, and table1.json.
-    #[arg(long, default_value = "out/table1")]
-    pub out: PathBuf,
+    /// Output folder: one sub-folder of snapshots per run, and table1.json; default out/table1,
+    /// with the --set overrides appended (out/table1-KEY=VALUE...), so that runs of other
+    /// parameters never meet the standard table's.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Override applied to every run, e.g. --set particles=4000 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -92,7 +94,13 @@ pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
     crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
+/// The folder of Table 1's runs with overrides `set` when no --out or --runs names one.
+pub fn default_folder(set: &[String]) -> PathBuf {
+    run_folder::folder_named("out", "table1", set)
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set));
     let rows: Vec<(String, String)> =
         paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     if rows.is_empty() {
@@ -107,18 +115,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let (config, model) = super::load_run(&f, &args.set)?;
         // So is its folder: one that holds another run stops the table before anything runs.
-        let reused = run_folder::make_ready(&args.out.join(r), &config, &model, args.reuse)?;
+        let reused = run_folder::make_ready(&out.join(r), &config, &model, args.reuse)?;
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
     let t0 = Instant::now();
     let with = super::with_overrides(&args.set);
-    eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), args.out.display());
+    eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
     let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = runs
         .into_par_iter()
         .map(|(run, mode, label, config, model, reused)| {
             let (snap, wall) = match reused {
                 Some(last) => (last, 0.0),
-                None => run_in(config, model, &label, &args.out.join(&run))?,
+                None => run_in(config, model, &label, &out.join(&run))?,
             };
             eprintln!("  {run}: done in {wall:.0} s");
             Ok((run, mode, snap, wall))
@@ -145,8 +153,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report,
         });
     }
-    run_folder::prepare(&args.out)?;
-    super::write_json_file(&args.out.join("table1.json"), &table)?;
+    run_folder::prepare(&out)?;
+    super::write_json_file(&out.join("table1.json"), &table)?;
     if args.json {
         return super::print_json(&table);
     }
