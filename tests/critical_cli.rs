@@ -41,10 +41,28 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
         assert_eq!(*off, *cs <= lo, "step at {cs} km/s against the bracket [{lo}, {hi}]: {v}");
     }
     assert!(c < 20.0, "{v}");
-    // A second call runs the steps again (into their own folders, replaced) and, the runs being
-    // deterministic, reports the same bracket in its table.
-    let text = barflow_ok(&args[..args.len() - 1].iter().map(String::as_str).collect::<Vec<_>>());
-    let line = String::from_utf8_lossy(&text.stdout);
+    // Narrowed with --reuse: the finished steps are classified from their folders, as the
+    // runs themselves reported them, untouched; only the new midpoint runs.
+    let last_snapshot = |cs: f64| out.join(format!("cs{cs:.3}")).join("snapshot_0008.hdf5");
+    let stamp = |cs: f64| std::fs::metadata(last_snapshot(cs)).unwrap().modified().unwrap();
+    let before: Vec<_> = s.iter().map(|(cs, _)| stamp(*cs)).collect();
+    let narrow = critical(
+        "data/models/A.toml",
+        out.to_str().unwrap(),
+        &["--lo", "10", "--hi", "30", "--tol", "5", "--reuse", "--json"],
+    );
+    let w = json_of(&narrow.iter().map(String::as_str).collect::<Vec<_>>());
+    let (old, new) = (v["steps"].as_array().unwrap(), w["steps"].as_array().unwrap());
+    assert_eq!(new.len(), 4, "one more midpoint for half the tolerance: {w}");
+    assert_eq!(new[..3], old[..], "reused steps report as their runs did");
+    for ((cs, _), t) in s.iter().zip(&before) {
+        assert_eq!(stamp(*cs), *t, "the run at {cs} km/s was run again");
+    }
+    let [lo2, hi2] = [w["bracket"][0].as_f64().unwrap(), w["bracket"][1].as_f64().unwrap()];
+    assert!(lo <= lo2 && hi2 <= hi && hi2 - lo2 <= 5.0, "the narrower bracket lies in the first: {w}");
+    // The first bisection again, every step reused: its table reports the same bracket.
+    let again: Vec<&str> = args[..args.len() - 1].iter().map(String::as_str).chain(["--reuse"]).collect();
+    let line = String::from_utf8_lossy(&barflow_ok(&again).stdout).to_string();
     assert!(line.contains(&format!("c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}]")), "{line}");
 }
 

@@ -256,6 +256,10 @@ fn critical_with_grid_bisects_on_grid_runs() {
     let again = barflow_ok(&all);
     let w: Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(w["bracket"], v["bracket"], "deterministic");
+    // With --reuse the grid steps are classified from their folders, as the runs reported them.
+    all.push("--reuse");
+    let reused: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
+    assert_eq!(reused["steps"], w["steps"], "a reused grid step reports as its run did");
     // --grid-limiter reaches every step's grid, and needs --grid.
     let mm = dir.join("minmod");
     let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];

@@ -49,6 +49,11 @@ pub struct Args {
     /// folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Classify a step's finished run of the same parameters, left in its folder by an earlier
+    /// bisection, instead of running it again: narrowing a bracket then costs only the new
+    /// midpoints.
+    #[arg(long)]
+    pub reuse: bool,
     #[arg(long)]
     pub json: bool,
     /// Run every step with the grid code on CELLS × CELLS cells (see `barflow grid`) instead of
@@ -184,11 +189,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(g) => sim::grid::snapshot_config(&config, g.cells),
             None => config.clone(),
         };
-        run_folder::make_ready(&out, &held, &model, false)?;
+        let finished = run_folder::make_ready(&out, &held, &model, args.reuse)?;
         let t0 = std::time::Instant::now();
-        let report = match &grid {
-            Some(opts) => super::grid::run_grid(&config, &model, &ctx, opts, &out, |_| {})?,
-            None => {
+        let report = match (&finished, &grid) {
+            // As `classify` reads it, which is how a run's own last report is made too.
+            (Some(last), _) => super::classify::classify_file(last)?,
+            (None, Some(opts)) => super::grid::run_grid(&config, &model, &ctx, opts, &out, |_| {})?,
+            (None, None) => {
                 let mut sim =
                     Simulation::with_model(config.clone(), model.clone()).map_err(|e| sim_error(e, &label))?;
                 sim.run(&out, &mut |_| {}).map_err(|e| sim_error(e, &label))?;
@@ -198,14 +205,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let off = report.mode == Mode::OffAxis;
         let clear = report.confidence == Confidence::Clear;
         eprintln!(
-            "  c_s = {cs:6.3} km/s: {}, disc {:.0}° → {} ({:.0} s)",
+            "  c_s = {cs:6.3} km/s: {}, disc {:.0}° → {} ({})",
             match report.occupation {
                 Some(_) => format!("x2 {:.2}, x1 {:.2}", report.x2_mass_fraction, report.x1_inner_mass_fraction),
                 None => "no ILR".to_string(),
             },
             report.inner_disk_orientation_deg,
             super::classify::mode_label(&report),
-            t0.elapsed().as_secs_f64()
+            match finished {
+                Some(_) => "reused".to_string(),
+                None => format!("{:.0} s", t0.elapsed().as_secs_f64()),
+            }
         );
         steps.push(Step {
             sound_speed: cs,
