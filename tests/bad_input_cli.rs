@@ -193,3 +193,15 @@ fn a_short_log_row_is_named_as_short() {
     let log = log.to_str().unwrap();
     expect_input_error(&["inflow", log], &[log, "line 2", "has 3 of the header's 16 columns"]);
 }
+
+/// A run file whose model file is missing named the model's path twice; now the run file, its
+/// key and the model file, once each.
+#[test]
+fn a_missing_model_is_named_once_with_the_run_files_key() {
+    let out = fresh_scratch("bad-input/no-model");
+    let args = ["run", "data/runs/S-2.toml", "--set", "model=nope.toml", "--out", out.to_str().unwrap()];
+    let res = barflow(&args);
+    assert_input_error(&args, &res, &["data/runs/S-2.toml: key `model`: ", "nope.toml: cannot read model file"]);
+    assert_eq!(String::from_utf8_lossy(&res.stderr).matches("nope.toml").count(), 1);
+    assert!(std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
+}

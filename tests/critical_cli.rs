@@ -92,6 +92,7 @@ fn bad_options_are_refused_before_any_run() {
         (vec!["--lo", "1e9"], "--lo 1000000000"),
         (vec!["--set", "sound_speed=20"], "--set sound_speed=20"),
         (vec!["--set", "model=S.toml"], "--set model=S.toml"),
+        (vec!["--base", "data/runs"], "--base data/runs: cannot read run file: not a regular file"),
     ] {
         let mut args = vec!["critical", "data/models/A.toml", "--out", d];
         args.extend(&extra);

@@ -363,6 +363,7 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
     let x = dir.join("x");
     for (args, what) in [
         (vec!["--from-grid", sph_snap.to_str().unwrap()], "not a grid snapshot"),
+        (vec!["--restart", from], "continue it with `barflow grid --restart`"),
         (vec!["--from-grid", from], "not before t_end"),
         (vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "model=../models/A.toml"], "model cannot change"),
         (

@@ -195,7 +195,7 @@ impl Bound {
 }
 
 /// A number as short as it reads back (`1e-6`, `1e300`, `100`), for error messages.
-fn short(x: f64) -> String {
+pub(crate) fn short(x: f64) -> String {
     if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
         return format!("{x:e}");
     }

@@ -154,7 +154,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
-        Some(p) => std::fs::read_to_string(p).map_err(|e| input_error(format!("--base {}: {e}", p.display())))?,
+        Some(p) => {
+            let file = p.display().to_string();
+            orbits::TomlReader::new(&file).read(p, "run file").map_err(|e| input_error(format!("--base {e}")))?
+        }
         None => STANDARD_RUN.to_string(),
     };
     let mut named = args.set.clone();

@@ -42,7 +42,7 @@ pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(si
     use crate::error::input_error;
     let config = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
     let model = orbits::Model::from_file(&config.model)
-        .map_err(|e| input_error(format!("{} (key `model` of {}): {e}", config.model, runfile.display())))?;
+        .map_err(|e| input_error(format!("{}: key `model`: {e}", runfile.display())))?;
     Ok((config, model))
 }
 

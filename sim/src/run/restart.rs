@@ -260,6 +260,13 @@ impl Simulation {
     /// Continue a run from a snapshot written by [`Simulation::snapshot`], with `--set`
     /// overrides of the run parameters (e.g. `sound_speed=10`, `t_end=1.2`).
     pub fn from_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
+        if crate::grid::is_grid_snapshot(snap) {
+            return Err(SimError::Input(
+                "a grid snapshot (/Parameters solver = \"grid\"): continue it with `barflow grid --restart`, \
+                 or carry it on in SPH with `barflow run --from-grid`"
+                    .into(),
+            ));
+        }
         let (model, config) = model_and_config(snap, overrides)?;
         let (_, old) = model_and_config(snap, &[])?;
         check_fixed_keys(&old, &config)?;

@@ -154,7 +154,7 @@ pub enum SnapshotError {
     Invalid { path: PathBuf, detail: String },
     /// A value no snapshot can hold: a NaN time, a negative mass, h = 0, ... (`object` names the
     /// dataset and the first bad row).
-    #[error("{}: {object} is {value}, expected {expected}", path.display())]
+    #[error("{}: {object} is {}, expected {expected}", path.display(), crate::config::short(*value))]
     BadValue { path: PathBuf, object: String, value: f64, expected: &'static str },
 }
 
@@ -236,9 +236,10 @@ fn validate(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
     check_values(path, s)
 }
 
-/// What every snapshot holds, written or read: at least one particle, a finite time ≥ 0, finite
-/// coordinates and velocities, masses and surface densities finite and ≥ 0, smoothing lengths
-/// finite and > 0. The analysis divides by h and weighs by mass and a restart starts from these,
+/// What every snapshot holds, written or read: at least one particle, a time in [0, MAX_GYR],
+/// finite coordinates and velocities, masses finite and ≥ 0, smoothing lengths finite and > 0,
+/// surface densities finite and > 0 wherever the mass is (a particle's Σ holds its own mass, eq.
+/// 7). The analysis divides by h and by Σ and weighs by mass and a restart starts from these,
 /// so a bad value would otherwise surface far from its cause ("t = NaN Gyr", non-finite forces).
 /// The error names the dataset, the first bad row and its particle ID.
 fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
@@ -252,9 +253,11 @@ fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
         value,
         expected,
     };
-    if !(s.time_gyr.is_finite() && s.time_gyr >= 0.0) {
-        return Err(bad("/Header attribute Time".into(), s.time_gyr, "a finite time >= 0 (Gyr)"));
+    if !(0.0..=crate::config::MAX_GYR).contains(&s.time_gyr) {
+        return Err(bad("/Header attribute Time".into(), s.time_gyr, "a time in [0, 100] (Gyr)"));
     }
+    // The message above spells the bound out.
+    const _: () = assert!(crate::config::MAX_GYR == 100.0);
     let finite: Rule = |x| x.is_finite();
     let non_negative: Rule = |x| x.is_finite() && x >= 0.0;
     let positive: Rule = |x| x.is_finite() && x > 0.0;
@@ -273,6 +276,10 @@ fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
             let id = s.ids.get(i).map_or(String::new(), |id| format!(" (particle ID {id})"));
             return Err(bad(format!("/PartType0/{name} row {i}{id}"), x, expected));
         }
+    }
+    if let Some(i) = (0..s.mass.len()).find(|&i| s.mass[i] > 0.0 && s.density.get(i) == Some(&0.0)) {
+        let id = s.ids.get(i).map_or(String::new(), |id| format!(" (particle ID {id})"));
+        return Err(bad(format!("/PartType0/Density row {i}{id}"), 0.0, "> 0 where the mass is > 0 (Msun/kpc^2)"));
     }
     // IDs follow particles through a run (inflow by ID, partners, restarts): each once.
     let mut ids: Vec<(u64, usize)> = s.ids.iter().copied().zip(0..).collect();

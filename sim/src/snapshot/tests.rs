@@ -487,6 +487,7 @@ fn nonsense_values_are_refused_naming_file_dataset_and_row() {
         ("Time", 0, f64::NAN, "/Header attribute Time is NaN"),
         ("Time", 0, -0.5, "/Header attribute Time is -0.5"),
         ("Time", 0, f64::INFINITY, "/Header attribute Time is inf"),
+        ("Time", 0, 1e300, "/Header attribute Time is 1e300, expected a time in [0, 100]"),
         ("Coordinates", 7, f64::NAN, "/PartType0/Coordinates row 2 (particle ID 12) is NaN"),
         ("Velocities", 3, f64::NEG_INFINITY, "/PartType0/Velocities row 1 (particle ID 11) is -inf"),
         ("Masses", 3, -1.0, "/PartType0/Masses row 3 (particle ID 13) is -1"),
@@ -494,6 +495,7 @@ fn nonsense_values_are_refused_naming_file_dataset_and_row() {
         ("SmoothingLength", 1, 0.0, "/PartType0/SmoothingLength row 1 (particle ID 11) is 0"),
         ("SmoothingLength", 2, -1e-3, "/PartType0/SmoothingLength row 2 (particle ID 12) is -0.001"),
         ("Density", 0, f64::NAN, "/PartType0/Density row 0 (particle ID 10) is NaN"),
+        ("Density", 2, 0.0, "/PartType0/Density row 2 (particle ID 12) is 0, expected > 0 where the mass is"),
     ];
     for (name, at, x, want) in cases {
         write_values(&p, |n, v| {
@@ -505,7 +507,7 @@ fn nonsense_values_are_refused_naming_file_dataset_and_row() {
         assert!(matches!(e, SnapshotError::BadValue { .. }), "{name}: {e}");
         assert!(e.to_string().starts_with(&p.display().to_string()) && e.to_string().contains(want), "{e}");
     }
-    // The same file with valid values reads; zero mass and zero density are valid.
+    // The same file with valid values reads; zero density is valid where the mass is zero.
     write_values(&p, |n, v| {
         if n == "Masses" || n == "Density" {
             v[0] = 0.0;
