@@ -254,11 +254,6 @@ impl PeriodicOrbit {
         [0.0, self.y0, self.u0, 0.0]
     }
 
-    /// The state on the positive x axis, (x₀, 0, 0, v₀).
-    pub fn on_major_axis(&self) -> State {
-        [self.x0, 0.0, 0.0, self.vy0]
-    }
-
     /// `n + 1` samples over one period from the launch point; times in kpc/(km/s).
     pub fn sample(&self, frame: &Frame, n: usize, tol: f64) -> Result<Vec<(f64, State)>, IntegrationError> {
         sample_orbit(frame, &self.launch(), self.period, n, tol)

@@ -129,23 +129,6 @@ impl<'a> TomlReader<'a> {
         Ok(x)
     }
 
-    /// A finite number ≥ 0, `default` if absent.
-    pub fn non_negative(&self, t: &toml::Table, prefix: &str, key: &str, default: f64) -> Result<f64, ModelError> {
-        let x = self.float(t, prefix, key, default)?;
-        if x < 0.0 {
-            return Err(self.err(&format!("{prefix}{key}"), t.get(key), "must be >= 0"));
-        }
-        Ok(x)
-    }
-
-    /// A finite number > 0, `None` if absent.
-    pub fn opt_positive(&self, t: &toml::Table, prefix: &str, key: &str) -> Result<Option<f64>, ModelError> {
-        match t.get(key) {
-            None => Ok(None),
-            Some(_) => self.positive(t, prefix, key, 1.0).map(Some),
-        }
-    }
-
     /// A boolean, `default` if absent.
     pub fn boolean(&self, t: &toml::Table, prefix: &str, key: &str, default: bool) -> Result<bool, ModelError> {
         match t.get(key) {
@@ -210,7 +193,6 @@ mod tests {
         let t = table("x = 2\nb = true\nn = 3.0\n");
         assert_eq!(r.positive(&t, "", "x", 9.0).unwrap(), 2.0);
         assert_eq!(r.positive(&t, "", "y", 9.0).unwrap(), 9.0);
-        assert_eq!(r.opt_positive(&t, "", "y").unwrap(), None);
         assert!(r.boolean(&t, "", "b", false).unwrap());
         assert_eq!(r.integer(&t, "", "n", 0).unwrap(), 3);
         let e = r.required_positive(&t, "s.", "y").unwrap_err();

@@ -9,7 +9,7 @@
 //! not depend on the number of threads.
 
 use crate::float::fmin;
-use crate::kernel::w_and_grad;
+use crate::kernel::w_sym_and_grad;
 
 /// One slot of the neighbour tree: what a neighbour contributes, in one 64-byte cache line
 /// (point-symmetric partners have their own slots).
@@ -30,16 +30,6 @@ impl Slot {
     pub fn new(pos: [f64; 2], vel: [f64; 2], h: f64, mass: f64, sigma: f64) -> Self {
         Slot { pos, vel, h, hinv: 1.0 / h, mass, sigma }
     }
-}
-
-/// The symmetrized kernel of eq. (11) and its gradient factor for one pair:
-/// (W̄_ij, g) with ∇_i W̄_ij = g (r_i − r_j).
-#[inline(always)]
-fn pair_kernel(r: f64, hinv_i: f64, hinv_j: f64) -> (f64, f64) {
-    let rinv = if r > 0.0 { 1.0 / r } else { 0.0 };
-    let (wi, gi) = w_and_grad(r, rinv, hinv_i);
-    let (wj, gj) = w_and_grad(r, rinv, hinv_j);
-    (0.5 * (wi + wj), 0.5 * (gi + gj))
 }
 
 /// Slot-ordered neighbour data.
@@ -94,7 +84,7 @@ impl DensityAcc {
     #[inline(always)]
     pub fn add_grad(&mut self, me: &Slot, o: &Slot, dx: f64, dy: f64, r2: f64) -> f64 {
         let r = r2.sqrt();
-        let (w, g) = pair_kernel(r, me.hinv, o.hinv);
+        let (w, g) = w_sym_and_grad(r, me.hinv, o.hinv);
         self.sigma += o.mass * w;
         if r2 < 4.0 * me.h * me.h {
             self.n += 1;
@@ -223,7 +213,7 @@ pub fn force(
         }
         let gk = match grads {
             Some(g) => g[k],
-            None => pair_kernel(r2.sqrt(), me.hinv, o.hinv).1,
+            None => w_sym_and_grad(r2.sqrt(), me.hinv, o.hinv).1,
         };
         let g = o.mass * term * gk;
         ax -= g * dx;

@@ -47,22 +47,20 @@ pub fn dw_dr(r: f64, h: f64) -> f64 {
     W0 * hinv * hinv * hinv * dshape(r * hinv)
 }
 
-/// The symmetrized kernel of eq. (11): ½ [W(r, h_i) + W(r, h_j)].
+/// The symmetrized kernel of eq. (11), W̄_ij = ½ [W(r, h_i) + W(r, h_j)], and its gradient
+/// factor g with ∇_i W̄_ij = g (r_i − r_j), for one pair from r, 1/h_i and 1/h_j.
 #[inline(always)]
-pub fn w_sym(r: f64, hi: f64, hj: f64) -> f64 {
-    0.5 * (w(r, hi) + w(r, hj))
+pub fn w_sym_and_grad(r: f64, hinv_i: f64, hinv_j: f64) -> (f64, f64) {
+    let rinv = if r > 0.0 { 1.0 / r } else { 0.0 };
+    let (wi, gi) = w_and_grad(r, rinv, hinv_i);
+    let (wj, gj) = w_and_grad(r, rinv, hinv_j);
+    (0.5 * (wi + wj), 0.5 * (gi + gj))
 }
 
-/// (1/r) ∂W̄_ij/∂r of the symmetrized kernel, eq. (11): ∇_i W̄_ij = this × (r_i − r_j).
-/// Finite as r → 0 (the kernel is flat at the centre to first order: dshape ∝ u).
-#[inline(always)]
-pub fn grad_sym_over_r(r: f64, hi: f64, hj: f64) -> f64 {
-    0.5 * (grad_over_r(r, hi) + grad_over_r(r, hj))
-}
-
-/// (1/r) ∂W/∂r for one h, finite at r = 0.
-#[inline(always)]
-pub fn grad_over_r(r: f64, h: f64) -> f64 {
+/// (1/r) ∂W/∂r for one h, finite at r = 0, written branch by branch from eq. (8): the reference
+/// the fused [`w_and_grad`] is checked against.
+#[cfg(test)]
+fn grad_over_r(r: f64, h: f64) -> f64 {
     let hinv = 1.0 / h;
     let u = r * hinv;
     let h4 = hinv * hinv * hinv * hinv;
@@ -143,14 +141,16 @@ mod tests {
         // Eq. (11) is normalised like eq. (9), symmetric in i and j, and its gradient factor is
         // (1/r) ∂W̄/∂r by finite differences, in both branches of eq. (8) and across u = 1.
         let (hi, hj) = (0.1, 0.25);
-        let s = integral(hj, |r| w_sym(r, hi, hj));
+        let pair = |r: f64| w_sym_and_grad(r, 1.0 / hi, 1.0 / hj);
+        let s = integral(hj, |r| pair(r).0);
         assert!((s - 1.0).abs() < 1e-9, "∫ W̄ = {s}");
+        assert_eq!(pair(0.0).1, 0.0, "no gradient factor at r = 0, where r_i − r_j = 0");
         for k in 1..100 {
             let r = k as f64 * 0.005;
-            assert_eq!(w_sym(r, hi, hj), w_sym(r, hj, hi));
+            assert_eq!(pair(r), w_sym_and_grad(r, 1.0 / hj, 1.0 / hi));
             let eps = 1e-7;
-            let fd = (w_sym(r + eps, hi, hj) - w_sym(r - eps, hi, hj)) / (2.0 * eps);
-            let g = grad_sym_over_r(r, hi, hj) * r;
+            let fd = (pair(r + eps).0 - pair(r - eps).0) / (2.0 * eps);
+            let g = pair(r).1 * r;
             assert!((g - fd).abs() < 1e-6 * W0 / (hi * hi * hi), "r {r}: {g} vs fd {fd}");
         }
     }

@@ -15,4 +15,5 @@ pub mod recycling;
 pub mod run;
 pub mod snapshot;
 pub mod timestep;
-pub mod validation;
+#[cfg(test)]
+mod validation;

@@ -188,9 +188,9 @@ fn print_parameters(sim: &Simulation) {
         println!("# {k} = {v}");
     }
     println!(
-        "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours",
+        "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours (eq. 12)",
         sim.n_integrated(),
         sim.n_all(),
-        4.0 * std::f64::consts::PI * sim.config.zeta * sim.config.zeta
+        sim::hydro::n0(sim.config.zeta)
     );
 }

@@ -52,7 +52,7 @@ impl FerrersBar {
         bar
     }
 
-    /// Total mass, M☉: (8π/15) ρ_F a b c for n = 1.
+    /// Total mass, M☉: (8π/15) ρ_F a b c for n = 1, eq. (3) integrated over its ellipsoid.
     pub fn mass(&self) -> f64 {
         8.0 * PI / 15.0 * self.rho0 * self.a * self.b * self.b
     }

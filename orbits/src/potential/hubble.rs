@@ -4,8 +4,8 @@ use super::{Mat3, Potential, Vec3};
 use crate::units::G;
 use std::f64::consts::PI;
 
-/// Modified Hubble profile. Its mass grows like ln r, but its potential is finite and vanishes
-/// at infinity: Φ(r) = −4πGρ_b r_b³ asinh(r/r_b)/r.
+/// Modified Hubble profile of eq. (1). Its mass grows like ln r, but its potential is finite and
+/// vanishes at infinity: Φ(r) = −4πGρ_b r_b³ asinh(r/r_b)/r (Poisson's equation for eq. 1).
 #[derive(Clone, Debug, PartialEq)]
 pub struct HubbleBulge {
     /// Central density ρ_b, M☉/kpc³.
@@ -22,7 +22,7 @@ impl HubbleBulge {
         Self { rho0, r_core, k: 4.0 * PI * G * rho0 * r_core.powi(3) }
     }
 
-    /// Mass inside radius r, M☉: 4πρ_b r_b³ [asinh s − s/√(1+s²)], s = r/r_b.
+    /// Mass inside radius r, M☉: 4πρ_b r_b³ [asinh s − s/√(1+s²)], s = r/r_b (eq. 1 integrated).
     pub fn enclosed_mass(&self, r: f64) -> f64 {
         self.k / G * mass_shape(r / self.r_core)
     }

@@ -4,8 +4,8 @@ use super::{Mat3, Potential, Vec3};
 use crate::units::G;
 use std::f64::consts::PI;
 
-/// Razor-thin Kuzmin–Toomre disc in z = 0. Off the plane its potential is that of a point mass
-/// at z = ∓R_d: Φ = −GM_d / √(R² + (R_d + |z|)²).
+/// Razor-thin Kuzmin–Toomre disc of eq. (2) in z = 0. Off the plane its potential is that of a
+/// point mass at z = ∓R_d: Φ = −GM_d / √(R² + (R_d + |z|)²), the potential of eq. (2)'s Σ_d.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KuzminDisk {
     /// Total mass M_d, M☉.

@@ -139,8 +139,8 @@ fn slopes_of_row(
 }
 
 /// The flux through an interface normal to axis `d` between left and right primitive states
-/// (Σ, u_n, u_t): HLL for Σ and Σu_n, Σu_t carried upwind with the mass flux. Returned in the
-/// order (Σ, Σu_n, Σu_t).
+/// (Σ, u_n, u_t) of eq. (4) in conservation form, with the isothermal pressure c_s²Σ: HLL for Σ
+/// and Σu_n, Σu_t carried upwind with the mass flux. Returned in the order (Σ, Σu_n, Σu_t).
 #[inline]
 pub(super) fn interface_flux(l: [f64; 3], r: [f64; 3], c: f64) -> [f64; 3] {
     let c2 = c * c;
@@ -181,8 +181,8 @@ impl Grid {
         self.cfl * self.dx / s
     }
 
-    /// dU/dt of the state `u` at time t into `sc.rate`: flux divergence plus the rotating-frame
-    /// sources. Ghost cells get zero.
+    /// dU/dt of the state `u` at time t into `sc.rate`: eq. (4) in the rotating frame, the flux
+    /// divergence plus the sources −Σ∇Φ, centrifugal and Coriolis. Ghost cells get zero.
     pub(super) fn rate(&self, u: &[[f64; 3]], t: f64, sc: &mut Scratch) {
         let np = self.np();
         let (c, om) = (self.cs, self.omega_p);
