@@ -34,19 +34,13 @@ pub fn classify_file(path: &Path) -> anyhow::Result<FlowReport> {
 
 /// Every snapshot of a run folder, in time order; the orbit families are traced once per model.
 pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
-    let paths = sim::snapshot::list_snapshots(dir);
-    if paths.is_empty() {
-        return Err(input_error(format!("{}: no snapshot_NNNN.hdf5 in this folder", dir.display())));
-    }
+    let paths = super::run_folder::snapshots_in(dir)?;
     let mut ctx: Option<(String, ModelContext)> = None;
     let mut out = Vec::with_capacity(paths.len());
     for path in paths {
         let (snap, model, config) = load(&path)?;
-        if ctx.as_ref().is_none_or(|(toml, _)| *toml != snap.model_toml) {
-            ctx = Some((snap.model_toml.clone(), ModelContext::new(&model)));
-        }
-        let rep = analyse(&snap, &config, &ctx.as_ref().expect("set above").1);
-        out.push((path, rep));
+        let ctx = super::run_folder::cached(&mut ctx, snap.model_toml.clone(), || ModelContext::new(&model));
+        out.push((path, analyse(&snap, &config, ctx)));
     }
     Ok(out)
 }

@@ -25,11 +25,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     check_edges(&args.rings).map_err(|e| input_error(format!("--rings: {e}")))?;
     let paths = if args.snapshot.is_dir() {
-        let p = sim::snapshot::list_snapshots(&args.snapshot);
-        if p.is_empty() {
-            return Err(input_error(format!("{}: no snapshot_NNNN.hdf5 in this folder", args.snapshot.display())));
-        }
-        p
+        super::run_folder::snapshots_in(&args.snapshot)?
     } else {
         vec![args.snapshot.clone()]
     };
@@ -39,10 +35,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for path in &paths {
         let (snap, model, config) = load(path)?;
         let key = format!("{}{:?}{}", snap.model_toml, config.tau_on_gyr(&model), config.bar_growth.name());
-        if ext.as_ref().is_none_or(|(k, _)| *k != key) {
-            ext = Some((key, External::for_run(&model, &config)));
-        }
-        budgets.push(nuclear_budget(&snap, &ext.as_ref().expect("set above").1, &args.rings));
+        let ext = super::run_folder::cached(&mut ext, key, || External::for_run(&model, &config));
+        budgets.push(nuclear_budget(&snap, ext, &args.rings));
     }
     if args.json {
         return if args.snapshot.is_dir() { print_json(&budgets) } else { print_json(&budgets[0]) };

@@ -40,6 +40,24 @@ pub fn prepare(dir: &Path) -> anyhow::Result<()> {
     crate::plots::style::check_output_dir("--out", dir)
 }
 
+/// The snapshots of the run folder `dir` in time order; an input error naming it if it holds none.
+pub fn snapshots_in(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let paths = list_snapshots(dir);
+    if paths.is_empty() {
+        return Err(input_error(format!("{}: no snapshot_NNNN.hdf5 in this folder", dir.display())));
+    }
+    Ok(paths)
+}
+
+/// The value cached in `slot` for `key`, made anew by `make` when the key differs: what a run's
+/// snapshots share (the model's orbit families, its potential) is built once per run.
+pub fn cached<V>(slot: &mut Option<(String, V)>, key: String, make: impl FnOnce() -> V) -> &V {
+    if slot.as_ref().is_none_or(|(k, _)| *k != key) {
+        *slot = Some((key, make()));
+    }
+    &slot.as_ref().expect("filled above").1
+}
+
 /// The run files in `dir`: its snapshots in time order, then log.csv if there is one.
 pub fn run_files(dir: &Path) -> Vec<PathBuf> {
     let mut files = list_snapshots(dir);
