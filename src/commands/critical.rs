@@ -107,7 +107,34 @@ pub struct Critical {
     pub transition: &'static str,
     /// n of [`local_power`] across the final bracket; None when not bracketed.
     pub x2_power: Option<f64>,
+    /// What the paper reports for a model of this name (S or A), from data/reference.
+    pub paper: Option<String>,
     pub steps: Vec<Step>,
+}
+
+/// The paper's statements on the switch of its Model S or A (by the model file's `name`), for
+/// the report; None for other models.
+pub fn paper_statement(model_name: &str) -> Option<String> {
+    use crate::reference::{number, table};
+    let where_ = |key: &str| table()["section_4"][key]["where"].as_str().unwrap_or_default().to_string();
+    match model_name {
+        "S" => Some(format!(
+            "the paper's Model S changes between {} and {} km/s (Fig. 5, Table 1), has its x2 orbits empty at \
+             {}–{} km/s (Section 4.2's text) and calls the change {}",
+            number("section_4", "cs_transition_S", "lo"),
+            number("section_4", "cs_transition_S", "hi"),
+            number("section_4", "cs_on_axis_S", "lo"),
+            number("section_4", "cs_on_axis_S", "hi"),
+            table()["section_4"]["transition_S"]["value"].as_str().unwrap_or_default(),
+        )),
+        "A" => Some(format!(
+            "for the paper's Model A, Athanassoula's grid code switches sharply at {} ± {} km/s ({})",
+            number("section_4", "cs_critical_A_grid", "value"),
+            number("section_4", "cs_critical_A_grid", "tol"),
+            where_("cs_critical_A_grid").split(':').next().unwrap_or_default(),
+        )),
+        _ => None,
+    }
 }
 
 /// The narrowest bracket: bisection steps then differ by at least 0.005 km/s, so the runs'
@@ -258,6 +285,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bracket: [lo, hi],
         transition,
         x2_power: power,
+        paper: paper_statement(&model.name),
         steps,
     };
     if args.json {
@@ -284,12 +312,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.hi
         ),
     }
+    if let Some(p) = &result.paper {
+        println!("  ({p})");
+    }
     Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The paper's statements come whole from data/reference, for its two models only.
+    #[test]
+    fn the_papers_statements_for_s_and_a() {
+        let s = paper_statement("S").unwrap();
+        for part in ["between 20 and 25 km/s", "25–30 km/s", "more or less continuous"] {
+            assert!(s.contains(part), "{s}");
+        }
+        let a = paper_statement("A").unwrap();
+        assert!(a.contains("16.4 ± 0.1 km/s (Section 4.2)"), "{a}");
+        assert_eq!(paper_statement("A-no-ILR"), None);
+    }
 
     #[test]
     fn local_power_of_a_power_law_and_of_a_step() {
