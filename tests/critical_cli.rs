@@ -64,6 +64,14 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let again: Vec<&str> = args[..args.len() - 1].iter().map(String::as_str).chain(["--reuse"]).collect();
     let line = String::from_utf8_lossy(&barflow_ok(&again).stdout).to_string();
     assert!(line.contains(&format!("c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}]")), "{line}");
+    // Beside it, what the paper reports for Model A (Section 4.2), as data/reference has it.
+    let athanassoula = barflow::reference::number("section_4", "cs_critical_A_grid", "value");
+    assert!(
+        line.contains(&format!("Athanassoula's grid code switches sharply at {athanassoula} ± 0.1 km/s")),
+        "{line}"
+    );
+    assert_eq!(w["paper"], v["paper"]);
+    assert!(v["paper"].as_str().unwrap().contains("Athanassoula"), "{v}");
 }
 
 /// Without an ILR there are no x2 orbits and no off-axis flow to find: both ends are on-axis,
