@@ -87,9 +87,12 @@ fn run_in(config: RunConfig, model: Model, label: &str, out: &Path) -> anyhow::R
     Ok((last, t0.elapsed().as_secs_f64()))
 }
 
-/// Ṁ(1 kpc) from the run's log, averaged over the second half of the run.
+/// Ṁ(1 kpc) from the run's log, averaged over the second half of the run; None, said on stderr,
+/// when the log cannot be read (the table then shows "-" for it).
 pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
-    let rows = crate::analysis::inflow::read_log(&run_dir.join("log.csv")).ok()?;
+    let rows = crate::analysis::inflow::read_log(&run_dir.join("log.csv"))
+        .map_err(|e| eprintln!("  (no mean accretion rate: {e})"))
+        .ok()?;
     let t_end = rows.last()?.t_gyr;
     crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
