@@ -278,3 +278,22 @@ fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
     assert!(f(&annulus, "x1_inner_mass_fraction") > f(&annulus, "x2_mass_fraction"), "{annulus}");
     assert!(f(&annulus, "inner_disk_orientation_deg") < 45.0, "{annulus}");
 }
+
+/// Model S without its bar: an axisymmetric flow is neither mode, whatever its central gas
+/// looks like, and `families` finds no bar families in it.
+#[test]
+fn without_a_bar_a_flow_is_neither_mode() {
+    let dir = scratch("no-bar");
+    let text = std::fs::read_to_string("data/models/S.toml").unwrap();
+    let bar = text.find("[bar]").expect("S.toml has a [bar] section");
+    let model = dir.join("S-no-bar.toml");
+    std::fs::write(&model, &text[..bar]).unwrap();
+    let set = format!("model={}", model.display());
+    let runs = run("no-bar/run", "data/runs/S-2.toml", &[&set, "particles=2000", "t_end=0.4"]);
+    let v = classify(&runs.join("snapshot_0008.hdf5"));
+    assert_eq!((v["mode"].as_str(), v["unsettled_because"].as_str()), (Some("unsettled"), Some("no-bar")), "{v}");
+    let f: Value =
+        serde_json::from_slice(&barflow_ok(&["families", model.to_str().unwrap(), "--json"]).stdout).unwrap();
+    assert_eq!(f["families"].as_array().map(Vec::len), Some(0), "{f}");
+    assert!(f["notes"][0].as_str().unwrap().starts_with("no bar"), "{f}");
+}

@@ -18,6 +18,8 @@ use serde::Serialize;
 /// The measurements `decide` weighs.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Evidence {
+    /// Whether the model has a bar; without one there is no bar axis to be on or off.
+    pub has_bar: bool,
     /// Time of the snapshot, Gyr.
     pub t_gyr: f64,
     /// Time at which the bar reached full strength, Gyr.
@@ -68,6 +70,8 @@ pub enum Confidence {
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum Unsettled {
+    /// The model has no bar: an axisymmetric flow has neither mode.
+    NoBar,
     /// Younger than one bar period after the bar reached full strength.
     TooYoung,
     /// Fewer than [`MIN_INNER_PARTICLES`] particles in the inner region.
@@ -115,6 +119,13 @@ fn unsettled(why: Unsettled, reasons: Vec<String>) -> Verdict {
 
 pub fn decide(e: &Evidence) -> Verdict {
     let mut reasons = Vec::new();
+    if !e.has_bar {
+        reasons.push(
+            "the model has no bar: its potential is axisymmetric, with no bar axis to be on or off and no x1 or x2 orbits"
+                .into(),
+        );
+        return unsettled(Unsettled::NoBar, reasons);
+    }
     let settled_at = e.bar_full_at_gyr + SETTLING_PERIODS * e.bar_period_gyr;
     if e.t_gyr < settled_at {
         reasons.push(format!(
@@ -272,6 +283,7 @@ mod tests {
 
     fn settled() -> Evidence {
         Evidence {
+            has_bar: true,
             t_gyr: 0.6,
             bar_full_at_gyr: 0.096,
             bar_period_gyr: 0.192,
@@ -322,6 +334,15 @@ mod tests {
         assert!(v.reasons[0].contains("too young"));
         let e = Evidence { inner_particles: 3, ..settled() };
         assert_eq!(decide(&e).mode, Mode::Unsettled);
+    }
+
+    #[test]
+    fn without_a_bar_neither_mode() {
+        // Even an x1-looking disc along x: with no bar, x is no bar axis.
+        let e = Evidence { has_bar: false, x2_mass_fraction: 0.0, inner_disk_orientation_deg: 0.0, ..settled() };
+        let v = decide(&e);
+        assert_eq!((v.mode, v.unsettled_because), (Mode::Unsettled, Some(Unsettled::NoBar)));
+        assert!(v.reasons[0].contains("no bar"), "{:?}", v.reasons);
     }
 
     #[test]

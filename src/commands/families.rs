@@ -55,7 +55,13 @@ pub fn to_json(f: &Families, seconds: f64) -> Value {
             json!({"name": fam.name.as_str(), "ej_min": lo, "ej_max": hi, "branches": branches, "orbits": orbits})
         })
         .collect();
-    json!({"model": f.model.name, "ej_centre": f.ej_centre, "ej_l1": f.ej_l1, "seconds": seconds, "families": fams})
+    let notes = super::resonances::notes(
+        &f.model,
+        &orbits::Resonances::of(&f.model),
+        orbits::LagrangePoints::of(&f.model).as_ref(),
+    );
+    json!({"model": f.model.name, "ej_centre": f.ej_centre, "ej_l1": f.ej_l1, "seconds": seconds, "families": fams,
+           "notes": notes})
 }
 
 /// The files `--out DIR` gets.
@@ -93,6 +99,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "model {}: families between the centre (E_J = {:.0}) and L1 (E_J = {:.0}), traced in {secs:.2} s",
             model.name, f.ej_centre, f.ej_l1
         );
+        for n in j["notes"].as_array().into_iter().flatten() {
+            println!("  note: {}", n.as_str().unwrap_or_default());
+        }
         for fam in &f.families {
             let (lo, hi) = fam.ej_range();
             println!("  {:4} {:5} orbits, E_J {lo:.0} .. {hi:.0}", fam.name.as_str(), fam.len());

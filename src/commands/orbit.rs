@@ -139,6 +139,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     model.name
                 )))
             }
+            Err(None) if model.bar.is_none() => {
+                return Err(input_error(format!(
+                    "model {} has no bar, hence no {name} family: its closed orbits are circles and resonant orbits of any orientation",
+                    model.name
+                )))
+            }
             Err(None) => {
                 return Err(input_error(format!(
                     "model {} has no {name} family (between the centre, E_J = {:.1}, and L1, E_J = {:.1})",

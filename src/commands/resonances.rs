@@ -20,6 +20,34 @@ pub fn report(m: &Model) -> Value {
     to_json(m, &Resonances::of(m), LagrangePoints::of(m).as_ref())
 }
 
+/// What a researcher should know before trusting this model's orbits and flows: no bar, a bar
+/// longer than corotation, no Lagrange points found.
+pub fn notes(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Vec<String> {
+    let mut notes = Vec::new();
+    match &m.bar {
+        None => notes.push(
+            "no bar: the potential is axisymmetric, so L1, L2, L4 and L5 are not isolated points but the whole \
+             corotation circle, and no closed orbit belongs to a bar's family (x1, x2, x3, x4, 4/1)"
+                .to_string(),
+        ),
+        Some(bar) => {
+            if let Some(cr) = res.corotation.filter(|&cr| cr < bar.a) {
+                notes.push(format!(
+                    "the bar (semi-major axis {} kpc) reaches beyond corotation ({cr:.2} kpc): orbits there do not \
+                     support it (Contopoulos 1980), so real bars end inside corotation",
+                    bar.a
+                ));
+            }
+        }
+    }
+    if lp.is_none() {
+        notes.push(
+            "no Lagrange points found: the effective potential has no saddle or maximum within the search range".into(),
+        );
+    }
+    notes
+}
+
 fn to_json(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Value {
     let mut lag = serde_json::Map::new();
     for (name, p) in lp.iter().flat_map(|lp| LagrangePoints::NAMES.iter().zip(lp.points)) {
@@ -33,6 +61,7 @@ fn to_json(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Value {
         "uhr": res.uhr,
         "olr": res.olr,
         "lagrange": lag,
+        "notes": notes(m, res, lp),
     })
 }
 
@@ -68,6 +97,9 @@ fn text(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> String {
         let stability = if p.stable { "stable" } else { "unstable" };
         s += &format!("  {name}  x = {:8.4}  y = {:8.4}  E_J = {:12.1}  {stability}\n", p.x, p.y, p.ej);
     }
+    for n in notes(m, res, lp) {
+        s += &format!("\n  note: {n}\n");
+    }
     s
 }
 
@@ -85,5 +117,21 @@ mod tests {
         let t = text(&m, &res, Some(&LagrangePoints { points: [p; 5] }));
         assert!(t.contains("corotation (Ω = Ω_p)          NaN") && t.contains("E_J =          NaN"), "{t}");
         assert!(to_json(&m, &res, None)["ilr"][0].is_null());
+    }
+
+    /// The paper's model needs no note; the same without its bar, or with a bar too fast for
+    /// its length (corotation inside a = 5 kpc), gets one saying so.
+    #[test]
+    fn notes_flag_a_missing_bar_and_a_bar_beyond_corotation() {
+        let s = Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+        let notes_of = |m: &Model| notes(m, &Resonances::of(m), LagrangePoints::of(m).as_ref());
+        assert_eq!(notes_of(&s), Vec::<String>::new());
+        let bare = notes_of(&s.without_bar());
+        assert!(bare.len() == 1 && bare[0].starts_with("no bar"), "{bare:?}");
+        let fast = Model { pattern_speed: 70.0, ..s.clone() };
+        let cr = Resonances::of(&fast).corotation.unwrap();
+        assert!(cr < 5.0, "the check needs corotation inside the bar: {cr}");
+        let n = notes_of(&fast);
+        assert!(n.len() == 1 && n[0].contains(&format!("beyond corotation ({cr:.2} kpc)")), "{n:?}");
     }
 }

@@ -177,12 +177,18 @@ fn plain_residual(fr: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Result<
 }
 
 impl Families {
-    /// Trace every family of `model` between the centre and E_J(L1).
+    /// Trace every family of `model` between the centre and E_J(L1). A model without a bar has
+    /// none: its potential is axisymmetric, so every closed orbit of the rotating frame is a
+    /// circle or a resonant orbit of any orientation, and "along" or "across the bar" means
+    /// nothing.
     pub fn trace(model: &Model, o: &FamilyOptions) -> Families {
         let fr = Frame::new(model);
         let ej_centre = model.effective_potential(0.0, 0.0);
         let lp = LagrangePoints::of(model);
         let ej_l1 = lp.map(|l| l.points[0].ej.min(l.points[1].ej)).unwrap_or(0.0);
+        if model.bar.is_none() {
+            return Families { model: model.clone(), ej_centre, ej_l1, families: Vec::new(), unnamed: Vec::new() };
+        }
         let y_top = lp.map(|l| l.points[3].y).unwrap_or(100.0);
         let opts = SearchOptions { tol: o.tol, ..SearchOptions::for_frame(&fr, 4.0) };
         let range = ej_l1 - ej_centre;
@@ -487,6 +493,17 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_model_without_a_bar_has_no_families() {
+        let bare = model("S").without_bar();
+        let f = Families::trace(&bare, &FamilyOptions { min_points: 20, ..FamilyOptions::default() });
+        assert!(
+            f.families.is_empty() && f.unnamed.is_empty(),
+            "{:?}",
+            f.families.iter().map(|f| f.name).collect::<Vec<_>>()
+        );
     }
 
     #[test]
