@@ -25,6 +25,9 @@ pub const DEFAULT_EDGES: [f64; 6] = [0.0, 0.2, 0.5, 0.8, 1.1, 1.5];
 pub struct Ring {
     pub r_in_kpc: f64,
     pub r_out_kpc: f64,
+    /// Particles (cells, for a grid snapshot) in the ring: its m = 2 amplitude carries shot
+    /// noise of about √(1/N), √(2/N) with point-symmetric pairs (a pair adds the same e^{2iθ}).
+    pub particles: usize,
     /// Gas mass, M☉.
     pub mass: f64,
     /// Mass-weighted mean inertial specific angular momentum, kpc km/s (None without gas).
@@ -81,6 +84,7 @@ pub fn nuclear_budget(snap: &Snapshot, ext: &External, edges: &[f64]) -> Nuclear
     let n_rings = edges.len() - 1;
     // Per ring: mass, Σ m L, Σ m cos 2θ, Σ m sin 2θ.
     let mut acc = vec![[0.0; 4]; n_rings];
+    let mut counts = vec![0usize; n_rings];
     let (mut mass, mut ang, mut torque) = (0.0, 0.0, 0.0);
     for i in 0..snap.pos.len() {
         let [x, y] = snap.pos[i];
@@ -98,6 +102,7 @@ pub fn nuclear_budget(snap: &Snapshot, ext: &External, edges: &[f64]) -> Nuclear
         if let Some(k) = edges.windows(2).position(|w| w[0] <= r && r < w[1]) {
             let th = y.atan2(x);
             let s = &mut acc[k];
+            counts[k] += 1;
             s[0] += m;
             s[1] += m * l;
             s[2] += m * (2.0 * th).cos();
@@ -107,7 +112,8 @@ pub fn nuclear_budget(snap: &Snapshot, ext: &External, edges: &[f64]) -> Nuclear
     let rings = edges
         .windows(2)
         .zip(&acc)
-        .map(|(w, s)| {
+        .zip(counts)
+        .map(|((w, s), particles)| {
             let per = |v: f64| (s[0] > 0.0).then(|| v / s[0]);
             let phase = (s[2] != 0.0 || s[3] != 0.0).then(|| {
                 let p = 0.5 * s[3].atan2(s[2]) * 180.0 / PI;
@@ -117,6 +123,7 @@ pub fn nuclear_budget(snap: &Snapshot, ext: &External, edges: &[f64]) -> Nuclear
             Ring {
                 r_in_kpc: w[0],
                 r_out_kpc: w[1],
+                particles,
                 mass: s[0],
                 mean_angular_momentum: per(s[1]),
                 m2_amplitude: per(s[2].hypot(s[3])),
@@ -186,6 +193,7 @@ mod tests {
                 assert!(got > -45.0 && got <= 135.0, "φ = {phi}: {got} outside (−45, 135]");
             }
             assert!((rg.mass - 64.0).abs() < 1e-9 && rg.mass == b.mass);
+            assert_eq!((empty.particles, rg.particles), (0, 64));
         }
         let none = nuclear_budget(&Snapshot::default(), &ext, &DEFAULT_EDGES);
         assert!(none.mass == 0.0 && none.mean_angular_momentum.is_none() && none.torque_rate_per_gyr.is_none());

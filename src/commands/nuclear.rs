@@ -5,7 +5,7 @@
 
 use super::classify::load;
 use super::print_json;
-use crate::analysis::nuclear::{check_edges, nuclear_budget, NuclearBudget, DEFAULT_EDGES};
+use crate::analysis::nuclear::{check_edges, nuclear_budget, NuclearBudget};
 use crate::error::input_error;
 use sim::external::External;
 use std::path::PathBuf;
@@ -15,7 +15,7 @@ pub struct Args {
     /// A snapshot (snapshot_NNNN.hdf5), or a run's output folder (every snapshot in it).
     pub snapshot: PathBuf,
     /// Ring edges in kpc, increasing; the budget covers the gas inside the last one.
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_EDGES)]
+    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.5,0.8,1.1,1.5")]
     pub rings: Vec<f64>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -68,13 +68,44 @@ fn print_table(source: &std::path::Path, budgets: &[NuclearBudget]) {
             or_dash(b.torque_rate_per_gyr, 2)
         );
         for r in &b.rings {
+            let few = if r.particles < FEW_PARTICLES { "†" } else { "" };
             let shape = match (r.m2_amplitude, r.m2_phase_deg) {
-                (Some(a), Some(p)) => format!("{a:.2} @ {p:.0}°"),
-                (Some(a), None) => format!("{a:.2}"),
+                (Some(a), Some(p)) => format!("{a:.2} @ {p:.0}°{few}"),
+                (Some(a), None) => format!("{a:.2}{few}"),
                 _ => "-".to_string(),
             };
             line += &format!("  {shape:>13}");
         }
         println!("{line}");
+    }
+    if budgets.iter().flat_map(|b| &b.rings).any(|r| r.particles > 0 && r.particles < FEW_PARTICLES) {
+        println!(
+            "† fewer than {FEW_PARTICLES} particles in the ring: the amplitude is mostly shot noise (about √(2/N) with point-symmetric pairs)"
+        );
+    }
+}
+
+/// Below this many particles a ring's m = 2 amplitude is flagged: √(2/50) = 0.2 of noise.
+const FEW_PARTICLES: usize = 50;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    /// The default --rings, written as a user would type them, are the library's edges; and the
+    /// form the help shows parses.
+    #[test]
+    fn default_rings_are_the_librarys() {
+        let cli = Cli::try_parse_from(["nuclear", "snap.hdf5"]).unwrap();
+        assert_eq!(cli.args.rings, crate::analysis::nuclear::DEFAULT_EDGES);
+        let cli = Cli::try_parse_from(["nuclear", "snap.hdf5", "--rings", "0,0.05,0.1"]).unwrap();
+        assert_eq!(cli.args.rings, [0.0, 0.05, 0.1]);
     }
 }
