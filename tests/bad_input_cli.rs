@@ -205,3 +205,10 @@ fn a_missing_model_is_named_once_with_the_run_files_key() {
     assert_eq!(String::from_utf8_lossy(&res.stderr).matches("nope.toml").count(), 1);
     assert!(std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
 }
+
+/// `inflow` given a snapshot read it as a log ("stream did not contain valid UTF-8").
+#[test]
+fn inflow_of_a_snapshot_asks_for_the_run() {
+    let snap = snapshot().to_str().unwrap();
+    expect_input_error(&["inflow", snap], &[snap, "a snapshot; inflow reads a run's log.csv"]);
+}

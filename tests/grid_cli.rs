@@ -24,6 +24,10 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     let out = barflow_ok(&["grid", "data/runs/S-2.toml", "--out", d, "--cells", "64", "--set", "t_end=0.1"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("64 x 64 cells of 0.2500 kpc"), "{text}");
+    // A grid run writes no log, so `inflow` says that rather than "no such file".
+    let out = barflow(&["inflow", d]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains("the grid code writes no log.csv"), "{err}");
     let snaps: Vec<_> = (0..3).map(|k| dir.join(format!("snapshot_{k:04}.hdf5"))).collect();
     assert!(snaps.iter().all(|p| p.is_file()) && !dir.join("snapshot_0003.hdf5").exists());
 

@@ -22,11 +22,34 @@ pub struct Args {
 /// More windows than this would print more lines than a log has rows.
 const MAX_WINDOWS: f64 = 1e5;
 
+/// Why `given` (a folder or a file) has no log to read, when the reason is not the log's own:
+/// a snapshot passed for the run, or a grid run's folder (the grid code writes no log).
+fn not_a_log(given: &std::path::Path, log: &std::path::Path) -> Option<String> {
+    if given.extension().is_some_and(|e| e == "hdf5") {
+        return Some("a snapshot; inflow reads a run's log.csv: pass the run's folder".into());
+    }
+    if !given.is_dir() || log.exists() {
+        return None;
+    }
+    let first = sim::snapshot::list_snapshots(given).into_iter().next()?;
+    let grid = sim::snapshot::read_snapshot(&first).is_ok_and(|s| sim::grid::is_grid_snapshot(&s));
+    Some(if grid {
+        "a grid run, and the grid code writes no log.csv, so it has no inflow history; `barflow nuclear` \
+         gives the mass inside a radius snapshot by snapshot"
+            .into()
+    } else {
+        "no log.csv in this folder (its snapshots are there: was the log removed?)".into()
+    })
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     if !(args.window.is_finite() && args.window > 0.0) {
         return Err(input_error(format!("--window {:?}: must be a positive number of Gyr", args.window)));
     }
     let log = if args.run.is_dir() { args.run.join("log.csv") } else { args.run.clone() };
+    if let Some(why) = not_a_log(&args.run, &log) {
+        return Err(input_error(format!("{}: {why}", args.run.display())));
+    }
     let rows = read_log(&log).map_err(input_error)?;
     if rows.len() < 2 {
         return Err(input_error(format!("{}: fewer than two rows, no interval to measure", log.display())));
