@@ -250,6 +250,19 @@ mod tests {
         config(&o)
     }
 
+    /// A bar too fast for the largest step is refused, naming the step to use; with that step
+    /// the run starts. Model S's own bar gets 123 steps per period and passes.
+    #[test]
+    fn a_bar_faster_than_the_steps_is_refused() {
+        let fast = Model { pattern_speed: 1e3, ..model("S") };
+        let e = Simulation::with_model(free_config(&[]), fast.clone()).err().expect("refused");
+        let msg = e.to_string();
+        assert!(e.is_input() && msg.contains("of the bar period") && msg.contains("set dt_max <="), "{msg}");
+        let limit = 0.05 * fast.bar_period_gyr();
+        assert!(Simulation::with_model(free_config(&[&format!("dt_max={}", 0.9 * limit)]), fast).is_ok());
+        assert!(Simulation::with_model(free_config(&[]), model("S")).is_ok());
+    }
+
     #[test]
     fn free_particles_follow_the_orbits_potential_in_the_bar_frame() {
         // Bar fully on from t = 0; one bar period (0.192 Gyr). E_J of every particle is conserved

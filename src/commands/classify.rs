@@ -80,9 +80,16 @@ pub fn mode_label(r: &FlowReport) -> String {
     }
 }
 
+/// What the verdict tables' columns hold, printed above them (the JSON names carry the units).
+pub const COLUMNS: &str =
+    "x2, x1: shares of the inner gas mass on x2 and x1 orbits; angle: the central disc's long axis \
+from the bar's; offset: the cusped shock's median distance from the major axis, kpc; start: where the shocks start on \
+the major axis, kpc";
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
     println!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
+    println!("({COLUMNS}; M(<1 kpc) in M☉)");
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>12}",
         "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "M(<1 kpc)"

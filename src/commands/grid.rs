@@ -214,6 +214,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.sound_speed,
         config.t_end
     );
+    println!("({})", super::classify::COLUMNS);
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>8}",
         "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "wall [s]"

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");
         let (config, model) = super::load_run(file, &args.set)?;
-        Simulation::with_model(config, model).map_err(|e| sim_error(e, ""))?
+        Simulation::with_model(config, model).map_err(|e| sim_error(e, &file.display().to_string()))?
     };
     make_room(&args, &sim)?;
     print_parameters(&sim);

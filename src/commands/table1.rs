@@ -168,6 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 pub fn print_table(table: &[Row]) {
+    println!("({}; Ṁ(1kpc): mean inflow through 1 kpc over the run's second half, M☉/Gyr)", super::classify::COLUMNS);
     println!(
         "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>10}",
         "run", "c_s", "recyc", "ζ", "t", "paper", "barflow", "x2", "x1", "angle", "offset", "start", "Ṁ(1kpc)"
