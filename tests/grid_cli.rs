@@ -264,6 +264,14 @@ fn critical_with_grid_bisects_on_grid_runs() {
     all.push("--reuse");
     let reused: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
     assert_eq!(reused["steps"], w["steps"], "a reused grid step reports as its run did");
+    // Another limiter's bisection does not take these runs for its own.
+    let other: Vec<&str> = all.iter().copied().chain(["--grid-limiter", "minmod"]).collect();
+    let out = barflow(&other);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() == Some(2) && err.contains("a grid run of another grid") && err.contains("limiter mc"),
+        "{err}"
+    );
     // --grid-limiter reaches every step's grid, and needs --grid.
     let mm = dir.join("minmod");
     let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];

@@ -144,20 +144,22 @@ pub struct Simulation {
     fresh: bool,
 }
 
-/// The largest step must sample the rotating bar's force: at least 1/orbit_factor steps per bar
-/// period (20 by default). The orbital criterion (dt = orbit_factor/Ω) follows the particles'
-/// own rotation only, and a fast bar outruns it; the paper's bars get 111 (A) and 123 (S).
-fn check_bar_sampling(tl: &TimeLine, config: &RunConfig, model: &Model) -> Result<(), SimError> {
+/// Fewest largest steps per bar period: the step must sample the rotating bar's force. The
+/// orbital criterion (dt = orbit_factor/Ω) follows the particles' own rotation only, and a fast
+/// bar outruns it; the paper's bars get 111 (A) and 123 (S) at the default dt_max.
+pub const MIN_STEPS_PER_BAR_PERIOD: f64 = 20.0;
+
+/// Refuse a largest step longer than the bar period over [`MIN_STEPS_PER_BAR_PERIOD`].
+fn check_bar_sampling(tl: &TimeLine, model: &Model) -> Result<(), SimError> {
     if model.bar.is_none() {
         return Ok(());
     }
     let (dt, period) = (tl.gyr(tl.dt_max_ticks()), model.bar_period_gyr());
-    if dt > config.orbit_factor * period {
+    let limit = period / MIN_STEPS_PER_BAR_PERIOD;
+    if dt > limit {
         return Err(SimError::Input(format!(
-            "the largest step {dt:e} Gyr (from dt_max and output.every) is more than orbit_factor = {} of the bar \
-             period {period:e} Gyr: the rotating bar's force would be sampled too coarsely; set dt_max <= {:e}",
-            config.orbit_factor,
-            config.orbit_factor * period
+            "the largest step {dt:e} Gyr (from dt_max and output.every) is more than 1/{MIN_STEPS_PER_BAR_PERIOD} \
+             of the bar period {period:e} Gyr: the rotating bar's force would be sampled too coarsely; set dt_max <= {limit:e}"
         )));
     }
     Ok(())
@@ -308,7 +310,7 @@ impl Simulation {
         tick: u64,
     ) -> Result<Self, SimError> {
         let tl = TimeLine::new(config.output.every, config.dt_max);
-        check_bar_sampling(&tl, &config, &model)?;
+        check_bar_sampling(&tl, &model)?;
         let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
         let hp = HydroParams {
             cs: config.sound_speed,

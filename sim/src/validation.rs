@@ -251,16 +251,26 @@ mod tests {
     }
 
     /// A bar too fast for the largest step is refused, naming the step to use; with that step
-    /// the run starts. Model S's own bar gets 123 steps per period and passes.
+    /// the run starts. The paper's bars get 111 and 123 steps per period and pass.
     #[test]
     fn a_bar_faster_than_the_steps_is_refused() {
         let fast = Model { pattern_speed: 1e3, ..model("S") };
         let e = Simulation::with_model(free_config(&[]), fast.clone()).err().expect("refused");
         let msg = e.to_string();
         assert!(e.is_input() && msg.contains("of the bar period") && msg.contains("set dt_max <="), "{msg}");
-        let limit = 0.05 * fast.bar_period_gyr();
-        assert!(Simulation::with_model(free_config(&[&format!("dt_max={}", 0.9 * limit)]), fast).is_ok());
-        assert!(Simulation::with_model(free_config(&[]), model("S")).is_ok());
+        let limit = fast.bar_period_gyr() / crate::run::MIN_STEPS_PER_BAR_PERIOD;
+        assert!(Simulation::with_model(free_config(&[&format!("dt_max={}", 0.9 * limit)]), fast.clone()).is_ok());
+        // Just above the limit (the step used is output.every/2^k: 0.05/2^k > limit).
+        let k = (0.05 / limit).log2().floor();
+        let just_above = 0.05 / 2f64.powf(k);
+        assert!(just_above > limit && just_above < 2.0 * limit);
+        assert!(Simulation::with_model(free_config(&[&format!("dt_max={just_above}")]), fast.clone()).is_err());
+        // The bound is on the bar, not on the orbital criterion's factor: smaller orbital steps
+        // are no reason to refuse the paper's models, larger ones no licence for a fast bar.
+        for m in [model("S"), model("A")] {
+            assert!(Simulation::with_model(free_config(&["orbit_factor=0.005"]), m).is_ok());
+        }
+        assert!(Simulation::with_model(free_config(&["orbit_factor=5"]), fast).is_err());
     }
 
     #[test]

@@ -19,6 +19,7 @@ use super::{run_folder, sim_error};
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
+use orbits::Model;
 use serde::Serialize;
 use sim::config::RunConfig;
 use sim::run::Simulation;
@@ -112,12 +113,26 @@ pub struct Critical {
     pub steps: Vec<Step>,
 }
 
-/// The paper's statements on the switch of its Model S or A (by the model file's `name`), for
-/// the report; None for other models.
-pub fn paper_statement(model_name: &str) -> Option<String> {
+/// Which of the paper's models `model` is, by its content (its `name` aside): "S", "A" or None.
+pub fn papers_model(model: &Model) -> Option<&'static str> {
+    let same = |text: &str| {
+        orbits::Model::from_toml_str(text, "data/models", "")
+            .is_ok_and(|m| orbits::Model { name: model.name.clone(), ..m } == *model)
+    };
+    if same(include_str!("../../data/models/S.toml")) {
+        Some("S")
+    } else if same(include_str!("../../data/models/A.toml")) {
+        Some("A")
+    } else {
+        None
+    }
+}
+
+/// The paper's statements on the switch of its Model S or A, for the report; None for others.
+pub fn paper_statement(model: &Model) -> Option<String> {
     use crate::reference::{number, table};
     let where_ = |key: &str| table()["section_4"][key]["where"].as_str().unwrap_or_default().to_string();
-    match model_name {
+    match papers_model(model)? {
         "S" => Some(format!(
             "the paper's Model S changes between {} and {} km/s (Fig. 5, Table 1), has its x2 orbits empty at \
              {}–{} km/s (Section 4.2's text) and calls the change {}",
@@ -220,6 +235,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => config.clone(),
         };
         let finished = run_folder::make_ready(&out, &held, &model, args.reuse)?;
+        // The run file does not hold the grid's size, limiter and CFL number; a reused grid run
+        // must have been made with this bisection's.
+        if let (Some(last), Some(want)) = (&finished, &grid) {
+            let (snap, _, _) = super::classify::load(last)?;
+            let have = sim::grid::spec_of(&snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
+            if have != *want {
+                return Err(input_error(format!(
+                    "{} holds a grid run of another grid ({} cells, half-width {} kpc, CFL {}, limiter {}); \
+                     it is kept: choose another --out, or remove it",
+                    out.display(),
+                    have.cells,
+                    have.half_width,
+                    have.cfl,
+                    have.limiter.name()
+                )));
+            }
+        }
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it, which is how a run's own last report is made too.
@@ -285,7 +317,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bracket: [lo, hi],
         transition,
         x2_power: power,
-        paper: paper_statement(&model.name),
+        paper: paper_statement(&model),
         steps,
     };
     if args.json {
@@ -325,13 +357,19 @@ mod tests {
     /// The paper's statements come whole from data/reference, for its two models only.
     #[test]
     fn the_papers_statements_for_s_and_a() {
-        let s = paper_statement("S").unwrap();
+        let model =
+            |name: &str| Model::from_file(format!("{}/data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let s = paper_statement(&model("S")).unwrap();
         for part in ["between 20 and 25 km/s", "25–30 km/s", "more or less continuous"] {
             assert!(s.contains(part), "{s}");
         }
-        let a = paper_statement("A").unwrap();
+        let a = paper_statement(&model("A")).unwrap();
         assert!(a.contains("16.4 ± 0.1 km/s (Section 4.2)"), "{a}");
-        assert_eq!(paper_statement("A-no-ILR"), None);
+        assert_eq!(paper_statement(&model("A-no-ILR")), None);
+        // By content, not by name: Model S without its bar is not the paper's S.
+        assert_eq!(paper_statement(&model("S").without_bar()), None);
+        let renamed = Model { name: "mine".into(), ..model("A") };
+        assert!(paper_statement(&renamed).is_some());
     }
 
     #[test]

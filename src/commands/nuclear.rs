@@ -30,10 +30,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         vec![args.snapshot.clone()]
     };
     let mut budgets = Vec::with_capacity(paths.len());
+    // A grid's cells carry no shot noise: its rings are not flagged for few of them.
+    let mut grid = false;
     // The potential once per model and bar growth, as a run's snapshots share them.
     let mut ext: Option<(String, External)> = None;
     for path in &paths {
         let (snap, model, config) = load(path)?;
+        grid |= sim::grid::is_grid_snapshot(&snap);
         let key = format!("{}{:?}{}", snap.model_toml, config.tau_on_gyr(&model), config.bar_growth.name());
         let ext = super::run_folder::cached(&mut ext, key, || External::for_run(&model, &config));
         budgets.push(nuclear_budget(&snap, ext, &args.rings));
@@ -41,11 +44,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         return if args.snapshot.is_dir() { print_json(&budgets) } else { print_json(&budgets[0]) };
     }
-    print_table(&args.snapshot, &budgets);
+    print_table(&args.snapshot, &budgets, !grid);
     Ok(())
 }
 
-fn print_table(source: &std::path::Path, budgets: &[NuclearBudget]) {
+/// The budgets as a table; `noisy`: particles, whose few-particle rings are flagged.
+fn print_table(source: &std::path::Path, budgets: &[NuclearBudget], noisy: bool) {
     let b0 = &budgets[0];
     println!(
         "{}: gas inside {} kpc; ⟨L⟩ inertial, kpc km/s; τ/J the bar's torque over the gas's angular momentum, per Gyr",
@@ -68,7 +72,7 @@ fn print_table(source: &std::path::Path, budgets: &[NuclearBudget]) {
             or_dash(b.torque_rate_per_gyr, 2)
         );
         for r in &b.rings {
-            let few = if r.particles < FEW_PARTICLES { "†" } else { "" };
+            let few = if noisy && r.particles < FEW_PARTICLES { "†" } else { "" };
             let shape = match (r.m2_amplitude, r.m2_phase_deg) {
                 (Some(a), Some(p)) => format!("{a:.2} @ {p:.0}°{few}"),
                 (Some(a), None) => format!("{a:.2}{few}"),
@@ -78,7 +82,7 @@ fn print_table(source: &std::path::Path, budgets: &[NuclearBudget]) {
         }
         println!("{line}");
     }
-    if budgets.iter().flat_map(|b| &b.rings).any(|r| r.particles > 0 && r.particles < FEW_PARTICLES) {
+    if noisy && budgets.iter().flat_map(|b| &b.rings).any(|r| r.particles > 0 && r.particles < FEW_PARTICLES) {
         println!(
             "† fewer than {FEW_PARTICLES} particles in the ring: the amplitude is mostly shot noise (about √(2/N) with point-symmetric pairs)"
         );

@@ -159,17 +159,13 @@ pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
     Ok((n, half_width))
 }
 
-/// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
-/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size, CFL
-/// number and limiter are the snapshot's (a snapshot without `grid.limiter` was written before
-/// the limiter could be chosen, with the monotonized-central one), the ghost cells hold the
-/// run's initial disc again, and the interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
-/// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
-/// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
-pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig, Model), SimError> {
+/// The grid a snapshot was written by, from its /Parameters: size, half-width, CFL number and
+/// limiter (a snapshot without `grid.limiter` was written before the limiter could be chosen,
+/// with the monotonized-central one); refused for a snapshot that is not a grid's.
+pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
     let bad = |m: String| SimError::Input(m);
     let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
-    let (n, half_width) = geometry(snap)?;
+    let (cells, half_width) = geometry(snap)?;
     let cfl = match param("grid.cfl") {
         Some(ParamValue::Float(x)) if (MIN_CFL..=0.5).contains(x) => *x,
         v => return Err(bad(format!("/Parameters grid.cfl = {v:?}: must be a number in [{MIN_CFL}, 0.5]"))),
@@ -183,7 +179,20 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
         let v = param("grid.limiter");
         return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {}", Limiter::names())));
     };
-    let spec = GridSpec { cells: n, half_width, cfl, limiter };
+    Ok(GridSpec { cells, half_width, cfl, limiter })
+}
+
+/// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
+/// carries (e.g. `sound_speed=10`, `recycling.alpha=3`, `t_end=1.3`): the grid's size, CFL
+/// number and limiter are the snapshot's (a snapshot without `grid.limiter` was written before
+/// the limiter could be chosen, with the monotonized-central one), the ghost cells hold the
+/// run's initial disc again, and the interior cells the snapshot's Σ and velocity (the momentum Σv is rebuilt from them, so the
+/// continuation equals the uninterrupted run to rounding, not bit for bit). The keys that made
+/// the initial disc, and `bar_growth`, which sets the ghosts' orbits, cannot change.
+pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig, Model), SimError> {
+    let bad = |m: String| SimError::Input(m);
+    let spec = spec_of(snap)?;
+    let (n, half_width) = (spec.cells, spec.half_width);
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
     crate::run::restart::check_fixed_keys(&old, &config)?;

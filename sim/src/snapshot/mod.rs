@@ -253,7 +253,8 @@ fn check_values(path: &Path, s: &Snapshot) -> Result<(), SnapshotError> {
         value,
         expected,
     };
-    if !(0.0..=crate::config::MAX_GYR).contains(&s.time_gyr) {
+    // A run's last time comes from ticks and may exceed t_end = MAX_GYR by a rounding.
+    if !(0.0..=crate::config::MAX_GYR * (1.0 + 1e-9)).contains(&s.time_gyr) {
         return Err(bad("/Header attribute Time".into(), s.time_gyr, "a time in [0, 100] (Gyr)"));
     }
     // The message above spells the bound out.
