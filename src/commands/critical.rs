@@ -108,7 +108,7 @@ pub struct Critical {
     pub transition: &'static str,
     /// n of [`local_power`] across the final bracket; None when not bracketed.
     pub x2_power: Option<f64>,
-    /// What the paper reports for a model of this name (S or A), from data/reference.
+    /// What the paper reports for its Model S or A (recognised by content), from data/reference.
     pub paper: Option<String>,
     pub steps: Vec<Step>,
 }
@@ -234,12 +234,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(g) => sim::grid::snapshot_config(&config, g.cells),
             None => config.clone(),
         };
-        let finished = run_folder::make_ready(&out, &held, &model, args.reuse)?;
+        let finished = match run_folder::make_ready(&out, &held, &model, args.reuse)? {
+            Some(last) => Some((super::classify::load(&last)?, last)),
+            None => None,
+        };
         // The run file does not hold the grid's size, limiter and CFL number; a reused grid run
         // must have been made with this bisection's.
-        if let (Some(last), Some(want)) = (&finished, &grid) {
-            let (snap, _, _) = super::classify::load(last)?;
-            let have = sim::grid::spec_of(&snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
+        if let (Some(((snap, _, _), last)), Some(want)) = (&finished, &grid) {
+            let have = sim::grid::spec_of(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
             if have != *want {
                 return Err(input_error(format!(
                     "{} holds a grid run of another grid ({} cells, half-width {} kpc, CFL {}, limiter {}); \
@@ -254,8 +256,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
-            // As `classify` reads it, which is how a run's own last report is made too.
-            (Some(last), _) => super::classify::classify_file(last)?,
+            // As `classify` reads it (with the snapshot's own run file), which is how a run's own
+            // last report is made too; the model is this bisection's, so are its families.
+            (Some(((snap, _, snap_config), _)), _) => analyse(snap, snap_config, &ctx),
             (None, Some(opts)) => super::grid::run_grid(&config, &model, &ctx, opts, &out, |_| {})?,
             (None, None) => {
                 let mut sim =
