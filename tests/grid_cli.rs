@@ -24,12 +24,23 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     let out = barflow_ok(&["grid", "data/runs/S-2.toml", "--out", d, "--cells", "64", "--set", "t_end=0.1"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("64 x 64 cells of 0.2500 kpc"), "{text}");
-    // A grid run writes no log, so `inflow` says that rather than "no such file".
-    let out = barflow(&["inflow", d]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.code() == Some(2) && err.contains("the grid code writes no log.csv"), "{err}");
     let snaps: Vec<_> = (0..3).map(|k| dir.join(format!("snapshot_{k:04}.hdf5"))).collect();
     assert!(snaps.iter().all(|p| p.is_file()) && !dir.join("snapshot_0003.hdf5").exists());
+
+    // The grid's log: `inflow` reads it as an SPH run's, in one window per 0.05 Gyr, and each
+    // window's mass inside 1 kpc (the cells, from the log) is that of the snapshot at its end
+    // (its particles, from classify): two codes on the same state.
+    let out = barflow_ok(&["inflow", d, "--window", "0.05", "--json"]);
+    let windows: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let windows = windows.as_array().unwrap();
+    assert_eq!(windows.len(), 2, "{windows:?}");
+    for (w, snap) in windows.iter().zip(&snaps[1..]) {
+        let out = barflow_ok(&["classify", snap.to_str().unwrap(), "--json"]);
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let (logged, counted) = (w["mass_inside_1kpc"].as_f64().unwrap(), v["mass_inside_1kpc"].as_f64().unwrap());
+        assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
+        assert!(w["mdot_msun_per_gyr"].as_f64().unwrap().is_finite());
+    }
 
     // classify reads the grid's snapshot alone: young, so unsettled, with the run's c_s.
     let out = barflow_ok(&["classify", snaps[2].to_str().unwrap(), "--json"]);

@@ -40,13 +40,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 mod active;
-mod log;
+pub(crate) mod log;
 pub(crate) mod restart;
 mod slots;
 
 use active::density_of;
-pub use log::rows_continued;
-pub use restart::model_and_config;
+pub use log::{rows_continued, INFLOW_RADIUS_KPC};
+pub use restart::{model_and_config, require_before_t_end};
 
 /// Why a run stopped.
 #[derive(Debug, thiserror::Error)]
@@ -539,7 +539,7 @@ impl Simulation {
         // A restart in its own folder continues that run's log from the restart time.
         let continued =
             if self.tick > 0 && !self.fresh { log::rows_continued(&log_path, self.time_gyr()) } else { Vec::new() };
-        let mut log = std::io::BufWriter::new(log::start(&log_path, &continued).map_err(io(&log_path))?);
+        let mut log = std::io::BufWriter::new(log::start(&log_path, Simulation::LOG_HEADER, &continued).map_err(io(&log_path))?);
         let t0 = Instant::now();
         let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();

@@ -2,7 +2,8 @@
 //! [--set key=value ...]`
 //! and `barflow grid --restart SNAPSHOT --out DIR [--set key=value ...]`: the same run with the
 //! grid code of `sim::grid` instead of SPH, as an independent check. It writes snapshots that
-//! `classify` and the plots read, and prints each one's verdict. `barflow grid --from-sph
+//! `classify` and the plots read, and a log.csv that `inflow` reads, and prints each snapshot's
+//! verdict. `barflow grid --from-sph
 //! SNAPSHOT --out DIR [--within R]` carries an SPH run on with the grid from that snapshot's
 //! smoothed Σ and velocity (eqs. 6–7), to tell a difference in the state the methods reach from
 //! one in how they evolve it.
@@ -16,7 +17,7 @@ use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::grid::{Grid, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
+use sim::grid::{Grid, GridLog, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,8 +25,8 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct Args {
     /// Run file (TOML), e.g. data/runs/S-4.toml: model, sound speed, τ_on, bar growth, Σ0,
-    /// r_inner, recycling, t_end and output.every are used; the SPH keys (particles, viscosity,
-    /// time-step factors) have no meaning here.
+    /// r_inner, recycling, t_end and output.every are used, and dt_max sets the log's rows; the
+    /// other SPH keys (particles, viscosity, time-step factors) have no meaning here.
     #[arg(required_unless_present_any = ["restart", "from_sph"], conflicts_with_all = ["restart", "from_sph"])]
     pub runfile: Option<PathBuf>,
     /// Continue a grid run from one of its snapshots, into another --out (its grid size, CFL
@@ -104,8 +105,8 @@ pub fn run_grid(
 }
 
 /// Advance `grid` to `config.t_end`, writing the snapshots of output.every from its present
-/// time on (that time's own one too, when it is an output time) and calling `each` with each
-/// snapshot's report; the last report is returned.
+/// time on (that time's own one too, when it is an output time) and log.csv from its present
+/// time, and calling `each` with each snapshot's report; the last report is returned.
 fn continue_grid(
     mut grid: Grid,
     config: &RunConfig,
@@ -119,8 +120,14 @@ fn continue_grid(
     // The run file holds t_end to a whole number of output.every (to 1e-6 of one).
     let n_out = (config.t_end / every).round() as usize;
     let mut last = None;
+    let mut log = GridLog::start(&out.join("log.csv"), &grid, config).map_err(|e| anyhow::anyhow!("{e}"))?;
     for k in first..=n_out {
-        grid.advance_to(k as f64 * every / GYR_PER_TIME_UNIT).map_err(|e| anyhow::anyhow!("{e}"))?;
+        if let Err(e) = grid.advance_to_with(k as f64 * every / GYR_PER_TIME_UNIT, |g| log.after_step(g)) {
+            // The log up to the failure stays with the last good snapshot.
+            log.flush().ok();
+            return Err(anyhow::anyhow!("{e}"));
+        }
+        log.row(&grid).and_then(|()| log.flush()).map_err(|e| anyhow::anyhow!("{e}"))?;
         let snap = grid.snapshot(config, model);
         write_snapshot(&snapshot_path(out, k), &snap).map_err(|e| anyhow::anyhow!("{e}"))?;
         // As `classify` will read the file: with the snapshot's own run file (no partners).

@@ -1,5 +1,5 @@
 //! `barflow inflow RUN [--window 0.3] [--json]`: the mass accretion rate through R = 1 kpc over
-//! time windows of a run, from its log (Section 2.4). The rate of a run falls as its inflow
+//! time windows of a run, SPH or grid, from its log (Section 2.4). The rate of a run falls as its inflow
 //! settles, so which window is compared with the paper's numbers matters (see the README).
 
 use super::print_json;
@@ -23,7 +23,7 @@ pub struct Args {
 const MAX_WINDOWS: f64 = 1e5;
 
 /// Why `given` (a folder or a file) has no log to read, when the reason is not the log's own:
-/// a snapshot passed for the run, or a grid run's folder (the grid code writes no log).
+/// a snapshot passed for the run, or a run folder whose log is missing.
 fn not_a_log(given: &std::path::Path, log: &std::path::Path) -> Option<String> {
     if given.extension().is_some_and(|e| e == "hdf5") {
         return Some("a snapshot; inflow reads a run's log.csv: pass the run's folder".into());
@@ -31,15 +31,8 @@ fn not_a_log(given: &std::path::Path, log: &std::path::Path) -> Option<String> {
     if !given.is_dir() || log.exists() {
         return None;
     }
-    let first = sim::snapshot::list_snapshots(given).into_iter().next()?;
-    let grid = sim::snapshot::read_snapshot(&first).is_ok_and(|s| sim::grid::is_grid_snapshot(&s));
-    Some(if grid {
-        "a grid run, and the grid code writes no log.csv, so it has no inflow history; `barflow nuclear` \
-         gives the mass inside a radius snapshot by snapshot"
-            .into()
-    } else {
-        "no log.csv in this folder (its snapshots are there: was the log removed?)".into()
-    })
+    sim::snapshot::list_snapshots(given).into_iter().next()?;
+    Some("no log.csv in this folder (its snapshots are there: was the log removed?)".into())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

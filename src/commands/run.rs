@@ -49,14 +49,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let snap = sim::snapshot::read_snapshot(snap_path).map_err(|e| input_error(e.to_string()))?;
         let sim = Simulation::from_snapshot(&snap, &args.set)
             .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
-        if sim.time_gyr() >= sim.t_end_gyr() {
-            return Err(input_error(format!(
-                "{}: snapshot time {} Gyr is not before t_end = {} Gyr; pass --set t_end=...",
-                snap_path.display(),
-                sim.time_gyr(),
-                sim.t_end_gyr()
-            )));
-        }
+        sim::run::require_before_t_end(sim.time_gyr(), sim.t_end_gyr())
+            .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
         println!("# restart from {} at t = {} Gyr", snap_path.display(), sim.time_gyr());
         sim
     } else {

@@ -23,13 +23,15 @@
 use crate::config::RunConfig;
 use crate::external::External;
 use crate::recycling;
-use crate::run::{model_and_config, SimError};
+use crate::run::{model_and_config, SimError, INFLOW_RADIUS_KPC};
 use crate::snapshot::{ParamValue, Snapshot};
 use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
 use rayon::prelude::*;
 
+mod log;
 mod scheme;
+pub use log::GridLog;
 pub use scheme::Limiter;
 use scheme::Scratch;
 
@@ -88,6 +90,12 @@ pub struct Grid {
     sigma_floor: f64,
     /// Eq. (5)'s α (M☉⁻¹ kpc² per internal time) and Σ0 (M☉/kpc²), when recycling is on.
     recycling: Option<(f64, f64)>,
+    /// Steps taken since this grid was made (a restart counts from 0).
+    pub steps: u64,
+    /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
+    /// [`INFLOW_RADIUS_KPC`] since this grid was made, M☉; the log takes it out of the change of
+    /// the mass inside to leave the inflow.
+    recycled_inside: f64,
     scratch: Scratch,
 }
 
@@ -335,6 +343,8 @@ impl Grid {
             ext,
             sigma_floor,
             recycling: None,
+            steps: 0,
+            recycled_inside: 0.0,
             scratch: Scratch::default(),
         }
     }
@@ -352,23 +362,56 @@ impl Grid {
         self
     }
 
-    /// Advance eq. (5) by dt exactly in every interior cell, velocities kept.
+    /// Advance eq. (5) by dt exactly in every interior cell, velocities kept, and add what it
+    /// changes inside [`INFLOW_RADIUS_KPC`] to `recycled_inside`.
     /// eq. (5): the Riccati equation dΣ/dt = α (Σ0² − Σ²) has Σ(dt) = Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ),
     /// τ = tanh(α Σ0 dt).
     fn recycle(&mut self, dt: f64) {
         let Some((alpha, sigma0)) = self.recycling else { return };
         let tau = (alpha * sigma0 * dt).tanh();
-        let np = self.np();
-        self.u.par_chunks_mut(np).enumerate().for_each(|(iy, row)| {
-            if !(GHOSTS..np - GHOSTS).contains(&iy) {
-                return;
+        let (np, half_width, dx) = (self.np(), self.half_width, self.dx);
+        // Per row, summed in order afterwards, so the log does not depend on the thread count.
+        let added: Vec<f64> = self
+            .u
+            .par_chunks_mut(np)
+            .enumerate()
+            .map(|(iy, row)| {
+                if !(GHOSTS..np - GHOSTS).contains(&iy) {
+                    return 0.0;
+                }
+                let y = cell_centre(iy, half_width, dx);
+                let mut added = 0.0;
+                for (ix, q) in row.iter_mut().enumerate().take(np - GHOSTS).skip(GHOSTS) {
+                    let s = q[0];
+                    let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
+                    if cell_centre(ix, half_width, dx).hypot(y) < INFLOW_RADIUS_KPC {
+                        added += s * (ratio - 1.0);
+                    }
+                    *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
+                }
+                added
+            })
+            .collect();
+        self.recycled_inside += added.iter().sum::<f64>() * dx * dx;
+    }
+
+    /// Gas mass in the interior cells whose centres lie inside `radius`, M☉ (all of them for an
+    /// infinite radius): the grid's counterpart of the particles inside a circle.
+    pub fn mass_inside(&self, radius: f64) -> f64 {
+        let (np, dx) = (self.np(), self.dx);
+        let mut mass = 0.0;
+        for iy in GHOSTS..np - GHOSTS {
+            let y = cell_centre(iy, self.half_width, dx);
+            if y.abs() >= radius {
+                continue;
             }
-            for q in &mut row[GHOSTS..np - GHOSTS] {
-                let s = q[0];
-                let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
-                *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
+            for ix in GHOSTS..np - GHOSTS {
+                if cell_centre(ix, self.half_width, dx).hypot(y) < radius {
+                    mass += self.u[iy * np + ix][0];
+                }
             }
-        });
+        }
+        mass * dx * dx
     }
 
     fn np(&self) -> usize {
@@ -381,12 +424,23 @@ impl Grid {
         self.recycle(0.5 * dt);
         self.hydro_step(dt);
         self.recycle(0.5 * dt);
+        self.steps += 1;
     }
 
     /// Steps of at most max_dt() until internal time t_end; returns the number of steps.
     /// Fails, naming the time, when the state stops being finite or the step collapses below
     /// 1e-9 of the time left (a blown-up flow), instead of running on or hanging.
     pub fn advance_to(&mut self, t_end: f64) -> Result<usize, String> {
+        self.advance_to_with(t_end, |_| Ok(()))
+    }
+
+    /// [`Grid::advance_to`], calling `after_step` after every step (the log's hook); its error
+    /// stops the run.
+    pub fn advance_to_with(
+        &mut self,
+        t_end: f64,
+        mut after_step: impl FnMut(&Grid) -> Result<(), String>,
+    ) -> Result<usize, String> {
         let mut steps = 0;
         while self.t < t_end * (1.0 - 1e-12) {
             let left = t_end - self.t;
@@ -397,6 +451,7 @@ impl Grid {
             }
             self.step(dt.min(left));
             steps += 1;
+            after_step(self)?;
         }
         Ok(steps)
     }

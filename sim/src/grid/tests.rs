@@ -258,3 +258,77 @@ fn a_restart_keeps_the_snapshots_limiter() {
     let Err(e) = with(Some(ParamValue::Str("superbee".into()))) else { panic!("an unknown limiter was taken") };
     assert!(e.to_string().contains("grid.limiter") && e.to_string().contains("superbee"), "{e}");
 }
+
+/// The rows of a grid log written by `run` (a grid advanced with its log to `t_end`, internal
+/// time), as (time in Gyr, Ṁ and recycling rate in M☉/Gyr) after the first row.
+fn logged_rates(name: &str, mut g: Grid, t_end: f64) -> Vec<(f64, f64, f64)> {
+    let dir = std::env::temp_dir().join(format!("barflow-grid-log-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("log.csv");
+    let mut log = GridLog::start(&path, &g, &RunConfig::default()).unwrap();
+    g.advance_to_with(t_end, |g| log.after_step(g)).unwrap();
+    log.row(&g).unwrap();
+    log.flush().unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(GridLog::HEADER));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows[0][0], 0.0);
+    rows[1..].iter().map(|r| (r[0], r[4], r[5])).collect()
+}
+
+/// A constructed inflow: gas of uniform Σ0 streaming radially inwards at V = 10 km/s, with no
+/// galaxy and a sound speed of 1 km/s (so it coasts). Continuity gives Σ(R, t) = Σ0 (R + V t)/R,
+/// so the inflow through R = 1 kpc is Ṁ = 2π R Σ0 V (1 + V t / R), linear in t: each log row's
+/// rate must be that at the middle of its interval. On 128² cells of 1/32 kpc.
+#[test]
+fn the_grid_log_measures_a_constructed_inflow_through_1_kpc() {
+    let (sigma0, v_in) = (1e6, 10.0);
+    let g = Grid::with_initial(no_galaxy(), 128, 2.0, 1.0, 0.4, |x, _| {
+        let r = x[0].hypot(x[1]);
+        (sigma0, [-v_in * x[0] / r, -v_in * x[1] / r])
+    });
+    // Four of the SPH's largest steps (output.every / 32 = 1.5625e-3 Gyr).
+    let t_end = 4.0 * 0.05 / 32.0 / GYR_PER_TIME_UNIT;
+    let rows = logged_rates("inflow", g, t_end);
+    assert_eq!(rows.len(), 4, "{rows:?}");
+    let mut t_prev = 0.0;
+    for &(t, mdot, recycling) in &rows {
+        let t_mid = 0.5 * (t + t_prev) / GYR_PER_TIME_UNIT;
+        let exact = 2.0 * std::f64::consts::PI * sigma0 * v_in * (1.0 + v_in * t_mid) / GYR_PER_TIME_UNIT;
+        assert!((mdot / exact - 1.0).abs() < 0.01, "at {t} Gyr: Ṁ {mdot:.4e}, exact {exact:.4e}");
+        assert_eq!(recycling, 0.0);
+        t_prev = t;
+    }
+}
+
+/// Recycling is not inflow: gas at rest at 2 Σ0 with eq. (5) on loses mass everywhere at the
+/// same rate, so nothing crosses R = 1 kpc (Ṁ = 0 to rounding) while the mass inside falls at
+/// the rate the recycling column gives, which is eq. (5)'s exact solution times the area of the
+/// cells inside (on 64² cells of 1/16 kpc; c_s = 100 km/s only sets the step).
+#[test]
+fn the_grid_log_does_not_count_recycling_as_inflow() {
+    let sigma0 = 1e6;
+    let alpha = 20.0 / sigma0;
+    let (n, half_width) = (64, 2.0);
+    let g = Grid::with_initial(no_galaxy(), n, half_width, 100.0, 0.4, |_, _| (2.0 * sigma0, [0.0; 2]))
+        .with_recycling(alpha, sigma0);
+    let area = g.dx * g.dx * g.cells().iter().filter(|c| c.pos[0].hypot(c.pos[1]) < 1.0).count() as f64;
+    let t_end = 4.0 * 0.05 / 32.0 / GYR_PER_TIME_UNIT;
+    let rows = logged_rates("recycling", g, t_end);
+    assert_eq!(rows.len(), 4);
+    let sigma = |t_gyr: f64| {
+        let tau = (alpha * sigma0 * t_gyr / GYR_PER_TIME_UNIT).tanh();
+        sigma0 * (2.0 * sigma0 + sigma0 * tau) / (sigma0 + 2.0 * sigma0 * tau)
+    };
+    let mut t_prev = 0.0;
+    for &(t, mdot, recycling) in &rows {
+        let exact = area * (sigma(t) - sigma(t_prev)) / (t - t_prev);
+        assert!(exact < 0.0);
+        // The log's times have 9 decimals (1e-9 Gyr in a 1.6e-3 Gyr row).
+        assert!((recycling / exact - 1.0).abs() < 1e-5, "at {t} Gyr: recycling {recycling:.6e}, eq. (5) {exact:.6e}");
+        assert!(mdot.abs() < 1e-9 * exact.abs(), "at {t} Gyr: Ṁ {mdot:e} with no flow");
+        t_prev = t;
+    }
+}

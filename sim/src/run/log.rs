@@ -5,8 +5,10 @@ use super::Simulation;
 use std::fs::File;
 use std::path::Path;
 
-/// Radius of the logged mass flux, kpc.
-const R_FLUX: f64 = 1.0;
+/// Radius of the logged mass flux, kpc (Section 2.4 gives the rates at 1 kpc); the grid's log
+/// uses it too.
+pub const INFLOW_RADIUS_KPC: f64 = 1.0;
+const R_FLUX: f64 = INFLOW_RADIUS_KPC;
 
 impl Simulation {
     /// Log columns at the current (synchronous) time.
@@ -93,11 +95,11 @@ pub fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
     }
 }
 
-/// Start `log.csv` with its header and the `continued` rows, and open it for appending. The
+/// Start `log.csv` with `header` and the `continued` rows, and open it for appending. The
 /// start is atomic (see [`crate::snapshot::write_atomic`]), so a run killed at any moment leaves
 /// either the old log or the new one, never the old one cut short.
-pub(super) fn start(path: &Path, continued: &[String]) -> std::io::Result<File> {
-    let mut text = format!("{}\n", Simulation::LOG_HEADER);
+pub(crate) fn start(path: &Path, header: &str, continued: &[String]) -> std::io::Result<File> {
+    let mut text = format!("{header}\n");
     for row in continued {
         text += row;
         text.push('\n');

@@ -59,6 +59,18 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
     Ok(())
 }
 
+/// A run that starts from a snapshot at `t_gyr` must have time left: t_end after it (to
+/// rounding). The library allows t = t_end (a restart that only writes its snapshot again); the
+/// CLI and a start from a grid snapshot, which would run nothing, refuse it with this.
+pub fn require_before_t_end(t_gyr: f64, t_end: f64) -> Result<(), SimError> {
+    if t_gyr >= t_end * (1.0 - 1e-9) {
+        return Err(SimError::Input(format!(
+            "snapshot time {t_gyr} Gyr is not before t_end = {t_end} Gyr; pass --set t_end=..."
+        )));
+    }
+    Ok(())
+}
+
 /// What a restart at `t_gyr` may change of the bar and the end time (SPH and grid alike): t_end
 /// not before t (to rounding: 12 × 0.05 is 0.6000000000000001), and while the bar still grows,
 /// neither how (`bar_growth`) nor how long (`tau_on`), since its amplitude A(t) would jump.
@@ -220,12 +232,7 @@ impl Simulation {
         }
         check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
         let t = snap.time_gyr;
-        if t >= config.t_end * (1.0 - 1e-9) {
-            return Err(SimError::Input(format!(
-                "snapshot time {t} Gyr is not before t_end = {} Gyr; pass --set t_end=...",
-                config.t_end
-            )));
-        }
+        require_before_t_end(t, config.t_end)?;
         let k = t / config.output.every;
         if (k - k.round()).abs() > 1e-6 {
             return Err(SimError::Input(format!(
