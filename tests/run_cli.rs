@@ -187,6 +187,12 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     assert!(
         std::fs::read(b.join("snapshot_0002.hdf5")).unwrap() == std::fs::read(a.join("snapshot_0002.hdf5")).unwrap()
     );
+    // From its last snapshot with no later t_end there is nothing to run: refused, naming it.
+    let last = b.join("snapshot_0002.hdf5");
+    let o = barflow(&["run", "--restart", last.to_str().unwrap(), "--out", b.join("again").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("snapshot_0002.hdf5") && err.contains("not before t_end = 0.04"), "{err}");
     // A restart from the middle would leave a later snapshot of the old run behind: refused,
     // and with --overwrite that snapshot is replaced by the new run's.
     let mid = b.join("snapshot_0001.hdf5");
