@@ -539,7 +539,8 @@ impl Simulation {
         // A restart in its own folder continues that run's log from the restart time.
         let continued =
             if self.tick > 0 && !self.fresh { log::rows_continued(&log_path, self.time_gyr()) } else { Vec::new() };
-        let mut log = std::io::BufWriter::new(log::start(&log_path, Simulation::LOG_HEADER, &continued).map_err(io(&log_path))?);
+        let mut log =
+            std::io::BufWriter::new(log::start(&log_path, Simulation::LOG_HEADER, &continued).map_err(io(&log_path))?);
         let t0 = Instant::now();
         let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();
