@@ -18,6 +18,9 @@
 //! ramp A(t) as [`External`]. Two ghost layers on each side hold the initial state, so gas
 //! flows in and out of the box as the undisturbed disc would.
 //!
+//! **Log** (in `grid/log.rs`): `log.csv` with the gas mass inside 1 kpc and the inflow through
+//! it, the columns `barflow inflow` reads from an SPH run's log.
+//!
 //! Units are the simulator's: kpc, km/s, M☉/kpc², time in kpc/(km/s).
 
 use crate::config::RunConfig;
