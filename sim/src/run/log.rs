@@ -8,16 +8,15 @@ use std::path::Path;
 /// Radius of the logged mass flux, kpc (Section 2.4 gives the rates at 1 kpc); the grid's log
 /// uses it too.
 pub const INFLOW_RADIUS_KPC: f64 = 1.0;
-const R_FLUX: f64 = INFLOW_RADIUS_KPC;
 
 impl Simulation {
     /// Log columns at the current (synchronous) time.
     pub const LOG_HEADER: &'static str = "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,\
         mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s";
 
-    /// Start counting crossings of R_FLUX from the current state.
+    /// Start counting crossings of INFLOW_RADIUS_KPC from the current state.
     pub(super) fn reset_log_state(&mut self) {
-        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < R_FLUX).collect();
+        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < INFLOW_RADIUS_KPC).collect();
         self.log_tick = self.tick;
     }
 
@@ -41,7 +40,7 @@ impl Simulation {
                     - 0.5 * f.omega_p * f.omega_p * (xb[0] * xb[0] + xb[1] * xb[1]));
             lz += m * (x[0] * v[1] - x[1] * v[0]);
             mg += m;
-            let inside = x[0].hypot(x[1]) < R_FLUX;
+            let inside = x[0].hypot(x[1]) < INFLOW_RADIUS_KPC;
             if inside {
                 min1 += m;
             }
