@@ -139,7 +139,8 @@ fn recycling_refills_a_hole_at_the_rate_of_eq_5() {
 /// the uninterrupted run's to rounding (the momentum is rebuilt from Σ and v); overrides (c_s =
 /// 30 km/s, recycling on) take effect; a minmod run continues with minmod (its own uninterrupted
 /// run's to rounding, not the MC run's); the snapshot's own folder, an SPH snapshot, a changed
-/// disc, grid or bar growth and a t_end before the snapshot are refused.
+/// disc, grid or bar growth, and a t_end before or at the snapshot's time (nothing left to run)
+/// are refused.
 #[test]
 fn a_grid_run_continues_from_its_snapshot() {
     let dir = fresh_scratch("grid/restart");
@@ -201,6 +202,10 @@ fn a_grid_run_continues_from_its_snapshot() {
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--limiter", "minmod"], "--limiter"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "bar_growth=whole"], "bar_growth"),
+        (
+            vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "t_end=0.02"],
+            "is not before t_end",
+        ),
         (
             vec![
                 "grid",
@@ -299,7 +304,8 @@ fn critical_with_grid_bisects_on_grid_runs() {
 /// `grid --from-sph` carries an SPH run on from its snapshot. Started from a run's t = 0
 /// snapshot, the grid's first snapshot is the grid's own t = 0 disc (Σ0 on circular orbits)
 /// inside --within to the accuracy of SPH smoothing (eqs. 6–7), and that disc to rounding
-/// outside it. A grid snapshot, or a t_end before the snapshot, is refused.
+/// outside it. A grid snapshot, a t_end before the snapshot, or the run's last snapshot with no
+/// later t_end (nothing left to run), is refused.
 #[test]
 fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
     let sph = common::small_run("grid/from-sph-run", &["particles=20000", "t_end=0.02", "output.every=0.02"]);
@@ -339,6 +345,7 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
             vec!["grid", "--from-sph", later.to_str().unwrap(), "--set", "t_end=0.01", "--set", "output.every=0.01"],
             "after t_end",
         ),
+        (vec!["grid", "--from-sph", later.to_str().unwrap()], "is not before t_end"),
         (vec!["grid", "--from-sph", start, "--within", "-1"], "--within -1"),
     ] {
         let mut args = args.clone();

@@ -182,6 +182,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
             let started = from_sph(&snap, &label, &args.set, &spec, args.within)?;
+            sim::run::require_before_t_end(snap.time_gyr, started.1.t_end)
+                .map_err(|e| input_error(format!("--from-sph {label}: {e}")))?;
             println!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
             started
         }
@@ -189,6 +191,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
             let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
+            sim::run::require_before_t_end(snap.time_gyr, config.t_end)
+                .map_err(|e| input_error(format!("{label}: {e}")))?;
             if path.parent().is_some_and(|d| same_folder(d, &args.out)) {
                 return Err(input_error(format!(
                     "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"

@@ -61,8 +61,8 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
 
 /// A run that starts from a snapshot at `t_gyr` must have time left: t_end after it (to
 /// rounding). The library allows t = t_end (a restart that only writes its snapshot again);
-/// `barflow run --restart` and an SPH start from a grid snapshot, which would run nothing,
-/// refuse it with this (`barflow grid --restart` does not: it writes that snapshot again).
+/// `barflow run --restart` and `--from-grid`, and `barflow grid --restart` and `--from-sph`,
+/// which would run nothing, refuse it with this.
 pub fn require_before_t_end(t_gyr: f64, t_end: f64) -> Result<(), SimError> {
     if t_gyr >= t_end * (1.0 - 1e-9) {
         return Err(SimError::Input(format!(
