@@ -21,7 +21,7 @@ pub fn report(m: &Model) -> Value {
 }
 
 /// What a researcher should know before trusting this model's orbits and flows: no bar, a bar
-/// longer than corotation, no Lagrange points found.
+/// longer than corotation, no Lagrange points found (and why, when there is no corotation).
 pub fn notes(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Vec<String> {
     let mut notes = Vec::new();
     match &m.bar {
@@ -40,10 +40,16 @@ pub fn notes(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Vec<St
             }
         }
     }
-    if lp.is_none() {
-        notes.push(
+    match (lp, res.corotation) {
+        (None, None) => notes.push(
+            "no Lagrange points: Ω(R) = Ω_p nowhere (no corotation radius), so the centre is the bar frame's only \
+             equilibrium; a pattern this fast or this slow has no corotation region for orbits or gas to respect"
+                .into(),
+        ),
+        (None, Some(_)) => notes.push(
             "no Lagrange points found: the effective potential has no saddle or maximum within the search range".into(),
-        );
+        ),
+        _ => {}
     }
     notes
 }
@@ -119,8 +125,9 @@ mod tests {
         assert!(to_json(&m, &res, None)["ilr"][0].is_null());
     }
 
-    /// The paper's model needs no note; the same without its bar, or with a bar too fast for
-    /// its length (corotation inside a = 5 kpc), gets one saying so.
+    /// The paper's model needs no note; the same without its bar, with a bar too fast for its
+    /// length (corotation inside a = 5 kpc), or with one faster than any circular orbit (no
+    /// corotation, no Lagrange points), gets one saying so.
     #[test]
     fn notes_flag_a_missing_bar_and_a_bar_beyond_corotation() {
         let s = Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
@@ -133,5 +140,11 @@ mod tests {
         assert!(cr < 5.0, "the check needs corotation inside the bar: {cr}");
         let n = notes_of(&fast);
         assert!(n.len() == 1 && n[0].contains(&format!("beyond corotation ({cr:.2} kpc)")), "{n:?}");
+        // Faster than Ω(R) anywhere (the bulge's central Ω is about 650 km/s/kpc): no corotation,
+        // so no equilibrium but the centre, and the note says that is why.
+        let spinning = Model { pattern_speed: 1e4, ..s.clone() };
+        assert!(Resonances::of(&spinning).corotation.is_none() && LagrangePoints::of(&spinning).is_none());
+        let n = notes_of(&spinning);
+        assert!(n.len() == 1 && n[0].starts_with("no Lagrange points: Ω(R) = Ω_p nowhere"), "{n:?}");
     }
 }
