@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder for fig1.png … fig9.png.
+    /// Output folder for fig1.png … fig9.png (and fig6-S.png, Fig. 6's experiment in Model S).
     #[arg(long, default_value = "out/figures")]
     pub out: PathBuf,
     /// Folder of the Table 1 runs (reused when finished, run otherwise); default that of
@@ -35,7 +35,7 @@ pub struct Args {
     /// Override for every run (repeatable), e.g. --set particles=4000 for a quick look.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Only these figures (repeatable): 1, 2, 3, 4, 5, 6, 7, 8, 9.
+    /// Only these figures (repeatable): 1, 2, 3, 4, 5, 6 (fig6.png and fig6-S.png), 7, 8, 9.
     #[arg(long)]
     pub only: Vec<u32>,
 }
@@ -96,7 +96,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
     }
     if want(6) {
-        restart_experiment(&args, &runs.dir, &args.out.join("fig6.png"))?;
+        restart_experiment(&args, "A-3", &runs.dir.join("restart-experiment"), &args.out.join("fig6.png"))?;
+        restart_experiment(&args, "S-5", &runs.dir.join("restart-experiment-S"), &args.out.join("fig6-S.png"))?;
     }
     if want(7) {
         let mut panels = Vec::new();
@@ -217,12 +218,13 @@ fn slits(
     Ok(())
 }
 
-/// Fig. 6, the restart experiment of Section 4.3 (Model A, bar period 0.174 Gyr): an on-axis
-/// flow (A-3's parameters without recycling, 0.6 Gyr), then c_s dropped to 10 km/s for 0.3 Gyr,
-/// then recycling with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more.
-fn restart_experiment(args: &Args, runs: &Path, out: &Path) -> anyhow::Result<()> {
-    let base = args.runfiles.join("A-3.toml");
-    let dir = runs.join("restart-experiment");
+/// Fig. 6, the restart experiment of Section 4.3: an on-axis flow (run `base`'s parameters
+/// without recycling, to its t_end), then c_s dropped to 10 km/s for 0.3 Gyr, then recycling
+/// with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more, in folder `dir` under the runs. The paper's is
+/// Model A (its caption's bar period, 0.174 Gyr, is A's): `base` A-3. The same experiment in
+/// Model S starts from S-5.
+fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow::Result<()> {
+    let base = args.runfiles.join(format!("{base}.toml"));
     let mut set = args.set.clone();
     set.push("recycling.enabled=false".into());
     let (config, model) = load_run(&base, &set)?;
@@ -250,5 +252,5 @@ fn restart_experiment(args: &Args, runs: &Path, out: &Path) -> anyhow::Result<()
         let (s, m, c) = super::classify::load(p)?;
         panels.push((format!("{label}: c_s = {}, t = {:.2} Gyr", c.sound_speed, s.time_gyr), s, m));
     }
-    grid(&panels, (1, 3), "Fig. 6: restart experiment, Model A", out)
+    grid(&panels, (1, 3), &format!("Fig. 6: restart experiment, Model {}", panels[0].2.name), out)
 }
