@@ -220,7 +220,7 @@ fn slits(
 
 /// Fig. 6, the restart experiment of Section 4.3: an on-axis flow (run `base`'s parameters
 /// without recycling, to its t_end), then c_s dropped to 10 km/s for 0.3 Gyr, then recycling
-/// with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more, in folder `dir` under the runs. The paper's is
+/// with α = 3 M☉⁻¹ pc² Gyr⁻¹ for 0.4 Gyr more, its three runs in folder `dir`. The paper's is
 /// Model A (its caption's bar period, 0.174 Gyr, is A's): `base` A-3. The same experiment in
 /// Model S starts from S-5.
 fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow::Result<()> {
