@@ -182,8 +182,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
             let started = from_sph(&snap, &label, &args.set, &spec, args.within)?;
-            sim::run::require_before_t_end(snap.time_gyr, started.1.t_end)
-                .map_err(|e| input_error(format!("--from-sph {label}: {e}")))?;
             println!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
             started
         }
@@ -191,8 +189,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
             let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
-            sim::run::require_before_t_end(snap.time_gyr, config.t_end)
-                .map_err(|e| input_error(format!("{label}: {e}")))?;
             if path.parent().is_some_and(|d| same_folder(d, &args.out)) {
                 return Err(input_error(format!(
                     "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"
@@ -210,6 +206,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return Err(input_error("give a RUNFILE, --restart SNAPSHOT or --from-sph SNAPSHOT".to_string()))
         }
     };
+    // A start from a snapshot (either method's) needs time left to run, as `run`'s do.
+    if let Some(path) = args.restart.as_ref().or(args.from_sph.as_ref()) {
+        sim::run::require_before_t_end(grid.t, config.t_end)
+            .map_err(|e| input_error(format!("{}: {e}", path.display())))?;
+    }
     run_folder::prepare(&args.out)?;
     run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
     let started = Instant::now();
