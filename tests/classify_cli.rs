@@ -12,15 +12,24 @@ fn scratch(name: &str) -> PathBuf {
     common::fresh_scratch(&format!("classify/{name}"))
 }
 
-/// Run `runfile` with overrides into a fresh folder; return the folder.
-fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {
+/// `barflow run` with `start` (a run file, or `--restart SNAPSHOT`) and `--set` overrides into a
+/// fresh folder; return the folder.
+fn run_from(name: &str, start: &[&str], set: &[&str]) -> PathBuf {
     let dir = scratch(name);
-    let mut args = vec!["run", runfile, "--out", dir.to_str().unwrap(), "--quiet"];
+    let mut args = [&["run"][..], start, &["--out", dir.to_str().unwrap(), "--quiet"]].concat();
     for s in set {
         args.extend(["--set", s]);
     }
     barflow_ok(&args);
     dir
+}
+
+fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {
+    run_from(name, &[runfile], set)
+}
+
+fn restart(name: &str, snap: &Path, set: &[&str]) -> PathBuf {
+    run_from(name, &["--restart", snap.to_str().unwrap()], set)
 }
 
 fn classify(snap: &Path) -> Value {
@@ -181,11 +190,19 @@ fn shocks_start_farther_out_in_colder_gas() {
     assert!(x_cold > x_hot + 0.2, "10 km/s: {x_cold:.2} kpc, 30 km/s: {x_hot:.2} kpc");
 }
 
-/// Section 4.3: "a massive disk set up previously is hard to perturb". At 15 km/s a cold start
-/// ends off-axis on x2 orbits, but the on-axis flow of the 30 km/s run, restarted at 15 km/s,
-/// keeps its x1 disc along the bar for a bar period: the mode depends on the history.
+/// Fig. 6's restart experiment (Section 4.3), in small runs.
+///
+/// 1. "A massive disk set up previously is hard to perturb": at 15 km/s a cold start ends
+///    off-axis on x2 orbits, but the on-axis flow of the 30 km/s run, restarted at 15 km/s, keeps
+///    its x1 disc along the bar for a bar period: the mode depends on the history.
+/// 2. Recycling (eq. 5, α = 3 as in Fig. 6) then removes the dense x1 disc and the flow turns
+///    off-axis: restarted from that on-axis state at the figure's 10 km/s, with recycling it is
+///    off-axis 0.2 Gyr later (a bar period), with x2 above x1 and most of the gas inside 1 kpc
+///    gone; without recycling the same restart is still on-axis. (With `ic_seed` 0, 1 and 2:
+///    x2 0.46–0.54 against x1 0.35–0.41 with recycling, x1 0.65–0.72 without, the gas inside
+///    1 kpc 2.5–2.8e6 against 3.6e7 M☉.)
 #[test]
-fn an_x1_disc_keeps_the_flow_on_axis_when_cs_drops() {
+fn the_restart_experiment_of_fig6() {
     let hot = &small_runs()[1].0;
     let (cold, restarted) = std::thread::scope(|s| {
         let cold = s.spawn(|| {
@@ -193,29 +210,32 @@ fn an_x1_disc_keeps_the_flow_on_axis_when_cs_drops() {
             classify(&dir.join("snapshot_0008.hdf5"))
         });
         let restarted = s.spawn(|| {
-            let dir = scratch("cs30-to-15");
             let snap = hot.join("snapshot_0008.hdf5");
-            barflow_ok(&[
-                "run",
-                "--restart",
-                snap.to_str().unwrap(),
-                "--set",
-                "sound_speed=15",
-                "--set",
-                "t_end=0.6",
-                "--out",
-                dir.to_str().unwrap(),
-                "--quiet",
-            ]);
-            classify(&dir.join("snapshot_0012.hdf5"))
+            restart("cs30-to-15", &snap, &["sound_speed=15", "t_end=0.6"])
         });
         (cold.join().unwrap(), restarted.join().unwrap())
     });
+    let on_axis = restarted.join("snapshot_0012.hdf5");
+    let restarted = classify(&on_axis);
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     assert_eq!(cold["mode"], "off-axis", "{cold}");
     assert_eq!(restarted["mode"], "on-axis", "{restarted}");
     assert_eq!(restarted["sound_speed"], 15.0);
     assert!(f(&restarted, "x1_inner_mass_fraction") > f(&restarted, "x2_mass_fraction"), "{restarted}");
+
+    let later = |name: &str, set: &[&str]| classify(&restart(name, &on_axis, set).join("snapshot_0016.hdf5"));
+    let (recycled, kept) = std::thread::scope(|s| {
+        let recycled = s.spawn(|| later("cs10-recycled", &["sound_speed=10", "recycling.alpha=3", "t_end=0.8"]));
+        let kept = s.spawn(|| later("cs10", &["sound_speed=10", "t_end=0.8"]));
+        (recycled.join().unwrap(), kept.join().unwrap())
+    });
+    assert_eq!(recycled["recycling"], true, "{recycled}");
+    assert_eq!(recycled["mode"], "off-axis", "{recycled}");
+    assert!(f(&recycled, "x2_mass_fraction") > f(&recycled, "x1_inner_mass_fraction"), "{recycled}");
+    assert_eq!(kept["mode"], "on-axis", "{kept}");
+    assert!(f(&kept, "x1_inner_mass_fraction") > f(&kept, "x2_mass_fraction"), "{kept}");
+    let inside = |v: &Value| f(v, "mass_inside_1kpc");
+    assert!(inside(&recycled) < 0.25 * inside(&kept), "recycled {recycled}\nkept {kept}");
 }
 
 /// The criteria are the model's, not Model S's: `data/models/A-no-ILR.toml` (Model A with a
