@@ -12,16 +12,9 @@ fn scratch(name: &str) -> PathBuf {
     common::fresh_scratch(&format!("classify/{name}"))
 }
 
-/// `barflow run` with `start` (a run file, or `--restart SNAPSHOT`) and `--set` overrides into a
-/// fresh folder; return the folder.
+/// `common::run_from` into this file's scratch folder `name`.
 fn run_from(name: &str, start: &[&str], set: &[&str]) -> PathBuf {
-    let dir = scratch(name);
-    let mut args = [&["run"][..], start, &["--out", dir.to_str().unwrap(), "--quiet"]].concat();
-    for s in set {
-        args.extend(["--set", s]);
-    }
-    barflow_ok(&args);
-    dir
+    common::run_from(&format!("classify/{name}"), start, set)
 }
 
 fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {

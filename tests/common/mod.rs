@@ -52,16 +52,21 @@ pub fn fresh_scratch(name: &str) -> PathBuf {
     d
 }
 
-/// A short S-2 run into the fresh scratch folder `name`, with `--set` overrides such as
-/// `"particles=500"`; its folder.
-pub fn small_run(name: &str, set: &[&str]) -> PathBuf {
+/// `barflow run` with `start` (a run file, or `--restart SNAPSHOT`) and `--set` overrides such
+/// as `"particles=500"`, quietly into the fresh scratch folder `name`; its folder.
+pub fn run_from(name: &str, start: &[&str], set: &[&str]) -> PathBuf {
     let dir = fresh_scratch(name);
-    let mut args = vec!["run", "data/runs/S-2.toml", "--out", dir.to_str().unwrap(), "--quiet"];
+    let mut args = [&["run"][..], start, &["--out", dir.to_str().unwrap(), "--quiet"]].concat();
     for s in set {
         args.extend(["--set", s]);
     }
     barflow_ok(&args);
     dir
+}
+
+/// A short S-2 run into the fresh scratch folder `name`, with `--set` overrides; its folder.
+pub fn small_run(name: &str, set: &[&str]) -> PathBuf {
+    run_from(name, &["data/runs/S-2.toml"], set)
 }
 
 /// Model S's m = 0 rotation curve from `barflow model --json`, (R, v_c) in 0.25 kpc steps,
