@@ -83,7 +83,9 @@ fn no_ilr_no_transition() {
     let v = json_of(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(v["critical_sound_speed"].is_null(), "{v}");
     assert_eq!(steps(&v), [(10.0, false), (30.0, false)], "{v}");
-    let text = barflow(&args[..args.len() - 1].iter().map(String::as_str).collect::<Vec<_>>());
+    // The table from the same two runs, reused.
+    let text: Vec<&str> = args[..args.len() - 1].iter().map(String::as_str).chain(["--reuse"]).collect();
+    let text = barflow(&text);
     let line = String::from_utf8_lossy(&text.stdout);
     assert!(line.contains("no transition bracketed in [10, 30] km/s: on-axis at 10 and on-axis at 30 km/s"), "{line}");
 }

@@ -163,7 +163,7 @@ fn shock_tube(limiter: Limiter, max_width: usize) -> usize {
     let s_star = 0.5 * (lo + hi);
     let u_star = c * (sl / s_star).ln();
     let shock_speed = c * (s_star / sr).sqrt();
-    let mut g = Grid::with_initial(no_galaxy(), 400, 1.0, c, 0.4, |x, _| {
+    let mut g = Grid::with_initial(no_galaxy(), 200, 1.0, c, 0.4, |x, _| {
         if x[0] < 0.0 {
             (sl, [0.0, 20.0])
         } else {
@@ -173,11 +173,12 @@ fn shock_tube(limiter: Limiter, max_width: usize) -> usize {
     .with_limiter(limiter);
     let t = 0.025;
     g.advance_to(t).unwrap();
-    let row: Vec<Cell> = g.cells().into_iter().filter(|cl| (cl.pos[1] - 0.0025).abs() < 1e-9).collect();
-    assert_eq!(row.len(), 400);
-    // The plateau: between the rarefaction's tail (u* − c) t and the contact u* t.
+    let row: Vec<Cell> = g.cells().into_iter().filter(|cl| (cl.pos[1] - 0.5 * g.dx).abs() < 1e-9).collect();
+    assert_eq!(row.len(), 200);
+    // The plateau: between the rarefaction's tail (u* − c) t and the shock, four cells in from each.
+    let edge = 4.0 * g.dx;
     let plateau: Vec<&Cell> =
-        row.iter().filter(|cl| cl.pos[0] > (u_star - c) * t + 0.02 && cl.pos[0] < shock_speed * t - 0.02).collect();
+        row.iter().filter(|cl| cl.pos[0] > (u_star - c) * t + edge && cl.pos[0] < shock_speed * t - edge).collect();
     assert!(plateau.len() > 5);
     for cl in &plateau {
         assert!((cl.sigma - s_star).abs() < 0.01 * s_star, "Σ {} vs Σ* {s_star} at x {}", cl.sigma, cl.pos[0]);
@@ -197,9 +198,10 @@ fn shock_tube(limiter: Limiter, max_width: usize) -> usize {
     let x_shock = 0.5 * (w[0].pos[0] + w[1].pos[0]);
     assert!((x_shock - shock_speed * t).abs() < 2.0 * g.dx, "shock at {x_shock}, exact {}", shock_speed * t);
     // Mass along the row: the waves have not reached the ends, and the y-fluxes of a flow
-    // uniform in y cancel, so it is conserved to rounding.
+    // uniform in y cancel, so it is conserved but for the exponentially small numerical tail
+    // (about 3e-12) of what the y-edges' fixed ghosts feed in, which advects towards the row.
     let row_mass: f64 = row.iter().map(|cl| cl.sigma).sum::<f64>() * g.dx;
-    assert!((row_mass - (sl + sr)).abs() < 1e-12 * (sl + sr), "{row_mass}");
+    assert!((row_mass - (sl + sr)).abs() < 1e-10 * (sl + sr), "{row_mass}");
     inside.len()
 }
 
