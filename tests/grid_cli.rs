@@ -232,8 +232,9 @@ fn a_grid_run_continues_from_its_snapshot() {
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");
     let d = dir.join("out");
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
+        (&["data/runs/S-2.toml", "--bar-angle", "400"], "--bar-angle 400"),
         (&["data/runs/S-2.toml", "--cfl", "0.9"], "--cfl 0.9"),
         (&["data/runs/S-2.toml", "--half-width", "-1"], "--half-width -1"),
         (&["data/runs/S-2.toml", "--limiter", "superbee"], "\"superbee\" is not a limiter; one of mc, vanleer, minmod"),
@@ -360,12 +361,16 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
 /// `run --from-grid` is the converse: SPH particles drawn from a grid snapshot carry its gas on.
 /// The start snapshot (written at the grid snapshot's time) holds the grid's mass and angular
 /// momentum inside 3 kpc to 1% (particles of equal mass at random points of their cells), and
-/// the run goes on from there. An SPH snapshot is refused.
+/// the run goes on from there. An SPH snapshot is refused, and so is a grid turned against the
+/// bar (`--bar-angle`), whose cells are not the bar frame's squares.
 #[test]
 fn sph_carries_a_grid_run_on_from_its_snapshot() {
     let dir = fresh_scratch("grid/from-grid");
-    let (grid, sph) = (dir.join("grid"), dir.join("sph"));
-    grid_run_of_s2(&grid, &["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
+    let (grid, sph, turned) = (dir.join("grid"), dir.join("sph"), dir.join("turned"));
+    let short = ["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"];
+    grid_run_of_s2(&grid, &short);
+    grid_run_of_s2(&turned, &[&short[..], &["--bar-angle", "30"]].concat());
+    let turned = turned.join("snapshot_0001.hdf5");
     let from = grid.join("snapshot_0001.hdf5");
     let from = from.to_str().unwrap();
     let out = barflow_ok(&[
@@ -393,6 +398,7 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
     let x = dir.join("x");
     for (args, what) in [
         (vec!["--from-grid", sph_snap.to_str().unwrap()], "not a grid snapshot"),
+        (vec!["--from-grid", turned.to_str().unwrap(), "--set", "t_end=0.04"], "grid.bar_angle_deg = 30"),
         (vec!["--restart", from], "continue it with `barflow grid --restart`"),
         (vec!["--from-grid", from], "not before t_end"),
         (vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "model=../models/A.toml"], "model cannot change"),

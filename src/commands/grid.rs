@@ -59,6 +59,11 @@ pub struct Args {
     /// test a result against the scheme's numerical dissipation.
     #[arg(long, default_value = "mc", value_parser = parse_limiter, conflicts_with = "restart")]
     pub limiter: Limiter,
+    /// The bar's major axis from the grid's x axis, degrees counter-clockwise (-360 to 360): a
+    /// Cartesian grid is not isotropic, and a flow that changes when the bar turns against the
+    /// cells is the grid's, not the galaxy's. Snapshots stay in the bar frame.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, conflicts_with = "restart")]
+    pub bar_angle: f64,
     /// Override a run-file key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -86,6 +91,9 @@ pub fn check_spec(spec: &GridSpec, cells: &str, half_width: &str) -> anyhow::Res
     }
     if !(spec.cfl >= MIN_CFL && spec.cfl <= 0.5) {
         return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", spec.cfl)));
+    }
+    if !spec.bar_angle_deg.is_finite() || spec.bar_angle_deg.abs() > 360.0 {
+        return Err(input_error(format!("--bar-angle {:?}: must be degrees, -360 to 360", spec.bar_angle_deg)));
     }
     Ok(())
 }
@@ -174,7 +182,13 @@ fn from_sph(
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let spec = GridSpec { cells: args.cells, half_width: args.half_width, cfl: args.cfl, limiter: args.limiter };
+    let spec = GridSpec {
+        cells: args.cells,
+        half_width: args.half_width,
+        cfl: args.cfl,
+        limiter: args.limiter,
+        bar_angle_deg: args.bar_angle,
+    };
     let (grid, config, model) = match (&args.restart, &args.runfile) {
         (None, None) if args.from_sph.is_some() => {
             let path = args.from_sph.as_ref().expect("matched");

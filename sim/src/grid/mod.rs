@@ -58,13 +58,49 @@ pub struct GridSpec {
     /// CFL number of the time step.
     pub cfl: f64,
     pub limiter: Limiter,
+    /// The bar's major axis from the grid's x axis, degrees counter-clockwise: a Cartesian grid
+    /// is not isotropic, and turning the bar against it tells what of a flow is the grid's.
+    pub bar_angle_deg: f64,
 }
 
 impl Default for GridSpec {
     /// `barflow grid`'s defaults: 256² cells over ±8 kpc (62.5 pc, finer than the SPH's initial
-    /// h of 90 pc), CFL 0.4, the monotonized-central limiter.
+    /// h of 90 pc), CFL 0.4, the monotonized-central limiter, the bar along the grid's x axis.
     fn default() -> Self {
-        GridSpec { cells: 256, half_width: 8.0, cfl: 0.4, limiter: Limiter::MonotonizedCentral }
+        GridSpec { cells: 256, half_width: 8.0, cfl: 0.4, limiter: Limiter::MonotonizedCentral, bar_angle_deg: 0.0 }
+    }
+}
+
+/// The rotation between the grid's axes and the bar frame's, for a bar at `angle_deg` from the
+/// grid's x axis. Multiples of 90° are exact, so such a grid is the bar-aligned one relabelled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axes {
+    /// The bar's axis from the grid's x axis, degrees counter-clockwise.
+    pub angle_deg: f64,
+    cos: f64,
+    sin: f64,
+}
+
+impl Axes {
+    pub fn new(angle_deg: f64) -> Self {
+        let quarter = angle_deg / 90.0;
+        let (cos, sin) = if quarter == quarter.round() {
+            [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)][quarter.rem_euclid(4.0) as usize]
+        } else {
+            let a = angle_deg.to_radians();
+            (a.cos(), a.sin())
+        };
+        Axes { angle_deg, cos, sin }
+    }
+
+    /// A grid-frame vector (position or velocity) in the bar frame.
+    pub fn to_bar(&self, v: [f64; 2]) -> [f64; 2] {
+        [self.cos * v[0] + self.sin * v[1], self.cos * v[1] - self.sin * v[0]]
+    }
+
+    /// A bar-frame vector in the grid frame.
+    pub fn to_grid(&self, v: [f64; 2]) -> [f64; 2] {
+        [self.cos * v[0] - self.sin * v[1], self.sin * v[0] + self.cos * v[1]]
     }
 }
 
@@ -79,6 +115,9 @@ pub struct Grid {
     pub omega_p: f64,
     pub cfl: f64,
     pub limiter: Limiter,
+    /// The bar's axis against the grid's; the cells live in the grid frame, everything a grid
+    /// takes in or gives out (states, cells, snapshots) is in the bar frame.
+    pub axes: Axes,
     /// Internal time.
     pub t: f64,
     /// Conserved variables (Σ, Σu, Σv) per padded cell, row-major with (n + 4)² cells.
@@ -130,8 +169,7 @@ pub fn snapshot_config(config: &RunConfig, n: usize) -> RunConfig {
 pub fn for_run(config: &RunConfig, model: &Model, spec: &GridSpec) -> Grid {
     let ext = External::for_run(model, config);
     let sigma0 = config.sigma0 * MSUN_PER_PC2;
-    let grid = Grid::new(ext, spec.cells, spec.half_width, config.sound_speed, sigma0, config.r_inner, spec.cfl)
-        .with_limiter(spec.limiter);
+    let grid = Grid::new(ext, spec, config.sound_speed, sigma0, config.r_inner);
     if config.recycling.enabled {
         grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0)
     } else {
@@ -190,7 +228,13 @@ pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
         let v = param("grid.limiter");
         return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {}", Limiter::names())));
     };
-    Ok(GridSpec { cells, half_width, cfl, limiter })
+    // Absent in snapshots written before the bar could be turned against the grid.
+    let bar_angle_deg = match param("grid.bar_angle_deg") {
+        None => 0.0,
+        Some(ParamValue::Float(x)) if x.is_finite() && x.abs() <= 360.0 => *x,
+        v => return Err(bad(format!("/Parameters grid.bar_angle_deg = {v:?}: must be a number in [-360, 360]"))),
+    };
+    Ok(GridSpec { cells, half_width, cfl, limiter, bar_angle_deg })
 }
 
 /// A grid run continued from one of its snapshots, with `--set` overrides of the run file it
@@ -219,6 +263,7 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
     let np = grid.np();
     for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
         let (ix, iy) = (k % n + GHOSTS, k / n + GHOSTS);
+        let (p, v) = (grid.axes.to_grid(*p), grid.axes.to_grid(*v));
         let centre = [cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)];
         if (p[0] - centre[0]).abs() > 1e-9 * half_width || (p[1] - centre[1]).abs() > 1e-9 * half_width {
             return Err(bad(format!("snapshot row {k} at {p:?} is not the centre {centre:?} of grid cell {k}")));
@@ -268,14 +313,16 @@ pub fn with_state(
     for iy in GHOSTS..np - GHOSTS {
         for ix in GHOSTS..np - GHOSTS {
             let k = iy * np + ix;
-            let x = [cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)];
+            let axes = grid.axes;
+            let x = axes.to_bar([cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)]);
             let q = grid.u[k];
-            let (sigma, v) = state(x, (q[0], [q[1] / q[0], q[2] / q[0]]));
+            let (sigma, v) = state(x, (q[0], axes.to_bar([q[1] / q[0], q[2] / q[0]])));
             if !(sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite()) {
                 return Err(SimError::Input(format!(
                     "the start at {x:?} has Σ = {sigma}, v = {v:?}; must be finite, Σ > 0"
                 )));
             }
+            let v = axes.to_grid(v);
             grid.u[k] = [sigma, sigma * v[0], sigma * v[1]];
         }
     }
@@ -283,31 +330,56 @@ pub fn with_state(
     Ok(grid)
 }
 
+/// Σ and the bar-frame velocity of the t = 0 disc at bar-frame x, where the force is a0:
+/// circular in the potential of t = 0, where the ramp is 0, v_c² = −R a·R̂ (Σ0, or
+/// `INNER_FLOOR` Σ0 inside r_inner).
+fn circular(x: [f64; 2], a0: [f64; 2], omega_p: f64, sigma0: f64, r_inner: f64) -> (f64, [f64; 2]) {
+    let r = x[0].hypot(x[1]);
+    let sigma = if r < r_inner { INNER_FLOOR * sigma0 } else { sigma0 };
+    if r == 0.0 {
+        return (sigma, [0.0; 2]);
+    }
+    let vc = (-(a0[0] * x[0] + a0[1] * x[1])).max(0.0).sqrt();
+    let vphi = vc - omega_p * r;
+    (sigma, [-vphi * x[1] / r, vphi * x[0] / r])
+}
+
 impl Grid {
-    /// A disc of uniform Σ0 (M☉/kpc²) on circular orbits of the potential at t = 0, on n × n
-    /// cells over [−half_width, half_width]². Inside `r_inner` (the run file's key) Σ is
-    /// `INNER_FLOOR` Σ0 instead: a grid cannot hold a vacuum, and gas that thin carries no weight.
-    pub fn new(ext: External, n: usize, half_width: f64, cs: f64, sigma0: f64, r_inner: f64, cfl: f64) -> Self {
+    /// A disc of uniform Σ0 (M☉/kpc²) on circular orbits of the potential at t = 0, on the grid
+    /// of `spec`. Inside `r_inner` (the run file's key) Σ is `INNER_FLOOR` Σ0 instead: a grid
+    /// cannot hold a vacuum, and gas that thin carries no weight.
+    pub fn new(ext: External, spec: &GridSpec, cs: f64, sigma0: f64, r_inner: f64) -> Self {
         let omega_p = ext.omega_p;
-        Self::with_initial(ext, n, half_width, cs, cfl, |x, a0| {
-            // Circular in the potential of t = 0, where the ramp is 0: v_c² = −R a·R̂.
-            let r = x[0].hypot(x[1]);
-            let sigma = if r < r_inner { INNER_FLOOR * sigma0 } else { sigma0 };
-            if r == 0.0 {
-                return (sigma, [0.0; 2]);
-            }
-            let vc = (-(a0[0] * x[0] + a0[1] * x[1])).max(0.0).sqrt();
-            let vphi = vc - omega_p * r;
-            (sigma, [-vphi * x[1] / r, vphi * x[0] / r])
-        })
+        let axes = Axes::new(spec.bar_angle_deg);
+        // The circular orbit is the same in either frame: built in the bar frame, carried over.
+        let init = move |x: [f64; 2], a0: [f64; 2]| {
+            let (sigma, v) = circular(x, a0, omega_p, sigma0, r_inner);
+            (sigma, axes.to_grid(v))
+        };
+        Self::build(ext, spec.cells, spec.half_width, axes, cs, spec.cfl, init).with_limiter(spec.limiter)
     }
 
-    /// Any initial state: `init(x, a)` gives Σ and the bar-frame velocity at cell centre x, where
-    /// the force at t = 0 is a.
+    /// Any initial state, with the bar along the grid's x axis: `init(x, a)` gives Σ and the
+    /// bar-frame velocity at cell centre x, where the force at t = 0 is a.
     pub fn with_initial(
         ext: External,
         n: usize,
         half_width: f64,
+        cs: f64,
+        cfl: f64,
+        init: impl Fn([f64; 2], [f64; 2]) -> (f64, [f64; 2]) + Sync,
+    ) -> Self {
+        Self::build(ext, n, half_width, Axes::new(0.0), cs, cfl, init)
+    }
+
+    /// The grid with the bar at `axes` to it: the force in each cell is the bar frame's at the
+    /// cell's bar-frame position, turned into the grid frame, and `init(x, a)` gets the cell's
+    /// bar-frame position and force and gives Σ and the grid-frame velocity.
+    fn build(
+        ext: External,
+        n: usize,
+        half_width: f64,
+        axes: Axes,
         cs: f64,
         cfl: f64,
         init: impl Fn([f64; 2], [f64; 2]) -> (f64, [f64; 2]) + Sync,
@@ -320,10 +392,10 @@ impl Grid {
         let mut u0 = vec![[0.0; 3]; np * np];
         a_fixed.par_iter_mut().zip(a_ramped.par_iter_mut()).zip(u0.par_iter_mut()).enumerate().for_each(
             |(k, ((af, ar), q))| {
-                let x = [centre(k % np), centre(k / np)];
+                let x = axes.to_bar([centre(k % np), centre(k / np)]);
                 let (a0, a1) = (ext.accel_bar(x, 0.0), ext.accel_bar(x, 1.0));
-                *af = a0;
-                *ar = [a1[0] - a0[0], a1[1] - a0[1]];
+                *af = axes.to_grid(a0);
+                *ar = axes.to_grid([a1[0] - a0[0], a1[1] - a0[1]]);
                 let (sigma, v) = init(x, a0);
                 *q = [sigma, sigma * v[0], sigma * v[1]];
             },
@@ -338,6 +410,7 @@ impl Grid {
             omega_p,
             cfl,
             limiter: Limiter::MonotonizedCentral,
+            axes,
             t: 0.0,
             u: u0.clone(),
             u0,
@@ -467,7 +540,8 @@ impl Grid {
             for ix in GHOSTS..np - GHOSTS {
                 let q = self.u[iy * np + ix];
                 let c = |k: usize| cell_centre(k, self.half_width, self.dx);
-                v.push(Cell { pos: [c(ix), c(iy)], sigma: q[0], vel: [q[1] / q[0], q[2] / q[0]] });
+                let (pos, vel) = (self.axes.to_bar([c(ix), c(iy)]), self.axes.to_bar([q[1] / q[0], q[2] / q[0]]));
+                v.push(Cell { pos, sigma: q[0], vel });
             }
         }
         v
@@ -507,6 +581,7 @@ impl Grid {
             ("grid.half_width_kpc".to_string(), ParamValue::Float(self.half_width)),
             ("grid.cfl".to_string(), ParamValue::Float(self.cfl)),
             ("grid.limiter".to_string(), ParamValue::Str(self.limiter.name().into())),
+            ("grid.bar_angle_deg".to_string(), ParamValue::Float(self.axes.angle_deg)),
         ]);
         s
     }

@@ -52,7 +52,7 @@ fn the_axisymmetric_disc_stays_in_equilibrium_in_the_rotating_frame() {
     m.bar = None;
     let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
     let sigma0 = 1e6;
-    let mut g = Grid::new(ext, 128, 8.0, 15.0, sigma0, 0.0, 0.4);
+    let mut g = Grid::new(ext, &GridSpec { cells: 128, ..GridSpec::default() }, 15.0, sigma0, 0.0);
     let start = g.cells();
     g.advance_to(0.2).unwrap();
     let (mut ds, mut dv) = (0.0f64, 0.0f64);
@@ -77,7 +77,8 @@ fn the_ramped_force_is_the_model_force_and_a_blown_up_state_is_refused() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
     let m = Model::from_file(path).unwrap();
     for growth in [BarGrowth::NonAxisymmetric, BarGrowth::Whole] {
-        let g = Grid::new(External::new(&m, 0.1, growth), 32, 8.0, 15.0, 1e6, 0.0, 0.4);
+        let g =
+            Grid::new(External::new(&m, 0.1, growth), &GridSpec { cells: 32, ..GridSpec::default() }, 15.0, 1e6, 0.0);
         let np = g.np();
         for k in [np * 5 + 7, np * 17 + 20, np * 30 + 3] {
             let x = [-8.0 + ((k % np) as f64 - 1.5) * g.dx, -8.0 + ((k / np) as f64 - 1.5) * g.dx];
@@ -89,7 +90,13 @@ fn the_ramped_force_is_the_model_force_and_a_blown_up_state_is_refused() {
             }
         }
     }
-    let mut g = Grid::new(External::new(&m, 0.1, BarGrowth::NonAxisymmetric), 32, 8.0, 15.0, 1e6, 0.0, 0.4);
+    let mut g = Grid::new(
+        External::new(&m, 0.1, BarGrowth::NonAxisymmetric),
+        &GridSpec { cells: 32, ..GridSpec::default() },
+        15.0,
+        1e6,
+        0.0,
+    );
     let k = g.np() * 10 + 10;
     g.u[k][1] = f64::NAN;
     let e = g.advance_to(0.01).unwrap_err();
@@ -333,4 +340,54 @@ fn the_grid_log_does_not_count_recycling_as_inflow() {
         assert!(mdot.abs() < 1e-9 * exact.abs(), "at {t} Gyr: Ṁ {mdot:e} with no flow");
         t_prev = t;
     }
+}
+
+/// The bar turned against the grid. At 90° the square grid maps onto itself, so Model S's bar
+/// growing on a grid at 90° must give, cell for cell in the bar frame, what the bar-aligned grid
+/// gives, to rounding: a check of every rotation of a force, a start and a velocity. At 30°
+/// the cells are not the bar-aligned ones, and a snapshot restarts into the same state.
+#[test]
+fn a_grid_turned_by_a_right_angle_is_the_aligned_grid_relabelled() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+    let m = Model::from_file(path).unwrap();
+    let config = RunConfig { sound_speed: 15.0, ..RunConfig::default() };
+    let grid_at = |angle: f64| {
+        let spec = GridSpec { cells: 48, bar_angle_deg: angle, ..GridSpec::default() };
+        let mut g = for_run(&config, &m, &spec);
+        g.advance_to(0.05).unwrap();
+        g
+    };
+    let key = |c: &Cell| ((c.pos[0] * 1e6).round() as i64, (c.pos[1] * 1e6).round() as i64);
+    let aligned: std::collections::HashMap<_, Cell> = grid_at(0.0).cells().iter().map(|c| (key(c), *c)).collect();
+    let turned = grid_at(90.0).cells();
+    let (mut ds, mut dv) = (0.0f64, 0.0f64);
+    for c in &turned {
+        let a = aligned.get(&key(c)).expect("a 90° grid's cells are the aligned grid's");
+        ds = ds.max((c.sigma / a.sigma - 1.0).abs());
+        dv = dv.max((c.vel[0] - a.vel[0]).hypot(c.vel[1] - a.vel[1]));
+    }
+    assert!(ds < 1e-9 && dv < 1e-7, "90° against 0°: max |ΔΣ/Σ| {ds:e}, max |Δv| {dv:e} km/s");
+    // The flow is not trivially the same everywhere: the bar has moved the gas by then.
+    let start = for_run(&config, &m, &GridSpec { cells: 48, ..GridSpec::default() }).cells();
+    let flowed =
+        start.iter().zip(grid_at(0.0).cells()).map(|(a, b)| (b.sigma / a.sigma - 1.0).abs()).fold(0.0, f64::max);
+    assert!(flowed > 1e-2, "the bar changed Σ by {flowed:e} only");
+
+    let spec = GridSpec { cells: 32, bar_angle_deg: 30.0, ..GridSpec::default() };
+    let g = for_run(&config, &m, &spec);
+    let snap = g.snapshot(&config, &m);
+    assert!(
+        snap.pos.iter().any(|p| (p[1] / g.dx - 0.5).fract().abs() > 0.1),
+        "bar-frame positions off the aligned lattice"
+    );
+    let (back, _, _) = restart(&snap, &[]).unwrap();
+    assert_eq!(back.axes, g.axes);
+    // Turned back and forth, the cells come back to rounding.
+    let worst = back.cells().into_iter().zip(g.cells()).map(|(a, b)| {
+        let dp = (a.pos[0] - b.pos[0]).hypot(a.pos[1] - b.pos[1]);
+        let dv = (a.vel[0] - b.vel[0]).hypot(a.vel[1] - b.vel[1]);
+        dp.max(dv * 1e-3).max((a.sigma / b.sigma - 1.0).abs())
+    });
+    let worst = worst.fold(0.0, f64::max);
+    assert!(worst < 1e-12, "a 30° grid restarted differs by {worst:e}");
 }

@@ -221,6 +221,13 @@ impl Simulation {
     /// change, and the snapshot's time must lie before t_end on the output grid.
     pub fn from_grid_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
         let (n, half_width) = crate::grid::geometry(snap)?;
+        // Particles are drawn from squares aligned with the bar frame's axes.
+        let angle = crate::grid::spec_of(snap)?.bar_angle_deg;
+        if angle != 0.0 {
+            return Err(SimError::Input(format!(
+                "/Parameters grid.bar_angle_deg = {angle}: a grid turned against the bar has no bar-aligned cells to draw particles from"
+            )));
+        }
         let mut all = vec!["particles=20000".to_string(), "point_symmetry=true".to_string()];
         all.extend(overrides.iter().cloned());
         let (model, config) = model_and_config(snap, &all)?;
