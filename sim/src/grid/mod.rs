@@ -18,6 +18,10 @@
 //! ramp A(t) as [`External`]. Two ghost layers on each side hold the initial state, so gas
 //! flows in and out of the box as the undisturbed disc would.
 //!
+//! **Orientation**: the bar lies along the grid's x axis unless [`GridSpec::bar_angle_deg`]
+//! turns it against the cells ([`Axes`]); the cells then hold grid-frame velocities, and all
+//! that goes in or out is turned, so callers see the bar frame either way.
+//!
 //! **Log** (in `grid/log.rs`): `log.csv` with the gas mass inside 1 kpc and the inflow through
 //! it, the columns `barflow inflow` reads from an SPH run's log.
 //!
