@@ -313,11 +313,10 @@ pub fn with_state(
     state: impl Fn([f64; 2], (f64, [f64; 2])) -> (f64, [f64; 2]),
 ) -> Result<Grid, SimError> {
     let mut grid = for_run(config, model, spec);
-    let (np, half_width) = (grid.np(), grid.half_width);
+    let (np, half_width, axes) = (grid.np(), grid.half_width, grid.axes);
     for iy in GHOSTS..np - GHOSTS {
         for ix in GHOSTS..np - GHOSTS {
             let k = iy * np + ix;
-            let axes = grid.axes;
             let x = axes.to_bar([cell_centre(ix, half_width, grid.dx), cell_centre(iy, half_width, grid.dx)]);
             let q = grid.u[k];
             let (sigma, v) = state(x, (q[0], axes.to_bar([q[1] / q[0], q[2] / q[0]])));

@@ -229,14 +229,19 @@ fn a_grid_started_from_a_state_holds_that_state() {
             assert!((a[i] - b[i]).abs() <= 1e-12 * a[0].abs().max(a[i].abs()), "{a:?} {b:?}");
         }
     }
-    let hot =
-        with_state(&config, &m, &spec, 0.0, |x, s| if x[0] > 0.0 { (2.0 * s.0, [5.0, -3.0]) } else { s }).unwrap();
-    for (c, s) in hot.cells().iter().zip(start.cells()) {
-        if c.pos[0] > 0.0 {
-            assert!((c.vel[0] - 5.0).abs() < 1e-12 && (c.vel[1] + 3.0).abs() < 1e-12, "{c:?}");
-            assert!((c.sigma / s.sigma - 2.0).abs() < 1e-12, "{c:?}");
-        } else {
-            assert!((c.sigma / s.sigma - 1.0).abs() < 1e-12, "{c:?}");
+    // Positions and velocities go in and come out in the bar frame, the bar turned or not.
+    for bar_angle_deg in [0.0, 30.0] {
+        let spec = GridSpec { bar_angle_deg, ..spec };
+        let start = for_run(&config, &m, &spec);
+        let hot =
+            with_state(&config, &m, &spec, 0.0, |x, s| if x[0] > 0.0 { (2.0 * s.0, [5.0, -3.0]) } else { s }).unwrap();
+        for (c, s) in hot.cells().iter().zip(start.cells()) {
+            if c.pos[0] > 0.0 {
+                assert!((c.vel[0] - 5.0).abs() < 1e-12 && (c.vel[1] + 3.0).abs() < 1e-12, "{bar_angle_deg}°: {c:?}");
+                assert!((c.sigma / s.sigma - 2.0).abs() < 1e-12, "{bar_angle_deg}°: {c:?}");
+            } else {
+                assert!((c.sigma / s.sigma - 1.0).abs() < 1e-12, "{bar_angle_deg}°: {c:?}");
+            }
         }
     }
     let Err(e) = with_state(&config, &m, &spec, 0.0, |x, s| if x[1] > 7.0 { (0.0, s.1) } else { s }) else {
