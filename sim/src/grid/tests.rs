@@ -363,7 +363,8 @@ fn a_grid_turned_by_a_right_angle_is_the_aligned_grid_relabelled() {
         g
     };
     let key = |c: &Cell| ((c.pos[0] * 1e6).round() as i64, (c.pos[1] * 1e6).round() as i64);
-    let aligned: std::collections::HashMap<_, Cell> = grid_at(0.0).cells().iter().map(|c| (key(c), *c)).collect();
+    let aligned_cells = grid_at(0.0).cells();
+    let aligned: std::collections::HashMap<_, Cell> = aligned_cells.iter().map(|c| (key(c), *c)).collect();
     let turned = grid_at(90.0).cells();
     let (mut ds, mut dv) = (0.0f64, 0.0f64);
     for c in &turned {
@@ -374,8 +375,7 @@ fn a_grid_turned_by_a_right_angle_is_the_aligned_grid_relabelled() {
     assert!(ds < 1e-9 && dv < 1e-7, "90° against 0°: max |ΔΣ/Σ| {ds:e}, max |Δv| {dv:e} km/s");
     // The flow is not trivially the same everywhere: the bar has moved the gas by then.
     let start = for_run(&config, &m, &GridSpec { cells: 48, ..GridSpec::default() }).cells();
-    let flowed =
-        start.iter().zip(grid_at(0.0).cells()).map(|(a, b)| (b.sigma / a.sigma - 1.0).abs()).fold(0.0, f64::max);
+    let flowed = start.iter().zip(&aligned_cells).map(|(a, b)| (b.sigma / a.sigma - 1.0).abs()).fold(0.0, f64::max);
     assert!(flowed > 1e-2, "the bar changed Σ by {flowed:e} only");
 
     let spec = GridSpec { cells: 32, bar_angle_deg: 30.0, ..GridSpec::default() };

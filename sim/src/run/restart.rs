@@ -220,9 +220,9 @@ impl Simulation {
     /// Refused as a restart would be: the model and the bar's growth while it grows cannot
     /// change, and the snapshot's time must lie before t_end on the output grid.
     pub fn from_grid_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
-        let (n, half_width) = crate::grid::geometry(snap)?;
+        let spec = crate::grid::spec_of(snap)?;
+        let (n, half_width, angle) = (spec.cells, spec.half_width, spec.bar_angle_deg);
         // Particles are drawn from squares aligned with the bar frame's axes.
-        let angle = crate::grid::spec_of(snap)?.bar_angle_deg;
         if angle != 0.0 {
             return Err(SimError::Input(format!(
                 "/Parameters grid.bar_angle_deg = {angle}: a grid turned against the bar has no bar-aligned cells to draw particles from"
