@@ -10,11 +10,11 @@ use serde_json::Value;
 use std::path::Path;
 
 /// `barflow grid data/runs/S-2.toml --out OUT` with `args` (cells, limiter, --set ...), which
-/// must succeed.
-fn grid_run_of_s2(out: &Path, args: &[&str]) {
+/// must succeed; its printed report.
+fn grid_run_of_s2(out: &Path, args: &[&str]) -> String {
     let mut all = vec!["grid", "data/runs/S-2.toml", "--out", out.to_str().unwrap()];
     all.extend_from_slice(args);
-    barflow_ok(&all);
+    String::from_utf8_lossy(&barflow_ok(&all).stdout).into_owned()
 }
 
 #[test]
@@ -289,17 +289,26 @@ fn critical_with_grid_bisects_on_grid_runs() {
         out.status.code() == Some(2) && err.contains("a grid run of another grid") && err.contains("limiter mc"),
         "{err}"
     );
-    // --grid-limiter reaches every step's grid, and needs --grid.
+    // Nor does one with the bar turned against the cells.
+    let other: Vec<&str> = all.iter().copied().chain(["--grid-bar-angle", "45"]).collect();
+    let out = barflow(&other);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains("bar at 0° to the cells"), "{err}");
+    // --grid-limiter and --grid-bar-angle reach every step's grid, and need --grid.
     let mm = dir.join("minmod");
     let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];
+    all.extend(["--grid-bar-angle", "30"]);
     all.extend(["--lo", "10", "--hi", "30", "--tol", "15", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     all.extend(["--out", mm.to_str().unwrap()]);
     barflow_ok(&all);
     let snap = sim::snapshot::read_snapshot(&mm.join("cs10.000").join("snapshot_0001.hdf5")).unwrap();
     let limiter = snap.parameters.iter().find(|(k, _)| k == "grid.limiter").map(|(_, v)| v.clone());
     assert_eq!(limiter, Some(sim::snapshot::ParamValue::Str("minmod".into())));
-    let out = barflow(&["critical", "data/models/A.toml", "--grid-limiter", "minmod", "--out", mm.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(sim::grid::spec_of(&snap).unwrap().bar_angle_deg, 30.0);
+    for option in [["--grid-limiter", "minmod"], ["--grid-bar-angle", "30"]] {
+        let out = barflow(&[&["critical", "data/models/A.toml", "--out", mm.to_str().unwrap()], &option[..]].concat());
+        assert_eq!(out.status.code(), Some(2), "{option:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
 }
 
 /// `grid --from-sph` carries an SPH run on from its snapshot. Started from a run's t = 0
@@ -368,8 +377,11 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
     let dir = fresh_scratch("grid/from-grid");
     let (grid, sph, turned) = (dir.join("grid"), dir.join("sph"), dir.join("turned"));
     let short = ["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"];
-    grid_run_of_s2(&grid, &short);
-    grid_run_of_s2(&turned, &[&short[..], &["--bar-angle", "30"]].concat());
+    // The report's header says when the cells are turned against the bar, and only then.
+    let aligned = grid_run_of_s2(&grid, &short);
+    assert!(aligned.contains("mc limiter; model S") && !aligned.contains("to the cells"), "{aligned}");
+    let report = grid_run_of_s2(&turned, &[&short[..], &["--bar-angle", "30"]].concat());
+    assert!(report.contains("mc limiter, bar at 30° to the cells; model S"), "{report}");
     let turned = turned.join("snapshot_0001.hdf5");
     let from = grid.join("snapshot_0001.hdf5");
     let from = from.to_str().unwrap();

@@ -67,7 +67,15 @@ pub struct Args {
     /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
     #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]
     pub grid_limiter: sim::grid::Limiter,
+    /// With --grid: the bar's major axis from the grid's x axis, degrees (see `barflow grid
+    /// --bar-angle`), to see whether c_s,crit is the galaxy's or the lattice's.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, requires = "grid")]
+    pub grid_bar_angle: f64,
 }
+
+/// `critical`'s names of the grid's options.
+const OPTIONS: super::grid::OptionNames =
+    super::grid::OptionNames { cells: "--grid", half_width: "--grid-half-width", bar_angle: "--grid-bar-angle" };
 
 /// Above this local power n (f ∝ c_s^−n across the final bracket) the transition is sharp. The
 /// paper's S sequence would, if continuous, take f from about 0.9 at 10 km/s to about 0.1 at
@@ -188,10 +196,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         cells,
         half_width: args.grid_half_width,
         limiter: args.grid_limiter,
+        bar_angle_deg: args.grid_bar_angle,
         ..Default::default()
     });
     if let Some(g) = &grid {
-        super::grid::check_spec(g, "--grid", "--grid-half-width")?;
+        super::grid::check_spec(g, &OPTIONS)?;
     }
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
@@ -208,7 +217,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sim::grid::Limiter::MonotonizedCentral => String::new(),
             other => format!("-{}", other.name()),
         };
-        named.insert(0, format!("grid{cells}-hw{}{limiter}", args.grid_half_width));
+        let turned = match args.grid_bar_angle {
+            0.0 => String::new(),
+            a => format!("-a{a}"),
+        };
+        named.insert(0, format!("grid{cells}-hw{}{limiter}{turned}", args.grid_half_width));
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
     let ctx = ModelContext::new(&model);
@@ -244,13 +257,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let have = sim::grid::spec_of(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
             if have != *want {
                 return Err(input_error(format!(
-                    "{} holds a grid run of another grid ({} cells, half-width {} kpc, CFL {}, limiter {}); \
-                     it is kept: choose another --out, or remove it",
+                    "{} holds a grid run of another grid ({} cells, half-width {} kpc, CFL {}, limiter {}, bar at \
+                     {}° to the cells); it is kept: choose another --out, or remove it",
                     out.display(),
                     have.cells,
                     have.half_width,
                     have.cfl,
-                    have.limiter.name()
+                    have.limiter.name(),
+                    have.bar_angle_deg
                 )));
             }
         }

@@ -77,23 +77,32 @@ pub fn parse_limiter(name: &str) -> Result<Limiter, String> {
     Limiter::from_name(name).ok_or_else(|| format!("{name:?} is not a limiter; one of {}", Limiter::names()))
 }
 
-/// Refuse a grid the code cannot run, naming the options as the command calls them (`--cells`
-/// and `--half-width` here, `--grid` and `--grid-half-width` for `critical`).
-pub fn check_spec(spec: &GridSpec, cells: &str, half_width: &str) -> anyhow::Result<()> {
+/// What a command calls the grid's options: `grid`'s own, or `critical`'s `--grid-…` ones.
+pub struct OptionNames {
+    pub cells: &'static str,
+    pub half_width: &'static str,
+    pub bar_angle: &'static str,
+}
+
+pub const GRID_OPTIONS: OptionNames =
+    OptionNames { cells: "--cells", half_width: "--half-width", bar_angle: "--bar-angle" };
+
+/// Refuse a grid the code cannot run, naming each option as the command calls it.
+pub fn check_spec(spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
     if !(16..=4096).contains(&spec.cells) {
-        return Err(input_error(format!("{cells} {}: must be 16 to 4096", spec.cells)));
+        return Err(input_error(format!("{} {}: must be 16 to 4096", names.cells, spec.cells)));
     }
     if !(spec.half_width >= MIN_HALF_WIDTH && spec.half_width <= 1e3) {
         return Err(input_error(format!(
-            "{half_width} {:?}: must be a length in kpc, >= {MIN_HALF_WIDTH} and <= 1000",
-            spec.half_width
+            "{} {:?}: must be a length in kpc, >= {MIN_HALF_WIDTH} and <= 1000",
+            names.half_width, spec.half_width
         )));
     }
     if !(spec.cfl >= MIN_CFL && spec.cfl <= 0.5) {
         return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", spec.cfl)));
     }
     if !spec.bar_angle_deg.is_finite() || spec.bar_angle_deg.abs() > 360.0 {
-        return Err(input_error(format!("--bar-angle {:?}: must be degrees, -360 to 360", spec.bar_angle_deg)));
+        return Err(input_error(format!("{} {:?}: must be degrees, -360 to 360", names.bar_angle, spec.bar_angle_deg)));
     }
     Ok(())
 }
@@ -192,7 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (grid, config, model) = match (&args.restart, &args.runfile) {
         (None, None) if args.from_sph.is_some() => {
             let path = args.from_sph.as_ref().expect("matched");
-            check_spec(&spec, "--cells", "--half-width")?;
+            check_spec(&spec, &GRID_OPTIONS)?;
             let label = path.display().to_string();
             let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
             let started = from_sph(&snap, &label, &args.set, &spec, args.within)?;
@@ -212,7 +221,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (grid, config, model)
         }
         (None, Some(runfile)) => {
-            check_spec(&spec, "--cells", "--half-width")?;
+            check_spec(&spec, &GRID_OPTIONS)?;
             let (config, model) = load_run(runfile, &args.set)?;
             (sim::grid::for_run(&config, &model, &spec), config, model)
         }
@@ -229,8 +238,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
     let started = Instant::now();
     let ctx = ModelContext::new(&model);
+    // A turned grid says so: its cells are not the bar frame's squares.
+    let turned = match grid.axes.angle_deg {
+        0.0 => String::new(),
+        a => format!(", bar at {a}° to the cells"),
+    };
     println!(
-        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter; model {5}, c_s = {6} km/s, t_end = {7} Gyr",
+        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter{turned}; model {5}, c_s = {6} km/s, t_end = {7} Gyr",
         grid.n,
         grid.dx,
         grid.half_width,
