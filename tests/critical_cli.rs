@@ -32,6 +32,7 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let v = json_of(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let s = steps(&v);
     assert_eq!(s.len(), 3, "two ends and one bisection step for tol = half the range: {v}");
+    assert!(v["grid"].is_null(), "SPH steps: {v}");
     assert_eq!(s[0], (10.0, true), "A at 10 km/s is off-axis (A-1): {v}");
     assert_eq!(s[1], (30.0, false), "A at 30 km/s is on-axis: {v}");
     let c = v["critical_sound_speed"].as_f64().unwrap();

@@ -270,6 +270,8 @@ fn critical_with_grid_bisects_on_grid_runs() {
     for st in steps {
         assert_eq!(st["report"]["particles"], 64 * 64, "a grid step: {st}");
     }
+    assert_eq!(v["grid"]["cells"], 64);
+    assert_eq!((&v["grid"]["limiter"], &v["grid"]["bar_angle_deg"]), (&Value::from("mc"), &Value::from(0.0)));
     for cs in ["10.000", "30.000"] {
         assert!(dir.join(format!("cs{cs}")).join("snapshot_0006.hdf5").is_file(), "{cs}");
     }

@@ -105,11 +105,23 @@ pub struct Step {
     pub report: FlowReport,
 }
 
+/// The grid every step ran on (`--grid`), as the JSON report states it.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridUsed {
+    pub cells: usize,
+    pub half_width_kpc: f64,
+    pub cfl: f64,
+    pub limiter: &'static str,
+    pub bar_angle_deg: f64,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct Critical {
     pub model: String,
     /// The `--set` overrides every step ran with.
     pub overrides: Vec<String>,
+    /// The grid of `--grid`; None for SPH steps.
+    pub grid: Option<GridUsed>,
     /// Midpoint of the final bracket, km/s; None when [lo, hi] did not bracket a transition.
     pub critical_sound_speed: Option<f64>,
     pub bracket: [f64; 2],
@@ -330,6 +342,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let result = Critical {
         model: model.name.clone(),
         overrides: args.set.clone(),
+        grid: grid.map(|g| GridUsed {
+            cells: g.cells,
+            half_width_kpc: g.half_width,
+            cfl: g.cfl,
+            limiter: g.limiter.name(),
+            bar_angle_deg: g.bar_angle_deg,
+        }),
         critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
         bracket: [lo, hi],
         transition,
