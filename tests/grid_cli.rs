@@ -302,7 +302,8 @@ fn critical_with_grid_bisects_on_grid_runs() {
     all.extend(["--grid-bar-angle", "30"]);
     all.extend(["--lo", "10", "--hi", "30", "--tol", "15", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
     all.extend(["--out", mm.to_str().unwrap()]);
-    barflow_ok(&all);
+    let report = String::from_utf8_lossy(&barflow_ok(&all).stdout).into_owned();
+    assert!(report.contains("model A on the 32² grid (±8 kpc, minmod limiter, bar at 30° to the cells)"), "{report}");
     let snap = sim::snapshot::read_snapshot(&mm.join("cs10.000").join("snapshot_0001.hdf5")).unwrap();
     let limiter = snap.parameters.iter().find(|(k, _)| k == "grid.limiter").map(|(_, v)| v.clone());
     assert_eq!(limiter, Some(sim::snapshot::ParamValue::Str("minmod".into())));

@@ -237,7 +237,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
     let ctx = ModelContext::new(&model);
-    let with = super::with_overrides(&args.set);
+    // What the steps ran with, for the report's first and last lines.
+    let on_grid = grid.map_or(String::new(), |g| {
+        let turned = super::grid::turned_note(g.bar_angle_deg);
+        format!(" on the {0}² grid (±{1} kpc, {2} limiter{turned})", g.cells, g.half_width, g.limiter.name())
+    });
+    let with = on_grid + &super::with_overrides(&args.set);
     eprintln!(
         "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
         model.name,

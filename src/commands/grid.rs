@@ -107,6 +107,15 @@ pub fn check_spec(spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// ", bar at A° to the cells" for a grid turned against the bar, whose cells are not the bar
+/// frame's squares; nothing for an aligned one.
+pub fn turned_note(bar_angle_deg: f64) -> String {
+    match bar_angle_deg {
+        0.0 => String::new(),
+        a => format!(", bar at {a}° to the cells"),
+    }
+}
+
 /// Run `config` on the grid into `out` (which must hold no run), writing a snapshot every
 /// output.every and calling `each` with it and its report; the last report is returned.
 pub fn run_grid(
@@ -238,11 +247,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
     let started = Instant::now();
     let ctx = ModelContext::new(&model);
-    // A turned grid says so: its cells are not the bar frame's squares.
-    let turned = match grid.axes.angle_deg {
-        0.0 => String::new(),
-        a => format!(", bar at {a}° to the cells"),
-    };
+    let turned = turned_note(grid.axes.angle_deg);
     println!(
         "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter{turned}; model {5}, c_s = {6} km/s, t_end = {7} Gyr",
         grid.n,
