@@ -140,8 +140,8 @@ fn a_grid_too_small_or_a_cfl_near_zero_is_refused() {
     assert!(!Path::new(d).exists() || std::fs::read_dir(d).unwrap().count() == 0, "nothing written");
 }
 
-/// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`, options
-/// `critical` does not have; `--grid-bar-angle` is named as itself too.
+/// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`,
+/// options `critical` does not have; `--grid-bar-angle` is named as itself too.
 #[test]
 fn critical_names_its_own_grid_options() {
     expect_input_error(&["critical", "data/models/S.toml", "--grid", "8"], &["--grid 8"]);
