@@ -25,6 +25,7 @@ pub enum Bench {
         /// Bar periods per orbit (at most 1000).
         #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
         periods: f64,
+        /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
@@ -35,6 +36,7 @@ pub enum Bench {
         /// Evaluations to time (at most 1e10).
         #[arg(long, default_value_t = 20_000_000)]
         n: usize,
+        /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
@@ -55,6 +57,7 @@ pub enum Bench {
         /// Run-file overrides, e.g. --set particles=80000.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },

@@ -55,6 +55,7 @@ pub struct Args {
     /// midpoints.
     #[arg(long)]
     pub reuse: bool,
+    /// Print the result as JSON (the bracket, n, every step's report, the grid) instead of a table.
     #[arg(long)]
     pub json: bool,
     /// Run every step with the grid code on CELLS × CELLS cells (see `barflow grid`) instead of

@@ -33,6 +33,7 @@ pub struct Args {
     /// Classify the final snapshots already in OUT instead of running again.
     #[arg(long)]
     pub reuse: bool,
+    /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
 }
