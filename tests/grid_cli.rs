@@ -99,6 +99,54 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--overwrite"));
 }
 
+/// `--mesh polar`: rings of the Cartesian cell's width, whose snapshots `classify` and `inflow`
+/// read as a Cartesian grid's (one particle per cell, of mass Σ × its area); the mass inside
+/// 1 kpc at t = 0 is Σ0 π (1 − dr²) kpc², the annulus between the central wall and 1 kpc
+/// exactly, and the log and the snapshots agree on it later. A polar snapshot cannot be continued
+/// or resampled (its cells are not a square grid's), and is refused naming why.
+#[test]
+fn a_polar_grid_run_writes_snapshots_that_classify_reads() {
+    let dir = fresh_scratch("grid/polar");
+    let d = dir.to_str().unwrap();
+    let text = grid_run_of_s2(&dir, &["--mesh", "polar", "--cells", "64", "--set", "t_end=0.1"]);
+    assert!(text.contains("polar grid: 31 rings of 0.2500 kpc from 0.2500 to 8 kpc, 8 to 256 sectors"), "{text}");
+    let snaps: Vec<_> = (0..3).map(|k| dir.join(format!("snapshot_{k:04}.hdf5"))).collect();
+    let s0 = sim::snapshot::read_snapshot(&snaps[0]).unwrap();
+    let area: f64 = s0.mass.iter().zip(&s0.density).map(|(m, s)| m / s).sum();
+    let annulus = std::f64::consts::PI * (64.0 - 0.0625);
+    assert!((area / annulus - 1.0).abs() < 1e-12, "cells cover {area} kpc², the annulus {annulus}");
+    let mesh = s0.parameters.iter().find(|(k, _)| k == "grid.mesh").map(|(_, v)| format!("{v:?}"));
+    assert_eq!(mesh.as_deref(), Some("Str(\"polar\")"));
+
+    let classify = |k: usize| -> Value {
+        serde_json::from_slice(&barflow_ok(&["classify", snaps[k].to_str().unwrap(), "--json"]).stdout).unwrap()
+    };
+    let v0 = classify(0);
+    assert_eq!(v0["particles"].as_u64(), Some(s0.pos.len() as u64));
+    let expect = 1e6 * std::f64::consts::PI * (1.0 - 0.0625);
+    let got = v0["mass_inside_1kpc"].as_f64().unwrap();
+    assert!((got / expect - 1.0).abs() < 1e-9, "mass inside 1 kpc at t = 0: {got} vs {expect}");
+    let out = barflow_ok(&["inflow", d, "--window", "0.05", "--json"]);
+    let windows: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (k, w) in windows.as_array().unwrap().iter().enumerate() {
+        let (logged, counted) =
+            (w["mass_inside_1kpc"].as_f64().unwrap(), classify(k + 1)["mass_inside_1kpc"].as_f64().unwrap());
+        assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
+    }
+
+    for args in [
+        vec!["grid", "--restart", snaps[2].to_str().unwrap(), "--out", dir.join("r").to_str().unwrap()],
+        vec!["run", "--from-grid", snaps[2].to_str().unwrap(), "--out", dir.join("s").to_str().unwrap()],
+    ] {
+        let out = barflow(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("grid.mesh") && err.contains("polar") && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    let out = barflow(&["grid", "--restart", snaps[2].to_str().unwrap(), "--mesh", "polar", "--out", d]);
+    assert_eq!(out.status.code(), Some(2), "--mesh with --restart");
+}
+
 /// The run file's recycling reaches the grid, in the run file's units: S-6 started with a hole
 /// inside 3 kpc (Σ = 1e-4 Σ0 there) and α = 100 M☉⁻¹ pc² Gyr⁻¹, so α Σ0 t = 1 at 0.01 Gyr, when
 /// eq. (5) has refilled the hole to Σ0 (Σi + Σ0 τ)/(Σ0 + Σi τ), τ = tanh(1): 0.76 Σ0 (a unit

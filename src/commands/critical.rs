@@ -240,7 +240,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let ctx = ModelContext::new(&model);
     // What the steps ran with, for the report's first and last lines.
     let on_grid = grid.map_or(String::new(), |g| {
-        let turned = super::grid::turned_note(g.bar_angle_deg);
+        let turned = super::grid::turned_note(g.bar_angle_deg, "the cells");
         format!(" on the {0}² grid (±{1} kpc, {2} limiter{turned})", g.cells, g.half_width, g.limiter.name())
     });
     let with = on_grid + &super::with_overrides(&args.set);
@@ -262,7 +262,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // A grid run's snapshots carry the run file as it holds for the grid (one particle per
         // cell), so a folder is compared with that.
         let held = match &grid {
-            Some(g) => sim::grid::snapshot_config(&config, g.cells),
+            Some(g) => sim::grid::snapshot_config(&config, g.cells * g.cells),
             None => config.clone(),
         };
         let finished = match run_folder::make_ready(&out, &held, &model, args.reuse)? {

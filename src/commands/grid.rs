@@ -17,7 +17,8 @@ use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
-use sim::grid::{Grid, GridLog, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
+use sim::grid::polar::PolarGrid;
+use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -64,12 +65,25 @@ pub struct Args {
     /// cells is the grid's, not the galaxy's. Snapshots stay in the bar frame.
     #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, conflicts_with = "restart")]
     pub bar_angle: f64,
+    /// The mesh: `cartesian` (square cells), or `polar`, rings of the Cartesian cell's width
+    /// (2 × half-width / cells) out to the half-width, each cut into 8·2^k sectors with the cells
+    /// as near square as that allows: a mesh with no preferred direction in the disc, to tell
+    /// what of a Cartesian grid's flow is its lattice's. Polar runs start from a run file.
+    #[arg(long, value_enum, default_value = "cartesian", conflicts_with_all = ["restart", "from_sph"])]
+    pub mesh: Mesh,
     /// Override a run-file key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Replace the snapshots already in --out.
     #[arg(long)]
     pub overwrite: bool,
+}
+
+/// The grid code's meshes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mesh {
+    Cartesian,
+    Polar,
 }
 
 /// `--limiter NAME` (and `critical --grid-limiter`).
@@ -108,11 +122,11 @@ pub fn check_spec(spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
 }
 
 /// ", bar at A° to the cells" for a grid turned against the bar, whose cells are not the bar
-/// frame's squares; nothing for an aligned one.
-pub fn turned_note(bar_angle_deg: f64) -> String {
+/// frame's squares (`against` names what it is turned against); nothing for an aligned one.
+pub fn turned_note(bar_angle_deg: f64, against: &str) -> String {
     match bar_angle_deg {
         0.0 => String::new(),
-        a => format!(", bar at {a}° to the cells"),
+        a => format!(", bar at {a}° to {against}"),
     }
 }
 
@@ -133,8 +147,8 @@ pub fn run_grid(
 /// Advance `grid` to `config.t_end`, writing the snapshots of output.every from its present
 /// time on (that time's own one too, when it is an output time) and log.csv from its present
 /// time, and calling `each` with each snapshot's report; the last report is returned.
-fn continue_grid(
-    mut grid: Grid,
+fn continue_grid<G: GridSolver>(
+    mut grid: G,
     config: &RunConfig,
     model: &Model,
     ctx: &ModelContext,
@@ -142,7 +156,7 @@ fn continue_grid(
     mut each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
     let every = config.output.every;
-    let first = (grid.t * GYR_PER_TIME_UNIT / every - 1e-9).ceil().max(0.0) as usize;
+    let first = (grid.time() * GYR_PER_TIME_UNIT / every - 1e-9).ceil().max(0.0) as usize;
     // The run file holds t_end to a whole number of output.every (to 1e-6 of one).
     let n_out = (config.t_end / every).round() as usize;
     let mut last = None;
@@ -207,6 +221,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         limiter: args.limiter,
         bar_angle_deg: args.bar_angle,
     };
+    if args.mesh == Mesh::Polar {
+        return run_polar(&args, &spec);
+    }
     let (grid, config, model) = match (&args.restart, &args.runfile) {
         (None, None) if args.from_sph.is_some() => {
             let path = args.from_sph.as_ref().expect("matched");
@@ -243,28 +260,65 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sim::run::require_before_t_end(grid.t, config.t_end)
             .map_err(|e| input_error(format!("{}: {e}", path.display())))?;
     }
-    run_folder::prepare(&args.out)?;
-    run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
-    let started = Instant::now();
-    let ctx = ModelContext::new(&model);
-    let turned = turned_note(grid.axes.angle_deg);
-    println!(
-        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter{turned}; model {5}, c_s = {6} km/s, t_end = {7} Gyr",
+    let header = format!(
+        "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter{5}; model {6}, c_s = {7} km/s, t_end = {8} Gyr",
         grid.n,
         grid.dx,
         grid.half_width,
         grid.cfl,
         grid.limiter.name(),
+        turned_note(grid.axes.angle_deg, "the cells"),
         model.name,
         config.sound_speed,
         config.t_end
     );
+    start_run(grid, &header, &config, &model, &args)
+}
+
+/// `barflow grid --mesh polar RUNFILE`.
+fn run_polar(args: &Args, spec: &GridSpec) -> anyhow::Result<()> {
+    check_spec(spec, &GRID_OPTIONS)?;
+    let runfile = args.runfile.as_ref().expect("--mesh conflicts with --restart and --from-sph");
+    let (config, model) = load_run(runfile, &args.set)?;
+    let grid = sim::grid::polar::for_run(&config, &model, spec);
+    let header = format!(
+        "# polar grid: {} rings of {:.4} kpc from {:.4} to {} kpc, {} to {} sectors ({} cells), CFL {}, {} limiter{}; model {}, c_s = {} km/s, t_end = {} Gyr",
+        grid.rings.len() - 2,
+        grid.dr,
+        grid.dr,
+        grid.r_out,
+        grid.rings[0].sectors,
+        grid.rings[grid.rings.len() - 1].sectors,
+        grid.interior,
+        spec.cfl,
+        spec.limiter.name(),
+        turned_note(spec.bar_angle_deg, "the mesh's axis"),
+        model.name,
+        config.sound_speed,
+        config.t_end
+    );
+    start_run::<PolarGrid>(grid, &header, &config, &model, args)
+}
+
+/// Print `header` and run `grid` into --out, a line per snapshot.
+fn start_run<G: GridSolver>(
+    grid: G,
+    header: &str,
+    config: &RunConfig,
+    model: &Model,
+    args: &Args,
+) -> anyhow::Result<()> {
+    run_folder::prepare(&args.out)?;
+    run_folder::replace_or_refuse(&args.out, &run_folder::run_files(&args.out), "a run", args.overwrite)?;
+    let started = Instant::now();
+    let ctx = ModelContext::new(model);
+    println!("{header}");
     println!("({})", super::classify::COLUMNS);
     println!(
         "{:>7}  {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>8}",
         "t [Gyr]", "mode", "x2", "x1", "angle", "offset", "start", "wall [s]"
     );
-    continue_grid(grid, &config, &model, &ctx, &args.out, |r| {
+    continue_grid(grid, config, model, &ctx, &args.out, |r| {
         println!(
             "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>8.1}",
             r.time_gyr,

@@ -8,7 +8,7 @@
 //! to them, crossed the boundary of that region. (The density floor, 1e-8 of the largest initial
 //! Σ, is not counted; the gas at 1 kpc is many orders above it.)
 
-use super::Grid;
+use super::GridSolver;
 use crate::config::RunConfig;
 use crate::run::INFLOW_RADIUS_KPC;
 use crate::timestep::TimeLine;
@@ -39,7 +39,7 @@ impl GridLog {
 
     /// Start `path` (atomically, replacing any log there) with the header and a row at the
     /// grid's present time.
-    pub fn start(path: &Path, grid: &Grid, config: &RunConfig) -> Result<GridLog, String> {
+    pub fn start(path: &Path, grid: &impl GridSolver, config: &RunConfig) -> Result<GridLog, String> {
         let file = crate::run::log::start(path, Self::HEADER, &[])
             .map_err(|e| format!("{}: cannot write the log: {e}", path.display()))?;
         let tl = TimeLine::new(config.output.every, config.dt_max);
@@ -57,17 +57,17 @@ impl GridLog {
     }
 
     /// After a step: a row if the grid has reached the next row's time.
-    pub fn after_step(&mut self, grid: &Grid) -> Result<(), String> {
-        if grid.t >= self.next * (1.0 - 1e-12) {
+    pub fn after_step(&mut self, grid: &impl GridSolver) -> Result<(), String> {
+        if grid.time() >= self.next * (1.0 - 1e-12) {
             self.row(grid)?;
         }
         Ok(())
     }
 
     /// A row at the grid's present time, unless the last row is at it already.
-    pub fn row(&mut self, grid: &Grid) -> Result<(), String> {
+    pub fn row(&mut self, grid: &impl GridSolver) -> Result<(), String> {
         let (t_last, m_last, recycled_last) = self.last;
-        if grid.t == t_last {
+        if grid.time() == t_last {
             return Ok(());
         }
         let (mass_in, mass_gas) = (grid.mass_inside(INFLOW_RADIUS_KPC), grid.mass_inside(f64::INFINITY));
@@ -76,18 +76,18 @@ impl GridLog {
         if !(mass_in.is_finite() && mass_gas.is_finite()) {
             return Ok(());
         }
-        let dt_gyr = (grid.t - t_last) * GYR_PER_TIME_UNIT;
+        let dt_gyr = (grid.time() - t_last) * GYR_PER_TIME_UNIT;
         // The first row has no interval: no rate, as the SPH log's first row.
         let (mdot, recycling) = if t_last.is_nan() {
             (0.0, 0.0)
         } else {
-            let recycled = grid.recycled_inside - recycled_last;
+            let recycled = grid.recycled_inside() - recycled_last;
             ((mass_in - m_last - recycled) / dt_gyr, recycled / dt_gyr)
         };
         let row = format!(
             "{:.9},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.3}",
-            grid.t * GYR_PER_TIME_UNIT,
-            grid.steps,
+            grid.time() * GYR_PER_TIME_UNIT,
+            grid.steps(),
             mass_gas,
             mass_in,
             mdot,
@@ -95,8 +95,8 @@ impl GridLog {
             self.started.elapsed().as_secs_f64()
         );
         writeln!(self.file, "{row}").map_err(|e| self.io_error(e))?;
-        self.last = (grid.t, mass_in, grid.recycled_inside);
-        self.next = ((grid.t / self.every + 1e-9).floor() + 1.0) * self.every;
+        self.last = (grid.time(), mass_in, grid.recycled_inside());
+        self.next = ((grid.time() / self.every + 1e-9).floor() + 1.0) * self.every;
         Ok(())
     }
 

@@ -37,6 +37,7 @@ use orbits::Model;
 use rayon::prelude::*;
 
 mod log;
+pub mod polar;
 mod scheme;
 pub use log::GridLog;
 pub use scheme::Limiter;
@@ -145,6 +146,67 @@ pub struct Grid {
     scratch: Scratch,
 }
 
+/// What a run on either mesh offers its loop and its log: its time and steps, the mass on it,
+/// a step, and its snapshot.
+pub trait GridSolver {
+    /// Internal time.
+    fn time(&self) -> f64;
+    /// Steps taken since this grid was made (a restart counts from 0).
+    fn steps(&self) -> u64;
+    /// Gas mass in the interior cells whose centres lie inside `radius`, M☉ (all of them for
+    /// an infinite radius): the grid's counterpart of the particles inside a circle.
+    fn mass_inside(&self, radius: f64) -> f64;
+    /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
+    /// [`INFLOW_RADIUS_KPC`] since this grid was made, M☉; the log takes it out of the change
+    /// of the mass inside to leave the inflow.
+    fn recycled_inside(&self) -> f64;
+    /// The largest stable step; NaN if any cell is not finite.
+    fn max_dt(&self) -> f64;
+    /// One step of length dt: a Heun (SSP-RK2) step of the hydrodynamics, between two half
+    /// steps of the recycling source when it is on.
+    fn step(&mut self, dt: f64);
+    /// The grid as a snapshot that `classify` and the plots read like an SPH one.
+    fn snapshot(&self, config: &RunConfig, model: &Model) -> Snapshot;
+    /// The run file as it holds for this grid's snapshots: one "particle" per cell, no
+    /// partners. Analyse a grid snapshot with this, as `classify` reading the file will.
+    fn snapshot_config(&self, config: &RunConfig) -> RunConfig;
+
+    /// Steps of at most max_dt() until internal time t_end; returns the number of steps.
+    /// Fails, naming the time, when the state stops being finite or the step collapses below
+    /// 1e-9 of the time left (a blown-up flow), instead of running on or hanging.
+    fn advance_to(&mut self, t_end: f64) -> Result<usize, String>
+    where
+        Self: Sized,
+    {
+        self.advance_to_with(t_end, |_| Ok(()))
+    }
+
+    /// [`GridSolver::advance_to`], calling `after_step` after every step (the log's hook); its
+    /// error stops the run.
+    fn advance_to_with(
+        &mut self,
+        t_end: f64,
+        mut after_step: impl FnMut(&Self) -> Result<(), String>,
+    ) -> Result<usize, String>
+    where
+        Self: Sized,
+    {
+        let mut steps = 0;
+        while self.time() < t_end * (1.0 - 1e-12) {
+            let left = t_end - self.time();
+            let dt = self.max_dt();
+            if !(dt.is_finite() && dt > 1e-9 * left) {
+                let t_gyr = self.time() * GYR_PER_TIME_UNIT;
+                return Err(format!("grid: the flow blew up at t = {t_gyr:.4} Gyr (time step {dt:e})"));
+            }
+            self.step(dt.min(left));
+            steps += 1;
+            after_step(self)?;
+        }
+        Ok(steps)
+    }
+}
+
 /// One cell of the grid, in the bar frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cell {
@@ -160,10 +222,10 @@ fn cell_centre(k: usize, half_width: f64, dx: f64) -> f64 {
     -half_width + (k as f64 - GHOSTS as f64 + 0.5) * dx
 }
 
-/// [`Grid::snapshot_config`] for an n × n grid.
-pub fn snapshot_config(config: &RunConfig, n: usize) -> RunConfig {
+/// [`GridSolver::snapshot_config`] for a grid of `cells` cells.
+pub fn snapshot_config(config: &RunConfig, cells: usize) -> RunConfig {
     let mut c = config.clone();
-    c.particles = n * n;
+    c.particles = cells;
     c.point_symmetry = false;
     c
 }
@@ -193,6 +255,11 @@ pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
     let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
     if !is_grid_snapshot(snap) {
         return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into()));
+    }
+    if let Some(mesh) = param("grid.mesh") {
+        return Err(bad(format!(
+            "/Parameters grid.mesh = {mesh:?}: a polar grid's snapshot; only Cartesian grid runs can be continued or resampled"
+        )));
     }
     let n = match param("grid.cells") {
         Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
@@ -474,65 +541,8 @@ impl Grid {
         self.recycled_inside += added.iter().sum::<f64>() * dx * dx;
     }
 
-    /// Gas mass in the interior cells whose centres lie inside `radius`, M☉ (all of them for an
-    /// infinite radius): the grid's counterpart of the particles inside a circle.
-    pub fn mass_inside(&self, radius: f64) -> f64 {
-        let (np, dx) = (self.np(), self.dx);
-        let mut mass = 0.0;
-        for iy in GHOSTS..np - GHOSTS {
-            let y = cell_centre(iy, self.half_width, dx);
-            if y.abs() >= radius {
-                continue;
-            }
-            for ix in GHOSTS..np - GHOSTS {
-                if cell_centre(ix, self.half_width, dx).hypot(y) < radius {
-                    mass += self.u[iy * np + ix][0];
-                }
-            }
-        }
-        mass * dx * dx
-    }
-
     fn np(&self) -> usize {
         self.n + 2 * GHOSTS
-    }
-
-    /// One step of length dt: a Heun (SSP-RK2) step of the hydrodynamics, between two half
-    /// steps of the recycling source when it is on.
-    pub fn step(&mut self, dt: f64) {
-        self.recycle(0.5 * dt);
-        self.hydro_step(dt);
-        self.recycle(0.5 * dt);
-        self.steps += 1;
-    }
-
-    /// Steps of at most max_dt() until internal time t_end; returns the number of steps.
-    /// Fails, naming the time, when the state stops being finite or the step collapses below
-    /// 1e-9 of the time left (a blown-up flow), instead of running on or hanging.
-    pub fn advance_to(&mut self, t_end: f64) -> Result<usize, String> {
-        self.advance_to_with(t_end, |_| Ok(()))
-    }
-
-    /// [`Grid::advance_to`], calling `after_step` after every step (the log's hook); its error
-    /// stops the run.
-    pub fn advance_to_with(
-        &mut self,
-        t_end: f64,
-        mut after_step: impl FnMut(&Grid) -> Result<(), String>,
-    ) -> Result<usize, String> {
-        let mut steps = 0;
-        while self.t < t_end * (1.0 - 1e-12) {
-            let left = t_end - self.t;
-            let dt = self.max_dt();
-            if !(dt.is_finite() && dt > 1e-9 * left) {
-                let t_gyr = self.t * GYR_PER_TIME_UNIT;
-                return Err(format!("grid: the flow blew up at t = {t_gyr:.4} Gyr (time step {dt:e})"));
-            }
-            self.step(dt.min(left));
-            steps += 1;
-            after_step(self)?;
-        }
-        Ok(steps)
     }
 
     /// The interior cells, bar frame.
@@ -549,17 +559,55 @@ impl Grid {
         }
         v
     }
+}
 
-    /// The grid as a snapshot that `classify` and the plots read like an SPH one: one particle
-    /// per interior cell at its centre, with the cell's mass Σ dx², its Σ and velocity, and
-    /// h = ζ dx, which is eq. (10)'s ζ √(m/Σ) for a cell. `/Parameters` hold the run file and
-    /// model as for SPH (with `particles` = the number of cells and no point symmetry), plus
-    /// `solver = "grid"` and the grid's size; the snapshot holds no SPH restart state, so
-    /// `barflow run --restart` refuses it.
-    pub fn snapshot(&self, config: &RunConfig, model: &Model) -> Snapshot {
+impl GridSolver for Grid {
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn recycled_inside(&self) -> f64 {
+        self.recycled_inside
+    }
+
+    fn mass_inside(&self, radius: f64) -> f64 {
+        let (np, dx) = (self.np(), self.dx);
+        let mut mass = 0.0;
+        for iy in GHOSTS..np - GHOSTS {
+            let y = cell_centre(iy, self.half_width, dx);
+            if y.abs() >= radius {
+                continue;
+            }
+            for ix in GHOSTS..np - GHOSTS {
+                if cell_centre(ix, self.half_width, dx).hypot(y) < radius {
+                    mass += self.u[iy * np + ix][0];
+                }
+            }
+        }
+        mass * dx * dx
+    }
+
+    fn max_dt(&self) -> f64 {
+        self.max_dt()
+    }
+
+    fn step(&mut self, dt: f64) {
+        self.recycle(0.5 * dt);
+        self.hydro_step(dt);
+        self.recycle(0.5 * dt);
+        self.steps += 1;
+    }
+
+    /// One particle per interior cell at its centre, with the cell's mass Σ dx², its Σ and
+    /// velocity, and h = ζ dx, which is eq. (10)'s ζ √(m/Σ) for a cell; `/Parameters` as
+    /// [`describe`] writes them.
+    fn snapshot(&self, config: &RunConfig, model: &Model) -> Snapshot {
         let cells = self.cells();
         let area = self.dx * self.dx;
-        // The run file as it holds for this snapshot: one "particle" per cell, no partners.
         let config = self.snapshot_config(config);
         let mut s = Snapshot { time_gyr: self.t * GYR_PER_TIME_UNIT, ..Default::default() };
         for (k, c) in cells.iter().enumerate() {
@@ -570,30 +618,42 @@ impl Grid {
             s.density.push(c.sigma);
             s.ids.push(k as u64);
         }
-        s.run_toml = config.to_toml_string();
-        s.model_toml = model.to_toml_string();
-        s.parameters = config.flat_parameters();
-        s.parameters.extend([
-            ("model.name".to_string(), ParamValue::Str(model.name.clone())),
-            ("model.pattern_speed".to_string(), ParamValue::Float(model.pattern_speed)),
-            ("model.bar_period_gyr".to_string(), ParamValue::Float(model.bar_period_gyr())),
-            ("derived.tau_on_gyr".to_string(), ParamValue::Float(self.ext.tau_on * GYR_PER_TIME_UNIT)),
-            ("derived.bar_amplitude".to_string(), ParamValue::Float(self.ext.ramp(self.t))),
-            ("solver".to_string(), ParamValue::Str("grid".into())),
-            ("grid.cells".to_string(), ParamValue::Int(self.n as i64)),
-            ("grid.half_width_kpc".to_string(), ParamValue::Float(self.half_width)),
-            ("grid.cfl".to_string(), ParamValue::Float(self.cfl)),
-            ("grid.limiter".to_string(), ParamValue::Str(self.limiter.name().into())),
-            ("grid.bar_angle_deg".to_string(), ParamValue::Float(self.axes.angle_deg)),
-        ]);
+        let spec = GridSpec {
+            cells: self.n,
+            half_width: self.half_width,
+            cfl: self.cfl,
+            limiter: self.limiter,
+            bar_angle_deg: self.axes.angle_deg,
+        };
+        describe(&mut s, &config, model, &self.ext, self.t, &spec);
         s
     }
 
-    /// The run file as it holds for this grid's snapshots: one "particle" per cell, no partners.
-    /// Analyse a grid snapshot with this, as `classify` reading the file will.
-    pub fn snapshot_config(&self, config: &RunConfig) -> RunConfig {
-        snapshot_config(config, self.n)
+    fn snapshot_config(&self, config: &RunConfig) -> RunConfig {
+        snapshot_config(config, self.n * self.n)
     }
+}
+
+/// A grid snapshot's run file, model and `/Parameters`: the run file and model as for SPH (with
+/// `particles` = the number of cells and no point symmetry), plus `solver = "grid"` and the
+/// grid's `spec`; the snapshot holds no SPH restart state, so `barflow run --restart` refuses it.
+fn describe(s: &mut Snapshot, config: &RunConfig, model: &Model, ext: &External, t: f64, spec: &GridSpec) {
+    s.run_toml = config.to_toml_string();
+    s.model_toml = model.to_toml_string();
+    s.parameters = config.flat_parameters();
+    s.parameters.extend([
+        ("model.name".to_string(), ParamValue::Str(model.name.clone())),
+        ("model.pattern_speed".to_string(), ParamValue::Float(model.pattern_speed)),
+        ("model.bar_period_gyr".to_string(), ParamValue::Float(model.bar_period_gyr())),
+        ("derived.tau_on_gyr".to_string(), ParamValue::Float(ext.tau_on * GYR_PER_TIME_UNIT)),
+        ("derived.bar_amplitude".to_string(), ParamValue::Float(ext.ramp(t))),
+        ("solver".to_string(), ParamValue::Str("grid".into())),
+        ("grid.cells".to_string(), ParamValue::Int(spec.cells as i64)),
+        ("grid.half_width_kpc".to_string(), ParamValue::Float(spec.half_width)),
+        ("grid.cfl".to_string(), ParamValue::Float(spec.cfl)),
+        ("grid.limiter".to_string(), ParamValue::Str(spec.limiter.name().into())),
+        ("grid.bar_angle_deg".to_string(), ParamValue::Float(spec.bar_angle_deg)),
+    ]);
 }
 
 #[cfg(test)]

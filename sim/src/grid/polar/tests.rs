@@ -1,0 +1,162 @@
+use super::*;
+use crate::config::BarGrowth;
+use crate::grid::GridSolver;
+
+fn model_s() -> Model {
+    Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml")).unwrap()
+}
+
+fn spec(cells: usize) -> GridSpec {
+    GridSpec { cells, ..GridSpec::default() }
+}
+
+/// The mesh: rings of width dr from dr to the half-width, sectors 8·2^k doubling outwards one
+/// step at a time, cells within √2 of square, and the areas adding up to the annulus's.
+#[test]
+fn the_mesh_tiles_the_annulus_with_near_square_cells() {
+    let mut m = model_s();
+    m.bar = None;
+    let g = PolarGrid::new(External::new(&m, 0.0, BarGrowth::NonAxisymmetric), &spec(128), 15.0, 1e6, 0.0);
+    assert_eq!((g.dr, g.r_out), (0.125, 8.0));
+    let interior = &g.rings[..g.rings.len() - GHOSTS];
+    assert_eq!(interior.len(), 63);
+    for pair in interior.windows(2) {
+        let ratio = pair[1].sectors / pair[0].sectors;
+        assert!(pair[1].sectors % pair[0].sectors == 0 && (1..=2).contains(&ratio), "{pair:?}");
+    }
+    for ring in &interior[1..] {
+        let aspect = ring.r * ring.dphi() / g.dr;
+        assert!((0.70..=1.42).contains(&aspect), "ring at {} kpc: aspect {aspect}", ring.r);
+    }
+    let area: f64 = g.cells().iter().map(|c| c.area).sum();
+    let annulus = PI * (g.r_out * g.r_out - g.dr * g.dr);
+    assert!((area / annulus - 1.0).abs() < 1e-12, "area {area} vs {annulus}");
+}
+
+/// Model S without its bar: the uniform disc on circular orbits is an exact steady state of
+/// the polar scheme (the pressure on the side walls balances the faces' to rounding, and
+/// gravity the circular motion), so after a bar period Σ and v are the start's to rounding
+/// everywhere, the centre included, where the Cartesian grid's truncation error is largest.
+#[test]
+fn the_axisymmetric_disc_is_an_exact_steady_state() {
+    let mut m = model_s();
+    m.bar = None;
+    let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
+    let mut g = PolarGrid::new(ext, &spec(128), 15.0, 1e6, 0.0);
+    let start = g.cells();
+    g.advance_to(0.2).unwrap();
+    let (mut ds, mut dv) = (0.0f64, 0.0f64);
+    for (a, b) in start.iter().zip(g.cells()) {
+        ds = ds.max((b.sigma / a.sigma - 1.0).abs());
+        dv = dv.max((b.vel[0] - a.vel[0]).hypot(b.vel[1] - a.vel[1]));
+    }
+    eprintln!("max |ΔΣ/Σ| {ds:.2e}, max |Δv| {dv:.2e} km/s after {} steps", g.steps);
+    assert!(ds < 1e-9 && dv < 1e-7, "max |ΔΣ/Σ| {ds:e}, max |Δv| {dv:e} km/s");
+}
+
+/// With an axisymmetric potential the scheme conserves the mass and the inertial angular
+/// momentum L to rounding (L's equation has no source but the bar's torque, every face's flux
+/// leaves one cell for another, and the wall round the centre lets no mass through), while a
+/// lumpy disc flows: an m = 2 ring of extra gas at 2–4 kpc drifting out at 20 km/s, far from
+/// the edge, and one at 0.1–0.5 kpc falling onto the central wall at 20 km/s.
+#[test]
+fn without_a_bar_mass_and_angular_momentum_are_conserved_to_rounding() {
+    let mut m = model_s();
+    m.bar = None;
+    for (inner, outer, drift) in [(2.0, 4.0, 20.0), (0.1, 0.5, -20.0)] {
+        let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
+        let omega_p = ext.omega_p;
+        let lumpy = |x: [f64; 2], a0: [f64; 2]| {
+            let (sigma, v) = circular(x, a0, omega_p, 1e6, 0.0);
+            let (r, phi) = (x[0].hypot(x[1]), x[1].atan2(x[0]));
+            if !(inner..outer).contains(&r) {
+                return (sigma, v);
+            }
+            (sigma * (1.0 + 0.5 * (2.0 * phi).cos()), [v[0] + drift * x[0] / r, v[1] + drift * x[1] / r])
+        };
+        let mut g = PolarGrid::with_initial(ext, &spec(128), 15.0, lumpy);
+        let (m0, l0, start) = (g.mass_inside(f64::INFINITY), g.angular_momentum(), g.cells());
+        // 0.02 time units: sound and the drift carry the lumps 0.7 kpc, past the wall at 0.125
+        // kpc and short of the edge at 8.
+        g.advance_to(0.02).unwrap();
+        let (dm, dl) = (g.mass_inside(f64::INFINITY) / m0 - 1.0, g.angular_momentum() / l0 - 1.0);
+        let moved = start.iter().zip(g.cells()).map(|(a, b)| (b.sigma / a.sigma - 1.0).abs()).fold(0.0, f64::max);
+        eprintln!("lumps at {inner}–{outer} kpc: mass {dm:.1e}, L {dl:.1e}, Σ moved by up to {moved:.2}");
+        assert!(dm.abs() < 1e-12 && dl.abs() < 1e-12, "mass changed by {dm:e}, L by {dl:e}");
+        assert!(moved > 0.1, "the lumps hardly moved: {moved}");
+    }
+}
+
+/// Turning the bar by 45° maps the mesh onto itself (every ring's sectors refine the innermost
+/// eight), so Model S's bar growing at 45° to the mesh's axis gives, cell for cell in the bar
+/// frame, what the aligned mesh gives, to rounding; at 10° the cells are other ones.
+#[test]
+fn a_bar_turned_by_an_eighth_of_a_turn_meets_the_same_mesh() {
+    let m = model_s();
+    let config = RunConfig { sound_speed: 15.0, ..RunConfig::default() };
+    let at = |angle: f64| {
+        let mut g = for_run(&config, &m, &GridSpec { cells: 64, bar_angle_deg: angle, ..GridSpec::default() });
+        g.advance_to(0.05).unwrap();
+        g.cells()
+    };
+    let key = |c: &PolarCell| ((c.pos[0] * 1e6).round() as i64, (c.pos[1] * 1e6).round() as i64);
+    let aligned: std::collections::HashMap<_, PolarCell> = at(0.0).into_iter().map(|c| (key(&c), c)).collect();
+    let (mut ds, mut dv) = (0.0f64, 0.0f64);
+    for c in at(45.0) {
+        let a = aligned.get(&key(&c)).expect("a 45° mesh's cells are the aligned mesh's");
+        ds = ds.max((c.sigma / a.sigma - 1.0).abs());
+        dv = dv.max((c.vel[0] - a.vel[0]).hypot(c.vel[1] - a.vel[1]));
+    }
+    assert!(ds < 1e-9 && dv < 1e-7, "45° against 0°: max |ΔΣ/Σ| {ds:e}, max |Δv| {dv:e} km/s");
+    // The flow is not trivially the same everywhere: the bar has moved the gas by then.
+    let start = for_run(&config, &m, &GridSpec { cells: 64, ..GridSpec::default() }).cells();
+    let flowed = start.iter().map(|a| (aligned[&key(a)].sigma / a.sigma - 1.0).abs()).fold(0.0, f64::max);
+    assert!(flowed > 1e-2, "the bar changed Σ by {flowed:e} only");
+    let shared = at(10.0).iter().filter(|c| aligned.contains_key(&key(c))).count();
+    assert!(shared < start.len() / 10, "{shared} of {} cells at 10° are the aligned mesh's", start.len());
+}
+
+/// The m = 2 part of Σ in annuli: amplitude |Σ m e^{2iφ}| / Σ m and phase, over cells (position,
+/// mass).
+fn m2_response(cells: impl Iterator<Item = ([f64; 2], f64)>, annuli: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut sums = vec![(0.0, 0.0, 0.0); annuli.len()];
+    for (x, mass) in cells {
+        let (r, phi) = (x[0].hypot(x[1]), x[1].atan2(x[0]));
+        if let Some(k) = annuli.iter().position(|&(lo, hi)| (lo..hi).contains(&r)) {
+            sums[k].0 += mass * (2.0 * phi).cos();
+            sums[k].1 += mass * (2.0 * phi).sin();
+            sums[k].2 += mass;
+        }
+    }
+    sums.iter().map(|&(c, s, m)| (c.hypot(s) / m, 0.5 * s.atan2(c).to_degrees())).collect()
+}
+
+/// The same bar flow on the two meshes: Model S's bar growing in a c_s = 15 km/s disc, on a
+/// 128² Cartesian grid and on the polar mesh of the same cell width. The methods share the
+/// flux and limiter but no cell, face or source term; the m = 2 response of Σ in annuli
+/// across the bar, its amplitude and its angle to the bar, must agree.
+#[test]
+fn the_polar_and_cartesian_grids_give_the_same_bar_driven_response() {
+    let m = model_s();
+    let config = RunConfig { sound_speed: 15.0, ..RunConfig::default() };
+    let spec = GridSpec { cells: 128, ..GridSpec::default() };
+    let t = 0.1;
+    let mut polar = for_run(&config, &m, &spec);
+    polar.advance_to(t).unwrap();
+    let mut cartesian = crate::grid::for_run(&config, &m, &spec);
+    cartesian.advance_to(t).unwrap();
+    let annuli = [(1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 5.0)];
+    let p = m2_response(polar.cells().into_iter().map(|c| (c.pos, c.sigma * c.area)), &annuli);
+    let area = cartesian.dx * cartesian.dx;
+    let c = m2_response(cartesian.cells().into_iter().map(|c| (c.pos, c.sigma * area)), &annuli);
+    for ((lo, hi), (p, c)) in annuli.iter().zip(p.iter().zip(&c)) {
+        eprintln!("{lo}–{hi} kpc: polar A2 {:.4} at {:.1}°, Cartesian {:.4} at {:.1}°", p.0, p.1, c.0, c.1);
+        // Measured: within 3% and 0.5°; a tenth of the response is far more than the meshes'
+        // difference and far less than what a wrong force, pressure or frame term changes.
+        assert!(c.0 > 0.05, "{lo}–{hi} kpc: no bar-driven response ({})", c.0);
+        assert!(
+            (p.0 / c.0 - 1.0).abs() < 0.1 && (p.1 - c.1).abs() < 2.0,
+            "{lo}–{hi} kpc: polar {p:?}, Cartesian {c:?}"
+        );
+    }
+}
