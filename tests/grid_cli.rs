@@ -320,6 +320,7 @@ fn critical_with_grid_bisects_on_grid_runs() {
     }
     assert_eq!(v["grid"]["cells"], 64);
     assert_eq!((&v["grid"]["limiter"], &v["grid"]["bar_angle_deg"]), (&Value::from("mc"), &Value::from(0.0)));
+    assert_eq!(v["grid"]["mesh"], "cartesian");
     for cs in ["10.000", "30.000"] {
         assert!(dir.join(format!("cs{cs}")).join("snapshot_0006.hdf5").is_file(), "{cs}");
     }
@@ -344,6 +345,11 @@ fn critical_with_grid_bisects_on_grid_runs() {
     let out = barflow(&other);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.code() == Some(2) && err.contains("bar at 0° to the cells"), "{err}");
+    // Nor does one on the polar mesh (whose runs have another number of cells).
+    let other: Vec<&str> = all.iter().copied().chain(["--grid-mesh", "polar"]).collect();
+    let out = barflow(&other);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains("particles = 4096 (this one has particles = 3272)"), "{err}");
     // --grid-limiter and --grid-bar-angle reach every step's grid, and need --grid.
     let mm = dir.join("minmod");
     let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-limiter", "minmod"];
@@ -356,7 +362,16 @@ fn critical_with_grid_bisects_on_grid_runs() {
     let limiter = snap.parameters.iter().find(|(k, _)| k == "grid.limiter").map(|(_, v)| v.clone());
     assert_eq!(limiter, Some(sim::snapshot::ParamValue::Str("minmod".into())));
     assert_eq!(sim::grid::spec_of(&snap).unwrap().bar_angle_deg, 30.0);
-    for option in [["--grid-limiter", "minmod"], ["--grid-bar-angle", "30"]] {
+    // --grid-mesh polar runs every step on the polar mesh of the grid's cell width.
+    let polar = dir.join("polar");
+    let mut all: Vec<&str> = vec!["critical", "data/models/A.toml", "--grid", "32", "--grid-mesh", "polar"];
+    all.extend(["--lo", "10", "--hi", "30", "--tol", "15", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
+    all.extend(["--out", polar.to_str().unwrap()]);
+    let report = String::from_utf8_lossy(&barflow_ok(&all).stdout).into_owned();
+    assert!(report.contains("model A on the polar mesh (0.5 kpc rings to 8 kpc, mc limiter)"), "{report}");
+    let snap = sim::snapshot::read_snapshot(&polar.join("cs30.000").join("snapshot_0001.hdf5")).unwrap();
+    assert_eq!(sim::grid::written_by(&snap).unwrap().0, sim::grid::Mesh::Polar);
+    for option in [["--grid-limiter", "minmod"], ["--grid-bar-angle", "30"], ["--grid-mesh", "polar"]] {
         let out = barflow(&[&["critical", "data/models/A.toml", "--out", mm.to_str().unwrap()], &option[..]].concat());
         assert_eq!(out.status.code(), Some(2), "{option:?}: {}", String::from_utf8_lossy(&out.stderr));
     }

@@ -22,6 +22,7 @@ use crate::error::{input_error, load_model};
 use orbits::Model;
 use serde::Serialize;
 use sim::config::RunConfig;
+use sim::grid::Mesh;
 use sim::run::Simulation;
 use std::path::PathBuf;
 
@@ -72,6 +73,10 @@ pub struct Args {
     /// --bar-angle`), to see whether c_s,crit is the galaxy's or the lattice's.
     #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, requires = "grid")]
     pub grid_bar_angle: f64,
+    /// With --grid: the mesh, `cartesian` or `polar` (see `barflow grid --mesh`); a polar mesh
+    /// has the Cartesian grid's cell width and no preferred direction.
+    #[arg(long, default_value = "cartesian", value_parser = super::grid::parse_mesh, requires = "grid")]
+    pub grid_mesh: Mesh,
 }
 
 /// `critical`'s names of the grid's options.
@@ -114,6 +119,7 @@ pub struct GridUsed {
     pub cfl: f64,
     pub limiter: &'static str,
     pub bar_angle_deg: f64,
+    pub mesh: &'static str,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -234,14 +240,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             0.0 => String::new(),
             a => format!("-a{a}"),
         };
-        named.insert(0, format!("grid{cells}-hw{}{limiter}{turned}", args.grid_half_width));
+        let mesh = match args.grid_mesh {
+            Mesh::Cartesian => "",
+            Mesh::Polar => "-polar",
+        };
+        named.insert(0, format!("grid{cells}-hw{}{limiter}{turned}{mesh}", args.grid_half_width));
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
     let ctx = ModelContext::new(&model);
     // What the steps ran with, for the report's first and last lines.
-    let on_grid = grid.map_or(String::new(), |g| {
-        let turned = super::grid::turned_note(g.bar_angle_deg, "the cells");
-        format!(" on the {0}² grid (±{1} kpc, {2} limiter{turned})", g.cells, g.half_width, g.limiter.name())
+    let on_grid = grid.map_or(String::new(), |g| match args.grid_mesh {
+        Mesh::Cartesian => {
+            let turned = super::grid::turned_note(g.bar_angle_deg, "the cells");
+            format!(" on the {0}² grid (±{1} kpc, {2} limiter{turned})", g.cells, g.half_width, g.limiter.name())
+        }
+        Mesh::Polar => {
+            let turned = super::grid::turned_note(g.bar_angle_deg, "the mesh's axis");
+            let dr = 2.0 * g.half_width / g.cells as f64;
+            format!(
+                " on the polar mesh ({dr} kpc rings to {0} kpc, {1} limiter{turned})",
+                g.half_width,
+                g.limiter.name()
+            )
+        }
     });
     let with = on_grid + &super::with_overrides(&args.set);
     eprintln!(
@@ -262,7 +283,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // A grid run's snapshots carry the run file as it holds for the grid (one particle per
         // cell), so a folder is compared with that.
         let held = match &grid {
-            Some(g) => sim::grid::snapshot_config(&config, g.cells * g.cells),
+            Some(g) => sim::grid::snapshot_config(&config, args.grid_mesh.cell_count(g)),
             None => config.clone(),
         };
         let finished = match run_folder::make_ready(&out, &held, &model, args.reuse)? {
@@ -272,12 +293,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // The run file does not hold the grid's size, limiter and CFL number; a reused grid run
         // must have been made with this bisection's.
         if let (Some(((snap, _, _), last)), Some(want)) = (&finished, &grid) {
-            let have = sim::grid::spec_of(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
-            if have != *want {
+            let (mesh, have) =
+                sim::grid::written_by(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
+            if have != *want || mesh != args.grid_mesh {
                 return Err(input_error(format!(
-                    "{} holds a grid run of another grid ({} cells, half-width {} kpc, CFL {}, limiter {}, bar at \
-                     {}° to the cells); it is kept: choose another --out, or remove it",
+                    "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
+                     bar at {}° to the cells); it is kept: choose another --out, or remove it",
                     out.display(),
+                    mesh.name(),
                     have.cells,
                     have.half_width,
                     have.cfl,
@@ -291,7 +314,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own
             // last report is made too; the model is this bisection's, so are its families.
             (Some(((snap, _, snap_config), _)), _) => analyse(snap, snap_config, &ctx),
-            (None, Some(opts)) => super::grid::run_grid(&config, &model, &ctx, opts, &out, |_| {})?,
+            (None, Some(opts)) => super::grid::run_grid(&config, &model, &ctx, (args.grid_mesh, opts), &out, |_| {})?,
             (None, None) => {
                 let mut sim =
                     Simulation::with_model(config.clone(), model.clone()).map_err(|e| sim_error(e, &label))?;
@@ -354,6 +377,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             cfl: g.cfl,
             limiter: g.limiter.name(),
             bar_angle_deg: g.bar_angle_deg,
+            mesh: args.grid_mesh.name(),
         }),
         critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
         bracket: [lo, hi],

@@ -18,7 +18,7 @@ use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
 use sim::grid::polar::PolarGrid;
-use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
+use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, Mesh, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -69,7 +69,7 @@ pub struct Args {
     /// (2 × half-width / cells) out to the half-width, each cut into 8·2^k sectors with the cells
     /// as near square as that allows: a mesh with no preferred direction in the disc, to tell
     /// what of a Cartesian grid's flow is its lattice's. Polar runs start from a run file.
-    #[arg(long, value_enum, default_value = "cartesian", conflicts_with_all = ["restart", "from_sph"])]
+    #[arg(long, default_value = "cartesian", value_parser = parse_mesh, conflicts_with_all = ["restart", "from_sph"])]
     pub mesh: Mesh,
     /// Override a run-file key (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -79,11 +79,9 @@ pub struct Args {
     pub overwrite: bool,
 }
 
-/// The grid code's meshes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Mesh {
-    Cartesian,
-    Polar,
+/// `--mesh NAME` (and `critical --grid-mesh`).
+pub fn parse_mesh(name: &str) -> Result<Mesh, String> {
+    Mesh::from_name(name).ok_or_else(|| format!("{name:?} is not a mesh; one of {}", Mesh::names()))
 }
 
 /// `--limiter NAME` (and `critical --grid-limiter`).
@@ -136,12 +134,14 @@ pub fn run_grid(
     config: &RunConfig,
     model: &Model,
     ctx: &ModelContext,
-    spec: &GridSpec,
+    (mesh, spec): (Mesh, &GridSpec),
     out: &Path,
     each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
-    let grid = sim::grid::for_run(config, model, spec);
-    continue_grid(grid, config, model, ctx, out, each)
+    match mesh {
+        Mesh::Cartesian => continue_grid(sim::grid::for_run(config, model, spec), config, model, ctx, out, each),
+        Mesh::Polar => continue_grid(sim::grid::polar::for_run(config, model, spec), config, model, ctx, out, each),
+    }
 }
 
 /// Advance `grid` to `config.t_end`, writing the snapshots of output.every from its present

@@ -76,6 +76,43 @@ impl Default for GridSpec {
     }
 }
 
+/// The grid code's meshes: square cells, or rings of sectors ([`polar`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mesh {
+    #[default]
+    Cartesian,
+    Polar,
+}
+
+impl Mesh {
+    pub const ALL: [Mesh; 2] = [Mesh::Cartesian, Mesh::Polar];
+
+    /// The name in `--mesh` and in a snapshot's `/Parameters grid.mesh`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mesh::Cartesian => "cartesian",
+            Mesh::Polar => "polar",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Mesh> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The names of all, for an error message.
+    pub fn names() -> String {
+        Self::ALL.map(|m| m.name()).join(", ")
+    }
+
+    /// The cells of this mesh for `spec`: cells², or the polar mesh's.
+    pub fn cell_count(self, spec: &GridSpec) -> usize {
+        match self {
+            Mesh::Cartesian => spec.cells * spec.cells,
+            Mesh::Polar => polar::Rings::of(spec).interior,
+        }
+    }
+}
+
 /// The rotation between the grid's axes and the bar frame's, for a bar at `angle_deg` from the
 /// grid's x axis. Multiples of 90° are exact, so such a grid is the bar-aligned one relabelled.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -248,20 +285,26 @@ pub fn is_grid_snapshot(snap: &Snapshot) -> bool {
     snap.parameters.iter().any(|(k, v)| k == "solver" && *v == ParamValue::Str("grid".into()))
 }
 
-/// A grid snapshot's cells along a side and half-width in kpc, from its /Parameters; refused for
-/// a snapshot that is not a grid's.
-pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
+/// The grid a snapshot was written by, from its /Parameters: its mesh (`grid.mesh`, absent for
+/// a Cartesian grid), size, half-width, CFL number, limiter (a snapshot without `grid.limiter`
+/// was written before the limiter could be chosen, with the monotonized-central one) and bar
+/// angle; refused for a snapshot that is not a grid's, or whose cells are not its mesh's.
+pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
     let bad = |m: String| SimError::Input(m);
     let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
     if !is_grid_snapshot(snap) {
         return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into()));
     }
-    if let Some(mesh) = param("grid.mesh") {
-        return Err(bad(format!(
-            "/Parameters grid.mesh = {mesh:?}: a polar grid's snapshot; only Cartesian grid runs can be continued or resampled"
-        )));
-    }
-    let n = match param("grid.cells") {
+    let mesh = match param("grid.mesh") {
+        None => Some(Mesh::Cartesian),
+        Some(ParamValue::Str(name)) => Mesh::from_name(name),
+        Some(_) => None,
+    };
+    let Some(mesh) = mesh else {
+        let v = param("grid.mesh");
+        return Err(bad(format!("/Parameters grid.mesh = {v:?}: must be one of {}", Mesh::names())));
+    };
+    let cells = match param("grid.cells") {
         Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
         v => return Err(bad(format!("/Parameters grid.cells = {v:?}: must be a whole number 16 to 4096"))),
     };
@@ -273,19 +316,6 @@ pub fn geometry(snap: &Snapshot) -> Result<(usize, f64), SimError> {
             )))
         }
     };
-    if snap.pos.len() != n * n {
-        return Err(bad(format!("snapshot has {} cells, not grid.cells² = {}", snap.pos.len(), n * n)));
-    }
-    Ok((n, half_width))
-}
-
-/// The grid a snapshot was written by, from its /Parameters: size, half-width, CFL number and
-/// limiter (a snapshot without `grid.limiter` was written before the limiter could be chosen,
-/// with the monotonized-central one); refused for a snapshot that is not a grid's.
-pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
-    let bad = |m: String| SimError::Input(m);
-    let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
-    let (cells, half_width) = geometry(snap)?;
     let cfl = match param("grid.cfl") {
         Some(ParamValue::Float(x)) if (MIN_CFL..=0.5).contains(x) => *x,
         v => return Err(bad(format!("/Parameters grid.cfl = {v:?}: must be a number in [{MIN_CFL}, 0.5]"))),
@@ -305,7 +335,28 @@ pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
         Some(ParamValue::Float(x)) if x.is_finite() && x.abs() <= 360.0 => *x,
         v => return Err(bad(format!("/Parameters grid.bar_angle_deg = {v:?}: must be a number in [-360, 360]"))),
     };
-    Ok(GridSpec { cells, half_width, cfl, limiter, bar_angle_deg })
+    let spec = GridSpec { cells, half_width, cfl, limiter, bar_angle_deg };
+    let count = mesh.cell_count(&spec);
+    if snap.pos.len() != count {
+        return Err(bad(format!(
+            "snapshot has {} cells, not the {count} of its {} mesh (grid.cells = {cells})",
+            snap.pos.len(),
+            mesh.name()
+        )));
+    }
+    Ok((mesh, spec))
+}
+
+/// The Cartesian grid a snapshot was written by ([`written_by`]); a polar grid's is refused,
+/// for its cells are not a square grid's.
+pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
+    match written_by(snap)? {
+        (Mesh::Cartesian, spec) => Ok(spec),
+        (Mesh::Polar, _) => Err(SimError::Input(
+            "/Parameters grid.mesh = \"polar\": a polar grid's snapshot; only Cartesian grid runs can be continued or resampled"
+                .into(),
+        )),
+    }
 }
 
 /// A grid run continued from one of its snapshots, with `--set` overrides of the run file it

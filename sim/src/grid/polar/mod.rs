@@ -22,7 +22,7 @@
 //! **Set-up and edges** as the Cartesian grid's: the same disc, force ramp and recycling; two
 //! ghost rings outside R hold the initial disc.
 
-use super::{circular, GridSolver, GridSpec};
+use super::{circular, GridSolver, GridSpec, Mesh};
 use crate::config::RunConfig;
 use crate::external::External;
 use crate::recycling;
@@ -62,6 +62,33 @@ impl Ring {
 pub fn sectors_at(r: f64, dr: f64) -> usize {
     let k = (2.0 * PI * r / (INNERMOST_SECTORS as f64 * dr)).log2().round().max(0.0);
     INNERMOST_SECTORS << (k as u32)
+}
+
+/// The mesh of a [`GridSpec`]: rings of width dr = 2 × half-width / cells from dr to the
+/// half-width, the last one's sectors continued in the ghost rings outside.
+pub struct Rings {
+    pub dr: f64,
+    /// The interior rings, then the ghosts.
+    pub rings: Vec<Ring>,
+    /// Cells in the interior rings.
+    pub interior: usize,
+}
+
+impl Rings {
+    pub fn of(spec: &GridSpec) -> Rings {
+        let dr = 2.0 * spec.half_width / spec.cells as f64;
+        let count = ((spec.half_width / dr).round() as usize).saturating_sub(1).max(1);
+        let mut rings: Vec<Ring> = Vec::with_capacity(count + GHOSTS);
+        let mut start = 0;
+        for i in 0..count + GHOSTS {
+            let r = (i as f64 + 1.5) * dr;
+            let sectors = if i < count { sectors_at(r, dr) } else { rings[count - 1].sectors };
+            rings.push(Ring { r, sectors, start });
+            start += sectors;
+        }
+        let interior = rings[count].start;
+        Rings { dr, rings, interior }
+    }
 }
 
 /// The gas on a polar mesh in the bar frame.
@@ -134,18 +161,9 @@ impl PolarGrid {
         cs: f64,
         init: impl Fn([f64; 2], [f64; 2]) -> (f64, [f64; 2]) + Sync,
     ) -> Self {
-        let dr = 2.0 * spec.half_width / spec.cells as f64;
-        let count = ((spec.half_width / dr).round() as usize).saturating_sub(1).max(1);
-        let mut rings: Vec<Ring> = Vec::with_capacity(count + GHOSTS);
-        let mut start = 0;
-        for i in 0..count + GHOSTS {
-            let r = (i as f64 + 1.5) * dr;
-            // The ghosts continue the last interior ring's sectors.
-            let sectors = if i < count { sectors_at(r, dr) } else { rings[count - 1].sectors };
-            rings.push(Ring { r, sectors, start });
-            start += sectors;
-        }
-        let interior = rings[count].start;
+        let Rings { dr, rings, interior } = Rings::of(spec);
+        let last = rings[rings.len() - 1];
+        let (count, all) = (rings.len() - GHOSTS, last.start + last.sectors);
         let omega_p = ext.omega_p;
         let mut grid = PolarGrid {
             dr,
@@ -158,8 +176,8 @@ impl PolarGrid {
             t: 0.0,
             u: vec![],
             u0: vec![],
-            a_fixed: vec![[0.0; 2]; start],
-            a_ramped: vec![[0.0; 2]; start],
+            a_fixed: vec![[0.0; 2]; all],
+            a_ramped: vec![[0.0; 2]; all],
             ext,
             sigma_floor: 0.0,
             recycling: None,
@@ -167,9 +185,9 @@ impl PolarGrid {
             recycled_inside: 0.0,
             scratch: Scratch::default(),
         };
-        let places: Vec<(f64, f64)> = (0..start).map(|k| grid.place(k)).collect();
+        let places: Vec<(f64, f64)> = (0..all).map(|k| grid.place(k)).collect();
         let ext = &grid.ext;
-        let mut u0 = vec![[0.0; 3]; start];
+        let mut u0 = vec![[0.0; 3]; all];
         (grid.a_fixed.par_iter_mut(), grid.a_ramped.par_iter_mut(), u0.par_iter_mut(), places.par_iter())
             .into_par_iter()
             .for_each(|(af, ar, q, &(r, psi))| {
@@ -322,7 +340,7 @@ impl GridSolver for PolarGrid {
             s.ids.push(k as u64);
         }
         super::describe(&mut s, &config, model, &self.ext, self.t, &self.spec);
-        s.parameters.push(("grid.mesh".to_string(), ParamValue::Str(POLAR.into())));
+        s.parameters.push(("grid.mesh".to_string(), ParamValue::Str(Mesh::Polar.name().into())));
         s
     }
 
@@ -330,9 +348,6 @@ impl GridSolver for PolarGrid {
         super::snapshot_config(config, self.interior)
     }
 }
-
-/// `/Parameters grid.mesh` of a polar grid's snapshot (a Cartesian one has none).
-pub const POLAR: &str = "polar";
 
 #[cfg(test)]
 mod tests;
