@@ -1,5 +1,5 @@
 //! `barflow grid RUNFILE --out DIR [--cells N] [--half-width L] [--cfl C] [--limiter mc|vanleer|minmod]
-//! [--bar-angle DEG] [--set key=value ...]`
+//! [--bar-angle DEG] [--mesh cartesian|polar] [--set key=value ...]`
 //! and `barflow grid --restart SNAPSHOT --out DIR [--set key=value ...]`: the same run with the
 //! grid code of `sim::grid` instead of SPH, as an independent check. It writes snapshots that
 //! `classify` and the plots read, and a log.csv that `inflow` reads, and prints each snapshot's

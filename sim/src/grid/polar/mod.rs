@@ -5,12 +5,13 @@
 //!
 //! **Mesh.** `GridSpec`'s cells and half-width L give dr = 2L/cells, the Cartesian cell's
 //! width, and the outer edge R = L. The rings run from r = dr (a reflecting wall round a
-//! central hole one cell wide: no gas is lost) to R. Each ring's n_φ is 8·2^k with the cells as
-//! near square as that allows (r dφ/dr within √2 of 1), so n_φ doubles every so often outwards
-//! and every ring's sectors refine the innermost ring's eight: a turn of the bar by 45° maps
-//! the mesh onto itself, and in the rings where the flow's x2 discs and shocks lie (r ≥ 0.3 kpc
-//! on the 512² equivalent, n_φ ≥ 64) any turn moves the cells by less than one. About π/4 of
-//! the Cartesian grid's cells, with the same time step.
+//! central hole one ring wide: no gas is lost there, where the Cartesian grid lets gas through
+//! the centre) to R. Each ring's n_φ is 8·2^k with the cells as near square as that allows
+//! (r dφ/dr within √2 of 1), so n_φ doubles every so often outwards and every ring's sectors
+//! refine the innermost ring's eight: a turn of the bar by 45° maps the mesh onto itself, and
+//! no direction is preferred beyond a sector's width, 2π/n_φ (on the 512² equivalent 5.6° at
+//! 0.3 kpc, 1.4° at 1 kpc, 0.2° at 8 kpc). About π/4 of the Cartesian grid's cells (210120
+//! against 512² = 262144), with a time step as short as its.
 //!
 //! **Variables** per cell: Σ, the radial momentum Σv_r and the inertial angular momentum
 //! L = rΣ(v_φ + Ω_p r), with the rotating-frame velocity (v_r, v_φ) in the cell's own polar

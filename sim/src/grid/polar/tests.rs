@@ -160,3 +160,30 @@ fn the_polar_and_cartesian_grids_give_the_same_bar_driven_response() {
         );
     }
 }
+
+/// Eq. (5) on gas at rest with no galaxy and no rotation, where a uniform Σ stays uniform (the
+/// side walls' pressure balances the faces' exactly): Σ follows the exact Riccati solution from
+/// above and from below Σ0 away from the edge, and what recycling added inside 1 kpc is all of
+/// the change of the mass there, which the log therefore does not count as inflow.
+#[test]
+fn recycling_follows_the_exact_solution_of_eq_5_on_the_polar_mesh() {
+    let empty = Model { name: "empty".into(), pattern_speed: 0.0, bulge: None, disk: None, bar: None };
+    let (sigma0, t) = (1e6, 0.05);
+    let alpha = 20.0 / sigma0;
+    for start in [2.0 * sigma0, 0.25 * sigma0] {
+        let ext = External::new(&empty, 0.0, BarGrowth::NonAxisymmetric);
+        let g = PolarGrid::with_initial(ext, &spec(64), 10.0, |_, _| (start, [0.0, 0.0]));
+        let mut g = g.with_recycling(alpha, sigma0);
+        let inside = g.mass_inside(INFLOW_RADIUS_KPC);
+        g.advance_to(t).unwrap();
+        let tau = (alpha * sigma0 * t).tanh();
+        let exact = sigma0 * (start + sigma0 * tau) / (sigma0 + start * tau);
+        // Inside 4 kpc: sound from the edge at 8 kpc travels 10 × 0.05 = 0.5 kpc.
+        for c in g.cells().iter().filter(|c| c.pos[0].hypot(c.pos[1]) < 4.0) {
+            assert!((c.sigma / exact - 1.0).abs() < 1e-12, "Σ {} vs eq. (5) {exact}", c.sigma);
+            assert!(c.vel[0].hypot(c.vel[1]) < 1e-9, "v {:?}", c.vel);
+        }
+        let gained = g.mass_inside(INFLOW_RADIUS_KPC) - inside;
+        assert!((g.recycled_inside / gained - 1.0).abs() < 1e-9, "recycled {} of {gained}", g.recycled_inside);
+    }
+}
