@@ -102,8 +102,9 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
 /// `--mesh polar`: rings of the Cartesian cell's width, whose snapshots `classify` and `inflow`
 /// read as a Cartesian grid's (one particle per cell, of mass Σ × its area); the mass inside
 /// 1 kpc at t = 0 is Σ0 π (1 − dr²) kpc², the annulus between the central wall and 1 kpc
-/// exactly, and the log and the snapshots agree on it later. A polar snapshot cannot be continued
-/// or resampled (its cells are not a square grid's), and is refused naming why.
+/// exactly, and the log and the snapshots agree on it later. A polar run continues from its
+/// snapshot with `--restart`; SPH cannot be drawn from its cells (`run --from-grid`), which are
+/// not a square grid's, and is refused naming why.
 #[test]
 fn a_polar_grid_run_writes_snapshots_that_classify_reads() {
     let dir = fresh_scratch("grid/polar");
@@ -134,15 +135,26 @@ fn a_polar_grid_run_writes_snapshots_that_classify_reads() {
         assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
     }
 
-    for args in [
-        vec!["grid", "--restart", snaps[2].to_str().unwrap(), "--out", dir.join("r").to_str().unwrap()],
-        vec!["run", "--from-grid", snaps[2].to_str().unwrap(), "--out", dir.join("s").to_str().unwrap()],
-    ] {
-        let out = barflow(&args);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("grid.mesh") && err.contains("polar") && !err.contains("panicked"), "{args:?}: {err}");
-    }
+    // Continued from its snapshot at 0.05 Gyr, the run gives its own 0.1 Gyr snapshot again, to
+    // rounding (the state goes through the snapshot's bar-frame velocities).
+    let again = dir.join("again");
+    let text = String::from_utf8_lossy(
+        &barflow_ok(&["grid", "--restart", snaps[1].to_str().unwrap(), "--out", again.to_str().unwrap()]).stdout,
+    )
+    .into_owned();
+    assert!(text.contains("# polar grid: 31 rings"), "{text}");
+    let (a, b) = (
+        sim::snapshot::read_snapshot(&snaps[2]).unwrap(),
+        sim::snapshot::read_snapshot(&again.join("snapshot_0002.hdf5")).unwrap(),
+    );
+    let worst = a.density.iter().zip(&b.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
+    assert!(a.pos == b.pos && worst < 1e-9, "the continued run differs by {worst:e} in Σ");
+
+    // SPH cannot be drawn from its cells, which are not a square grid's.
+    let out = barflow(&["run", "--from-grid", snaps[2].to_str().unwrap(), "--out", dir.join("s").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("grid.mesh") && err.contains("polar") && !err.contains("panicked"), "{err}");
     let out = barflow(&["grid", "--restart", snaps[2].to_str().unwrap(), "--mesh", "polar", "--out", d]);
     assert_eq!(out.status.code(), Some(2), "--mesh with --restart");
 }

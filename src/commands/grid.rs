@@ -30,8 +30,8 @@ pub struct Args {
     /// other SPH keys (particles, viscosity, time-step factors) have no meaning here.
     #[arg(required_unless_present_any = ["restart", "from_sph"], conflicts_with_all = ["restart", "from_sph"])]
     pub runfile: Option<PathBuf>,
-    /// Continue a grid run from one of its snapshots, into another --out (its grid size, CFL
-    /// number and limiter; --set may change e.g. sound_speed, recycling, t_end).
+    /// Continue a grid run from one of its snapshots, into another --out (its mesh, grid size,
+    /// CFL number and limiter; --set may change e.g. sound_speed, recycling, t_end).
     #[arg(long, value_name = "SNAPSHOT", conflicts_with = "from_sph")]
     pub restart: Option<PathBuf>,
     /// Carry an SPH run on with the grid from one of its snapshots (its run file and model, with
@@ -68,7 +68,8 @@ pub struct Args {
     /// The mesh: `cartesian` (square cells), or `polar`, rings of the Cartesian cell's width
     /// (2 × half-width / cells) out to the half-width, each cut into 8·2^k sectors with the cells
     /// as near square as that allows: a mesh with no preferred direction in the disc, to tell
-    /// what of a Cartesian grid's flow is its lattice's. Polar runs start from a run file.
+    /// what of a Cartesian grid's flow is its lattice's. A polar run starts from a run file (and
+    /// continues with --restart, on its snapshot's mesh).
     #[arg(long, default_value = "cartesian", value_parser = parse_mesh, conflicts_with_all = ["restart", "from_sph"])]
     pub mesh: Mesh,
     /// Override a run-file key (repeatable).
@@ -221,46 +222,65 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         limiter: args.limiter,
         bar_angle_deg: args.bar_angle,
     };
-    if args.mesh == Mesh::Polar {
-        return run_polar(&args, &spec);
+    if let Some(path) = &args.restart {
+        return restart(path, &args);
     }
-    let (grid, config, model) = match (&args.restart, &args.runfile) {
-        (None, None) if args.from_sph.is_some() => {
-            let path = args.from_sph.as_ref().expect("matched");
-            check_spec(&spec, &GRID_OPTIONS)?;
-            let label = path.display().to_string();
-            let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
-            let started = from_sph(&snap, &label, &args.set, &spec, args.within)?;
-            println!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
-            started
-        }
-        (Some(path), _) => {
-            let label = path.display().to_string();
-            let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
-            let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
-            if path.parent().is_some_and(|d| same_folder(d, &args.out)) {
-                return Err(input_error(format!(
-                    "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"
-                )));
-            }
-            println!("# restart from {label} at t = {} Gyr", snap.time_gyr);
-            (grid, config, model)
-        }
-        (None, Some(runfile)) => {
-            check_spec(&spec, &GRID_OPTIONS)?;
+    check_spec(&spec, &GRID_OPTIONS)?;
+    let (grid, config, model) = match (&args.runfile, &args.from_sph) {
+        (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
+            if args.mesh == Mesh::Polar {
+                let grid = sim::grid::polar::for_run(&config, &model, &spec);
+                let header = polar_header(&grid, &config, &model);
+                return start_run(grid, &header, &config, &model, &args);
+            }
             (sim::grid::for_run(&config, &model, &spec), config, model)
+        }
+        (None, Some(path)) => {
+            let label = path.display().to_string();
+            let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
+            let (grid, config, model) = from_sph(&snap, &label, &args.set, &spec, args.within)?;
+            println!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
+            sim::run::require_before_t_end(grid.t, config.t_end).map_err(|e| input_error(format!("{label}: {e}")))?;
+            (grid, config, model)
         }
         (None, None) => {
             return Err(input_error("give a RUNFILE, --restart SNAPSHOT or --from-sph SNAPSHOT".to_string()))
         }
     };
-    // A start from a snapshot (either method's) needs time left to run, as `run`'s do.
-    if let Some(path) = args.restart.as_ref().or(args.from_sph.as_ref()) {
-        sim::run::require_before_t_end(grid.t, config.t_end)
-            .map_err(|e| input_error(format!("{}: {e}", path.display())))?;
+    let header = cartesian_header(&grid, &config, &model);
+    start_run(grid, &header, &config, &model, &args)
+}
+
+/// `barflow grid --restart SNAPSHOT`, on the snapshot's own mesh, into another --out; it needs
+/// time left to run, as `run`'s restarts do.
+fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
+    let label = path.display().to_string();
+    let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
+    let check = |t: f64, config: &RunConfig| -> anyhow::Result<()> {
+        if path.parent().is_some_and(|d| same_folder(d, &args.out)) {
+            return Err(input_error(format!(
+                "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"
+            )));
+        }
+        println!("# restart from {label} at t = {} Gyr", snap.time_gyr);
+        sim::run::require_before_t_end(t, config.t_end).map_err(|e| input_error(format!("{label}: {e}")))
+    };
+    // A snapshot written_by cannot read gets the Cartesian restart's error.
+    if sim::grid::written_by(&snap).is_ok_and(|(mesh, _)| mesh == Mesh::Polar) {
+        let (grid, config, model) = sim::grid::polar::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
+        check(grid.t, &config)?;
+        let header = polar_header(&grid, &config, &model);
+        return start_run(grid, &header, &config, &model, args);
     }
-    let header = format!(
+    let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
+    check(grid.t, &config)?;
+    let header = cartesian_header(&grid, &config, &model);
+    start_run(grid, &header, &config, &model, args)
+}
+
+fn cartesian_header(grid: &Grid, config: &RunConfig, model: &Model) -> String {
+    format!(
         "# grid: {0} x {0} cells of {1:.4} kpc over ±{2} kpc, CFL {3}, {4} limiter{5}; model {6}, c_s = {7} km/s, t_end = {8} Gyr",
         grid.n,
         grid.dx,
@@ -271,33 +291,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         model.name,
         config.sound_speed,
         config.t_end
-    );
-    start_run(grid, &header, &config, &model, &args)
+    )
 }
 
-/// `barflow grid --mesh polar RUNFILE`.
-fn run_polar(args: &Args, spec: &GridSpec) -> anyhow::Result<()> {
-    check_spec(spec, &GRID_OPTIONS)?;
-    let runfile = args.runfile.as_ref().expect("--mesh conflicts with --restart and --from-sph");
-    let (config, model) = load_run(runfile, &args.set)?;
-    let grid = sim::grid::polar::for_run(&config, &model, spec);
-    let header = format!(
+fn polar_header(grid: &PolarGrid, config: &RunConfig, model: &Model) -> String {
+    let interior = &grid.rings[..grid.rings.len() - 2];
+    format!(
         "# polar grid: {} rings of {:.4} kpc from {:.4} to {} kpc, {} to {} sectors ({} cells), CFL {}, {} limiter{}; model {}, c_s = {} km/s, t_end = {} Gyr",
-        grid.rings.len() - 2,
+        interior.len(),
         grid.dr,
         grid.dr,
         grid.r_out,
-        grid.rings[0].sectors,
-        grid.rings[grid.rings.len() - 1].sectors,
+        interior[0].sectors,
+        interior[interior.len() - 1].sectors,
         grid.interior,
-        spec.cfl,
-        spec.limiter.name(),
-        turned_note(spec.bar_angle_deg, "the mesh's axis"),
+        grid.spec.cfl,
+        grid.spec.limiter.name(),
+        turned_note(grid.spec.bar_angle_deg, "the mesh's axis"),
         model.name,
         config.sound_speed,
         config.t_end
-    );
-    start_run::<PolarGrid>(grid, &header, &config, &model, args)
+    )
 }
 
 /// Print `header` and run `grid` into --out, a line per snapshot.

@@ -353,8 +353,7 @@ pub fn spec_of(snap: &Snapshot) -> Result<GridSpec, SimError> {
     match written_by(snap)? {
         (Mesh::Cartesian, spec) => Ok(spec),
         (Mesh::Polar, _) => Err(SimError::Input(
-            "/Parameters grid.mesh = \"polar\": a polar grid's snapshot; only Cartesian grid runs can be continued or resampled"
-                .into(),
+            "/Parameters grid.mesh = \"polar\": a polar grid's snapshot, whose cells are not a square grid's".into(),
         )),
     }
 }
@@ -370,17 +369,7 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
     let bad = |m: String| SimError::Input(m);
     let spec = spec_of(snap)?;
     let (n, half_width) = (spec.cells, spec.half_width);
-    let (model, config) = model_and_config(snap, overrides)?;
-    let (_, old) = model_and_config(snap, &[])?;
-    crate::run::restart::check_fixed_keys(&old, &config)?;
-    crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
-    // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
-    if config.bar_growth != old.bar_growth {
-        return Err(bad(format!(
-            "bar_growth cannot change on a grid restart (the snapshot's value is {}; the edge cells keep its orbits)",
-            old.bar_growth.name()
-        )));
-    }
+    let (model, config) = restart_run(snap, overrides)?;
     let mut grid = for_run(&config, &model, &spec);
     let np = grid.np();
     for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
@@ -390,13 +379,38 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
         if (p[0] - centre[0]).abs() > 1e-9 * half_width || (p[1] - centre[1]).abs() > 1e-9 * half_width {
             return Err(bad(format!("snapshot row {k} at {p:?} is not the centre {centre:?} of grid cell {k}")));
         }
-        if !(sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite()) {
-            return Err(bad(format!("snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0")));
-        }
+        check_row(k, sigma, v)?;
         grid.u[iy * np + ix] = [sigma, sigma * v[0], sigma * v[1]];
     }
     grid.t = snap.time_gyr / GYR_PER_TIME_UNIT;
     Ok((grid, config, model))
+}
+
+/// The model and run file a grid snapshot continues with (`--set` overrides applied), checked
+/// for a restart of either mesh: the keys that made the initial disc, and `bar_growth`, which
+/// sets the edge's orbits, unchanged; t_end not before the snapshot.
+fn restart_run(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
+    let (model, config) = model_and_config(snap, overrides)?;
+    let (_, old) = model_and_config(snap, &[])?;
+    crate::run::restart::check_fixed_keys(&old, &config)?;
+    crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
+    // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
+    if config.bar_growth != old.bar_growth {
+        return Err(SimError::Input(format!(
+            "bar_growth cannot change on a grid restart (the snapshot's value is {}; the edge cells keep its orbits)",
+            old.bar_growth.name()
+        )));
+    }
+    Ok((model, config))
+}
+
+/// A snapshot row a restart takes: Σ > 0 and the velocity finite.
+fn check_row(k: usize, sigma: f64, v: [f64; 2]) -> Result<(), SimError> {
+    if sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::Input(format!("snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0")))
+    }
 }
 
 /// The model and run file with which a grid carries on an SPH run from its snapshot `snap`

@@ -27,7 +27,7 @@ use super::{circular, GridSolver, GridSpec, Mesh};
 use crate::config::RunConfig;
 use crate::external::External;
 use crate::recycling;
-use crate::run::INFLOW_RADIUS_KPC;
+use crate::run::{SimError, INFLOW_RADIUS_KPC};
 use crate::snapshot::{ParamValue, Snapshot};
 use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
@@ -144,6 +144,30 @@ pub fn for_run(config: &RunConfig, model: &Model, spec: &GridSpec) -> PolarGrid 
         true => grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0),
         false => grid,
     }
+}
+
+/// A polar grid run continued from one of its snapshots, as [`super::restart`] continues a
+/// Cartesian one: the mesh, CFL number and limiter are the snapshot's, the ghost rings hold the
+/// run's initial disc again, and the cells the snapshot's Σ and velocity.
+pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(PolarGrid, RunConfig, Model), SimError> {
+    let (mesh, spec) = super::written_by(snap)?;
+    if mesh != Mesh::Polar {
+        return Err(SimError::Input(format!("a {} grid's snapshot, not a polar one's", mesh.name())));
+    }
+    let (model, config) = super::restart_run(snap, overrides)?;
+    let mut grid = for_run(&config, &model, &spec);
+    for (k, ((p, v), &sigma)) in snap.pos.iter().zip(&snap.vel).zip(&snap.density).enumerate() {
+        let (r, psi) = grid.place(k);
+        let centre = [r * psi.cos(), r * psi.sin()];
+        if (p[0] - centre[0]).hypot(p[1] - centre[1]) > 1e-9 * grid.r_out {
+            return Err(SimError::Input(format!("snapshot row {k} at {p:?} is not the centre {centre:?} of cell {k}")));
+        }
+        super::check_row(k, sigma, *v)?;
+        let [vr, vphi] = to_polar(*v, psi);
+        grid.u[k] = [sigma, sigma * vr, r * sigma * (vphi + grid.omega_p * r)];
+    }
+    grid.t = snap.time_gyr / GYR_PER_TIME_UNIT;
+    Ok((grid, config, model))
 }
 
 impl PolarGrid {
