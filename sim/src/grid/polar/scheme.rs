@@ -13,8 +13,10 @@
 //! an axisymmetric potential is an exact steady state (to rounding), as it is of the equations.
 //!
 //! Where a ring has twice its inner neighbour's sectors, each of its cells meets half a coarse
-//! cell: the coarse cell's state there is its value moved a quarter of its width along its
-//! azimuthal slope, and its outer flux is the sum of its two halves', so the scheme stays
+//! cell: for the fine cell's radial slope the coarse cell's state there is its value moved a
+//! quarter of its width along its azimuthal slope, at the face it is the coarse cell's radial
+//! reconstruction (first order along the face, so that it stays within its neighbours' values),
+//! and the coarse cell's outer flux is the sum of its two halves', so the scheme stays
 //! conservative. The innermost ring's inner face is a reflecting wall.
 
 use super::{PolarGrid, Ring, GHOSTS};
@@ -155,15 +157,17 @@ impl PolarGrid {
             for (j, fj) in f.iter_mut().enumerate() {
                 let k = ring.start + j;
                 let outside = add(w[k], sr[k], -0.5);
-                let inside = if i == 0 {
-                    mirror(outside)
-                } else {
-                    let q = &rings[i - 1];
-                    let (kq, shift) = match q.sectors == ring.sectors {
-                        true => (q.start + j, 0.0),
-                        false => (q.start + j / 2, half_shift(j)),
-                    };
-                    add(add(w[kq], sr[kq], 0.5), sphi[kq], shift)
+                // A coarse inner cell's face state is its radial reconstruction alone: moved along
+                // its azimuthal slope as well, it could leave the range of its neighbours' values
+                // (both limited slopes at once), and a thin gap beside an x2 disc then went
+                // negative and blew up (A-1 on the 512² equivalent at 0.39 Gyr).
+                let inside = match i {
+                    0 => mirror(outside),
+                    _ => {
+                        let q = &rings[i - 1];
+                        let kq = if q.sectors == ring.sectors { q.start + j } else { q.start + j / 2 };
+                        add(w[kq], sr[kq], 0.5)
+                    }
                 };
                 let flux = interface_flux(inside, outside, c);
                 *fj = [flux[0] * length, flux[1] * length, r_face * (flux[2] + om * r_face * flux[0]) * length];

@@ -187,3 +187,25 @@ fn recycling_follows_the_exact_solution_of_eq_5_on_the_polar_mesh() {
         assert!((g.recycled_inside / gained - 1.0).abs() < 1e-9, "recycled {} of {gained}", g.recycled_inside);
     }
 }
+
+/// A near vacuum beside dense gas where the rings' sectors double: Model S's bar stirring a
+/// c_s = 10 km/s disc with an annulus of 1e-6 Σ0 across the jump at 1.8 kpc, for 0.1 Gyr. Σ
+/// stays positive and v bounded (a face state moved along two limited slopes at once left its
+/// neighbours' range there and blew up).
+#[test]
+fn a_near_vacuum_across_a_doubling_of_the_sectors_stays_finite() {
+    let m = model_s();
+    let ext = External::new(&m, 0.02, BarGrowth::NonAxisymmetric);
+    let omega_p = ext.omega_p;
+    let gap = |x: [f64; 2], a0: [f64; 2]| {
+        let (sigma, v) = circular(x, a0, omega_p, 1e6, 0.0);
+        let r = x[0].hypot(x[1]);
+        (if (1.6..2.0).contains(&r) { 1e-6 * sigma } else { sigma }, v)
+    };
+    let mut g = PolarGrid::with_initial(ext, &spec(128), 10.0, gap);
+    let jump = g.rings.windows(2).find(|w| w[1].sectors > w[0].sectors && w[1].r > 1.6).unwrap()[1].r;
+    assert!((1.6..2.0).contains(&jump), "the gap holds a doubling of the sectors ({jump} kpc)");
+    g.advance_to(0.1).unwrap();
+    let fastest = g.cells().iter().map(|c| c.vel[0].hypot(c.vel[1])).fold(0.0, f64::max);
+    assert!(g.cells().iter().all(|c| c.sigma > 0.0) && fastest < 2000.0, "fastest cell {fastest} km/s");
+}
