@@ -11,7 +11,7 @@
 //! refine the innermost ring's eight: a turn of the bar by 45° maps the mesh onto itself, and
 //! no direction is preferred beyond a sector's width, 2π/n_φ (on the 512² equivalent 5.6° at
 //! 0.3 kpc, 1.4° at 1 kpc, 0.2° at 8 kpc). About π/4 of the Cartesian grid's cells (210120
-//! against 512² = 262144), with a time step as short as its.
+//! against 512² = 262144), and 1.4 times its steps (the narrowest sectors are 0.71 dr wide).
 //!
 //! **Variables** per cell: Σ, the radial momentum Σv_r and the inertial angular momentum
 //! L = rΣ(v_φ + Ω_p r), with the rotating-frame velocity (v_r, v_φ) in the cell's own polar
