@@ -22,6 +22,11 @@
 //! turns it against the cells ([`Axes`]); the cells then hold grid-frame velocities, and all
 //! that goes in or out is turned, so callers see the bar frame either way.
 //!
+//! **Meshes**: this uniform Cartesian one, and in `grid/polar/` the same scheme on rings of
+//! sectors, which has no preferred direction in the disc; a run loop and the log take either
+//! through [`GridSolver`], and a snapshot's `/Parameters grid.mesh` tells them apart
+//! ([`written_by`]).
+//!
 //! **Log** (in `grid/log.rs`): `log.csv` with the gas mass inside 1 kpc and the inflow through
 //! it, the columns `barflow inflow` reads from an SPH run's log.
 //!
