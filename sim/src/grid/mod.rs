@@ -598,12 +598,10 @@ impl Grid {
                 let y = cell_centre(iy, half_width, dx);
                 let mut added = 0.0;
                 for (ix, q) in row.iter_mut().enumerate().take(np - GHOSTS).skip(GHOSTS) {
-                    let s = q[0];
-                    let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
+                    let gained = recycle_cell(q, sigma0, tau);
                     if cell_centre(ix, half_width, dx).hypot(y) < INFLOW_RADIUS_KPC {
-                        added += s * (ratio - 1.0);
+                        added += gained;
                     }
-                    *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
                 }
                 added
             })
@@ -702,6 +700,15 @@ impl GridSolver for Grid {
     fn snapshot_config(&self, config: &RunConfig) -> RunConfig {
         snapshot_config(config, self.n * self.n)
     }
+}
+
+/// Eq. (5) on one cell's conserved variables over a half step with τ = tanh(α Σ0 dt), the
+/// velocity kept: Σ → Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ). Returns the Σ it added (negative: removed).
+fn recycle_cell(q: &mut [f64; 3], sigma0: f64, tau: f64) -> f64 {
+    let s = q[0];
+    let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
+    *q = q.map(|x| x * ratio);
+    s * (ratio - 1.0)
 }
 
 /// A grid snapshot's run file, model and `/Parameters`: the run file and model as for SPH (with

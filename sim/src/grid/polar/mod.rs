@@ -264,15 +264,7 @@ impl PolarGrid {
         let mut added = 0.0;
         for (i, ring) in self.rings[..count].iter().enumerate() {
             let cells = &mut self.u[ring.start..ring.start + ring.sectors];
-            let gained: f64 = cells
-                .par_iter_mut()
-                .map(|q| {
-                    let s = q[0];
-                    let ratio = sigma0 * (s + sigma0 * tau) / (sigma0 + s * tau) / s;
-                    *q = [q[0] * ratio, q[1] * ratio, q[2] * ratio];
-                    s * (ratio - 1.0)
-                })
-                .sum();
+            let gained: f64 = cells.par_iter_mut().map(|q| super::recycle_cell(q, sigma0, tau)).sum();
             if ring.r < INFLOW_RADIUS_KPC {
                 added += gained * areas[i];
             }
