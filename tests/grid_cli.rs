@@ -389,6 +389,56 @@ fn critical_with_grid_bisects_on_grid_runs() {
     }
 }
 
+/// `table1 --grid N --grid-mesh polar` runs each row as `barflow grid RUNFILE --mesh polar
+/// --cells N` does (the same Σ in every cell), reports each row as `classify` reads its last
+/// snapshot, names the grid in its JSON, and with --reuse classifies the same runs again; a
+/// table on another mesh refuses their folders.
+#[test]
+fn table1_with_grid_runs_each_row_on_the_grid() {
+    let dir = fresh_scratch("grid/table1");
+    let d = dir.to_str().unwrap();
+    let short = ["--set", "t_end=0.05"];
+    let mut all = vec!["table1", "--grid", "32", "--grid-mesh", "polar", "--only", "S-2", "--only", "A-3"];
+    all.extend(short);
+    all.extend(["--out", d, "--json"]);
+    let rows: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    for row in rows {
+        assert_eq!((&row["grid"]["mesh"], &row["grid"]["cells"]), (&Value::from("polar"), &Value::from(32)));
+        let snap = row["snapshot"].as_str().unwrap();
+        assert!(snap.ends_with("snapshot_0001.hdf5"), "{snap}");
+        let read = sim::snapshot::read_snapshot(Path::new(snap)).unwrap();
+        let (mesh, spec) = sim::grid::written_by(&read).unwrap();
+        assert_eq!((mesh, spec.cells), (sim::grid::Mesh::Polar, 32));
+        let classified: Value = serde_json::from_slice(&barflow_ok(&["classify", snap, "--json"]).stdout).unwrap();
+        for key in ["mode", "x2_mass_fraction", "x1_inner_mass_fraction", "particles", "time_gyr"] {
+            assert_eq!(row[key], classified[key], "{key}: {row} vs {classified}");
+        }
+    }
+    // The S-2 row is `barflow grid`'s run of S-2.
+    let own = dir.join("own");
+    grid_run_of_s2(&own, &["--mesh", "polar", "--cells", "32", "--set", "t_end=0.05"]);
+    let read = |p: &Path| sim::snapshot::read_snapshot(p).unwrap();
+    let (a, b) = (read(&dir.join("S-2/snapshot_0001.hdf5")), read(&own.join("snapshot_0001.hdf5")));
+    assert_eq!(a.pos.len(), b.pos.len());
+    let worst = a.density.iter().zip(&b.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "Σ differs by {worst}");
+    // --reuse classifies the same runs: the same rows, with no run time.
+    all.push("--reuse");
+    let again: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
+    for (row, re) in rows.iter().zip(again.as_array().unwrap()) {
+        assert_eq!((&row["mode"], &row["x2_mass_fraction"]), (&re["mode"], &re["x2_mass_fraction"]));
+        assert_eq!(re["wall_seconds"], 0.0);
+    }
+    // The Cartesian grid's table does not take the polar runs for its own, and keeps them.
+    let cartesian: Vec<&str> = all.iter().copied().filter(|a| *a != "--grid-mesh" && *a != "polar").collect();
+    let out = barflow(&cartesian);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.code() == Some(2) && err.contains("it is kept"), "{err}");
+    assert!(dir.join("S-2/snapshot_0001.hdf5").is_file());
+}
+
 /// `grid --from-sph` carries an SPH run on from its snapshot. Started from a run's t = 0
 /// snapshot, the grid's first snapshot is the grid's own t = 0 disc (Σ0 on circular orbits)
 /// inside --within to the accuracy of SPH smoothing (eqs. 6–7), and that disc to rounding

@@ -22,7 +22,6 @@ use crate::error::{input_error, load_model};
 use orbits::Model;
 use serde::Serialize;
 use sim::config::RunConfig;
-use sim::grid::Mesh;
 use sim::run::Simulation;
 use std::path::PathBuf;
 
@@ -59,29 +58,9 @@ pub struct Args {
     /// Print the result as JSON (the bracket, n, every step's report, the grid) instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Run every step with the grid code on CELLS × CELLS cells (see `barflow grid`) instead of
-    /// SPH; the SPH keys of the base run then have no effect.
-    #[arg(long, value_name = "CELLS")]
-    pub grid: Option<usize>,
-    /// With --grid: half-width of the grid, kpc (0.1 to 1000).
-    #[arg(long, default_value_t = 8.0, requires = "grid")]
-    pub grid_half_width: f64,
-    /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
-    #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]
-    pub grid_limiter: sim::grid::Limiter,
-    /// With --grid: the bar's major axis from the grid's x axis, degrees (see `barflow grid
-    /// --bar-angle`), to see whether c_s,crit is the galaxy's or the lattice's.
-    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, requires = "grid")]
-    pub grid_bar_angle: f64,
-    /// With --grid: the mesh, `cartesian` or `polar` (see `barflow grid --mesh`); a polar mesh
-    /// has the Cartesian grid's cell width and no preferred direction.
-    #[arg(long, default_value = "cartesian", value_parser = super::grid::parse_mesh, requires = "grid")]
-    pub grid_mesh: Mesh,
+    #[command(flatten)]
+    pub grid: super::grid_choice::GridChoice,
 }
-
-/// `critical`'s names of the grid's options.
-const OPTIONS: super::grid::OptionNames =
-    super::grid::OptionNames { cells: "--grid", half_width: "--grid-half-width", bar_angle: "--grid-bar-angle" };
 
 /// Above this local power n (f ∝ c_s^−n across the final bracket) the transition is sharp. The
 /// paper's S sequence would, if continuous, take f from about 0.9 at 10 km/s to about 0.1 at
@@ -111,24 +90,13 @@ pub struct Step {
     pub report: FlowReport,
 }
 
-/// The grid every step ran on (`--grid`), as the JSON report states it.
-#[derive(Clone, Debug, Serialize)]
-pub struct GridUsed {
-    pub cells: usize,
-    pub half_width_kpc: f64,
-    pub cfl: f64,
-    pub limiter: &'static str,
-    pub bar_angle_deg: f64,
-    pub mesh: &'static str,
-}
-
 #[derive(Clone, Debug, Serialize)]
 pub struct Critical {
     pub model: String,
     /// The `--set` overrides every step ran with.
     pub overrides: Vec<String>,
     /// The grid of `--grid`; None for SPH steps.
-    pub grid: Option<GridUsed>,
+    pub grid: Option<super::grid_choice::GridUsed>,
     /// Midpoint of the final bracket, km/s; None when [lo, hi] did not bracket a transition.
     pub critical_sound_speed: Option<f64>,
     pub bracket: [f64; 2],
@@ -211,16 +179,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
         )));
     }
-    let grid = args.grid.map(|cells| sim::grid::GridSpec {
-        cells,
-        half_width: args.grid_half_width,
-        limiter: args.grid_limiter,
-        bar_angle_deg: args.grid_bar_angle,
-        ..Default::default()
-    });
-    if let Some(g) = &grid {
-        super::grid::check_spec(g, &OPTIONS)?;
-    }
+    let grid = args.grid.spec()?;
     let model = load_model(&args.model)?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
@@ -231,39 +190,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => STANDARD_RUN.to_string(),
     };
     let mut named = args.set.clone();
-    if let Some(cells) = args.grid {
-        let limiter = match args.grid_limiter {
-            sim::grid::Limiter::MonotonizedCentral => String::new(),
-            other => format!("-{}", other.name()),
-        };
-        let turned = match args.grid_bar_angle {
-            0.0 => String::new(),
-            a => format!("-a{a}"),
-        };
-        let mesh = match args.grid_mesh {
-            Mesh::Cartesian => "",
-            Mesh::Polar => "-polar",
-        };
-        named.insert(0, format!("grid{cells}-hw{}{limiter}{turned}{mesh}", args.grid_half_width));
+    if let Some(tag) = args.grid.folder_tag() {
+        named.insert(0, tag);
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
     let ctx = ModelContext::new(&model);
     // What the steps ran with, for the report's first and last lines.
-    let on_grid = grid.map_or(String::new(), |g| match args.grid_mesh {
-        Mesh::Cartesian => {
-            let turned = super::grid::turned_note(g.bar_angle_deg, "the cells");
-            format!(" on the {0}² grid (±{1} kpc, {2} limiter{turned})", g.cells, g.half_width, g.limiter.name())
-        }
-        Mesh::Polar => {
-            let turned = super::grid::turned_note(g.bar_angle_deg, "the mesh's axis");
-            let dr = 2.0 * g.half_width / g.cells as f64;
-            format!(
-                " on the polar mesh ({dr} kpc rings to {0} kpc, {1} limiter{turned})",
-                g.half_width,
-                g.limiter.name()
-            )
-        }
-    });
+    let on_grid = args.grid.describe();
     let with = on_grid + &super::with_overrides(&args.set);
     eprintln!(
         "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
@@ -281,40 +214,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
         let out = out_dir.join(format!("cs{cs:.3}"));
         // A grid run's snapshots carry the run file as it holds for the grid (one particle per
-        // cell), so a folder is compared with that.
-        let held = match &grid {
-            Some(g) => sim::grid::snapshot_config(&config, args.grid_mesh.cell_count(g)),
-            None => config.clone(),
-        };
-        let finished = match run_folder::make_ready(&out, &held, &model, args.reuse)? {
-            Some(last) => Some((super::classify::load(&last)?, last)),
+        // cell), so a folder is compared with that; a reused one must be of this grid.
+        let finished = match run_folder::make_ready(&out, &args.grid.held_config(&config)?, &model, args.reuse)? {
+            Some(last) => {
+                let loaded = super::classify::load(&last)?;
+                args.grid.check_reused(&loaded.0, &last, &out)?;
+                Some((loaded, last))
+            }
             None => None,
         };
-        // The run file does not hold the grid's size, limiter and CFL number; a reused grid run
-        // must have been made with this bisection's.
-        if let (Some(((snap, _, _), last)), Some(want)) = (&finished, &grid) {
-            let (mesh, have) =
-                sim::grid::written_by(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
-            if have != *want || mesh != args.grid_mesh {
-                return Err(input_error(format!(
-                    "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
-                     bar at {}° to the cells); it is kept: choose another --out, or remove it",
-                    out.display(),
-                    mesh.name(),
-                    have.cells,
-                    have.half_width,
-                    have.cfl,
-                    have.limiter.name(),
-                    have.bar_angle_deg
-                )));
-            }
-        }
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own
             // last report is made too; the model is this bisection's, so are its families.
             (Some(((snap, _, snap_config), _)), _) => analyse(snap, snap_config, &ctx),
-            (None, Some(opts)) => super::grid::run_grid(&config, &model, &ctx, (args.grid_mesh, opts), &out, |_| {})?,
+            (None, Some((mesh, spec))) => super::grid::run_grid(&config, &model, &ctx, (*mesh, spec), &out, |_| {})?,
             (None, None) => {
                 let mut sim =
                     Simulation::with_model(config.clone(), model.clone()).map_err(|e| sim_error(e, &label))?;
@@ -371,14 +285,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let result = Critical {
         model: model.name.clone(),
         overrides: args.set.clone(),
-        grid: grid.map(|g| GridUsed {
-            cells: g.cells,
-            half_width_kpc: g.half_width,
-            cfl: g.cfl,
-            limiter: g.limiter.name(),
-            bar_angle_deg: g.bar_angle_deg,
-            mesh: args.grid_mesh.name(),
-        }),
+        grid: args.grid.used(),
         critical_sound_speed: bracketed.then_some(0.5 * (lo + hi)),
         bracket: [lo, hi],
         transition,

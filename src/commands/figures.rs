@@ -69,7 +69,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     run_folder::prepare(&args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
-    let runs = Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set)) };
+    let runs =
+        Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set, None)) };
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
     if want(1) {
         let out = args.out.join("fig1.png");

@@ -6,6 +6,7 @@ pub mod critical;
 pub mod families;
 pub mod figures;
 pub mod grid;
+pub mod grid_choice;
 pub mod inflow;
 pub mod model;
 pub mod nuclear;

@@ -36,6 +36,8 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub grid: super::grid_choice::GridChoice,
 }
 
 /// One row: the paper's parameters and mode, and what barflow measured.
@@ -46,6 +48,8 @@ pub struct Row {
     pub agrees: bool,
     pub wall_seconds: f64,
     pub snapshot: PathBuf,
+    /// The grid of `--grid`; None for SPH runs.
+    pub grid: Option<super::grid_choice::GridUsed>,
     /// Mass accretion rate through R = 1 kpc, M☉/Gyr, averaged over the second half of the
     /// run from its log (the single-snapshot estimate in `report` is noisier).
     pub mean_accretion_rate_1kpc: Option<f64>,
@@ -98,13 +102,16 @@ pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
     crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
-/// The folder of Table 1's runs with overrides `set` when no --out or --runs names one.
-pub fn default_folder(set: &[String]) -> PathBuf {
-    run_folder::folder_named("out", "table1", set)
+/// The folder of Table 1's runs with overrides `set` when no --out or --runs names one (on a
+/// grid, its `folder_tag` first).
+pub fn default_folder(set: &[String], grid: Option<String>) -> PathBuf {
+    let named: Vec<String> = grid.into_iter().chain(set.iter().cloned()).collect();
+    run_folder::folder_named("out", "table1", &named)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set));
+    let grid = args.grid.spec()?;
+    let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set, args.grid.folder_tag()));
     let rows: Vec<(String, String)> =
         paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     if rows.is_empty() {
@@ -118,19 +125,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return Err(input_error(format!("{}: run file missing", f.display())));
         }
         let (config, model) = super::load_run(&f, &args.set)?;
-        // So is its folder: one that holds another run stops the table before anything runs.
-        let reused = run_folder::make_ready(&out.join(r), &config, &model, args.reuse)?;
+        // So is its folder: one that holds another run (or a run on another grid) stops the
+        // table before anything runs.
+        let dir = out.join(r);
+        let reused = run_folder::make_ready(&dir, &args.grid.held_config(&config)?, &model, args.reuse)?;
+        if let Some(last) = &reused {
+            args.grid.check_reused(&super::classify::load(last)?.0, last, &dir)?;
+        }
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
+    // A grid run reports every snapshot it writes, with its model's orbit families.
+    let mut contexts: BTreeMap<String, ModelContext> = BTreeMap::new();
+    if grid.is_some() {
+        for (_, _, _, _, model, reused) in &runs {
+            if reused.is_none() {
+                contexts.entry(model.to_toml_string()).or_insert_with(|| ModelContext::new(model));
+            }
+        }
+    }
     let t0 = Instant::now();
-    let with = super::with_overrides(&args.set);
+    let with = args.grid.describe() + &super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
     let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = runs
         .into_par_iter()
         .map(|(run, mode, label, config, model, reused)| {
-            let (snap, wall) = match reused {
-                Some(last) => (last, 0.0),
-                None => run_in(config, model, &label, &out.join(&run))?,
+            let dir = out.join(&run);
+            let (snap, wall) = match (reused, &grid) {
+                (Some(last), _) => (last, 0.0),
+                (None, None) => run_in(config, model, &label, &dir)?,
+                (None, Some((mesh, spec))) => {
+                    let t = Instant::now();
+                    let ctx = &contexts[&model.to_toml_string()];
+                    super::grid::run_grid(&config, &model, ctx, (*mesh, spec), &dir, |_| {})
+                        .map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
+                    let last = run_folder::snapshots_in(&dir)?.pop();
+                    (last.ok_or_else(|| anyhow::anyhow!("{label}: no snapshot written"))?, t.elapsed().as_secs_f64())
+                }
             };
             eprintln!("  {run}: done in {wall:.0} s");
             Ok((run, mode, snap, wall))
@@ -138,7 +168,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     let finished: Vec<_> = results.into_iter().collect::<anyhow::Result<_>>()?;
     // Classify, tracing each model's orbit families once.
-    let mut contexts: BTreeMap<String, ModelContext> = BTreeMap::new();
     let mut table = Vec::new();
     for (run, paper_mode, snap_path, wall) in finished {
         let (snap, model, config) = super::classify::load(&snap_path)?;
@@ -153,6 +182,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             paper_mode,
             wall_seconds: wall,
             snapshot: snap_path,
+            grid: args.grid.used(),
             mean_accretion_rate_1kpc,
             report,
         });
@@ -164,7 +194,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     print_table(&table);
     let agree = table.iter().filter(|r| r.agrees).count();
-    println!("\n{agree} of {} runs agree with the paper; {:.0} s wall in all", table.len(), t0.elapsed().as_secs_f64());
+    println!(
+        "\n{agree} of {} runs agree with the paper{with}; {:.0} s wall in all",
+        table.len(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 

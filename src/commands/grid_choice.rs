@@ -1,0 +1,146 @@
+//! `--grid CELLS [--grid-half-width L --grid-limiter NAME --grid-bar-angle DEG --grid-mesh NAME]`:
+//! the options by which `critical` and `table1` run their steps with the grid code of
+//! `barflow grid` instead of SPH, and what follows from them: the checked grid, the folder's
+//! name, the report's words, and the check that a reused run was made on the same grid.
+
+use crate::error::input_error;
+use serde::Serialize;
+use sim::config::RunConfig;
+use sim::grid::{GridSpec, Limiter, Mesh};
+use sim::snapshot::Snapshot;
+use std::path::Path;
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct GridChoice {
+    /// Run with the grid code on CELLS × CELLS cells (see `barflow grid`) instead of SPH; the
+    /// run files' SPH keys (particles, viscosity, time-step factors) then have no effect.
+    #[arg(long, value_name = "CELLS")]
+    pub grid: Option<usize>,
+    /// With --grid: half-width of the grid, kpc (0.1 to 1000).
+    #[arg(long, default_value_t = 8.0, requires = "grid")]
+    pub grid_half_width: f64,
+    /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
+    #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]
+    pub grid_limiter: Limiter,
+    /// With --grid: the bar's major axis from the grid's x axis, degrees (see `barflow grid
+    /// --bar-angle`), to see whether a result is the galaxy's or the lattice's.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true, requires = "grid")]
+    pub grid_bar_angle: f64,
+    /// With --grid: the mesh, `cartesian` or `polar` (see `barflow grid --mesh`); a polar mesh
+    /// has the Cartesian grid's cell width and no preferred direction.
+    #[arg(long, default_value = "cartesian", value_parser = super::grid::parse_mesh, requires = "grid")]
+    pub grid_mesh: Mesh,
+}
+
+/// The grid a command's runs used, as its JSON report states it.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridUsed {
+    pub cells: usize,
+    pub half_width_kpc: f64,
+    pub cfl: f64,
+    pub limiter: &'static str,
+    pub bar_angle_deg: f64,
+    pub mesh: &'static str,
+}
+
+/// These options' names, for the errors of `check_spec`.
+const OPTIONS: super::grid::OptionNames =
+    super::grid::OptionNames { cells: "--grid", half_width: "--grid-half-width", bar_angle: "--grid-bar-angle" };
+
+impl GridChoice {
+    /// The mesh and grid of --grid, checked; None for SPH.
+    pub fn spec(&self) -> anyhow::Result<Option<(Mesh, GridSpec)>> {
+        let Some(cells) = self.grid else { return Ok(None) };
+        let spec = GridSpec {
+            cells,
+            half_width: self.grid_half_width,
+            limiter: self.grid_limiter,
+            bar_angle_deg: self.grid_bar_angle,
+            ..Default::default()
+        };
+        super::grid::check_spec(&spec, &OPTIONS)?;
+        Ok(Some((self.grid_mesh, spec)))
+    }
+
+    /// "grid512-hw8[-LIMITER][-aDEG][-polar]", the part of a default folder's name that keeps
+    /// runs on different grids apart; None for SPH.
+    pub fn folder_tag(&self) -> Option<String> {
+        let cells = self.grid?;
+        let limiter = match self.grid_limiter {
+            Limiter::MonotonizedCentral => String::new(),
+            other => format!("-{}", other.name()),
+        };
+        let turned = match self.grid_bar_angle {
+            0.0 => String::new(),
+            a => format!("-a{a}"),
+        };
+        let mesh = match self.grid_mesh {
+            Mesh::Cartesian => "",
+            Mesh::Polar => "-polar",
+        };
+        Some(format!("grid{cells}-hw{}{limiter}{turned}{mesh}", self.grid_half_width))
+    }
+
+    /// " on the 512² grid (±8 kpc, mc limiter)" or " on the polar mesh (...)"; empty for SPH.
+    pub fn describe(&self) -> String {
+        let Some(cells) = self.grid else { return String::new() };
+        let limiter = self.grid_limiter.name();
+        match self.grid_mesh {
+            Mesh::Cartesian => {
+                let turned = super::grid::turned_note(self.grid_bar_angle, "the cells");
+                format!(" on the {cells}² grid (±{} kpc, {limiter} limiter{turned})", self.grid_half_width)
+            }
+            Mesh::Polar => {
+                let turned = super::grid::turned_note(self.grid_bar_angle, "the mesh's axis");
+                let dr = 2.0 * self.grid_half_width / cells as f64;
+                format!(
+                    " on the polar mesh ({dr} kpc rings to {} kpc, {limiter} limiter{turned})",
+                    self.grid_half_width
+                )
+            }
+        }
+    }
+
+    /// The grid for the JSON report; None for SPH.
+    pub fn used(&self) -> Option<GridUsed> {
+        let g = GridSpec { cells: self.grid?, ..Default::default() };
+        Some(GridUsed {
+            cells: g.cells,
+            half_width_kpc: self.grid_half_width,
+            cfl: g.cfl,
+            limiter: self.grid_limiter.name(),
+            bar_angle_deg: self.grid_bar_angle,
+            mesh: self.grid_mesh.name(),
+        })
+    }
+
+    /// The run file as a run's snapshots hold it: for a grid run, one particle per cell.
+    pub fn held_config(&self, config: &RunConfig) -> anyhow::Result<RunConfig> {
+        Ok(match self.spec()? {
+            Some((mesh, g)) => sim::grid::snapshot_config(config, mesh.cell_count(&g)),
+            None => config.clone(),
+        })
+    }
+
+    /// A finished run found in `out` (its last snapshot `snap`, read from `last`) may be reused
+    /// only if it was made on this grid: the run file does not hold the grid's size, limiter and
+    /// CFL number. An SPH choice takes any run its run file matched.
+    pub fn check_reused(&self, snap: &Snapshot, last: &Path, out: &Path) -> anyhow::Result<()> {
+        let Some((want_mesh, want)) = self.spec()? else { return Ok(()) };
+        let (mesh, have) = sim::grid::written_by(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
+        if have == want && mesh == want_mesh {
+            return Ok(());
+        }
+        Err(input_error(format!(
+            "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
+             bar at {}° to the cells); it is kept: choose another --out, or remove it",
+            out.display(),
+            mesh.name(),
+            have.cells,
+            have.half_width,
+            have.cfl,
+            have.limiter.name(),
+            have.bar_angle_deg
+        )))
+    }
+}
