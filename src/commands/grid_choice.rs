@@ -103,11 +103,11 @@ impl GridChoice {
 
     /// The grid for the JSON report; None for SPH.
     pub fn used(&self) -> Option<GridUsed> {
-        let g = GridSpec { cells: self.grid?, ..Default::default() };
         Some(GridUsed {
-            cells: g.cells,
+            cells: self.grid?,
             half_width_kpc: self.grid_half_width,
-            cfl: g.cfl,
+            // These commands run the grid at its default CFL number.
+            cfl: GridSpec::default().cfl,
             limiter: self.grid_limiter.name(),
             bar_angle_deg: self.grid_bar_angle,
             mesh: self.grid_mesh.name(),
