@@ -14,10 +14,11 @@
 //!
 //! Where a ring has twice its inner neighbour's sectors, each of its cells meets half a coarse
 //! cell: for the fine cell's radial slope the coarse cell's state there is its value moved a
-//! quarter of its width along its azimuthal slope, at the face it is the coarse cell's radial
-//! reconstruction (first order along the face, so that it stays within its neighbours' values),
-//! and the coarse cell's outer flux is the sum of its two halves', so the scheme stays
-//! conservative. The innermost ring's inner face is a reflecting wall.
+//! quarter of its width along its azimuthal slope; at the face it is the coarse cell's value
+//! moved along both its slopes to the half face's centre, that move scaled down so as to stay
+//! within the values of the cell and its neighbours (a Barth–Jespersen limit,
+//! [`bounded_half_face`]); and the coarse cell's outer flux is the sum of its two halves', so
+//! the scheme stays conservative. The innermost ring's inner face is a reflecting wall.
 
 use super::{PolarGrid, Ring, GHOSTS};
 use crate::grid::scheme::interface_flux;
@@ -85,6 +86,38 @@ fn neighbour_at(w: &[[f64; 3]], sphi: &[[f64; 3]], q: &Ring, sectors: usize, j: 
         let k = q.start + 2 * j;
         add(w[k], w[k + 1], 1.0).map(|x| 0.5 * x)
     }
+}
+
+/// The coarse cell `jq` of ring `iq` (which has half the next ring's sectors) at the outer face
+/// of the next ring's cell j: second order along the face and across it, its value moved by
+/// ½ of its radial slope and ±¼ of its azimuthal one, each variable's move scaled down to stay
+/// within the least and greatest values of the cell and of its neighbours (in its ring, the
+/// two fine cells outside it and, but for the innermost ring, the ring inside). Moved along two
+/// limited slopes at once with no such bound, the face state left its neighbours' range beside
+/// a thin gap and blew up (A-1 at 0.39 Gyr); first order along the face instead, it dissipated
+/// enough to drain S-4's x2 disc at the 512² cell width (README, "S-4's drain on the polar mesh").
+pub(super) fn bounded_half_face(
+    w: &[[f64; 3]],
+    sphi: &[[f64; 3]],
+    sr: &[[f64; 3]],
+    rings: &[Ring],
+    iq: usize,
+    j: usize,
+) -> [f64; 3] {
+    let (q, fine) = (&rings[iq], &rings[iq + 1]);
+    let (n, jq) = (q.sectors, j / 2);
+    let k = q.start + jq;
+    let inner = (iq > 0).then(|| neighbour_at(w, sphi, &rings[iq - 1], n, jq));
+    let around =
+        [w[q.start + (jq + n - 1) % n], w[q.start + (jq + 1) % n], w[fine.start + 2 * jq], w[fine.start + 2 * jq + 1]];
+    std::array::from_fn(|m| {
+        let own = w[k][m];
+        let (lo, hi) = around.iter().chain(inner.iter()).fold((own, own), |(a, b), x| (a.min(x[m]), b.max(x[m])));
+        let d = 0.5 * sr[k][m] + half_shift(j) * sphi[k][m];
+        let room = if d > 0.0 { hi - own } else { own - lo };
+        let scale = if d == 0.0 { 1.0 } else { (room / d.abs()).min(1.0) };
+        own + scale * d
+    })
 }
 
 impl PolarGrid {
@@ -157,17 +190,13 @@ impl PolarGrid {
             for (j, fj) in f.iter_mut().enumerate() {
                 let k = ring.start + j;
                 let outside = add(w[k], sr[k], -0.5);
-                // A coarse inner cell's face state is its radial reconstruction alone: moved along
-                // its azimuthal slope as well, it could leave the range of its neighbours' values
-                // (both limited slopes at once), and a thin gap beside an x2 disc then went
-                // negative and blew up (A-1 on the 512² equivalent at 0.39 Gyr).
                 let inside = match i {
                     0 => mirror(outside),
-                    _ => {
-                        let q = &rings[i - 1];
-                        let kq = if q.sectors == ring.sectors { q.start + j } else { q.start + j / 2 };
+                    _ if rings[i - 1].sectors == ring.sectors => {
+                        let kq = rings[i - 1].start + j;
                         add(w[kq], sr[kq], 0.5)
                     }
+                    _ => bounded_half_face(w, sphi, sr, rings, i - 1, j),
                 };
                 let flux = interface_flux(inside, outside, c);
                 *fj = [flux[0] * length, flux[1] * length, r_face * (flux[2] + om * r_face * flux[0]) * length];

@@ -209,3 +209,130 @@ fn a_near_vacuum_across_a_doubling_of_the_sectors_stays_finite() {
     let fastest = g.cells().iter().map(|c| c.vel[0].hypot(c.vel[1])).fold(0.0, f64::max);
     assert!(g.cells().iter().all(|c| c.sigma > 0.0) && fastest < 2000.0, "fastest cell {fastest} km/s");
 }
+
+/// A value or slope of (Σ, v_r, v_φ) per cell.
+type PerCell = Vec<[f64; 3]>;
+
+/// The 128² mesh, and each of its cells with the values and slopes `field` gives at its
+/// centre (r, φ), as the scheme's arrays hold them.
+fn arrays_at_doublings(
+    mut field: impl FnMut(f64, f64) -> ([f64; 3], [f64; 3], [f64; 3]),
+) -> (Rings, PerCell, PerCell, PerCell) {
+    let mesh = Rings::of(&spec(128));
+    let cells = mesh.rings.last().map(|q| q.start + q.sectors).unwrap();
+    let (mut w, mut sphi, mut sr) = (vec![[0.0; 3]; cells], vec![[0.0; 3]; cells], vec![[0.0; 3]; cells]);
+    for ring in &mesh.rings {
+        for j in 0..ring.sectors {
+            let (value, d_phi, d_r) = field(ring.r, (j as f64 + 0.5) * ring.dphi());
+            let k = ring.start + j;
+            (w[k], sphi[k], sr[k]) = (value, d_phi, d_r);
+        }
+    }
+    (mesh, w, sphi, sr)
+}
+
+/// The rings whose outer neighbour has twice their sectors, but the last interior one.
+fn doublings(mesh: &Rings) -> Vec<usize> {
+    let count = mesh.rings.len() - GHOSTS;
+    (0..count - 1).filter(|&i| mesh.rings[i + 1].sectors == 2 * mesh.rings[i].sectors).collect()
+}
+
+/// The coarse cell's state at a half face where the sectors double is second order: for a
+/// field linear in x and y, given with its exact slopes, its error at the half faces' centres
+/// is, in the root mean square over each doubling's faces, a part of the first-order state's
+/// (the cell's value moved radially alone, off by a quarter of its azimuthal slope) that falls
+/// as dr/r: an error of order dr²/r against one of order dr (measured: 0.39–0.53 dr/r from the
+/// innermost doubling out).
+#[test]
+fn the_face_state_at_a_doubling_is_second_order_along_the_face() {
+    let f = |x: f64, y: f64| [1.0 + 0.3 * x - 0.2 * y, 5.0 - 2.0 * x + 4.0 * y, -3.0 + 1.5 * y];
+    let gradient = [(0.3, -0.2), (-2.0, 4.0), (0.0, 1.5)];
+    let dr = Rings::of(&spec(128)).dr;
+    let (mesh, w, sphi, sr) = arrays_at_doublings(|r, phi| {
+        let (c, s) = (phi.cos(), phi.sin());
+        let dphi = 2.0 * PI / sectors_at(r, dr) as f64;
+        let per_phi = |(a, b): (f64, f64)| r * (b * c - a * s) * dphi;
+        let per_r = |(a, b): (f64, f64)| (a * c + b * s) * dr;
+        (f(r * c, r * s), gradient.map(per_phi), gradient.map(per_r))
+    });
+    let found = doublings(&mesh);
+    assert!(found.len() >= 3, "the mesh has its doublings: {found:?}");
+    for iq in found {
+        let fine = mesh.rings[iq + 1];
+        let (mut error, mut first_order) = ([0.0; 3], [0.0; 3]);
+        for j in 0..fine.sectors {
+            let (r, phi) = (fine.r - 0.5 * mesh.dr, (j as f64 + 0.5) * fine.dphi());
+            let exact = f(r * phi.cos(), r * phi.sin());
+            let face = scheme::bounded_half_face(&w, &sphi, &sr, &mesh.rings, iq, j);
+            let k = mesh.rings[iq].start + j / 2;
+            for m in 0..3 {
+                error[m] += (face[m] - exact[m]).powi(2);
+                first_order[m] += (w[k][m] + 0.5 * sr[k][m] - exact[m]).powi(2);
+            }
+        }
+        for m in 0..3 {
+            let ratio = (error[m] / first_order[m]).sqrt();
+            let r = mesh.rings[iq].r;
+            assert!(
+                ratio < 0.6 * mesh.dr / r,
+                "doubling at {r} kpc, variable {m}: rms error {ratio} of the first-order one's"
+            );
+        }
+    }
+}
+
+/// With values and slopes at random, far too steep for the neighbours, the face state stays
+/// within the least and greatest of the coarse cell's and its neighbours' values, and moves
+/// from the cell's value towards the second-order one, no further.
+#[test]
+fn the_face_state_at_a_doubling_stays_within_its_neighbours_values() {
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let (mesh, w, sphi, sr) = arrays_at_doublings(|_, _| {
+        let mut three = |scale: f64| -> [f64; 3] { std::array::from_fn(|_| scale * uniform()) };
+        (three(1.0), three(5.0), three(5.0))
+    });
+    let mut limited = 0;
+    for iq in doublings(&mesh) {
+        let (q, fine) = (mesh.rings[iq], mesh.rings[iq + 1]);
+        for j in 0..fine.sectors {
+            let jq = j / 2;
+            let k = q.start + jq;
+            let mut around = vec![
+                w[k],
+                w[q.start + (jq + q.sectors - 1) % q.sectors],
+                w[q.start + (jq + 1) % q.sectors],
+                w[fine.start + 2 * jq],
+                w[fine.start + 2 * jq + 1],
+            ];
+            if iq > 0 {
+                let inner = mesh.rings[iq - 1];
+                assert_eq!(inner.sectors, q.sectors, "no two doublings in a row on this mesh");
+                around.push(w[inner.start + jq]);
+            }
+            let face = scheme::bounded_half_face(&w, &sphi, &sr, &mesh.rings, iq, j);
+            for m in 0..3 {
+                let lo = around.iter().map(|x| x[m]).fold(f64::INFINITY, f64::min);
+                let hi = around.iter().map(|x| x[m]).fold(f64::NEG_INFINITY, f64::max);
+                assert!(
+                    (lo - 1e-12..=hi + 1e-12).contains(&face[m]),
+                    "ring {iq} cell {j}: {} outside [{lo}, {hi}]",
+                    face[m]
+                );
+                let full = 0.5 * sr[k][m] + if j % 2 == 0 { -0.25 } else { 0.25 } * sphi[k][m];
+                let moved = face[m] - w[k][m];
+                assert!(
+                    moved * full >= 0.0 && moved.abs() <= full.abs() + 1e-12,
+                    "ring {iq} cell {j}: moved {moved} of {full}"
+                );
+                limited += usize::from(moved.abs() < full.abs() - 1e-12);
+            }
+        }
+    }
+    assert!(limited > 100, "the slopes were steep enough to be limited ({limited} times)");
+}
