@@ -95,7 +95,7 @@ fn neighbour_at(w: &[[f64; 3]], sphi: &[[f64; 3]], q: &Ring, sectors: usize, j: 
 /// two fine cells outside it and, but for the innermost ring, the ring inside). Moved along two
 /// limited slopes at once with no such bound, the face state left its neighbours' range beside
 /// a thin gap and blew up (A-1 at 0.39 Gyr); first order along the face instead, it dissipated
-/// enough to drain S-4's x2 disc at the 512² cell width (README, "S-4's drain on the polar mesh").
+/// enough to drain S-4's x2 disc at the 512² cell width (README, "The first-order face state's S-4").
 pub(super) fn bounded_half_face(
     w: &[[f64; 3]],
     sphi: &[[f64; 3]],
