@@ -215,14 +215,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let out = out_dir.join(format!("cs{cs:.3}"));
         // A grid run's snapshots carry the run file as it holds for the grid (one particle per
         // cell), so a folder is compared with that; a reused one must be of this grid.
-        let finished = match run_folder::make_ready(&out, &args.grid.held_config(&config)?, &model, args.reuse)? {
-            Some(last) => {
-                let loaded = super::classify::load(&last)?;
-                args.grid.check_reused(&loaded.0, &last, &out)?;
-                Some((loaded, last))
-            }
-            None => None,
-        };
+        let finished =
+            match run_folder::make_ready(&out, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)? {
+                Some(last) => {
+                    let loaded = super::classify::load(&last)?;
+                    super::grid_choice::check_reused(&grid, &loaded.0, &last, &out)?;
+                    Some((loaded, last))
+                }
+                None => None,
+            };
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own

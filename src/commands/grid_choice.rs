@@ -113,34 +113,35 @@ impl GridChoice {
             mesh: self.grid_mesh.name(),
         })
     }
+}
 
-    /// The run file as a run's snapshots hold it: for a grid run, one particle per cell.
-    pub fn held_config(&self, config: &RunConfig) -> anyhow::Result<RunConfig> {
-        Ok(match self.spec()? {
-            Some((mesh, g)) => sim::grid::snapshot_config(config, mesh.cell_count(&g)),
-            None => config.clone(),
-        })
+/// The run file as a run's snapshots hold it on `grid` (`GridChoice::spec`'s): for a grid run,
+/// one particle per cell.
+pub fn held_config(grid: &Option<(Mesh, GridSpec)>, config: &RunConfig) -> RunConfig {
+    match grid {
+        Some((mesh, g)) => sim::grid::snapshot_config(config, mesh.cell_count(g)),
+        None => config.clone(),
     }
+}
 
-    /// A finished run found in `out` (its last snapshot `snap`, read from `last`) may be reused
-    /// only if it was made on this grid: the run file does not hold the grid's size, limiter and
-    /// CFL number. An SPH choice takes any run its run file matched.
-    pub fn check_reused(&self, snap: &Snapshot, last: &Path, out: &Path) -> anyhow::Result<()> {
-        let Some((want_mesh, want)) = self.spec()? else { return Ok(()) };
-        let (mesh, have) = sim::grid::written_by(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
-        if have == want && mesh == want_mesh {
-            return Ok(());
-        }
-        Err(input_error(format!(
-            "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
-             bar at {}° to the cells); it is kept: choose another --out, or remove it",
-            out.display(),
-            mesh.name(),
-            have.cells,
-            have.half_width,
-            have.cfl,
-            have.limiter.name(),
-            have.bar_angle_deg
-        )))
+/// A finished run found in `out` (its last snapshot `snap`, read from `last`) may be reused
+/// only if it was made on `grid` (`GridChoice::spec`'s): the run file does not hold the grid's
+/// size, limiter and CFL number. An SPH choice takes any run its run file matched.
+pub fn check_reused(grid: &Option<(Mesh, GridSpec)>, snap: &Snapshot, last: &Path, out: &Path) -> anyhow::Result<()> {
+    let Some((want_mesh, want)) = grid else { return Ok(()) };
+    let (mesh, have) = sim::grid::written_by(snap).map_err(|e| input_error(format!("{}: {e}", last.display())))?;
+    if have == *want && mesh == *want_mesh {
+        return Ok(());
     }
+    Err(input_error(format!(
+        "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
+         bar at {}° to the cells); it is kept: choose another --out, or remove it",
+        out.display(),
+        mesh.name(),
+        have.cells,
+        have.half_width,
+        have.cfl,
+        have.limiter.name(),
+        have.bar_angle_deg
+    )))
 }

@@ -128,9 +128,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // So is its folder: one that holds another run (or a run on another grid) stops the
         // table before anything runs.
         let dir = out.join(r);
-        let reused = run_folder::make_ready(&dir, &args.grid.held_config(&config)?, &model, args.reuse)?;
+        let reused =
+            run_folder::make_ready(&dir, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)?;
         if let Some(last) = &reused {
-            args.grid.check_reused(&super::classify::load(last)?.0, last, &dir)?;
+            super::grid_choice::check_reused(&grid, &super::classify::load(last)?.0, last, &dir)?;
         }
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
