@@ -141,7 +141,8 @@ fn a_grid_too_small_or_a_cfl_near_zero_is_refused() {
 }
 
 /// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`,
-/// options `critical` does not have; `--grid-bar-angle` is named as itself too.
+/// options `critical` does not have; `--grid-bar-angle` is named as itself too, and an odd
+/// `--grid` for the polar mesh (whose rings would end beyond the half-width) as `--grid`.
 #[test]
 fn critical_names_its_own_grid_options() {
     expect_input_error(&["critical", "data/models/S.toml", "--grid", "8"], &["--grid 8"]);
@@ -152,6 +153,10 @@ fn critical_names_its_own_grid_options() {
     expect_input_error(
         &["critical", "data/models/S.toml", "--grid", "16", "--grid-bar-angle", "400"],
         &["--grid-bar-angle 400"],
+    );
+    expect_input_error(
+        &["critical", "data/models/S.toml", "--grid", "65", "--grid-mesh", "polar"],
+        &["--grid 65: the polar mesh needs an even number"],
     );
 }
 

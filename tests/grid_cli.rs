@@ -292,8 +292,12 @@ fn a_grid_run_continues_from_its_snapshot() {
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");
     let d = dir.join("out");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
+        (
+            &["data/runs/S-2.toml", "--mesh", "polar", "--cells", "65"],
+            "--cells 65: the polar mesh needs an even number",
+        ),
         (&["data/runs/S-2.toml", "--bar-angle", "400"], "--bar-angle 400"),
         (&["data/runs/S-2.toml", "--cfl", "0.9"], "--cfl 0.9"),
         (&["data/runs/S-2.toml", "--half-width", "-1"], "--half-width -1"),

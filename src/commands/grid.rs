@@ -101,9 +101,16 @@ pub const GRID_OPTIONS: OptionNames =
     OptionNames { cells: "--cells", half_width: "--half-width", bar_angle: "--bar-angle" };
 
 /// Refuse a grid the code cannot run, naming each option as the command calls it.
-pub fn check_spec(spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
+pub fn check_spec(mesh: Mesh, spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
     if !(16..=4096).contains(&spec.cells) {
         return Err(input_error(format!("{} {}: must be 16 to 4096", names.cells, spec.cells)));
+    }
+    // The polar mesh's rings of width 2L/N end on the half-width L only for an even N.
+    if mesh == Mesh::Polar && !spec.cells.is_multiple_of(2) {
+        return Err(input_error(format!(
+            "{} {}: the polar mesh needs an even number (its rings, 2 × half-width / cells wide, end on the half-width)",
+            names.cells, spec.cells
+        )));
     }
     if !(spec.half_width >= MIN_HALF_WIDTH && spec.half_width <= 1e3) {
         return Err(input_error(format!(
@@ -225,7 +232,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.restart {
         return restart(path, &args);
     }
-    check_spec(&spec, &GRID_OPTIONS)?;
+    check_spec(args.mesh, &spec, &GRID_OPTIONS)?;
     let (grid, config, model) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
@@ -295,7 +302,7 @@ fn cartesian_header(grid: &Grid, config: &RunConfig, model: &Model) -> String {
 }
 
 fn polar_header(grid: &PolarGrid, config: &RunConfig, model: &Model) -> String {
-    let interior = &grid.rings[..grid.rings.len() - 2];
+    let interior = grid.interior_rings();
     format!(
         "# polar grid: {} rings of {:.4} kpc from {:.4} to {} kpc, {} to {} sectors ({} cells), CFL {}, {} limiter{}; model {}, c_s = {} km/s, t_end = {} Gyr",
         interior.len(),

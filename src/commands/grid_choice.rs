@@ -58,7 +58,7 @@ impl GridChoice {
             bar_angle_deg: self.grid_bar_angle,
             ..Default::default()
         };
-        super::grid::check_spec(&spec, &OPTIONS)?;
+        super::grid::check_spec(self.grid_mesh, &spec, &OPTIONS)?;
         Ok(Some((self.grid_mesh, spec)))
     }
 
@@ -135,13 +135,17 @@ pub fn check_reused(grid: &Option<(Mesh, GridSpec)>, snap: &Snapshot, last: &Pat
     }
     Err(input_error(format!(
         "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
-         bar at {}° to the cells); it is kept: choose another --out, or remove it",
+         bar at {}° to {}); it is kept: choose another --out, or remove it",
         out.display(),
         mesh.name(),
         have.cells,
         have.half_width,
         have.cfl,
         have.limiter.name(),
-        have.bar_angle_deg
+        have.bar_angle_deg,
+        match mesh {
+            Mesh::Cartesian => "the cells",
+            Mesh::Polar => "the mesh's axis",
+        }
     )))
 }

@@ -5,6 +5,7 @@ use super::classify::{kpc_or_dash, name_of};
 use super::{run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
+use anyhow::Context;
 use orbits::Model;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -158,7 +159,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     let t = Instant::now();
                     let ctx = &contexts[&model.to_toml_string()];
                     super::grid::run_grid(&config, &model, ctx, (*mesh, spec), &dir, |_| {})
-                        .map_err(|e| anyhow::anyhow!("{label}: {e}"))?;
+                        .with_context(|| label.clone())?;
                     let last = run_folder::snapshots_in(&dir)?.pop();
                     (last.ok_or_else(|| anyhow::anyhow!("{label}: no snapshot written"))?, t.elapsed().as_secs_f64())
                 }

@@ -14,7 +14,7 @@
 use super::{cell_centre, Grid, GHOSTS};
 use rayon::prelude::*;
 
-/// The slope limiter of the piecewise-linear reconstruction. Both are TVD and second order in
+/// The slope limiter of the piecewise-linear reconstruction. All three are TVD and second order in
 /// smooth monotone flow; they differ in how much they clip the slopes at extrema and steep
 /// gradients, i.e. in the scheme's numerical dissipation there.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -236,6 +236,11 @@ impl PolarGrid {
         self
     }
 
+    /// The interior rings, without the ghosts.
+    pub fn interior_rings(&self) -> &[Ring] {
+        &self.rings[..self.rings.len() - GHOSTS]
+    }
+
     /// The ring of cell k and its index in the ring.
     fn ring_of(&self, k: usize) -> (usize, usize) {
         let i = self.rings.partition_point(|ring| ring.start <= k) - 1;
@@ -259,17 +264,15 @@ impl PolarGrid {
     fn recycle(&mut self, dt: f64) {
         let Some((alpha, sigma0)) = self.recycling else { return };
         let tau = (alpha * sigma0 * dt).tanh();
-        let count = self.rings.len() - GHOSTS;
-        let areas: Vec<f64> = self.rings[..count].iter().map(|ring| self.area(ring)).collect();
-        let mut added = 0.0;
-        for (i, ring) in self.rings[..count].iter().enumerate() {
-            let cells = &mut self.u[ring.start..ring.start + ring.sectors];
-            let gained: f64 = cells.par_iter_mut().map(|q| super::recycle_cell(q, sigma0, tau)).sum();
-            if ring.r < INFLOW_RADIUS_KPC {
-                added += gained * areas[i];
-            }
-        }
-        self.recycled_inside += added;
+        let count = self.interior_rings().len();
+        // Each ring summed in order and the rings in order, so the log's recycled mass does not
+        // depend on how rayon splits the work.
+        let gained: Vec<f64> = scheme::per_ring(&self.rings[..count], &mut self.u[..self.interior])
+            .into_par_iter()
+            .map(|cells| cells.iter_mut().map(|q| super::recycle_cell(q, sigma0, tau)).sum::<f64>())
+            .collect();
+        let inside = self.interior_rings().iter().zip(&gained).filter(|(ring, _)| ring.r < INFLOW_RADIUS_KPC);
+        self.recycled_inside += inside.map(|(ring, g)| g * self.area(ring)).sum::<f64>();
     }
 
     /// The interior cells, bar frame.
@@ -288,9 +291,8 @@ impl PolarGrid {
     /// The total angular momentum of the interior cells about the centre, inertial frame,
     /// M☉ kpc km/s.
     pub fn angular_momentum(&self) -> f64 {
-        let count = self.rings.len() - GHOSTS;
         let per_ring = |ring: &Ring| self.u[ring.start..ring.start + ring.sectors].iter().map(|q| q[2]).sum::<f64>();
-        self.rings[..count].iter().map(|ring| per_ring(ring) * self.area(ring)).sum()
+        self.interior_rings().iter().map(|ring| per_ring(ring) * self.area(ring)).sum()
     }
 }
 
@@ -323,8 +325,7 @@ impl GridSolver for PolarGrid {
     /// multiples of dr, so for 1 kpc (a multiple of dr on the usual meshes) this is the mass
     /// inside the circle itself.
     fn mass_inside(&self, radius: f64) -> f64 {
-        let count = self.rings.len() - GHOSTS;
-        let inside = self.rings[..count].iter().filter(|ring| ring.r < radius);
+        let inside = self.interior_rings().iter().filter(|ring| ring.r < radius);
         inside
             .map(|ring| {
                 self.u[ring.start..ring.start + ring.sectors].iter().map(|q| q[0]).sum::<f64>() * self.area(ring)

@@ -40,7 +40,7 @@ pub(super) struct Scratch {
 }
 
 /// `v` cut into one slice per ring.
-fn per_ring<'a, T>(rings: &[Ring], mut v: &'a mut [T]) -> Vec<&'a mut [T]> {
+pub(super) fn per_ring<'a, T>(rings: &[Ring], mut v: &'a mut [T]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(rings.len());
     for ring in rings {
         let (head, tail) = v.split_at_mut(ring.sectors);
@@ -124,7 +124,6 @@ impl PolarGrid {
     /// The largest stable step: cfl times the least of dr/(|v_r| + c) and r dφ/(|v_φ| + c) over
     /// the interior cells; NaN if any cell is not finite.
     pub fn max_dt(&self) -> f64 {
-        let count = self.rings.len() - GHOSTS;
         let (c, om) = (self.cs, self.omega_p);
         let ring_min = |ring: &Ring| {
             let width = ring.r * ring.dphi();
@@ -140,7 +139,7 @@ impl PolarGrid {
             })
         };
         let nan_min = |a: f64, b: f64| if a.is_nan() || b.is_nan() { f64::NAN } else { a.min(b) };
-        self.spec.cfl * self.rings[..count].par_iter().map(ring_min).reduce(|| f64::INFINITY, nan_min)
+        self.spec.cfl * self.interior_rings().par_iter().map(ring_min).reduce(|| f64::INFINITY, nan_min)
     }
 
     /// dU/dt of the state `u` at time t into `sc.rate` (ghost rings get zero).
@@ -238,14 +237,18 @@ impl PolarGrid {
         });
     }
 
-    /// Ghost rings back to the initial state; Σ kept above the floor with the velocity kept.
-    fn fix(&self, u: &mut [[f64; 3]]) {
-        let floor = self.sigma_floor;
+    /// Ghost rings back to the initial state; Σ kept above the floor, with the velocity kept,
+    /// or, where Σ has fallen to zero or below and the velocity means nothing, at rest in the
+    /// bar frame (L = rΣ Ω_p r), as the Cartesian grid's floor.
+    pub(super) fn fix(&self, u: &mut [[f64; 3]]) {
+        let (floor, om) = (self.sigma_floor, self.omega_p);
         let interior = self.interior;
         u[interior..].copy_from_slice(&self.u0[interior..]);
-        u[..interior].par_iter_mut().for_each(|q| {
-            if q[0] < floor {
-                *q = if q[0] > 0.0 { q.map(|x| x * floor / q[0]) } else { [floor, 0.0, 0.0] };
+        let rings = self.interior_rings();
+        per_ring(rings, &mut u[..interior]).into_par_iter().zip(rings).for_each(|(cells, ring)| {
+            let at_rest = [floor, 0.0, floor * om * ring.r * ring.r];
+            for q in cells.iter_mut().filter(|q| q[0] < floor) {
+                *q = if q[0] > 0.0 { q.map(|x| x * floor / q[0]) } else { at_rest };
             }
         });
     }

@@ -210,6 +210,31 @@ fn a_near_vacuum_across_a_doubling_of_the_sectors_stays_finite() {
     assert!(g.cells().iter().all(|c| c.sigma > 0.0) && fastest < 2000.0, "fastest cell {fastest} km/s");
 }
 
+/// The density floor: a cell whose Σ a step has taken to zero or below is set to the floor at
+/// rest in the bar frame, as on the Cartesian grid (its L = 0 would be gas at inertial rest,
+/// moving at −Ω_p r through the bar frame, hundreds of km/s at the edge), and a cell just
+/// below the floor keeps its velocity.
+#[test]
+fn a_cell_emptied_below_the_floor_is_left_at_rest_in_the_bar_frame() {
+    let m = model_s();
+    let mut g = PolarGrid::new(External::new(&m, 0.0, BarGrowth::NonAxisymmetric), &spec(64), 15.0, 1e6, 0.0);
+    let before = g.cells();
+    let outer = g.interior - 1;
+    let inner = g.interior_rings()[3].start;
+    let mut u = g.u.clone();
+    u[outer] = [-1.0, 5.0, 7.0];
+    u[inner] = u[inner].map(|x| 0.5 * x * g.sigma_floor / u[inner][0]);
+    g.fix(&mut u);
+    g.u = u;
+    let after = g.cells();
+    assert_eq!(after[outer].sigma, g.sigma_floor);
+    let speed = after[outer].vel[0].hypot(after[outer].vel[1]);
+    assert!(speed < 1e-9, "the emptied cell moves at {speed} km/s in the bar frame");
+    assert_eq!(after[inner].sigma, g.sigma_floor);
+    let dv = (0..2).map(|i| (after[inner].vel[i] - before[inner].vel[i]).abs()).fold(0.0, f64::max);
+    assert!(dv < 1e-9, "the cell below the floor changed its velocity by {dv} km/s");
+}
+
 /// A value or slope of (Σ, v_r, v_φ) per cell.
 type PerCell = Vec<[f64; 3]>;
 
