@@ -127,12 +127,12 @@ pub fn check_spec(mesh: Mesh, spec: &GridSpec, names: &OptionNames) -> anyhow::R
     Ok(())
 }
 
-/// ", bar at A° to the cells" for a grid turned against the bar, whose cells are not the bar
-/// frame's squares (`against` names what it is turned against); nothing for an aligned one.
-pub fn turned_note(bar_angle_deg: f64, against: &str) -> String {
+/// ", bar at A° to the cells" (or "to the mesh's axis") for a `mesh` turned against the bar;
+/// nothing for an aligned one.
+pub fn turned_note(bar_angle_deg: f64, mesh: Mesh) -> String {
     match bar_angle_deg {
         0.0 => String::new(),
-        a => format!(", bar at {a}° to {against}"),
+        a => format!(", bar at {a}° to {}", mesh.bar_reference()),
     }
 }
 
@@ -294,7 +294,7 @@ fn cartesian_header(grid: &Grid, config: &RunConfig, model: &Model) -> String {
         grid.half_width,
         grid.cfl,
         grid.limiter.name(),
-        turned_note(grid.axes.angle_deg, "the cells"),
+        turned_note(grid.axes.angle_deg, Mesh::Cartesian),
         model.name,
         config.sound_speed,
         config.t_end
@@ -314,7 +314,7 @@ fn polar_header(grid: &PolarGrid, config: &RunConfig, model: &Model) -> String {
         grid.interior,
         grid.spec.cfl,
         grid.spec.limiter.name(),
-        turned_note(grid.spec.bar_angle_deg, "the mesh's axis"),
+        turned_note(grid.spec.bar_angle_deg, Mesh::Polar),
         model.name,
         config.sound_speed,
         config.t_end

@@ -85,13 +85,12 @@ impl GridChoice {
     pub fn describe(&self) -> String {
         let Some(cells) = self.grid else { return String::new() };
         let limiter = self.grid_limiter.name();
+        let turned = super::grid::turned_note(self.grid_bar_angle, self.grid_mesh);
         match self.grid_mesh {
             Mesh::Cartesian => {
-                let turned = super::grid::turned_note(self.grid_bar_angle, "the cells");
                 format!(" on the {cells}² grid (±{} kpc, {limiter} limiter{turned})", self.grid_half_width)
             }
             Mesh::Polar => {
-                let turned = super::grid::turned_note(self.grid_bar_angle, "the mesh's axis");
                 let dr = 2.0 * self.grid_half_width / cells as f64;
                 format!(
                     " on the polar mesh ({dr} kpc rings to {} kpc, {limiter} limiter{turned})",
@@ -143,9 +142,6 @@ pub fn check_reused(grid: &Option<(Mesh, GridSpec)>, snap: &Snapshot, last: &Pat
         have.cfl,
         have.limiter.name(),
         have.bar_angle_deg,
-        match mesh {
-            Mesh::Cartesian => "the cells",
-            Mesh::Polar => "the mesh's axis",
-        }
+        mesh.bar_reference()
     )))
 }

@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sim::config::RunConfig;
 use sim::run::Simulation;
+use sim::snapshot::Snapshot;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -40,6 +41,9 @@ pub struct Args {
     #[command(flatten)]
     pub grid: super::grid_choice::GridChoice,
 }
+
+/// A snapshot read with the model and run file it holds (`classify::load`).
+type Loaded = (Snapshot, Model, RunConfig);
 
 /// One row: the paper's parameters and mode, and what barflow measured.
 #[derive(Clone, Debug, Serialize)]
@@ -130,10 +134,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // table before anything runs.
         let dir = out.join(r);
         let reused =
-            run_folder::make_ready(&dir, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)?;
-        if let Some(last) = &reused {
-            super::grid_choice::check_reused(&grid, &super::classify::load(last)?.0, last, &dir)?;
-        }
+            match run_folder::make_ready(&dir, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)? {
+                Some(last) => {
+                    let loaded = super::classify::load(&last)?;
+                    super::grid_choice::check_reused(&grid, &loaded.0, &last, &dir)?;
+                    Some((last, loaded))
+                }
+                None => None,
+            };
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
     // A grid run reports every snapshot it writes, with its model's orbit families.
@@ -148,14 +156,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let with = args.grid.describe() + &super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
-    let results: Vec<anyhow::Result<(String, String, PathBuf, f64)>> = runs
+    // A reused run's last snapshot, read once above, goes on to be classified.
+    let results: Vec<anyhow::Result<(String, String, PathBuf, Option<Loaded>, f64)>> = runs
         .into_par_iter()
         .map(|(run, mode, label, config, model, reused)| {
             let dir = out.join(&run);
-            let (snap, wall) = match (reused, &grid) {
-                (Some(last), _) => (last, 0.0),
-                (None, None) => run_in(config, model, &label, &dir)?,
-                (None, Some((mesh, spec))) => {
+            if let Some((last, loaded)) = reused {
+                eprintln!("  {run}: reused {}", last.display());
+                return Ok((run, mode, last, Some(loaded), 0.0));
+            }
+            let (snap, wall) = match &grid {
+                None => run_in(config, model, &label, &dir)?,
+                Some((mesh, spec)) => {
                     let t = Instant::now();
                     let ctx = &contexts[&model.to_toml_string()];
                     super::grid::run_grid(&config, &model, ctx, (*mesh, spec), &dir, |_| {})
@@ -165,14 +177,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 }
             };
             eprintln!("  {run}: done in {wall:.0} s");
-            Ok((run, mode, snap, wall))
+            Ok((run, mode, snap, None, wall))
         })
         .collect();
     let finished: Vec<_> = results.into_iter().collect::<anyhow::Result<_>>()?;
     // Classify, tracing each model's orbit families once.
     let mut table = Vec::new();
-    for (run, paper_mode, snap_path, wall) in finished {
-        let (snap, model, config) = super::classify::load(&snap_path)?;
+    for (run, paper_mode, snap_path, loaded, wall) in finished {
+        let (snap, model, config) = match loaded {
+            Some(loaded) => loaded,
+            None => super::classify::load(&snap_path)?,
+        };
         let key = model.to_toml_string();
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::new(&model));
         let report = analyse(&snap, &config, ctx);

@@ -109,6 +109,14 @@ impl Mesh {
         Self::ALL.map(|m| m.name()).join(", ")
     }
 
+    /// What a bar turned on this mesh (`bar_angle`) is turned against, in a message.
+    pub fn bar_reference(self) -> &'static str {
+        match self {
+            Mesh::Cartesian => "the cells",
+            Mesh::Polar => "the mesh's axis",
+        }
+    }
+
     /// The cells of this mesh for `spec`: cells², or the polar mesh's.
     pub fn cell_count(self, spec: &GridSpec) -> usize {
         match self {
