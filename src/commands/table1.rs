@@ -45,6 +45,15 @@ pub struct Args {
 /// A snapshot read with the model and run file it holds (`classify::load`).
 type Loaded = (Snapshot, Model, RunConfig);
 
+/// A row's run, finished (or reused, its last snapshot already read), waiting to be classified.
+struct Finished {
+    run: String,
+    paper_mode: String,
+    snapshot: PathBuf,
+    loaded: Option<Loaded>,
+    wall_seconds: f64,
+}
+
 /// One row: the paper's parameters and mode, and what barflow measured.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
@@ -157,15 +166,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let with = args.grid.describe() + &super::with_overrides(&args.set);
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
     // A reused run's last snapshot, read once above, goes on to be classified.
-    let results: Vec<anyhow::Result<(String, String, PathBuf, Option<Loaded>, f64)>> = runs
+    let results: Vec<anyhow::Result<Finished>> = runs
         .into_par_iter()
-        .map(|(run, mode, label, config, model, reused)| {
+        .map(|(run, paper_mode, label, config, model, reused)| {
             let dir = out.join(&run);
-            if let Some((last, loaded)) = reused {
-                eprintln!("  {run}: reused {}", last.display());
-                return Ok((run, mode, last, Some(loaded), 0.0));
+            if let Some((snapshot, loaded)) = reused {
+                eprintln!("  {run}: reused {}", snapshot.display());
+                return Ok(Finished { run, paper_mode, snapshot, loaded: Some(loaded), wall_seconds: 0.0 });
             }
-            let (snap, wall) = match &grid {
+            let (snapshot, wall_seconds) = match &grid {
                 None => run_in(config, model, &label, &dir)?,
                 Some((mesh, spec)) => {
                     let t = Instant::now();
@@ -176,14 +185,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     (last.ok_or_else(|| anyhow::anyhow!("{label}: no snapshot written"))?, t.elapsed().as_secs_f64())
                 }
             };
-            eprintln!("  {run}: done in {wall:.0} s");
-            Ok((run, mode, snap, None, wall))
+            eprintln!("  {run}: done in {wall_seconds:.0} s");
+            Ok(Finished { run, paper_mode, snapshot, loaded: None, wall_seconds })
         })
         .collect();
     let finished: Vec<_> = results.into_iter().collect::<anyhow::Result<_>>()?;
     // Classify, tracing each model's orbit families once.
     let mut table = Vec::new();
-    for (run, paper_mode, snap_path, loaded, wall) in finished {
+    for Finished { run, paper_mode, snapshot: snap_path, loaded, wall_seconds } in finished {
         let (snap, model, config) = match loaded {
             Some(loaded) => loaded,
             None => super::classify::load(&snap_path)?,
@@ -197,7 +206,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             agrees: mode == paper_mode,
             run,
             paper_mode,
-            wall_seconds: wall,
+            wall_seconds,
             snapshot: snap_path,
             grid: args.grid.used(),
             mean_accretion_rate_1kpc,
