@@ -117,8 +117,12 @@ fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
 }
 
 /// Without recycling or a sink, the net inflow through 1 kpc that `inflow` reports for each
-/// window (from particles crossing the circle) equals the change of the mass inside 1 kpc (from
-/// positions): mass conservation, checked window by window.
+/// window (the log's count of particles crossing the circle, averaged over the window with each
+/// row's time span) equals the change of the mass inside 1 kpc (the log's sum over positions).
+/// This checks the bookkeeping, not the flow: it fails if crossings are missed between log rows,
+/// if the particles' inside flags start wrong, or if a window averages its rows unweighted. The
+/// flux estimator from one snapshot's velocities is checked against a constructed inflow in
+/// `analysis::tests`.
 fn inflow_conserves_mass(dir: &Path) {
     let out = barflow_ok(&["inflow", dir.to_str().unwrap(), "--window", "0.1", "--json"]);
     let w: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
@@ -265,12 +269,18 @@ fn without_an_ilr_cold_gas_is_on_axis() {
 }
 
 /// Where the x2 disc at intermediate sound speeds comes from: the gas that starts inside the
-/// outer ILR (2.04 kpc in Model S). At 27 km/s, within 0.4 Gyr at 8000 particles, the full disc
-/// of the paper keeps that gas on x2 orbits and ends off-axis, while the same run started as an
-/// annulus outside the outer ILR (`r_inner`) builds its central disc from gas that falls in
-/// and ends on-axis with an x1 disc along the bar.
+/// outer ILR (as `resonances` finds it). At 27 km/s, within 0.4 Gyr at 8000 particles, the full
+/// disc of the paper keeps that gas on x2 orbits and ends off-axis, while the same run started
+/// as an annulus outside the outer ILR (`r_inner`) builds its central disc from gas that falls
+/// in and ends on-axis with an x1 disc along the bar. This is barflow's finding, not the
+/// paper's (README, "Where S-4's x2 disc comes from"), held here against regressions: the paper's
+/// Section 4.2 has the x2 orbits empty at 25–30 km/s.
 #[test]
 fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
+    let res: Value =
+        serde_json::from_slice(&barflow_ok(&["resonances", "data/models/S.toml", "--json"]).stdout).unwrap();
+    let outer_ilr = res["ilr"].as_array().unwrap().last().unwrap().as_f64().unwrap();
+    let annulus_start = format!("r_inner={outer_ilr}");
     let one = |name: &str, r_inner: &str| {
         let set = ["particles=8000", "t_end=0.4", "sound_speed=27", r_inner];
         let dir = run(name, "data/runs/S-2.toml", &set);
@@ -278,7 +288,7 @@ fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
     };
     let ((full0, full), (annulus0, annulus)) = std::thread::scope(|s| {
         let full = s.spawn(|| one("seed-full", "r_inner=0"));
-        let annulus = s.spawn(|| one("seed-annulus", "r_inner=2.04"));
+        let annulus = s.spawn(|| one("seed-annulus", &annulus_start));
         (full.join().unwrap(), annulus.join().unwrap())
     });
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();

@@ -41,7 +41,8 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     for (cs, off) in &s {
         assert_eq!(*off, *cs <= lo, "step at {cs} km/s against the bracket [{lo}, {hi}]: {v}");
     }
-    assert!(c < 20.0, "{v}");
+    // Below Model S's transition (the paper's lower end of it, Fig. 5).
+    assert!(c < barflow::reference::number("section_4", "cs_transition_S", "lo"), "{v}");
     // Narrowed with --reuse: the finished steps are classified from their folders, as the
     // runs themselves reported them, untouched; only the new midpoint runs.
     let last_snapshot = |cs: f64| out.join(format!("cs{cs:.3}")).join("snapshot_0008.hdf5");
@@ -66,9 +67,13 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let line = String::from_utf8_lossy(&barflow_ok(&again).stdout).to_string();
     assert!(line.contains(&format!("c_s,crit = {c:.2} km/s, bracket [{lo:.2}, {hi:.2}]")), "{line}");
     // Beside it, what the paper reports for Model A (Section 4.2), as data/reference has it.
-    let athanassoula = barflow::reference::number("section_4", "cs_critical_A_grid", "value");
+    let grid = |f: &str| barflow::reference::number("section_4", "cs_critical_A_grid", f);
     assert!(
-        line.contains(&format!("Athanassoula's grid code switches sharply at {athanassoula} ± 0.1 km/s")),
+        line.contains(&format!(
+            "Athanassoula's grid code switches sharply at {} ± {} km/s",
+            grid("value"),
+            grid("tol")
+        )),
         "{line}"
     );
     assert_eq!(w["paper"], v["paper"]);

@@ -281,8 +281,8 @@ mod tests {
             for (what, got, want) in [
                 ("Omega", m.omega(r), (ob2 + od2).sqrt()),
                 ("kappa", m.kappa(r), kappa2.sqrt()),
-                ("Omega", om, m.omega(r)),
-                ("kappa", ka, m.kappa(r)),
+                ("Omega of omega_kappa", om, (ob2 + od2).sqrt()),
+                ("kappa of omega_kappa", ka, kappa2.sqrt()),
             ] {
                 assert!((got / want - 1.0).abs() < 1e-12, "R = {r}: {what} = {got}, analytic {want}");
             }

@@ -535,7 +535,8 @@ impl RunConfig {
         Ok(())
     }
 
-    /// τ_on in effect (Gyr): the run file's, or half the model's bar period.
+    /// τ_on in effect (Gyr): the run file's, or half the model's bar period (Section 2.2:
+    /// "approximately one half the rotation period of the bar").
     pub fn tau_on_gyr(&self, model: &orbits::Model) -> f64 {
         self.tau_on.unwrap_or(0.5 * model.bar_period_gyr())
     }

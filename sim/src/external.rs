@@ -10,7 +10,9 @@
 //!
 //! **Bar turn-on** (Section 2.2). The gas feels Φ = Φ_bulge + Φ_disc + ⟨Φ_bar⟩ + A(t) (Φ_bar −
 //! ⟨Φ_bar⟩), where ⟨Φ_bar⟩ is the bar's m = 0 average ([`orbits::axisym::BarM0Table`]) and
-//! A(t) = sin²(π t / 2τ_on) for t < τ_on, 1 afterwards (smooth: A and dA/dt are continuous).
+//! A(t) = sin²(π t / 2τ_on) for t < τ_on, 1 afterwards. The paper says only that the bar is
+//! "turned on gradually within a time τ_on"; the sin² form is barflow's choice, smooth in that A
+//! and dA/dt are continuous.
 //! With [`BarGrowth::Whole`] the ramp takes the whole bar, Φ = Φ_bulge + Φ_disc + A(t) Φ_bar.
 
 use crate::config::{BarGrowth, RunConfig};

@@ -274,7 +274,10 @@ mod tests {
                 if inner {
                     let d = density(&sl, i, &lists[i]);
                     worst = worst.max((d.sigma / 1e6 - 1.0).abs());
-                    assert!(f64::from(d.n_ngb) > 10.0);
+                    // Eq. (10)'s h holds eq. (12)'s N0 = 4πζ² neighbours within 2h, up to
+                    // the lattice's discreteness (a few points on the circle's rim).
+                    let n = f64::from(d.n_ngb);
+                    assert!((n - n0(1.2)).abs() <= 3.0, "hex {hex}: {n} neighbours, N0 = {}", n0(1.2));
                 }
             }
             eprintln!("lattice (hex {hex}): worst |Σ/Σ0 − 1| = {worst:.2e}");

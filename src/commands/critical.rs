@@ -327,6 +327,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reference::{number, table};
 
     /// The paper's statements come whole from data/reference, for its two models only.
     #[test]
@@ -334,11 +335,15 @@ mod tests {
         let model =
             |name: &str| Model::from_file(format!("{}/data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
         let s = paper_statement(&model("S")).unwrap();
-        for part in ["between 20 and 25 km/s", "25–30 km/s", "more or less continuous"] {
-            assert!(s.contains(part), "{s}");
+        let range = |key: &str| (number("section_4", key, "lo"), number("section_4", key, "hi"));
+        let ((lo, hi), (on_lo, on_hi)) = (range("cs_transition_S"), range("cs_on_axis_S"));
+        let gradual = table()["section_4"]["transition_S"]["value"].as_str().unwrap();
+        for part in [format!("between {lo} and {hi} km/s"), format!("{on_lo}–{on_hi} km/s"), gradual.to_string()] {
+            assert!(s.contains(&part), "{part:?} in {s}");
         }
         let a = paper_statement(&model("A")).unwrap();
-        assert!(a.contains("16.4 ± 0.1 km/s (Section 4.2)"), "{a}");
+        let grid = |f: &str| number("section_4", "cs_critical_A_grid", f);
+        assert!(a.contains(&format!("{} ± {} km/s (Section 4.2)", grid("value"), grid("tol"))), "{a}");
         assert_eq!(paper_statement(&model("A-no-ILR")), None);
         // By content, not by name: Model S without its bar is not the paper's S.
         assert_eq!(paper_statement(&model("S").without_bar()), None);

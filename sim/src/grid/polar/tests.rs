@@ -190,8 +190,8 @@ fn recycling_follows_the_exact_solution_of_eq_5_on_the_polar_mesh() {
 
 /// A near vacuum beside dense gas where the rings' sectors double: Model S's bar stirring a
 /// c_s = 10 km/s disc with an annulus of 1e-6 Σ0 across the jump at 1.8 kpc, for 0.1 Gyr. Σ
-/// stays positive and v bounded (a face state moved along two limited slopes at once left its
-/// neighbours' range there and blew up).
+/// stays positive and no cell goes twice as fast as the fastest at the start (a face state
+/// moved along two limited slopes at once left its neighbours' range there and blew up).
 #[test]
 fn a_near_vacuum_across_a_doubling_of_the_sectors_stays_finite() {
     let m = model_s();
@@ -205,9 +205,14 @@ fn a_near_vacuum_across_a_doubling_of_the_sectors_stays_finite() {
     let mut g = PolarGrid::with_initial(ext, &spec(128), 10.0, gap);
     let jump = g.rings.windows(2).find(|w| w[1].sectors > w[0].sectors && w[1].r > 1.6).unwrap()[1].r;
     assert!((1.6..2.0).contains(&jump), "the gap holds a doubling of the sectors ({jump} kpc)");
+    let speed = |g: &PolarGrid| g.cells().iter().map(|c| c.vel[0].hypot(c.vel[1])).fold(0.0, f64::max);
+    let start = speed(&g);
     g.advance_to(0.1).unwrap();
-    let fastest = g.cells().iter().map(|c| c.vel[0].hypot(c.vel[1])).fold(0.0, f64::max);
-    assert!(g.cells().iter().all(|c| c.sigma > 0.0) && fastest < 2000.0, "fastest cell {fastest} km/s");
+    let fastest = speed(&g);
+    // The bar's stirring adds tens of km/s to the fastest start (179 → 268 km/s measured);
+    // the blow-up this guards against reached thousands.
+    assert!(g.cells().iter().all(|c| c.sigma > 0.0), "a cell emptied");
+    assert!(fastest < 2.0 * start, "fastest cell {fastest} km/s, {start} at the start");
 }
 
 /// The density floor: a cell whose Σ a step has taken to zero or below is set to the floor at
