@@ -56,6 +56,68 @@ fn an_image_name_without_a_known_ending_is_refused_before_any_work() {
     assert!(jpg.is_file());
 }
 
+/// An output path slipped onto an input (`--json` on the snapshot, `--out` on the model) or on a
+/// run's snapshot or log replaced it with exit code 0. An existing file is replaced only if it
+/// ends as what is written and holds no run's data.
+#[test]
+fn an_output_never_replaces_an_input_or_a_runs_data() {
+    let dir = fresh_scratch("bad-input/replace");
+    let snap = snapshot();
+    let run = snap.parent().unwrap();
+    let log = run.join("log.csv");
+    let model = dir.join("model.toml");
+    std::fs::copy("data/models/S.toml", &model).unwrap();
+    let renamed = dir.join("renamed.json");
+    std::fs::copy(snap, &renamed).unwrap();
+    let kept = |p: &Path| std::fs::read(p).unwrap();
+    let before = [kept(snap), kept(&log), kept(&model), kept(&renamed)];
+    let png = dir.join("vf.png");
+    let (s, p) = (snap.to_str().unwrap(), png.to_str().unwrap());
+    for json in [s, log.to_str().unwrap(), renamed.to_str().unwrap()] {
+        expect_input_error(&["plot", "velocity-field", s, "--out", p, "--json", json], &["--json", json, "kept"]);
+    }
+    let orbit = ["orbit", model.to_str().unwrap(), "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.01"];
+    for out in [model.to_str().unwrap(), s] {
+        let args: Vec<&str> = orbit.iter().copied().chain(["--out", out]).collect();
+        expect_input_error(&args, &["--out", out, "kept"]);
+    }
+    assert_eq!([kept(snap), kept(&log), kept(&model), kept(&renamed)], before, "every file kept");
+    assert!(!png.exists(), "refused before any work");
+    // A file of the kind written is replaced as before.
+    let csv = dir.join("orbit.csv");
+    std::fs::write(&csv, "an old table").unwrap();
+    let args: Vec<&str> = orbit.iter().copied().chain(["--out", csv.to_str().unwrap()]).collect();
+    barflow_ok(&args);
+    assert!(std::fs::read_to_string(&csv).unwrap().starts_with("t_gyr"));
+}
+
+/// `--overwrite` on a folder whose run cannot all be removed (here a directory where a snapshot
+/// would be) removed the files before it and stopped with exit code 1; now nothing goes.
+#[test]
+fn overwrite_removes_the_old_run_whole_or_not_at_all() {
+    let set = ["particles=200", "t_end=0.05", "output.every=0.025"];
+    let dir = common::small_run("bad-input/overwrite", &set);
+    let blocked = dir.join("snapshot_0003.hdf5");
+    std::fs::create_dir(&blocked).unwrap();
+    let before: Vec<_> = ["log.csv", "snapshot_0000.hdf5", "snapshot_0001.hdf5", "snapshot_0002.hdf5"]
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .into();
+    let d = dir.to_str().unwrap();
+    let mut args = vec!["run", "data/runs/S-2.toml", "--quiet", "--out", d, "--overwrite"];
+    let sets: Vec<String> = set.iter().map(|s| format!("--set={s}")).collect();
+    args.extend(sets.iter().map(String::as_str));
+    expect_input_error(&args, &[blocked.to_str().unwrap(), "nothing removed"]);
+    let after: Vec<_> = ["log.csv", "snapshot_0000.hdf5", "snapshot_0001.hdf5", "snapshot_0002.hdf5"]
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .into();
+    assert!(after == before, "the old run is whole");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 5, "nothing left beside it");
+    // Without the obstacle the run is replaced.
+    std::fs::remove_dir(&blocked).unwrap();
+    barflow_ok(&args);
+    assert!(dir.join("snapshot_0002.hdf5").is_file());
+}
+
 /// A slit from (-1e308, 0) to (1e308, 0) has an infinite length: plotters hung on it.
 #[test]
 fn a_slit_with_end_points_beyond_any_galaxy_is_refused_not_hung() {

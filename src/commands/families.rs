@@ -6,7 +6,7 @@ use crate::plots::style::{check_output_dir, check_output_file};
 use orbits::families::FamilyOptions;
 use orbits::Families;
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -80,7 +80,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         // Before the tracing, which takes seconds: a bad --out must not waste them.
         check_output_dir("--out", dir)?;
         for name in OUT_FILES {
-            check_output_file("--out", &dir.join(name))?;
+            let ending = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or_default();
+            check_output_file("--out", &dir.join(name), &[ending])?;
         }
     }
     let t0 = Instant::now();

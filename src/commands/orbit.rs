@@ -123,7 +123,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     check_args(&a)?;
     let model = load_model(&a.model)?;
     if let Some(path) = &a.out {
-        check_output_file("--out", path)?;
+        check_output_file("--out", path, &["csv"])?;
     }
     let fr = Frame::new(&model);
     let (samples, extra) = if let Some(fname) = &a.family {

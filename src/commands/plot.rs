@@ -184,7 +184,7 @@ const IMAGE_ENDINGS: [&str; 4] = ["png", "jpg", "jpeg", "bmp"];
 /// `--out` must be a writable image file whose name says a format plotters can encode: any
 /// other ending (.svg, .txt, none) failed only after the work, with exit code 1.
 fn check_image_file(path: &Path) -> anyhow::Result<()> {
-    check_output_file("--out", path)?;
+    check_output_file("--out", path, &IMAGE_ENDINGS)?;
     let ending = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !ending.is_some_and(|e| IMAGE_ENDINGS.contains(&e.as_str())) {
         return Err(input_error(format!(
@@ -199,7 +199,7 @@ fn check_image_file(path: &Path) -> anyhow::Result<()> {
 fn check_outputs(png: &Path, json: Option<&Path>) -> anyhow::Result<()> {
     check_image_file(png)?;
     if let Some(j) = json {
-        check_output_file("--json", j)?;
+        check_output_file("--json", j, &["json"])?;
         if j == png {
             return Err(input_error(format!("--json {}: is the same file as --out", j.display())));
         }

@@ -92,10 +92,39 @@ pub fn replace_or_refuse(out: &Path, stale: &[PathBuf], what: &str, overwrite: b
     remove(stale)
 }
 
-/// Remove these files, naming the first that cannot be removed.
+/// Remove these files (all in one folder), all or none: each is first moved aside into a
+/// hidden folder beside them, and if one cannot be moved (a directory in a snapshot's place, a
+/// file the system protects) those moved are put back and nothing is lost. An input error names
+/// the file that stopped it.
 pub fn remove(files: &[PathBuf]) -> anyhow::Result<()> {
+    let Some(dir) = files.first().and_then(|f| f.parent()) else { return Ok(()) };
+    if let Some(f) = files.iter().find(|f| !f.is_file()) {
+        return Err(input_error(format!(
+            "{}: is not a file, so the run here cannot be replaced; nothing removed",
+            f.display()
+        )));
+    }
+    let aside = dir.join(format!(".barflow-replaced-{}", std::process::id()));
+    std::fs::create_dir(&aside).map_err(|e| {
+        input_error(format!("{}: cannot make room for the new run: {e}; nothing removed", dir.display()))
+    })?;
+    let mut moved: Vec<(&PathBuf, PathBuf)> = Vec::new();
     for f in files {
-        std::fs::remove_file(f).map_err(|e| anyhow::anyhow!("{}: cannot remove: {e}", f.display()))?;
+        let to = aside.join(f.file_name().unwrap_or_default());
+        if let Err(e) = std::fs::rename(f, &to) {
+            for (from, to) in moved.iter().rev() {
+                // Back where it was; a failure here leaves the file in `aside`, which is said.
+                if std::fs::rename(to, from).is_err() {
+                    eprintln!("warning: {} could not be put back; it is in {}", from.display(), aside.display());
+                }
+            }
+            let _ = std::fs::remove_dir(&aside);
+            return Err(input_error(format!("{}: cannot remove: {e}; nothing removed", f.display())));
+        }
+        moved.push((f, to));
+    }
+    if let Err(e) = std::fs::remove_dir_all(&aside) {
+        eprintln!("warning: the replaced run's files are left in {}: {e}", aside.display());
     }
     Ok(())
 }

@@ -184,12 +184,18 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Check an output file before the work that fills it: `path` must not be a directory, and its
-/// folder must be one (it is created if missing) that takes files. Each problem is an input error naming
-/// `option` and the path, so a long computation never ends in an unwritable file.
-pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
+/// folder must be one (it is created if missing) that takes files. An existing file is replaced
+/// only if its name ends in one of `endings` (what is written: "csv", "json", "png" ...) and it
+/// holds no run's data (an HDF5 snapshot or a run's log, whatever their names), so a slip of the
+/// option never destroys an input. Each problem is an input error naming `option` and the path,
+/// so a long computation never ends in an unwritable file.
+pub fn check_output_file(option: &str, path: &Path, endings: &[&str]) -> anyhow::Result<()> {
     let shown = path.display();
     if path.is_dir() {
         return Err(input_error(format!("{option} {shown}: is a directory; give a file name")));
+    }
+    if path.is_file() {
+        check_replaceable(option, path, endings)?;
     }
     if path.file_name().is_none() {
         return Err(input_error(format!("{option} {shown}: has no file name")));
@@ -205,6 +211,35 @@ pub fn check_output_file(option: &str, path: &Path) -> anyhow::Result<()> {
             check_writable(option, path, dir)
         }
         None => check_writable(option, path, Path::new(".")),
+    }
+}
+
+/// The first bytes of an HDF5 file, and of a run's log.csv.
+const HDF5_SIGNATURE: &[u8] = b"\x89HDF\r\n\x1a\n";
+const LOG_HEADER: &[u8] = b"time_gyr,";
+
+/// An existing file an output may replace: see [`check_output_file`].
+fn check_replaceable(option: &str, path: &Path, endings: &[&str]) -> anyhow::Result<()> {
+    let shown = path.display();
+    let ending = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !ending.as_deref().is_some_and(|e| endings.contains(&e)) {
+        return Err(input_error(format!(
+            "{option} {shown}: the file exists and is not a .{} file; it is kept (give another name, or remove it)",
+            endings.join(" or .")
+        )));
+    }
+    let mut head = [0u8; 9];
+    let n = std::fs::File::open(path).and_then(|mut f| std::io::Read::read(&mut f, &mut head)).unwrap_or(0);
+    let what = if head[..n].starts_with(HDF5_SIGNATURE) {
+        Some("an HDF5 file (a snapshot?)")
+    } else if head[..n].starts_with(LOG_HEADER) {
+        Some("a run's log")
+    } else {
+        None
+    };
+    match what {
+        Some(what) => Err(input_error(format!("{option} {shown}: the file exists and holds {what}; it is kept"))),
+        None => Ok(()),
     }
 }
 
