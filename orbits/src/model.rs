@@ -89,7 +89,7 @@ pub const MIN_BAR_AXIS_RATIO: f64 = 1e-3;
 /// The speed of light squared, (km/s)²: no component may have |Φ| or v_c² above it. A Newtonian
 /// model is meaningless there, and the bound keeps every product the orbit code forms (v⁴, Φ²)
 /// far from overflow. Model S peaks at |Φ| ≈ 2.3e5 (km/s)², five decades below.
-const LIGHT_SPEED_SQUARED: f64 = 299_792.458 * 299_792.458;
+const LIGHT_SPEED_SQUARED: f64 = crate::units::SPEED_OF_LIGHT_KMS * crate::units::SPEED_OF_LIGHT_KMS;
 
 /// One value of a component, for [`Model::check_in_range`]: its key in its section, its value as
 /// the potential uses it (internal units), Model S's value in the same units, and whether it is

@@ -57,7 +57,7 @@ pub enum SimError {
     /// Something the user can fix (e.g. a restart that does not fit the parameters).
     #[error("{0}")]
     Input(String),
-    #[error("non-finite {quantity} of particle {id} at t = {time_gyr:.6} Gyr; the run stops and the last good snapshot stands")]
+    #[error("non-finite {quantity} of particle {id} at t = {time_gyr:.6} Gyr; the run stops; the snapshots it wrote before then are kept")]
     NonFinite { id: u64, time_gyr: f64, quantity: String },
     #[error(
         "time step collapsed: particle {id} at t = {time_gyr:.6} Gyr (R = {r:.4} kpc, h = {h:.3e} kpc) needs \

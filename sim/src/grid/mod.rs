@@ -417,13 +417,21 @@ fn restart_run(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfi
     Ok((model, config))
 }
 
-/// A snapshot row a restart takes: Σ > 0 and the velocity finite.
+/// A snapshot row a restart takes: Σ > 0 and finite, and a speed below light's (a finite 1e300
+/// km/s passed, and blew the first step up naming no file).
 fn check_row(k: usize, sigma: f64, v: [f64; 2]) -> Result<(), SimError> {
-    if sigma.is_finite() && sigma > 0.0 && v[0].is_finite() && v[1].is_finite() {
+    if sigma.is_finite() && sigma > 0.0 && slower_than_light(v) {
         Ok(())
     } else {
-        Err(SimError::Input(format!("snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0")))
+        Err(SimError::Input(format!(
+            "snapshot row {k}: Σ = {sigma}, v = {v:?}; must be finite, Σ > 0, |v| below light's 299792 km/s"
+        )))
     }
+}
+
+/// Each component finite and below the speed of light, km/s.
+pub(crate) fn slower_than_light(v: [f64; 2]) -> bool {
+    v.iter().all(|c| c.abs() < orbits::units::SPEED_OF_LIGHT_KMS)
 }
 
 /// The model and run file with which a grid carries on an SPH run from its snapshot `snap`

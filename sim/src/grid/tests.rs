@@ -271,6 +271,11 @@ fn a_restart_keeps_the_snapshots_limiter() {
     assert_eq!(with(None).unwrap().0.limiter, Limiter::MonotonizedCentral);
     let Err(e) = with(Some(ParamValue::Str("superbee".into()))) else { panic!("an unknown limiter was taken") };
     assert!(e.to_string().contains("grid.limiter") && e.to_string().contains("superbee"), "{e}");
+    // A finite speed no gas has (1e300 km/s) is refused naming the row; it blew the first step up.
+    let mut fast = snap.clone();
+    fast.vel[5][1] = 1e300;
+    let Err(e) = restart(&fast, &[]) else { panic!("a cell at 1e300 km/s was taken") };
+    assert!(e.is_input() && e.to_string().contains("snapshot row 5") && e.to_string().contains("light"), "{e}");
 }
 
 /// The rows of a grid log written by `run` (a grid advanced with its log to `t_end`, internal

@@ -13,6 +13,10 @@ use orbits::Model;
 
 /// The restart datasets of a snapshot (`/PartType0/...`, integrated particles then partners), in
 /// the order [`Simulation::snapshot`] writes them and [`Simulation::from_snapshot`] reads them.
+/// Bounds on a restart's positions and smoothing lengths, kpc: a galaxy's, with decades to spare.
+const MAX_POSITION_KPC: f64 = 1e6;
+const MIN_H_KPC: f64 = 1e-9;
+
 const STATE_DATASETS: [&str; 16] = [
     "StateX",
     "StateY",
@@ -118,13 +122,19 @@ fn check_particle_count(n_all: usize, point_symmetry: bool) -> Result<(), SimErr
     Ok(())
 }
 
-/// What the restart dataset `name` must hold in every row: finite, and > 0 for masses, h, Σ and
-/// step lengths (the forces divide by them), whole counts ≥ 0 for the neighbour count.
+/// What the restart dataset `name` must hold in every row: finite, and > 0 for masses, Σ and
+/// step lengths (the forces divide by them), whole counts ≥ 0 for the neighbour count. Positions,
+/// velocities and h must also be a galaxy's: finite values far outside one (a particle at 1e30
+/// kpc, at 1e200 km/s, or h = 1e-300 kpc) pass the finite test and fail only in the first step,
+/// as a non-finite force naming no file.
 fn state_rule(name: &str) -> (fn(f64) -> bool, &'static str) {
     match name {
-        "StateMass" | "InitialMass" | "StateH" | "StateSigma" | "StepTime" => {
-            (|x| x.is_finite() && x > 0.0, "finite and > 0")
+        "StateX" | "StateY" => (|x| x.abs() <= MAX_POSITION_KPC, "a position within ±1e6 kpc"),
+        "StateVX" | "StateVY" => {
+            (|v| v.abs() < orbits::units::SPEED_OF_LIGHT_KMS, "a speed below light's, 299792 km/s")
         }
+        "StateH" => (|h| (MIN_H_KPC..=MAX_POSITION_KPC).contains(&h), "a length of 1e-9 to 1e6 kpc"),
+        "StateMass" | "InitialMass" | "StateSigma" | "StepTime" => (|x| x.is_finite() && x > 0.0, "finite and > 0"),
         "NeighbourCount" => (|x| x.is_finite() && x >= 0.0 && x.fract() == 0.0, "a whole number >= 0"),
         _ => (f64::is_finite, "finite"),
     }
@@ -249,8 +259,10 @@ impl Simulation {
             )));
         }
         for (i, (sg, v)) in snap.density.iter().zip(&snap.vel).enumerate() {
-            if !(sg.is_finite() && *sg >= 0.0 && v[0].is_finite() && v[1].is_finite()) {
-                return Err(SimError::Input(format!("snapshot row {i}: Σ = {sg}, v = {v:?}; must be finite, Σ >= 0")));
+            if !(sg.is_finite() && *sg >= 0.0 && crate::grid::slower_than_light(*v)) {
+                return Err(SimError::Input(format!(
+                    "snapshot row {i}: Σ = {sg}, v = {v:?}; must be finite, Σ >= 0, |v| below light's 299792 km/s"
+                )));
             }
         }
         let upper = config.point_symmetry;
@@ -520,6 +532,10 @@ mod tests {
             ("StateVX", 9, f64::NAN, "NaN"),
             ("StateAY", 8, f64::NEG_INFINITY, "-inf"),
             ("NeighbourCount", 6, -1.0, "-1.0"),
+            // Finite but no galaxy's: they failed only in the first step, naming no file.
+            ("StateVX", 9, 1e200, "below light's"),
+            ("StateY", 2, -1e30, "within ±1e6 kpc"),
+            ("StateH", 17, 1e-300, "1e-9 to 1e6 kpc"),
         ];
         for (name, row, value, want) in cases {
             let e = restart_err(&with_extra(&snap, name, row, value), &[]);
