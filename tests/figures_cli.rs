@@ -67,4 +67,15 @@ fn figure_numbers_outside_1_to_9_are_refused() {
         assert!(err.contains(&format!("--only {k}")), "{err}");
         assert!(!out.exists(), "nothing written for --only {k}");
     }
+    // A bad override or run-file folder is refused even for a figure that needs no run (Fig. 1
+    // was drawn, exit code 0, the option ignored).
+    for (bad, what) in [(["--set", "foo=1"], "key `foo` = 1"), (["--runfiles", "no/such/folder"], "no/such/folder")] {
+        let mut args = vec!["figures", "--only", "1", "--out", out.to_str().unwrap()];
+        args.extend(bad);
+        let res = barflow(&args);
+        let err = String::from_utf8_lossy(&res.stderr);
+        assert_eq!(res.status.code(), Some(2), "{err}");
+        assert!(err.contains(what), "{err}");
+        assert!(!out.exists(), "nothing written for {bad:?}");
+    }
 }

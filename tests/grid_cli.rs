@@ -292,7 +292,7 @@ fn a_grid_run_continues_from_its_snapshot() {
 fn bad_grid_options_are_refused_before_any_work() {
     let dir = fresh_scratch("grid/bad");
     let d = dir.join("out");
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 9] = [
         (&["data/runs/S-2.toml", "--cells", "8"], "--cells 8"),
         (
             &["data/runs/S-2.toml", "--mesh", "polar", "--cells", "65"],
@@ -304,6 +304,7 @@ fn bad_grid_options_are_refused_before_any_work() {
         (&["data/runs/S-2.toml", "--limiter", "superbee"], "\"superbee\" is not a limiter; one of mc, vanleer, minmod"),
         (&["data/runs/S-6.toml", "--set", "recycling.alpha=-1"], "recycling.alpha"),
         (&["data/runs/S-2.toml", "--set", "sound_speed=-3"], "sound_speed"),
+        (&["data/runs/S-2.toml", "--within", "3"], "--within 3: only with --from-sph"),
     ];
     for (args, what) in cases {
         let mut all = vec!["grid"];

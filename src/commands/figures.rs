@@ -67,6 +67,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(k) = args.only.iter().find(|k| !(1..=9).contains(*k)) {
         return Err(input_error(format!("--only {k}: the paper's figures are 1 to 9")));
     }
+    // Every run file with the overrides, before any figure: a bad --set or --runfiles is refused
+    // even when the figures asked for need no run.
+    for (run, _) in super::table1::paper_rows() {
+        load_run(&args.runfiles.join(format!("{run}.toml")), &args.set)?;
+    }
     run_folder::prepare(&args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     let runs =

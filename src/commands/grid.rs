@@ -229,6 +229,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         limiter: args.limiter,
         bar_angle_deg: args.bar_angle,
     };
+    // clap's `requires` on --within is not enforced beside the optional run file, so here.
+    if let (Some(r), None) = (args.within, &args.from_sph) {
+        return Err(input_error(format!(
+            "--within {r}: only with --from-sph (the radius inside which the cells take its state)"
+        )));
+    }
     if let Some(path) = &args.restart {
         return restart(path, &args);
     }
