@@ -118,6 +118,24 @@ fn overwrite_removes_the_old_run_whole_or_not_at_all() {
     assert!(dir.join("snapshot_0002.hdf5").is_file());
 }
 
+/// A folder whose snapshots are not one run's in time order (here the start copied in as the
+/// last) was analysed across the time reversal with exit code 0.
+#[test]
+fn a_folder_out_of_time_order_is_refused_by_classify_and_nuclear() {
+    let dir = fresh_scratch("bad-input/time-order");
+    let run = snapshot().parent().unwrap();
+    for f in ["snapshot_0000.hdf5", "snapshot_0001.hdf5"] {
+        std::fs::copy(run.join(f), dir.join(f)).unwrap();
+    }
+    std::fs::copy(run.join("snapshot_0000.hdf5"), dir.join("snapshot_0009.hdf5")).unwrap();
+    let d = dir.to_str().unwrap();
+    for cmd in ["classify", "nuclear"] {
+        expect_input_error(&[cmd, d], &["snapshot_0009.hdf5", "t = 0 Gyr", "snapshot_0001.hdf5", "time order"]);
+    }
+    std::fs::remove_file(dir.join("snapshot_0009.hdf5")).unwrap();
+    barflow_ok(&["classify", d]);
+}
+
 /// A slit from (-1e308, 0) to (1e308, 0) has an infinite length: plotters hung on it.
 #[test]
 fn a_slit_with_end_points_beyond_any_galaxy_is_refused_not_hung() {

@@ -374,8 +374,8 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
                     return Err(ConfigError {
                         file: "--set".into(),
                         key: Some(key.into()),
-                        value: Some(other.to_string()),
-                        message: format!("`{}` is not a section", parts[0]),
+                        value: Some(value.to_string()),
+                        message: format!("`{}` is not a section (it holds {other})", parts[0]),
                     })
                 }
             }
@@ -793,6 +793,14 @@ mod tests {
         ];
         let c = set(&o).unwrap();
         assert_eq!((c.sound_speed, c.r_disk, c.tau_on, c.recycling.alpha), (1000.0, 0.01, Some(100.0), 1e3));
+    }
+
+    /// A section key under a scalar names the value given, not the scalar's (it showed the
+    /// model path for `model.pattern_speed=40`).
+    #[test]
+    fn a_section_key_under_a_scalar_names_the_value_given() {
+        let e = refused("model.pattern_speed=40", "model.pattern_speed");
+        assert!(e.to_string().contains("`model` is not a section"), "{e}");
     }
 
     #[test]

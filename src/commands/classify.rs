@@ -37,8 +37,10 @@ pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
     let paths = super::run_folder::snapshots_in(dir)?;
     let mut ctx: Option<(String, ModelContext)> = None;
     let mut out = Vec::with_capacity(paths.len());
+    let mut order = super::run_folder::TimeOrder::default();
     for path in paths {
         let (snap, model, config) = load(&path)?;
+        order.next(&path, snap.time_gyr)?;
         let ctx = super::run_folder::cached(&mut ctx, snap.model_toml.clone(), || ModelContext::new(&model));
         out.push((path, analyse(&snap, &config, ctx)));
     }

@@ -49,6 +49,28 @@ pub fn snapshots_in(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(paths)
 }
 
+/// Walks a run folder's snapshots in name order and refuses one whose time does not follow the
+/// one before it: a snapshot copied in from another run (or another time) put the series out of
+/// time order, and what is measured across snapshots (the torque's trend) came out of it.
+#[derive(Default)]
+pub struct TimeOrder(Option<(f64, PathBuf)>);
+
+impl TimeOrder {
+    pub fn next(&mut self, path: &Path, t_gyr: f64) -> anyhow::Result<()> {
+        if let Some((t0, p0)) = &self.0 {
+            if t_gyr <= *t0 {
+                return Err(input_error(format!(
+                    "{}: t = {t_gyr} Gyr, not after {} (t = {t0} Gyr): the folder's snapshots are not one run's in                      time order",
+                    path.display(),
+                    p0.display()
+                )));
+            }
+        }
+        self.0 = Some((t_gyr, path.to_path_buf()));
+        Ok(())
+    }
+}
+
 /// The value cached in `slot` for `key`, made anew by `make` when the key differs: what a run's
 /// snapshots share (the model's orbit families, its potential) is built once per run.
 pub fn cached<V>(slot: &mut Option<(String, V)>, key: String, make: impl FnOnce() -> V) -> &V {
