@@ -69,7 +69,12 @@ fn figure_numbers_outside_1_to_9_are_refused() {
     }
     // A bad override or run-file folder is refused even for a figure that needs no run (Fig. 1
     // was drawn, exit code 0, the option ignored).
-    for (bad, what) in [(["--set", "foo=1"], "key `foo` = 1"), (["--runfiles", "no/such/folder"], "no/such/folder")] {
+    let cases = [
+        (["--set", "foo=1"], "key `foo` = 1"),
+        (["--runfiles", "no/such/folder"], "no/such/folder"),
+        (["--runs", "data/runs/S-1.toml"], "--runs data/runs/S-1.toml: is not a folder"),
+    ];
+    for (bad, what) in cases {
         let mut args = vec!["figures", "--only", "1", "--out", out.to_str().unwrap()];
         args.extend(bad);
         let res = barflow(&args);

@@ -97,6 +97,10 @@ impl<'a> TomlReader<'a> {
             None => Ok(None),
             Some(toml::Value::Float(x)) => Ok(Some(*x)),
             Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+            // TOML keeps a number too large for a float (`--set x=1e400`) as text.
+            Some(v @ toml::Value::String(text)) if text.parse::<f64>().is_ok_and(f64::is_infinite) => {
+                Err(self.err(&format!("{prefix}{key}"), Some(v), "is too large for a number (at most about 1.8e308)"))
+            }
             Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be a number")),
         }
     }
@@ -144,6 +148,11 @@ impl<'a> TomlReader<'a> {
             None => Ok(default),
             Some(toml::Value::Integer(i)) => Ok(*i),
             Some(toml::Value::Float(x)) if x.fract() == 0.0 && x.abs() < 1e15 => Ok(*x as i64),
+            Some(v @ toml::Value::String(text)) if text.parse::<i128>().is_ok() => Err(self.err(
+                &format!("{prefix}{key}"),
+                Some(v),
+                "is too large for an integer (at most 9223372036854775807)",
+            )),
             Some(v) => Err(self.err(&format!("{prefix}{key}"), Some(v), "must be an integer")),
         }
     }
@@ -211,6 +220,10 @@ mod tests {
         let e = r.section(&t, "s", &["x"]).unwrap_err();
         assert_eq!(e.to_string(), "t.toml: key `s.z` = \"a\": unknown key (allowed here: x)");
         assert!(r.parse("x = = 1").unwrap_err().message.starts_with("not valid TOML"));
+        // Text a number overflows (as `--set` keeps 1e400) is called too large, not "not a number".
+        let t = table("f = \"1e400\"\nn = \"99999999999999999999\"\n");
+        assert!(r.float(&t, "", "f", 0.0).unwrap_err().message.starts_with("is too large for a number"));
+        assert!(r.integer(&t, "", "n", 0).unwrap_err().message.starts_with("is too large for an integer"));
     }
 
     #[test]

@@ -126,6 +126,9 @@ pub fn default_folder(set: &[String], grid: Option<String>) -> PathBuf {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let grid = args.grid.spec()?;
     let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set, args.grid.folder_tag()));
+    if out.exists() && !out.is_dir() {
+        return Err(input_error(format!("--out {}: is not a folder", out.display())));
+    }
     let rows: Vec<(String, String)> =
         paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     if rows.is_empty() {

@@ -305,6 +305,8 @@ pub fn is_grid_snapshot(snap: &Snapshot) -> bool {
 pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
     let bad = |m: String| SimError::Input(m);
     let param = |key: &str| snap.parameters.iter().find(|(k, _)| k == key).map(|(_, v)| v);
+    // A value as the file holds it, for the messages below.
+    let shown = |v: Option<&ParamValue>| v.map_or("absent".to_string(), |v| v.to_string());
     if !is_grid_snapshot(snap) {
         return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into()));
     }
@@ -314,24 +316,25 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
         Some(_) => None,
     };
     let Some(mesh) = mesh else {
-        let v = param("grid.mesh");
-        return Err(bad(format!("/Parameters grid.mesh = {v:?}: must be one of {}", Mesh::names())));
+        let v = shown(param("grid.mesh"));
+        return Err(bad(format!("/Parameters grid.mesh = {v}: must be one of {}", Mesh::names())));
     };
     let cells = match param("grid.cells") {
         Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
-        v => return Err(bad(format!("/Parameters grid.cells = {v:?}: must be a whole number 16 to 4096"))),
+        v => return Err(bad(format!("/Parameters grid.cells = {}: must be a whole number 16 to 4096", shown(v)))),
     };
     let half_width = match param("grid.half_width_kpc") {
         Some(ParamValue::Float(x)) if (MIN_HALF_WIDTH..=1e3).contains(x) => *x,
         v => {
             return Err(bad(format!(
-                "/Parameters grid.half_width_kpc = {v:?}: must be a number in [{MIN_HALF_WIDTH}, 1000]"
+                "/Parameters grid.half_width_kpc = {}: must be a number in [{MIN_HALF_WIDTH}, 1000]",
+                shown(v)
             )))
         }
     };
     let cfl = match param("grid.cfl") {
         Some(ParamValue::Float(x)) if (MIN_CFL..=0.5).contains(x) => *x,
-        v => return Err(bad(format!("/Parameters grid.cfl = {v:?}: must be a number in [{MIN_CFL}, 0.5]"))),
+        v => return Err(bad(format!("/Parameters grid.cfl = {}: must be a number in [{MIN_CFL}, 0.5]", shown(v)))),
     };
     let limiter = match param("grid.limiter") {
         None => Some(Limiter::MonotonizedCentral),
@@ -339,14 +342,16 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
         Some(_) => None,
     };
     let Some(limiter) = limiter else {
-        let v = param("grid.limiter");
-        return Err(bad(format!("/Parameters grid.limiter = {v:?}: must be one of {}", Limiter::names())));
+        let v = shown(param("grid.limiter"));
+        return Err(bad(format!("/Parameters grid.limiter = {v}: must be one of {}", Limiter::names())));
     };
     // Absent in snapshots written before the bar could be turned against the grid.
     let bar_angle_deg = match param("grid.bar_angle_deg") {
         None => 0.0,
         Some(ParamValue::Float(x)) if x.is_finite() && x.abs() <= 360.0 => *x,
-        v => return Err(bad(format!("/Parameters grid.bar_angle_deg = {v:?}: must be a number in [-360, 360]"))),
+        v => {
+            return Err(bad(format!("/Parameters grid.bar_angle_deg = {}: must be a number in [-360, 360]", shown(v))))
+        }
     };
     let spec = GridSpec { cells, half_width, cfl, limiter, bar_angle_deg };
     let count = mesh.cell_count(&spec);
