@@ -72,13 +72,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for (run, _) in super::table1::paper_rows() {
         load_run(&args.runfiles.join(format!("{run}.toml")), &args.set)?;
     }
-    run_folder::prepare(&args.out)?;
-    let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     let runs =
         Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set, None)) };
     if runs.dir.exists() && !runs.dir.is_dir() {
         return Err(input_error(format!("--runs {}: is not a folder (of the Table 1 runs)", runs.dir.display())));
     }
+    run_folder::prepare(&args.out)?;
+    let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
     if want(1) {
         let out = args.out.join("fig1.png");
