@@ -131,6 +131,11 @@ fn expect_model_error(name: &str, text: &str, needles: &[&str]) {
 }
 
 #[test]
+fn an_empty_model_name_is_refused() {
+    expect_model_error("unnamed.toml", &S_TEXT.replace("name = \"S\"", "name = \" \""), &["name", "must not be empty"]);
+}
+
+#[test]
 fn unknown_key_is_named_with_its_value() {
     expect_model_error("unknown.toml", &S_TEXT.replace("b = 2.0", "b = 2.0\nc = 1.5"), &["bar.c", "1.5", "unknown"]);
     expect_model_error("unknown_top.toml", &format!("omega = 3\n{S_TEXT}"), &["omega", "3", "unknown"]);
@@ -237,8 +242,9 @@ fn plot_options_and_output_paths_are_checked_before_drawing() {
     let figs = dir.join("figs");
     std::fs::create_dir_all(&figs).unwrap();
     let png = figs.join("p.png");
-    // NaN panicked in plotters, inf hung, 0 and -5 drew a useless image.
-    for (value, shown) in [("nan", "NaN"), ("inf", "inf"), ("0", "0"), ("-5", "-5"), ("1e300", "1e300")] {
+    // NaN panicked in plotters, inf hung, 0 and -5 drew a useless image, 1e-300 a broken one.
+    let cases = [("nan", "NaN"), ("inf", "inf"), ("0", "0"), ("-5", "-5"), ("1e300", "1e300"), ("1e-300", "1e-300")];
+    for (value, shown) in cases {
         let args = ["plot", "particles", snap.to_str().unwrap(), "--extent", value, "--out", png.to_str().unwrap()];
         let (code, err) = barflow_within(60, &args);
         assert_eq!(code, Some(2), "--extent {value}: {err}");

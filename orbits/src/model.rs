@@ -130,7 +130,8 @@ impl Model {
         r.check_keys(&table, "", TOP_KEYS)?;
         let name = match table.get("name") {
             None => default_name.to_string(),
-            Some(toml::Value::String(s)) => s.clone(),
+            Some(toml::Value::String(s)) if !s.trim().is_empty() => s.clone(),
+            Some(v @ toml::Value::String(_)) => return Err(r.err("name", Some(v), "must not be empty")),
             Some(v) => return Err(r.err("name", Some(v), "must be a string")),
         };
         let pattern_speed = r.required_positive(&table, "", "pattern_speed")?;

@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 /// The largest panel half-width, kpc: far beyond any galaxy (the gas discs are 6 kpc), and
 /// finite, since plotters hangs laying out ticks on an infinite range.
 pub const MAX_EXTENT: f64 = 1e4;
+/// The smallest, kpc: 1 pc, a tenth of the finest cell or smoothing length barflow makes.
+pub const MIN_EXTENT: f64 = 1e-3;
 
 #[derive(clap::Subcommand)]
 pub enum PlotCommand {
@@ -215,10 +217,13 @@ fn write_json(path: Option<&Path>, value: &impl serde::Serialize) -> anyhow::Res
 }
 
 /// `--extent` must be a positive, finite half-width: plotters panics on NaN, hangs on inf and
-/// draws an empty or mirrored panel for zero or negative values.
+/// draws an empty or mirrored panel for zero or negative values, and a broken one for a width
+/// its tick labels cannot resolve (1e-300 kpc).
 fn check_extent(extent: f64) -> anyhow::Result<()> {
-    if !(extent > 0.0 && extent <= MAX_EXTENT) {
-        return Err(input_error(format!("--extent {extent:?}: must be a half-width in kpc, > 0 and <= {MAX_EXTENT}")));
+    if !(MIN_EXTENT..=MAX_EXTENT).contains(&extent) {
+        return Err(input_error(format!(
+            "--extent {extent:?}: must be a half-width in kpc, {MIN_EXTENT} to {MAX_EXTENT}"
+        )));
     }
     Ok(())
 }

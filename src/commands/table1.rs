@@ -154,6 +154,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 }
                 None => None,
             };
+        if args.reuse && reused.is_none() {
+            eprintln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
+        }
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
     // A grid run reports every snapshot it writes, with its model's orbit families.

@@ -109,14 +109,26 @@ pub(crate) fn check_time_and_growth(
     Ok(())
 }
 
-/// A restart integrates the snapshot's particles: at least 2, and pairs with point symmetry.
-fn check_particle_count(n_all: usize, point_symmetry: bool) -> Result<(), SimError> {
+/// A restart integrates the snapshot's particles: at least 2, pairs with point symmetry, and
+/// as many as its run file's `particles` says the run started with (fewer only if a sink took
+/// some): a run file that contradicts the data was carried on into every later snapshot.
+fn check_particle_count(n_all: usize, config: &RunConfig) -> Result<(), SimError> {
+    let point_symmetry = config.point_symmetry;
     if n_all < 2 {
         return Err(SimError::Input(format!("snapshot has {n_all} particle(s); a restart needs at least 2")));
     }
     if point_symmetry && !n_all.is_multiple_of(2) {
         return Err(SimError::Input(format!(
             "snapshot has {n_all} particles, an odd number, with point_symmetry = true (every particle has a partner)"
+        )));
+    }
+    let sink = config.sink_radius > 0.0;
+    if n_all > config.particles || (!sink && n_all != config.particles) {
+        let most = if sink { "at most " } else { "" };
+        return Err(SimError::Input(format!(
+            "snapshot has {n_all} particles, where its /Parameters run_toml has particles = {}: {most}that many \
+             (without a sink none are taken)",
+            config.particles
         )));
     }
     Ok(())
@@ -299,7 +311,7 @@ impl Simulation {
         check_fixed_keys(&old, &config)?;
         // `particles` stays the initial number the run file gave (a sink may have taken some
         // since), so that the run's snapshots keep describing the same run.
-        check_particle_count(snap.pos.len(), config.point_symmetry)?;
+        check_particle_count(snap.pos.len(), &old)?;
         check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
         let n_all = snap.pos.len();
         let n = if config.point_symmetry { n_all / 2 } else { n_all };
@@ -567,6 +579,9 @@ mod tests {
         assert!(restart_err(&keep(1), &[]).contains("has 1 particle(s); a restart needs at least 2"));
         assert!(restart_err(&keep(0), &[]).contains("at least 2"));
         assert!(restart_err(&keep(3), &[]).contains("odd"));
+        // An even count short of the run file's `particles` (400), with no sink to take them.
+        let e = restart_err(&keep(200), &[]);
+        assert!(e.contains("has 200 particles") && e.contains("particles = 400"), "{e}");
     }
 
     #[test]
