@@ -96,21 +96,27 @@ fn a_young_snapshot_is_unsettled_and_bad_snapshots_are_refused() {
     assert!(err.contains("broken_log.csv") && err.contains("time_gyr") && err.contains("line 2"), "{err}");
 }
 
-/// Reduced Table 1 runs of Model S (8000 particles, 0.4 Gyr: two bar periods after the bar is
-/// fully on) at c_s = 10 and 30 km/s, run once in parallel and shared by the tests below: for
-/// each, the folder and `classify --json` of every snapshot in time order.
+/// The mode the paper's Table 1 gives `run` (data/reference).
+fn paper_mode(run: &str) -> String {
+    let rows = barflow::reference::table()["table1"].as_array().unwrap();
+    let row = rows.iter().find(|r| r["run"].as_str() == Some(run)).unwrap();
+    row["mode"].as_str().unwrap().to_string()
+}
+
+/// Table 1's S-1 (10 km/s) and S-5 (30 km/s) reduced (8000 particles, 0.4 Gyr: two bar periods
+/// after the bar is fully on), run once in parallel and shared by the tests below: for each,
+/// the folder and `classify --json` of every snapshot in time order.
 fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
     static RUNS: OnceLock<[(PathBuf, Vec<Value>); 2]> = OnceLock::new();
     RUNS.get_or_init(|| {
-        let one = |cs: &str| {
-            let set = ["particles=8000", "t_end=0.4", &format!("sound_speed={cs}")];
-            let dir = run(&format!("cs{cs}"), "data/runs/S-2.toml", &set);
+        let one = |name: &str| {
+            let dir = run(name, &format!("data/runs/{name}.toml"), &["particles=8000", "t_end=0.4"]);
             let series = classify(&dir);
             (dir, series.as_array().expect("a run folder gives a list").clone())
         };
         std::thread::scope(|s| {
-            let cold = s.spawn(|| one("10"));
-            let hot = s.spawn(|| one("30"));
+            let cold = s.spawn(|| one("S-1"));
+            let hot = s.spawn(|| one("S-5"));
             [cold.join().unwrap(), hot.join().unwrap()]
         })
     })
@@ -152,6 +158,7 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
     let (dir, series) = &small_runs()[0];
     inflow_conserves_mass(dir);
     let v = series.last().unwrap();
+    assert_eq!(paper_mode("S-1"), "off-axis");
     assert_eq!(v["mode"], "off-axis", "{v}");
     assert!(v["x2_mass_fraction"].as_f64().unwrap() > v["x1_inner_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() > 45.0, "{v}");
@@ -160,6 +167,7 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
 #[test]
 fn hot_gas_forms_an_x1_disc_on_axis() {
     let v = small_runs()[1].1.last().unwrap();
+    assert_eq!(paper_mode("S-5"), "on-axis");
     assert_eq!(v["mode"], "on-axis", "{v}");
     assert!(v["x1_inner_mass_fraction"].as_f64().unwrap() > v["x2_mass_fraction"].as_f64().unwrap());
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() < 45.0, "{v}");

@@ -404,13 +404,14 @@ mod tests {
         }
         // The artificial viscosity of eq. (14) acts on the shear flow and drives a slow inflow
         // (the shear-viscosity problem of Section 3): measured +30% inside 1 kpc at 4000
-        // particles, +29% at 8000 and +16% at 20000 after 0.3 Gyr. Bound it.
+        // particles, +29% at 8000 and +16% at 20000 after 0.3 Gyr. Bound it: an inflow, and
+        // not a third more than measured here.
         let inner = |s: &Snapshot| {
             s.pos.iter().zip(&s.mass).filter(|(p, _)| p[0].hypot(p[1]) < 1.0).map(|(_, m)| m).sum::<f64>()
         };
         let grow = inner(&s1) / inner(&s0) - 1.0;
         eprintln!("mass inside 1 kpc grew by {grow:+.3}");
-        assert!(grow.abs() < 0.5, "viscous inflow too large: {grow}");
+        assert!(grow > 0.0 && grow < 0.4, "viscous inflow {grow}, measured +0.30");
         // The initial lattice is uniform to 1% inside the disc (eq. 7 with eq. 10).
         let worst0 = p0.iter().take(11).skip(1).map(|p| (p / 1e6 - 1.0).abs()).fold(0.0, f64::max);
         eprintln!("initial ring lattice: worst |⟨Σ⟩/Σ0 − 1| over 0.5 kpc bins in 0.5–5.5 kpc = {worst0:.2e}");
