@@ -15,7 +15,7 @@
 //! "Hysteresis"), so c_s,crit is the sound speed that divides the modes a cold start reaches.
 
 use super::classify::name_of;
-use super::{run_folder, sim_error};
+use super::sim_error;
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
@@ -213,22 +213,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
         let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
         let out = out_dir.join(format!("cs{cs:.3}"));
-        // A grid run's snapshots carry the run file as it holds for the grid (one particle per
-        // cell), so a folder is compared with that; a reused one must be of this grid.
-        let finished =
-            match run_folder::make_ready(&out, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)? {
-                Some(last) => {
-                    let loaded = super::classify::load(&last)?;
-                    super::grid_choice::check_reused(&grid, &loaded.0, &last, &out)?;
-                    Some((loaded, last))
-                }
-                None => None,
-            };
+        let finished = super::grid_choice::ready_or_reused(&grid, &config, &model, &out, args.reuse)?;
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own
             // last report is made too; the model is this bisection's, so are its families.
-            (Some(((snap, _, snap_config), _)), _) => analyse(snap, snap_config, &ctx),
+            (Some((_, (snap, _, snap_config))), _) => analyse(snap, snap_config, &ctx),
             (None, Some((mesh, spec))) => super::grid::run_grid(&config, &model, &ctx, (*mesh, spec), &out, |_| {})?,
             (None, None) => {
                 let mut sim =

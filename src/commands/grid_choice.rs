@@ -123,6 +123,29 @@ pub fn held_config(grid: &Option<(Mesh, GridSpec)>, config: &RunConfig) -> RunCo
     }
 }
 
+/// A snapshot read with the model and run file it holds (`classify::load`).
+pub type Loaded = (Snapshot, orbits::Model, RunConfig);
+
+/// Make `dir` ready for a run of `config` in `model` on `grid` (see `run_folder::make_ready`);
+/// with `reuse`, the same run finished there before is taken instead: its last snapshot, read,
+/// after checking it was made on `grid`.
+pub fn ready_or_reused(
+    grid: &Option<(Mesh, GridSpec)>,
+    config: &RunConfig,
+    model: &orbits::Model,
+    dir: &Path,
+    reuse: bool,
+) -> anyhow::Result<Option<(std::path::PathBuf, Loaded)>> {
+    // A grid run's snapshots carry the run file as it holds for the grid (one particle per
+    // cell), so a folder is compared with that; a reused one must be of this grid.
+    let Some(last) = super::run_folder::make_ready(dir, &held_config(grid, config), model, reuse)? else {
+        return Ok(None);
+    };
+    let loaded = super::classify::load(&last)?;
+    check_reused(grid, &loaded.0, &last, dir)?;
+    Ok(Some((last, loaded)))
+}
+
 /// A finished run found in `out` (its last snapshot `snap`, read from `last`) may be reused
 /// only if it was made on `grid` (`GridChoice::spec`'s): the run file does not hold the grid's
 /// size, limiter and CFL number. An SPH choice takes any run its run file matched.

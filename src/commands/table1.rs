@@ -2,6 +2,7 @@
 //! classified at its final time, beside the mode the paper reports.
 
 use super::classify::{kpc_or_dash, name_of};
+use super::grid_choice::Loaded;
 use super::{run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
@@ -11,7 +12,6 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sim::config::RunConfig;
 use sim::run::Simulation;
-use sim::snapshot::Snapshot;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -41,9 +41,6 @@ pub struct Args {
     #[command(flatten)]
     pub grid: super::grid_choice::GridChoice,
 }
-
-/// A snapshot read with the model and run file it holds (`classify::load`).
-type Loaded = (Snapshot, Model, RunConfig);
 
 /// A row's run, finished (or reused, its last snapshot already read), waiting to be classified.
 struct Finished {
@@ -145,15 +142,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // So is its folder: one that holds another run (or a run on another grid) stops the
         // table before anything runs.
         let dir = out.join(r);
-        let reused =
-            match run_folder::make_ready(&dir, &super::grid_choice::held_config(&grid, &config), &model, args.reuse)? {
-                Some(last) => {
-                    let loaded = super::classify::load(&last)?;
-                    super::grid_choice::check_reused(&grid, &loaded.0, &last, &dir)?;
-                    Some((last, loaded))
-                }
-                None => None,
-            };
+        let reused = super::grid_choice::ready_or_reused(&grid, &config, &model, &dir, args.reuse)?;
         if args.reuse && reused.is_none() {
             eprintln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
         }

@@ -402,13 +402,23 @@ mod tests {
             assert!(crate::error::is_input_error(&e));
             e.to_string()
         };
-        assert!(msg(check_output_file("--out", &d)).contains("is a directory"));
-        let m = msg(check_output_file("--out", &d.join("file/x.png")));
+        let png = &["png"];
+        assert!(msg(check_output_file("--out", &d, png)).contains("is a directory"));
+        let m = msg(check_output_file("--out", &d.join("file/x.png"), png));
         assert!(m.starts_with("--out ") && m.contains("file") && m.contains("not a directory"), "{m}");
         assert!(msg(check_output_dir("--out", &d.join("file/sub"))).contains("file/sub"));
-        check_output_file("--out", &d.join("new/deeper/x.png")).unwrap();
+        check_output_file("--out", &d.join("new/deeper/x.png"), png).unwrap();
         assert!(d.join("new/deeper").is_dir());
-        check_output_file("--out", Path::new("x.png")).unwrap();
+        check_output_file("--out", Path::new("x.png"), png).unwrap();
+        // An existing file is replaced only if it ends as written and holds no run's data.
+        let old = d.join("old.png");
+        std::fs::write(&old, "a previous figure").unwrap();
+        check_output_file("--out", &old, png).unwrap();
+        assert!(msg(check_output_file("--out", &d.join("file"), png)).contains("not a .png file"));
+        std::fs::write(&old, b"\x89HDF\r\n\x1a\n...").unwrap();
+        assert!(msg(check_output_file("--out", &old, png)).contains("HDF5"));
+        std::fs::write(&old, "time_gyr,steps\n0,0\n").unwrap();
+        assert!(msg(check_output_file("--out", &old, png)).contains("a run's log"));
         let _ = std::fs::remove_dir_all(&d);
     }
 }
