@@ -194,6 +194,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         named.insert(0, tag);
     }
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&model.name, args.base.as_deref(), &named));
+    // The steps' run file, checked once before any run; a t_end before the flow can settle
+    // makes every step unsettled, which is said now rather than after the runs.
+    let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
+    let mut probe_set = vec![format!("model={model_path:?}"), format!("sound_speed={}", args.lo)];
+    probe_set.extend(args.set.iter().cloned());
+    let probe = RunConfig::from_toml_str(&base_text, &label, &probe_set).map_err(|e| input_error(e.to_string()))?;
+    let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
+    if model.bar.is_some() && probe.t_end < settled_at {
+        eprintln!(
+            "warning: t_end = {} Gyr is before the flow settles ({settled_at:.3} Gyr: the bar's growth and a bar \
+             period), so every step will be unsettled",
+            probe.t_end
+        );
+    }
     let ctx = ModelContext::new(&model);
     // What the steps ran with, for the report's first and last lines.
     let on_grid = args.grid.describe();
@@ -210,7 +224,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
         let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
         set.extend(args.set.iter().cloned());
-        let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
         let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
         let out = out_dir.join(format!("cs{cs:.3}"));
         let finished = super::grid_choice::ready_or_reused(&grid, &config, &model, &out, args.reuse)?;
