@@ -212,10 +212,18 @@ impl PeriodicOrbit {
         let (y0, u0, h) = (sol.y0, sol.u0, &sol.half);
         let phi_h = stm(&h.end);
         let r = Matrix4::from_diagonal(&nalgebra::Vector4::new(-1.0, 1.0, 1.0, -1.0));
-        let inv = phi_h.try_inverse().unwrap_or_else(Matrix4::zeros);
-        let m = r * inv * r * phi_h;
+        // The flow keeps volume (det Φ = 1), so a singular Φ means the integration went wrong:
+        // the index is then NaN (unstable, and said so), not the 0 a zero inverse would give.
+        let m = match phi_h.try_inverse() {
+            Some(inv) => r * inv * r * phi_h,
+            None => Matrix4::from_element(f64::NAN),
+        };
         let stability = 0.5 * section_monodromy(frame, &m, y0, u0).trace();
-        let mut moduli: Vec<f64> = m.complex_eigenvalues().iter().map(|c| c.norm()).collect();
+        let mut moduli: Vec<f64> = if m.iter().all(|x| x.is_finite()) {
+            m.complex_eigenvalues().iter().map(|c| c.norm()).collect()
+        } else {
+            vec![f64::NAN; 4]
+        };
         moduli.sort_by(|a, b| b.total_cmp(a));
         let period = 2.0 * h.t;
         let (q, _) = integrate(frame, &[0.0, y0, u0, 0.0], 0.25 * period, tol)?;

@@ -28,7 +28,8 @@ fn ej_of(fr: &Frame, p: [f64; 2]) -> f64 {
     fr.model.jacobi_energy(0.0, p[0] * L_SCALE, p[1] * V_SCALE, 0.0)
 }
 
-/// Is the seed already on this curve (same launch within 1e-3 in the scaled plane)?
+/// Is the seed already on this curve (its launch within 1e-2 of the curve in the scaled plane
+/// (y₀/L, u₀/V): 10 pc or 1 km/s)?
 pub(super) fn covers(c: &Curve, s: &CurvePoint) -> bool {
     c.points.windows(2).any(|w| {
         let (a, b) = (&w[0], &w[1]);
