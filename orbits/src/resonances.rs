@@ -18,8 +18,8 @@ pub struct Resonances {
 /// The radii are searched on [R_MIN, R_MAX] kpc.
 pub const R_MIN: f64 = 1e-3;
 pub const R_MAX: f64 = 200.0;
-/// Bracketing grid points; roots closer than ~1% in R could merge, far finer than any feature
-/// these models have.
+/// Bracketing grid points (0.6% apart in R); a pair of roots closer than that, a barely
+/// existing ILR pair, is found from the dip between them (`all_roots_log`).
 const SCAN_POINTS: usize = 2000;
 const TOL: f64 = 1e-9;
 

@@ -71,30 +71,74 @@ pub fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> Option
 }
 
 /// Every root of f on a grid of `n` log-spaced points in [lo, hi], refined by Brent, ascending.
+/// A pair of roots between two grid points, which leaves no sign change on the grid (f just
+/// touching zero: a barely existing pair of ILRs), is found at the grid's local extremum of f
+/// nearest zero: f's extremum there is located by golden section, and if it lies across zero
+/// the two roots either side of it are refined.
 pub fn all_roots_log(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize, tol: f64) -> Vec<f64> {
     let ratio = (hi / lo).powf(1.0 / (n - 1) as f64);
+    let xs: Vec<f64> = (0..n).map(|i| lo * ratio.powi(i as i32)).collect();
+    let fs: Vec<f64> = xs.iter().map(|&x| f(x)).collect();
     let mut roots = Vec::new();
-    let mut x0 = lo;
-    let mut f0 = f(x0);
-    for i in 1..n {
-        let x1 = lo * ratio.powi(i as i32);
-        let f1 = f(x1);
+    for i in 0..n - 1 {
+        let (x0, x1, f0, f1) = (xs[i], xs[i + 1], fs[i], fs[i + 1]);
         if f0 == 0.0 {
             roots.push(x0);
         } else if f0 * f1 < 0.0 {
             if let Some(r) = brent(&f, x0, x1, tol) {
                 roots.push(r);
             }
+        } else if i > 0 && f1 != 0.0 {
+            // |f| smallest at x0 among its neighbours, all of one sign: look between them.
+            let (fm, s) = (fs[i - 1], f0.signum());
+            if fm * s > 0.0 && f1 * s > 0.0 && f0 * s < fm * s && f0 * s < f1 * s {
+                let g = |x: f64| s * f(x);
+                let xmin = golden_min(&g, xs[i - 1], x1, tol);
+                if g(xmin) < 0.0 {
+                    roots.extend(brent(&f, xs[i - 1], xmin, tol));
+                    roots.extend(brent(&f, xmin, x1, tol));
+                }
+            }
         }
-        x0 = x1;
-        f0 = f1;
     }
+    roots.sort_by(f64::total_cmp);
     roots
+}
+
+/// The minimum of a unimodal g on [a, b] by golden section, to |Δx| ≤ `tol`.
+fn golden_min(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut gc, mut gd) = (g(c), g(d));
+    while (b - a).abs() > tol {
+        if gc < gd {
+            (b, d, gd) = (d, c, gc);
+            c = b - r * (b - a);
+            gc = g(c);
+        } else {
+            (a, c, gc) = (c, d, gd);
+            d = a + r * (b - a);
+            gd = g(d);
+        }
+    }
+    0.5 * (a + b)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two roots 0.05% apart, far closer than the grid's 3% spacing: no sign change on the grid,
+    /// found from the dip between them; a dip that stays above zero gives none.
+    #[test]
+    fn finds_a_pair_of_roots_between_two_grid_points() {
+        let r = all_roots_log(|x| (x - 1.0) * (x - 1.0005), 0.01, 100.0, 300, 1e-13);
+        assert_eq!(r.len(), 2, "{r:?}");
+        assert!((r[0] - 1.0).abs() < 1e-12 && (r[1] - 1.0005).abs() < 1e-12, "{r:?}");
+        let upside_down = all_roots_log(|x| -(x - 3.0) * (x - 3.001), 0.01, 100.0, 300, 1e-13);
+        assert_eq!(upside_down.len(), 2, "{upside_down:?}");
+        assert!(all_roots_log(|x| (x - 1.0).powi(2) + 1e-6, 0.01, 100.0, 300, 1e-13).is_empty());
+    }
 
     #[test]
     fn finds_every_root_of_a_cubic() {
