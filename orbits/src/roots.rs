@@ -93,7 +93,7 @@ pub fn all_roots_log(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize, tol: f6
             let (fm, s) = (fs[i - 1], f0.signum());
             if fm * s > 0.0 && f1 * s > 0.0 && f0 * s < fm * s && f0 * s < f1 * s {
                 let g = |x: f64| s * f(x);
-                let xmin = golden_min(&g, xs[i - 1], x1, tol);
+                let xmin = golden_min(g, xs[i - 1], x1, tol);
                 if g(xmin) < 0.0 {
                     roots.extend(brent(&f, xs[i - 1], xmin, tol));
                     roots.extend(brent(&f, xmin, x1, tol));
