@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// The largest panel half-width, kpc: far beyond any galaxy (the gas discs are 6 kpc), and
 /// finite, since plotters hangs laying out ticks on an infinite range.
 pub const MAX_EXTENT: f64 = 1e4;
-/// The smallest, kpc: 1 pc, a tenth of the finest cell or smoothing length barflow makes.
+/// The smallest, kpc: 1 pc; a smaller panel shows nothing a run resolves.
 pub const MIN_EXTENT: f64 = 1e-3;
 
 #[derive(clap::Subcommand)]
