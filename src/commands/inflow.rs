@@ -60,6 +60,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return print_json(&windows);
     }
     println!("{}: net inflow through R = 1 kpc", log.display());
+    // The last window ends with the log; say so when it is shorter than asked.
+    if let Some(w) = windows.last() {
+        let length = w.t_to_gyr - w.t_from_gyr;
+        if length < args.window * (1.0 - 1e-9) {
+            println!("(the last window is {length:.3} Gyr, shorter than --window {}: the log ends there)", args.window);
+        }
+    }
     println!("{:>8} {:>8} {:>16} {:>18}", "from", "to", "Ṁ [M☉/Gyr]", "M(<1 kpc) [M☉]");
     for w in &windows {
         println!(
