@@ -2,6 +2,7 @@
 //! closed orbit of the run's own model that passes nearest it with the same direction of
 //! motion (within 30°), within two of its smoothing lengths (the resolution of the flow).
 
+use super::report::OrbitMatch;
 use orbits::families::{Classifier, FamilyName};
 use serde::Serialize;
 use sim::snapshot::Snapshot;
@@ -22,6 +23,9 @@ pub struct Occupation {
     pub fractions: Vec<(String, f64)>,
     /// Mass fraction on no family's orbit.
     pub unmatched: f64,
+    /// How the particles were matched to the orbits.
+    #[serde(rename = "match")]
+    pub orbit_match: OrbitMatch,
 }
 
 impl Occupation {
@@ -30,8 +34,9 @@ impl Occupation {
     }
 }
 
-/// The occupation of the families by the gas inside `radius`.
-pub fn occupation(snap: &Snapshot, classifier: &Classifier, radius: f64) -> Occupation {
+/// The occupation of the families by the gas inside `radius`; `orbit_match.by` picks among the
+/// orbit samples near a particle (the classifier holds `orbit_match.orbit_samples` per orbit).
+pub fn occupation(snap: &Snapshot, classifier: &Classifier, radius: f64, orbit_match: OrbitMatch) -> Occupation {
     let mut per = vec![0.0; FamilyName::ALL.len()];
     let (mut mass, mut unmatched, mut n) = (0.0, 0.0, 0);
     for i in 0..snap.pos.len() {
@@ -43,7 +48,7 @@ pub fn occupation(snap: &Snapshot, classifier: &Classifier, radius: f64) -> Occu
         let m = snap.mass[i];
         mass += m;
         let [vx, vy] = snap.vel[i];
-        match classifier.nearest(x, y, vx, vy, MIN_ALIGNMENT, MAX_DISTANCE_H * snap.h[i]) {
+        match classifier.nearest(x, y, vx, vy, MIN_ALIGNMENT, MAX_DISTANCE_H * snap.h[i], orbit_match.by) {
             Some(hit) => per[FamilyName::ALL.iter().position(|f| *f == hit.family).unwrap()] += m,
             None => unmatched += m,
         }
@@ -55,5 +60,6 @@ pub fn occupation(snap: &Snapshot, classifier: &Classifier, radius: f64) -> Occu
         mass,
         fractions: FamilyName::ALL.iter().zip(per).map(|(f, m)| (f.as_str().to_string(), m * norm)).collect(),
         unmatched: unmatched * norm,
+        orbit_match,
     }
 }

@@ -6,7 +6,7 @@ use super::inflow::{accretion_rate, mass_inside};
 use super::occupation::{occupation, Occupation};
 use super::shocks::{find_shocks, Shocks};
 use super::smoothing::Smoother;
-use orbits::families::{Classifier, Families, FamilyName, FamilyOptions};
+use orbits::families::{Classifier, Families, FamilyName, FamilyOptions, MatchBy};
 use orbits::{LagrangePoints, Model, Resonances};
 use serde::Serialize;
 use sim::config::{BarGrowth, RunConfig};
@@ -16,8 +16,24 @@ use sim::snapshot::Snapshot;
 pub const INFLOW_RADIUS: f64 = 1.0;
 /// Width of the annulus the inflow is measured in, kpc.
 pub const INFLOW_WIDTH: f64 = 0.2;
-/// Points per closed orbit in the occupation classifier.
-const ORBIT_SAMPLES: usize = 256;
+/// How gas is matched to the closed orbits: samples per orbit, and which candidate is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OrbitMatch {
+    pub orbit_samples: usize,
+    #[serde(serialize_with = "match_name")]
+    pub by: MatchBy,
+}
+
+fn match_name<S: serde::Serializer>(by: &MatchBy, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(by.name())
+}
+
+impl Default for OrbitMatch {
+    /// What every share in the README was measured with (README, "Flow analysis").
+    fn default() -> Self {
+        OrbitMatch { orbit_samples: 256, by: MatchBy::Position }
+    }
+}
 
 /// What depends on the model only: resonances and the orbit families. Build once per model.
 pub struct ModelContext {
@@ -25,13 +41,18 @@ pub struct ModelContext {
     pub resonances: Resonances,
     pub families: Families,
     pub classifier: Classifier,
+    pub orbit_match: OrbitMatch,
 }
 
 impl ModelContext {
     pub fn new(model: &Model) -> Self {
+        Self::with_match(model, OrbitMatch::default())
+    }
+
+    pub fn with_match(model: &Model, orbit_match: OrbitMatch) -> Self {
         let families = Families::trace(model, &FamilyOptions::default());
-        let classifier = families.classifier(ORBIT_SAMPLES);
-        Self { model: model.clone(), resonances: Resonances::of(model), families, classifier }
+        let classifier = families.classifier(orbit_match.orbit_samples);
+        Self { model: model.clone(), resonances: Resonances::of(model), families, classifier, orbit_match }
     }
 
     /// Where the x1 family meets the 4/1 family on the major axis: the smallest x0 of the 4/1
@@ -93,7 +114,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let r_cr = res.corotation.unwrap_or_else(|| LagrangePoints::of(model).map_or(f64::INFINITY, |l| l.points[0].x));
     let r_in = ctx.inner_radius();
     let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), ctx.four_one_radius(), r_cr);
-    let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r));
+    let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));
     // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
     // that the dense disc, not the diffuse gas around it, sets the orientation.
     let r_disc = r_in.unwrap_or(INFLOW_RADIUS);

@@ -4,8 +4,9 @@
 //! and when the flow settles.
 
 use super::print_json;
-use crate::analysis::report::{analyse, FlowReport, ModelContext};
+use crate::analysis::report::{analyse, FlowReport, ModelContext, OrbitMatch};
 use crate::error::input_error;
+use orbits::families::MatchBy;
 use sim::config::BarGrowth;
 use std::path::{Path, PathBuf};
 
@@ -17,6 +18,36 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Samples per closed orbit in the occupation match (16 to 65536). The default is what the
+    /// README's shares were measured with; the position match's shares move with it.
+    #[arg(long, default_value_t = OrbitMatch::default().orbit_samples)]
+    pub orbit_samples: usize,
+    /// Which orbit sample near a particle it is matched to: `position` (the nearest; the
+    /// default, as in the README) or `velocity` (the one moving most like the gas; converged in
+    /// --orbit-samples).
+    #[arg(long = "match", value_name = "position|velocity", default_value = "position", value_parser = parse_match)]
+    pub by: MatchBy,
+}
+
+fn parse_match(s: &str) -> Result<MatchBy, String> {
+    MatchBy::from_name(s).ok_or_else(|| format!("{s:?} is not a match; one of position, velocity"))
+}
+
+/// The --orbit-samples range: fewer cannot follow an orbit's shape, more only costs memory.
+const ORBIT_SAMPLES: std::ops::RangeInclusive<usize> = 16..=65536;
+
+impl Args {
+    fn orbit_match(&self) -> anyhow::Result<OrbitMatch> {
+        if !ORBIT_SAMPLES.contains(&self.orbit_samples) {
+            return Err(input_error(format!(
+                "--orbit-samples {}: must be {} to {}",
+                self.orbit_samples,
+                ORBIT_SAMPLES.start(),
+                ORBIT_SAMPLES.end()
+            )));
+        }
+        Ok(OrbitMatch { orbit_samples: self.orbit_samples, by: self.by })
+    }
 }
 
 /// Read a snapshot and the model and run parameters it carries; errors are input errors.
@@ -27,13 +58,13 @@ pub fn load(path: &Path) -> anyhow::Result<(sim::snapshot::Snapshot, orbits::Mod
     Ok((snap, model, config))
 }
 
-pub fn classify_file(path: &Path) -> anyhow::Result<FlowReport> {
+pub fn classify_file(path: &Path, orbit_match: OrbitMatch) -> anyhow::Result<FlowReport> {
     let (snap, model, config) = load(path)?;
-    Ok(analyse(&snap, &config, &ModelContext::new(&model)))
+    Ok(analyse(&snap, &config, &ModelContext::with_match(&model, orbit_match)))
 }
 
 /// Every snapshot of a run folder, in time order; the orbit families are traced once per model.
-pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
+pub fn classify_run(dir: &Path, orbit_match: OrbitMatch) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
     let paths = super::run_folder::snapshots_in(dir)?;
     let mut ctx: Option<(String, ModelContext)> = None;
     let mut out = Vec::with_capacity(paths.len());
@@ -41,7 +72,9 @@ pub fn classify_run(dir: &Path) -> anyhow::Result<Vec<(PathBuf, FlowReport)>> {
     for path in paths {
         let (snap, model, config) = load(&path)?;
         order.next(&path, snap.time_gyr)?;
-        let ctx = super::run_folder::cached(&mut ctx, snap.model_toml.clone(), || ModelContext::new(&model));
+        let ctx = super::run_folder::cached(&mut ctx, snap.model_toml.clone(), || {
+            ModelContext::with_match(&model, orbit_match)
+        });
         out.push((path, analyse(&snap, &config, ctx)));
     }
     Ok(out)
@@ -112,8 +145,9 @@ fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let orbit_match = args.orbit_match()?;
     if args.snapshot.is_dir() {
-        let reps = classify_run(&args.snapshot)?;
+        let reps = classify_run(&args.snapshot, orbit_match)?;
         if args.json {
             let v: Vec<serde_json::Value> = reps
                 .iter()
@@ -128,7 +162,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print_run(&args.snapshot, &reps);
         return Ok(());
     }
-    let rep = classify_file(&args.snapshot)?;
+    let rep = classify_file(&args.snapshot, orbit_match)?;
     if args.json {
         return print_json(&rep);
     }

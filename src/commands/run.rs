@@ -157,7 +157,11 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<()> {
     let what = if in_place { "snapshots after the restart" } else { "a run" };
     run_folder::replace_or_refuse(out, &stale, what, args.overwrite)?;
     if in_place && !log.exists() {
-        eprintln!("note: {} is missing; the log starts anew at the restart time, {} Gyr", log.display(), sim.time_gyr());
+        eprintln!(
+            "note: {} is missing; the log starts anew at the restart time, {} Gyr",
+            log.display(),
+            sim.time_gyr()
+        );
     }
     Ok(())
 }

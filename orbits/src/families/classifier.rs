@@ -10,9 +10,39 @@ pub(super) struct ClassPoint {
     pub(super) y: f64,
     pub(super) ux: f64,
     pub(super) uy: f64,
+    /// The orbit's speed there, km/s.
+    pub(super) speed: f64,
     pub(super) family: FamilyName,
     pub(super) orbit: usize,
     pub(super) ej: f64,
+}
+
+/// Which of the candidate samples [`Classifier::nearest`] takes: all lie within the distance
+/// asked for, with the direction of motion within the angle asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MatchBy {
+    /// The nearest in position. Where two families' orbits both pass near (x2 and x3 fill one
+    /// region), the nearest *sample* decides, so the shares move with the orbits' sampling.
+    #[default]
+    Position,
+    /// The one whose velocity vector (speed and direction) is nearest the query's: the orbit the
+    /// gas moves along, converged in the sampling (README, "Flow analysis").
+    Velocity,
+}
+
+impl MatchBy {
+    pub const ALL: [MatchBy; 2] = [MatchBy::Position, MatchBy::Velocity];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MatchBy::Position => "position",
+            MatchBy::Velocity => "velocity",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<MatchBy> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
 }
 
 /// What [`Classifier::nearest`] found.
@@ -64,16 +94,26 @@ impl Classifier {
         Self { cell, x0, y0, nx, ny, bins }
     }
 
-    /// The closed orbit passing nearest (x, y) whose direction of motion there is within
-    /// acos(`min_alignment`) of (vx, vy), searched out to `max_distance` kpc. None when no
-    /// sampled orbit point qualifies.
-    pub fn nearest(&self, x: f64, y: f64, vx: f64, vy: f64, min_alignment: f64, max_distance: f64) -> Option<Nearest> {
+    /// Among the sampled orbit points within `max_distance` kpc of (x, y) whose direction of
+    /// motion is within acos(`min_alignment`) of (vx, vy), the nearest `by` position or by
+    /// velocity. None when no sampled orbit point qualifies.
+    #[allow(clippy::too_many_arguments)]
+    pub fn nearest(
+        &self,
+        x: f64,
+        y: f64,
+        vx: f64,
+        vy: f64,
+        min_alignment: f64,
+        max_distance: f64,
+        by: MatchBy,
+    ) -> Option<Nearest> {
         let v = (vx * vx + vy * vy).sqrt().max(1e-30);
         let (ux, uy) = (vx / v, vy / v);
         let r = (max_distance / self.cell).ceil() as i64;
         let ci = ((x - self.x0) / self.cell).floor() as i64;
         let cj = ((y - self.y0) / self.cell).floor() as i64;
-        let mut best: Option<Nearest> = None;
+        let mut best: Option<(f64, Nearest)> = None;
         for j in (cj - r).max(0)..=(cj + r).min(self.ny as i64 - 1) {
             for i in (ci - r).max(0)..=(ci + r).min(self.nx as i64 - 1) {
                 for p in &self.bins[j as usize * self.nx + i as usize] {
@@ -82,12 +122,20 @@ impl Classifier {
                         continue;
                     }
                     let d = ((p.x - x).powi(2) + (p.y - y).powi(2)).sqrt();
-                    if d <= max_distance && best.is_none_or(|b| d < b.distance) {
-                        best = Some(Nearest { family: p.family, distance: d, alignment: al, ej: p.ej, orbit: p.orbit });
+                    if d > max_distance {
+                        continue;
+                    }
+                    let score = match by {
+                        MatchBy::Position => d,
+                        MatchBy::Velocity => (p.ux * p.speed - vx).hypot(p.uy * p.speed - vy),
+                    };
+                    if best.is_none_or(|(s, _)| score < s) {
+                        let hit = Nearest { family: p.family, distance: d, alignment: al, ej: p.ej, orbit: p.orbit };
+                        best = Some((score, hit));
                     }
                 }
             }
         }
-        best
+        best.map(|(_, hit)| hit)
     }
 }

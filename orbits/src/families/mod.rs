@@ -35,7 +35,7 @@ mod continuation;
 mod labels;
 
 use classifier::ClassPoint;
-pub use classifier::{Classifier, Nearest};
+pub use classifier::{Classifier, MatchBy, Nearest};
 pub use continuation::SYMMETRY_TOL;
 use continuation::{arclength, continue_curve, covers, resample_at, same_curve, Curve, CurvePoint};
 use labels::label_arcs;
@@ -429,6 +429,7 @@ impl Families {
                                     y: z[1],
                                     ux: z[2] / v,
                                     uy: z[3] / v,
+                                    speed: v,
                                     family: *name,
                                     orbit: i,
                                     ej: o.ej,
@@ -533,6 +534,7 @@ mod tests {
                     y: 4.0 * rnd(4 * k + 1) - 2.0,
                     ux: a.cos(),
                     uy: a.sin(),
+                    speed: 100.0 + 100.0 * rnd(4 * k + 3),
                     family: FamilyName::ALL[k % FamilyName::ALL.len()],
                     orbit: k,
                     ej: -1e5 + k as f64,
@@ -552,12 +554,20 @@ mod tests {
                 .map(|p| ((p.x - x).hypot(p.y - y), p.orbit))
                 .filter(|(d, _)| *d <= max_d)
                 .min_by(|a, b| a.0.total_cmp(&b.0));
-            let got = c.nearest(x, y, vx, vy, 0.866, max_d).map(|n| (n.distance, n.orbit));
+            let got = c.nearest(x, y, vx, vy, 0.866, max_d, MatchBy::Position).map(|n| (n.distance, n.orbit));
             assert_eq!(got.map(|g| g.1), brute.map(|b| b.1), "query ({x}, {y}), max {max_d}: {got:?} vs {brute:?}");
             if let (Some(g), Some(b)) = (got, brute) {
                 assert!((g.0 - b.0).abs() < 1e-12);
                 found += 1;
             }
+            // By velocity: of the same candidates, the one whose velocity vector is nearest.
+            let brute_v = points
+                .iter()
+                .filter(|p| p.ux * a.cos() + p.uy * a.sin() >= 0.866 && (p.x - x).hypot(p.y - y) <= max_d)
+                .map(|p| ((p.ux * p.speed - vx).hypot(p.uy * p.speed - vy), p.orbit))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let got_v = c.nearest(x, y, vx, vy, 0.866, max_d, MatchBy::Velocity).map(|n| n.orbit);
+            assert_eq!(got_v, brute_v.map(|b| b.1), "query ({x}, {y}), max {max_d}, by velocity");
         }
         assert!(found > 300, "only {found} queries found a point");
     }
