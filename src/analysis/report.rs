@@ -20,12 +20,7 @@ pub const INFLOW_WIDTH: f64 = 0.2;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct OrbitMatch {
     pub orbit_samples: usize,
-    #[serde(serialize_with = "match_name")]
     pub by: MatchBy,
-}
-
-fn match_name<S: serde::Serializer>(by: &MatchBy, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(by.name())
 }
 
 impl Default for OrbitMatch {

@@ -19,7 +19,8 @@ pub(super) struct ClassPoint {
 
 /// Which of the candidate samples [`Classifier::nearest`] takes: all lie within the distance
 /// asked for, with the direction of motion within the angle asked for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum MatchBy {
     /// The nearest in position. Where two families' orbits both pass near (x2 and x3 fill one
     /// region), the nearest *sample* decides, so the shares move with the orbits' sampling.
