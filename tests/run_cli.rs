@@ -242,6 +242,12 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     let written = std::fs::metadata(&snap).unwrap().modified().unwrap();
     succeeded(table1(&[]));
     assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the finished run was run again");
+    // The orbit match is analysis only: the same run reused, classified by velocity, and said.
+    let o = succeeded(table1(&["--match", "velocity", "--orbit-samples", "512"]));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rows[0]["occupation"]["match"], serde_json::json!({"orbit_samples": 512, "by": "velocity"}));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("orbits matched by velocity (512 samples per orbit)"));
+    assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "a new match ran the run again");
     let o = table1(&["--set", "sound_speed=30"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

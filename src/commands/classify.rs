@@ -18,6 +18,13 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub orbit_match: MatchArgs,
+}
+
+/// How the gas is matched to the closed orbits (`classify`, `table1`, `critical`).
+#[derive(clap::Args)]
+pub struct MatchArgs {
     /// Samples per closed orbit in the occupation match (16 to 65536). The default is what the
     /// README's shares were measured with; the position match's shares move with it.
     #[arg(long, default_value_t = OrbitMatch::default().orbit_samples)]
@@ -36,8 +43,18 @@ fn parse_match(s: &str) -> Result<MatchBy, String> {
 /// The --orbit-samples range: fewer cannot follow an orbit's shape, more only costs memory.
 const ORBIT_SAMPLES: std::ops::RangeInclusive<usize> = 16..=65536;
 
-impl Args {
-    fn orbit_match(&self) -> anyhow::Result<OrbitMatch> {
+impl MatchArgs {
+    /// ", orbits matched by velocity (N samples per orbit)" when not the default; else nothing.
+    pub fn describe(&self) -> String {
+        let d = OrbitMatch::default();
+        if self.by == d.by && self.orbit_samples == d.orbit_samples {
+            return String::new();
+        }
+        format!(", orbits matched by {} ({} samples per orbit)", self.by.name(), self.orbit_samples)
+    }
+
+    /// The match asked for, checked.
+    pub fn get(&self) -> anyhow::Result<OrbitMatch> {
         if !ORBIT_SAMPLES.contains(&self.orbit_samples) {
             return Err(input_error(format!(
                 "--orbit-samples {}: must be {} to {}",
@@ -145,7 +162,7 @@ fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let orbit_match = args.orbit_match()?;
+    let orbit_match = args.orbit_match.get()?;
     if args.snapshot.is_dir() {
         let reps = classify_run(&args.snapshot, orbit_match)?;
         if args.json {

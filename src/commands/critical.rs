@@ -60,6 +60,8 @@ pub struct Args {
     pub json: bool,
     #[command(flatten)]
     pub grid: super::grid_choice::GridChoice,
+    #[command(flatten)]
+    pub orbit_match: super::classify::MatchArgs,
 }
 
 /// Above this local power n (f ∝ c_s^−n across the final bracket) the transition is sharp. The
@@ -208,10 +210,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             probe.t_end
         );
     }
-    let ctx = ModelContext::new(&model);
+    let ctx = ModelContext::with_match(&model, args.orbit_match.get()?);
     // What the steps ran with, for the report's first and last lines.
     let on_grid = args.grid.describe();
-    let with = on_grid + &super::with_overrides(&args.set);
+    let with = on_grid + &super::with_overrides(&args.set) + &args.orbit_match.describe();
     eprintln!(
         "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
         model.name,

@@ -40,6 +40,8 @@ pub struct Args {
     pub json: bool,
     #[command(flatten)]
     pub grid: super::grid_choice::GridChoice,
+    #[command(flatten)]
+    pub orbit_match: super::classify::MatchArgs,
 }
 
 /// A row's run, finished (or reused, its last snapshot already read), waiting to be classified.
@@ -122,6 +124,7 @@ pub fn default_folder(set: &[String], grid: Option<String>) -> PathBuf {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let grid = args.grid.spec()?;
+    let orbit_match = args.orbit_match.get()?;
     let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set, args.grid.folder_tag()));
     if out.exists() && !out.is_dir() {
         return Err(input_error(format!("--out {}: is not a folder", out.display())));
@@ -153,12 +156,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if grid.is_some() {
         for (_, _, _, _, model, reused) in &runs {
             if reused.is_none() {
-                contexts.entry(model.to_toml_string()).or_insert_with(|| ModelContext::new(model));
+                contexts.entry(model.to_toml_string()).or_insert_with(|| ModelContext::with_match(model, orbit_match));
             }
         }
     }
     let t0 = Instant::now();
-    let with = args.grid.describe() + &super::with_overrides(&args.set);
+    let with = args.grid.describe() + &super::with_overrides(&args.set) + &args.orbit_match.describe();
     eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
     // A reused run's last snapshot, read once above, goes on to be classified.
     let results: Vec<anyhow::Result<Finished>> = runs
@@ -193,7 +196,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             None => super::classify::load(&snap_path)?,
         };
         let key = model.to_toml_string();
-        let ctx = contexts.entry(key).or_insert_with(|| ModelContext::new(&model));
+        let ctx = contexts.entry(key).or_insert_with(|| ModelContext::with_match(&model, orbit_match));
         let report = analyse(&snap, &config, ctx);
         let mode = name_of(report.mode);
         let mean_accretion_rate_1kpc = snap_path.parent().and_then(mean_accretion_from_log);
