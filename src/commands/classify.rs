@@ -46,8 +46,7 @@ const ORBIT_SAMPLES: std::ops::RangeInclusive<usize> = 16..=65536;
 impl MatchArgs {
     /// ", orbits matched by velocity (N samples per orbit)" when not the default; else nothing.
     pub fn describe(&self) -> String {
-        let d = OrbitMatch::default();
-        if self.by == d.by && self.orbit_samples == d.orbit_samples {
+        if (OrbitMatch { orbit_samples: self.orbit_samples, by: self.by }) == OrbitMatch::default() {
             return String::new();
         }
         format!(", orbits matched by {} ({} samples per orbit)", self.by.name(), self.orbit_samples)

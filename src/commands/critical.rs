@@ -199,9 +199,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The steps' run file, checked once before any run; a t_end before the flow can settle
     // makes every step unsettled, which is said now rather than after the runs.
     let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
-    let mut probe_set = vec![format!("model={model_path:?}"), format!("sound_speed={}", args.lo)];
-    probe_set.extend(args.set.iter().cloned());
-    let probe = RunConfig::from_toml_str(&base_text, &label, &probe_set).map_err(|e| input_error(e.to_string()))?;
+    // A step's run file: the base with this model, this c_s and the --set overrides.
+    let config_at = |cs: f64| -> anyhow::Result<RunConfig> {
+        let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
+        set.extend(args.set.iter().cloned());
+        RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))
+    };
+    let probe = config_at(args.lo)?;
     let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
     if model.bar.is_some() && probe.t_end < settled_at {
         eprintln!(
@@ -224,9 +228,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let mut steps: Vec<Step> = Vec::new();
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
-        let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
-        set.extend(args.set.iter().cloned());
-        let config = RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))?;
+        let config = config_at(cs)?;
         let out = out_dir.join(format!("cs{cs:.3}"));
         let finished = super::grid_choice::ready_or_reused(&grid, &config, &model, &out, args.reuse)?;
         let t0 = std::time::Instant::now();
