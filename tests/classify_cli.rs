@@ -164,31 +164,34 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
     assert!(v["inner_disk_orientation_deg"].as_f64().unwrap() > 45.0, "{v}");
 }
 
-/// The occupation matched by velocity (the orbit sample moving most like the gas) does not
-/// depend on how densely the orbits are sampled, where the default match by position does
-/// (README, "Flow analysis"; on this snapshot x2 0.87 → 0.74 by position): the shares at 256 and
-/// 4096 samples per orbit agree to 0.01, and the report says how it matched.
+/// The occupation matched by velocity (the orbit sample moving most like the gas, the default)
+/// does not depend on how densely the orbits are sampled, where the match by position does
+/// (README, "Flow analysis"; why the default changed): by velocity the shares at 256 and 4096
+/// samples per orbit agree to 0.01; by position x2 moves by more than 0.05 (0.87 → 0.74 on this
+/// snapshot), and the report says how it matched.
 #[test]
 fn the_velocity_match_is_converged_in_the_orbits_sampling() {
     let (dir, series) = &small_runs()[0];
     let snap = dir.join("snapshot_0008.hdf5");
     assert_eq!(
         series.last().unwrap()["occupation"]["match"],
-        serde_json::json!({"orbit_samples": 256, "by": "position"})
+        serde_json::json!({"orbit_samples": 256, "by": "velocity"})
     );
-    let shares = |samples: &str| {
-        let args = ["classify", snap.to_str().unwrap(), "--json", "--match", "velocity", "--orbit-samples", samples];
+    let shares = |by: &str, samples: &str| {
+        let args = ["classify", snap.to_str().unwrap(), "--json", "--match", by, "--orbit-samples", samples];
         let v: Value = serde_json::from_slice(&barflow_ok(&args).stdout).unwrap();
-        assert_eq!(v["occupation"]["match"]["by"], "velocity", "{v}");
+        assert_eq!(v["occupation"]["match"]["by"], by, "{v}");
         let f = v["occupation"]["fractions"].as_array().unwrap().clone();
         f.iter().map(|p| (p[0].as_str().unwrap().to_string(), p[1].as_f64().unwrap())).collect::<Vec<_>>()
     };
-    let (coarse, fine) = (shares("256"), shares("4096"));
+    let x2 = |shares: &[(String, f64)]| shares.iter().find(|(n, _)| n == "x2").unwrap().1;
+    let (coarse, fine) = (shares("velocity", "256"), shares("velocity", "4096"));
     for ((name, a), (_, b)) in coarse.iter().zip(&fine) {
         assert!((a - b).abs() < 0.01, "{name}: {a} at 256 samples, {b} at 4096");
     }
-    let x2 = coarse.iter().find(|(n, _)| n == "x2").unwrap().1;
-    assert!(x2 > 0.5, "S-1 reduced: x2 {x2}");
+    assert!(x2(&coarse) > 0.5, "S-1 reduced: x2 {}", x2(&coarse));
+    let (by_position, by_position_fine) = (x2(&shares("position", "256")), x2(&shares("position", "4096")));
+    assert!(by_position - by_position_fine > 0.05, "by position: x2 {by_position} at 256, {by_position_fine} at 4096");
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! Which orbit family the gas occupies: each particle of the inner region is matched to the
-//! closed orbit of the run's own model that passes nearest it with the same direction of
-//! motion (within 30°), within two of its smoothing lengths (the resolution of the flow).
+//! Which orbit family the gas occupies: each particle of the inner region is matched to a
+//! closed orbit of the run's own model that passes within two of its smoothing lengths (the
+//! resolution of the flow) with the same direction of motion (within 30°): by default the one
+//! whose velocity there is nearest the particle's, or else the nearest (`MatchBy`).
 
 use super::report::OrbitMatch;
 use orbits::families::{Classifier, FamilyName};

@@ -24,9 +24,9 @@ pub struct OrbitMatch {
 }
 
 impl Default for OrbitMatch {
-    /// What every share in the README was measured with (README, "Flow analysis").
+    /// The velocity match, converged at 256 samples per orbit (README, "Flow analysis").
     fn default() -> Self {
-        OrbitMatch { orbit_samples: 256, by: MatchBy::Position }
+        OrbitMatch { orbit_samples: 256, by: MatchBy::default() }
     }
 }
 

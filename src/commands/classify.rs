@@ -25,14 +25,14 @@ pub struct Args {
 /// How the gas is matched to the closed orbits (`classify`, `table1`, `critical`).
 #[derive(clap::Args)]
 pub struct MatchArgs {
-    /// Samples per closed orbit in the occupation match (16 to 65536). The default is what the
-    /// README's shares were measured with; the position match's shares move with it.
+    /// Samples per closed orbit in the occupation match (16 to 65536). The velocity match is
+    /// converged at the default; the position match's shares move with it.
     #[arg(long, default_value_t = OrbitMatch::default().orbit_samples)]
     pub orbit_samples: usize,
-    /// Which orbit sample near a particle it is matched to: `position` (the nearest; the
-    /// default, as in the README) or `velocity` (the one moving most like the gas; converged in
-    /// --orbit-samples).
-    #[arg(long = "match", value_name = "position|velocity", default_value = "position", value_parser = parse_match)]
+    /// Which orbit sample near a particle it is matched to: `velocity` (the one moving most like
+    /// the gas; converged in --orbit-samples; the default) or `position` (the nearest, the
+    /// default before 2026-12-23, which the README's grid sections were measured with).
+    #[arg(long = "match", value_name = "velocity|position", default_value = "velocity", value_parser = parse_match)]
     pub by: MatchBy,
 }
 

@@ -24,10 +24,10 @@ pub(super) struct ClassPoint {
 pub enum MatchBy {
     /// The nearest in position. Where two families' orbits both pass near (x2 and x3 fill one
     /// region), the nearest *sample* decides, so the shares move with the orbits' sampling.
-    #[default]
     Position,
     /// The one whose velocity vector (speed and direction) is nearest the query's: the orbit the
     /// gas moves along, converged in the sampling (README, "Flow analysis").
+    #[default]
     Velocity,
 }
 
