@@ -384,6 +384,64 @@ fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
     Ok(Crossing { t, z: w, count })
 }
 
+/// The crossing of z_c = 0 inside the step from `a` to `b` (z_c of opposite signs, or 0 at `b`)
+/// as a root in time: Illinois regula falsi, each trial integrated afresh from `a`. The fallback
+/// for a step where Hénon's change of variable does not hold; it costs some tens of
+/// integrations over a fraction of a step, and z_c is set to 0 at the time found.
+fn crossing_by_regula_falsi<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
+    f: &F,
+    c: usize,
+    a: (f64, &[f64; N]),
+    b: (f64, &[f64; N]),
+    tol: f64,
+    count: usize,
+) -> Result<Crossing<N>, IntegrationError> {
+    let state_at = |t_end: f64| -> Result<[f64; N], IntegrationError> {
+        let (mut t, mut z) = (a.0, *a.1);
+        Dop853::<N>::new(tol, t_end - a.0).integrate_to(f, &mut t, &mut z, t_end)?;
+        Ok(z)
+    };
+    let (mut t_lo, mut f_lo) = (a.0, a.1[c]);
+    let (mut t_hi, mut f_hi) = (b.0, b.1[c]);
+    let mut z = *b.1;
+    let mut t = t_hi;
+    let mut side = 0;
+    for _ in 0..200 {
+        if f_hi == 0.0 || (t_hi - t_lo).abs() <= 4.0 * f64::EPSILON * t_hi.abs().max(1e-300) {
+            break;
+        }
+        t = (t_lo * f_hi - t_hi * f_lo) / (f_hi - f_lo);
+        if !(t > t_lo && t < t_hi) {
+            t = 0.5 * (t_lo + t_hi);
+        }
+        z = state_at(t)?;
+        let fz = z[c];
+        if fz == 0.0 {
+            t_hi = t;
+            break;
+        }
+        if (fz > 0.0) == (f_hi > 0.0) {
+            (t_hi, f_hi) = (t, fz);
+            if side == -1 {
+                f_lo *= 0.5;
+            }
+            side = -1;
+        } else {
+            (t_lo, f_lo) = (t, fz);
+            if side == 1 {
+                f_hi *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    if t != t_hi {
+        t = t_hi;
+        z = state_at(t)?;
+    }
+    z[c] = 0.0;
+    Ok(Crossing { t, z, count })
+}
+
 /// Integrate the autonomous system `f` from (0, z0) and return the first crossing of the section
 /// for which `accept` says yes. `observe(t, z)` sees every accepted step.
 pub fn find_crossing<const N: usize, F, A, O>(
@@ -414,7 +472,13 @@ where
         }
         if zp[c] != 0.0 && (z[c] == 0.0 || (z[c] > 0.0) != (zp[c] > 0.0)) {
             count += 1;
-            let cr = henon_step(&f, c, tp, &zp, opts.tol, count)?;
+            let cr = match henon_step(&f, c, tp, &zp, opts.tol, count) {
+                Ok(cr) if cr.t >= tp && cr.t <= t => cr,
+                // Near-tangential: the step also holds a turning point of z_c, where ds = dz_c
+                // vanishes (Hénon's integral fails) or changes sign (it runs backwards in time,
+                // to a crossing outside the step). Find the root in time instead.
+                _ => crossing_by_regula_falsi(&fa, c, (tp, &zp), (t, &z), opts.tol, count)?,
+            };
             if accept(&cr) {
                 return Ok(cr);
             }
@@ -495,6 +559,24 @@ mod tests {
         let c = find_crossing(f, &[1.0, 0.0, 0.0, 1.0], Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
         assert!((c.t - std::f64::consts::PI).abs() < 1e-12, "t = {}", c.t);
         assert!((c.z[0] + 1.0).abs() < 1e-12 && c.z[1] == 0.0);
+    }
+
+    #[test]
+    fn a_crossing_next_to_a_turning_point_is_found_forward_in_time() {
+        // y'' = -(y + 1 - ε): y(t) = ε - 1 + cos t with y(0) > 0 barely, so the first step holds
+        // the maximum of y and the downward crossing at cos t = 1 - ε. Hénon's integral from the
+        // step's start runs backwards in time (ẏ > 0 there) to the crossing before the maximum.
+        let eps: f64 = 1e-8;
+        let t_start: f64 = -1e-4; // before the maximum at t = 0, still with y > 0
+        let f = move |z: &[f64; 4]| [z[2], z[3], -z[0], -(z[1] + 1.0 - eps)];
+        let y0 = [1.0, eps - 1.0 + t_start.cos(), 0.0, -t_start.sin()];
+        assert!(y0[1] > 0.0 && y0[3] > 0.0);
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.05 };
+        let c = find_crossing(f, &y0, Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
+        let t_exact = (1.0 - eps).acos() - t_start;
+        assert!((c.t - t_exact).abs() < 1e-11, "t = {:e}, exact {:e}", c.t, t_exact);
+        assert!(c.z[3] < 0.0, "found the upward crossing (vy = {})", c.z[3]);
+        assert!((c.z[0] - c.t.cos()).abs() < 1e-12);
     }
 
     #[test]
