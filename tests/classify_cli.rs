@@ -234,7 +234,7 @@ fn shocks_start_farther_out_in_colder_gas() {
 ///    off-axis: restarted from that on-axis state at the figure's 10 km/s, with recycling it is
 ///    off-axis 0.2 Gyr later (a bar period), with x2 above x1 and most of the gas inside 1 kpc
 ///    gone; without recycling the same restart is still on-axis. (With `ic_seed` 0, 1 and 2:
-///    x2 0.46–0.54 against x1 0.35–0.41 with recycling, x1 0.65–0.72 without, the gas inside
+///    x2 0.46–0.51 against x1 0.38–0.43 with recycling, x1 0.67–0.74 without, the gas inside
 ///    1 kpc 2.5–2.8e6 against 3.6e7 M☉.)
 #[test]
 fn the_restart_experiment_of_fig6() {
