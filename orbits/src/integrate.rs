@@ -18,6 +18,7 @@
 //! variable, so the state transition matrix is the one at the crossing time.
 
 use crate::frame::{Frame, State};
+use crate::roots::brent;
 use thiserror::Error;
 
 /// Default relative and absolute tolerance of the stepper.
@@ -385,10 +386,10 @@ fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
 }
 
 /// The crossing of z_c = 0 inside the step from `a` to `b` (z_c of opposite signs, or 0 at `b`)
-/// as a root in time: Illinois regula falsi, each trial integrated afresh from `a`. The fallback
-/// for a step where Hénon's change of variable does not hold; it costs some tens of
-/// integrations over a fraction of a step, and z_c is set to 0 at the time found.
-fn crossing_by_regula_falsi<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
+/// as a root in time by Brent's method, each trial integrated afresh from `a`: the fallback for
+/// a step where Hénon's change of variable does not hold. It costs some tens of integrations
+/// over a fraction of a step; z_c is set to 0 at the time found.
+fn crossing_in_time<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
     f: &F,
     c: usize,
     a: (f64, &[f64; N]),
@@ -397,47 +398,20 @@ fn crossing_by_regula_falsi<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
     count: usize,
 ) -> Result<Crossing<N>, IntegrationError> {
     let state_at = |t_end: f64| -> Result<[f64; N], IntegrationError> {
+        if t_end == b.0 {
+            return Ok(*b.1);
+        }
         let (mut t, mut z) = (a.0, *a.1);
-        Dop853::<N>::new(tol, t_end - a.0).integrate_to(f, &mut t, &mut z, t_end)?;
+        if t_end != a.0 {
+            Dop853::<N>::new(tol, t_end - a.0).integrate_to(f, &mut t, &mut z, t_end)?;
+        }
         Ok(z)
     };
-    let (mut t_lo, mut f_lo) = (a.0, a.1[c]);
-    let (mut t_hi, mut f_hi) = (b.0, b.1[c]);
-    let mut z = *b.1;
-    let mut t = t_hi;
-    let mut side = 0;
-    for _ in 0..200 {
-        if f_hi == 0.0 || (t_hi - t_lo).abs() <= 4.0 * f64::EPSILON * t_hi.abs().max(1e-300) {
-            break;
-        }
-        t = (t_lo * f_hi - t_hi * f_lo) / (f_hi - f_lo);
-        if !(t > t_lo && t < t_hi) {
-            t = 0.5 * (t_lo + t_hi);
-        }
-        z = state_at(t)?;
-        let fz = z[c];
-        if fz == 0.0 {
-            t_hi = t;
-            break;
-        }
-        if (fz > 0.0) == (f_hi > 0.0) {
-            (t_hi, f_hi) = (t, fz);
-            if side == -1 {
-                f_lo *= 0.5;
-            }
-            side = -1;
-        } else {
-            (t_lo, f_lo) = (t, fz);
-            if side == 1 {
-                f_hi *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    if t != t_hi {
-        t = t_hi;
-        z = state_at(t)?;
-    }
+    // A failed trial reads as NaN; the state at the root is integrated again below, and fails
+    // there with its own error if the integration cannot reach it.
+    let z_c = |t: f64| state_at(t).map_or(f64::NAN, |z| z[c]);
+    let t = brent(z_c, a.0, b.0, 0.0).ok_or(IntegrationError::NoCrossing { t: b.0 })?;
+    let mut z = state_at(t)?;
     z[c] = 0.0;
     Ok(Crossing { t, z, count })
 }
@@ -477,7 +451,7 @@ where
                 // Near-tangential: the step also holds a turning point of z_c, where ds = dz_c
                 // vanishes (Hénon's integral fails) or changes sign (it runs backwards in time,
                 // to a crossing outside the step). Find the root in time instead.
-                _ => crossing_by_regula_falsi(&fa, c, (tp, &zp), (t, &z), opts.tol, count)?,
+                _ => crossing_in_time(&fa, c, (tp, &zp), (t, &z), opts.tol, count)?,
             };
             if accept(&cr) {
                 return Ok(cr);
