@@ -401,3 +401,39 @@ fn a_grid_turned_by_a_right_angle_is_the_aligned_grid_relabelled() {
     let worst = worst.fold(0.0, f64::max);
     assert!(worst < 1e-12, "a 30° grid restarted differs by {worst:e}");
 }
+
+/// Every parallel loop of either mesh writes its own cells, and the sums the log takes are
+/// made in a fixed order, so a run does not depend on how rayon splits the work: Model S's
+/// growing bar with recycling on gives the same snapshot and the same log sums, bit for bit,
+/// on one thread and on three (more threads than cores, so the work is split unevenly).
+#[test]
+fn results_do_not_depend_on_the_thread_count_on_either_mesh() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
+    let m = Model::from_file(path).unwrap();
+    let mut config = RunConfig { sound_speed: 15.0, ..RunConfig::default() };
+    config.recycling.enabled = true;
+    let spec = GridSpec { cells: 48, ..GridSpec::default() };
+    fn on_threads<G: GridSolver>(
+        threads: usize,
+        make: impl Fn() -> G + Send,
+        config: &RunConfig,
+        m: &Model,
+    ) -> (Snapshot, f64, f64) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(move || {
+            let mut g = make();
+            g.advance_to(0.03).unwrap();
+            (g.snapshot(config, m), g.recycled_inside(), g.mass_inside(f64::INFINITY))
+        })
+    }
+    // The snapshots compared whole but reported briefly (they hold thousands of cells).
+    let same = |(a, b): ((Snapshot, f64, f64), (Snapshot, f64, f64)), mesh: &str| {
+        assert!(a.1 != 0.0, "{mesh}: recycling added nothing inside 1 kpc");
+        assert!(a.0 == b.0, "{mesh}: the snapshot on three threads differs from one thread's");
+        assert_eq!((a.1, a.2), (b.1, b.2), "{mesh}: recycled inside 1 kpc and total mass");
+    };
+    let cartesian = || for_run(&config, &m, &spec);
+    same((on_threads(1, cartesian, &config, &m), on_threads(3, cartesian, &config, &m)), "Cartesian grid");
+    let polar = || polar::for_run(&config, &m, &spec);
+    same((on_threads(1, polar, &config, &m), on_threads(3, polar, &config, &m)), "polar mesh");
+}
