@@ -427,13 +427,13 @@ fn results_do_not_depend_on_the_thread_count_on_either_mesh() {
         })
     }
     // The snapshots compared whole but reported briefly (they hold thousands of cells).
-    let same = |(a, b): ((Snapshot, f64, f64), (Snapshot, f64, f64)), mesh: &str| {
+    let same = |a: (Snapshot, f64, f64), b: (Snapshot, f64, f64), mesh: &str| {
         assert!(a.1 != 0.0, "{mesh}: recycling added nothing inside 1 kpc");
         assert!(a.0 == b.0, "{mesh}: the snapshot on three threads differs from one thread's");
         assert_eq!((a.1, a.2), (b.1, b.2), "{mesh}: recycled inside 1 kpc and total mass");
     };
     let cartesian = || for_run(&config, &m, &spec);
-    same((on_threads(1, cartesian, &config, &m), on_threads(3, cartesian, &config, &m)), "Cartesian grid");
+    same(on_threads(1, cartesian, &config, &m), on_threads(3, cartesian, &config, &m), "Cartesian grid");
     let polar = || polar::for_run(&config, &m, &spec);
-    same((on_threads(1, polar, &config, &m), on_threads(3, polar, &config, &m)), "polar mesh");
+    same(on_threads(1, polar, &config, &m), on_threads(3, polar, &config, &m), "polar mesh");
 }
