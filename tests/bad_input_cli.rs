@@ -301,3 +301,10 @@ fn inflow_of_a_snapshot_asks_for_the_run() {
     let snap = snapshot().to_str().unwrap();
     expect_input_error(&["inflow", snap], &[snap, "a snapshot; inflow reads a run's log.csv"]);
 }
+
+/// `inflow` given a run file said only that a column was missing from "the header".
+#[test]
+fn inflow_of_a_run_file_asks_for_the_log() {
+    let run = "data/runs/S-2.toml";
+    expect_input_error(&["inflow", run], &[run, "no column `time_gyr`", "not a run's log.csv"]);
+}

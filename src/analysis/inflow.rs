@@ -46,10 +46,13 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| format!("{}: no column `{name}` in the header", path.display()))
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            format!(
+                "{}: no column `{name}` in the first line, so not a run's log.csv (give a run's output \
+                     folder or the log.csv in it)",
+                path.display()
+            )
+        })
     };
     let (it, im, iin) = (column("time_gyr")?, column("mdot_in_1kpc_msun_per_gyr")?, column("mass_in_1kpc")?);
     let mut rows = Vec::new();
