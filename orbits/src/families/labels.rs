@@ -1,5 +1,8 @@
 //! Naming arcs by orbit properties only (step 4 of the module docs): the shape class of each
 //! orbit, cuts at E_J folds and class changes, and the family each arc's majority class names.
+//! Two perpendicular arcs joined at a fold (the saddle-node where x2 and x3 are born together)
+//! are told apart by shape, x3 being the more elongated; a perpendicular arc on its own, by
+//! stability.
 
 use super::continuation::SYMMETRY_TOL;
 use super::{Branch, FamilyName};
@@ -36,6 +39,32 @@ fn name_of(class: Class, stable_fraction: f64, ratio: f64) -> Option<FamilyName>
         (true, false, 2) if stable_fraction >= 0.5 => Some(FamilyName::X2),
         (true, false, 2) => Some(FamilyName::X3),
         _ => None,
+    }
+}
+
+/// Name a pair of perpendicular arcs that meet at a fold by shape: at a saddle-node the two
+/// branches born together are x2 and x3 (Contopoulos & Papayannopoulos 1980), x3 the more
+/// elongated, whatever their stability (in a strong bar x2 can be unstable over much of its
+/// arc, and the stability rule would call both x3). A run of perpendicular arcs joined at folds
+/// that is not a pair keeps the stability rule: which two of three were born together is not
+/// known from shape alone.
+fn name_fold_pairs_by_shape(arcs: &mut [(Branch, Option<FamilyName>, usize, usize)]) {
+    let perpendicular =
+        |a: &(Branch, Option<FamilyName>, usize, usize)| matches!(a.1, Some(FamilyName::X2 | FamilyName::X3));
+    let at_fold = |a: &(Branch, Option<FamilyName>, usize, usize)| a.0.end.starts_with("fold at");
+    let mut i = 0;
+    while i < arcs.len() {
+        let mut j = i;
+        while j + 1 < arcs.len() && perpendicular(&arcs[j]) && perpendicular(&arcs[j + 1]) && at_fold(&arcs[j]) {
+            j += 1;
+        }
+        if j == i + 1 {
+            let (ri, rj) = (median_axis_ratio(&arcs[i].0.orbits), median_axis_ratio(&arcs[j].0.orbits));
+            let (x2, x3) = if ri <= rj { (i, j) } else { (j, i) };
+            arcs[x2].1 = Some(FamilyName::X2);
+            arcs[x3].1 = Some(FamilyName::X3);
+        }
+        i = j + 1;
     }
 }
 
@@ -86,6 +115,7 @@ pub(super) fn label_arcs(
             break;
         }
     }
+    name_fold_pairs_by_shape(&mut out);
     out
 }
 

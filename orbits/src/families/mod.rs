@@ -18,8 +18,10 @@
 //!    - **4/1** when prograde with four apocentres per bar-frame period: near the 4:1
 //!      (ultraharmonic) resonance, κ/(Ω − Ω_p) = 4 radial oscillations per revolution;
 //!    - **x1** when prograde with two apocentres and elongated along the bar (x);
-//!    - **x2** when prograde with two apocentres, elongated perpendicular to the bar and
-//!      stable over most of the arc; **x3** when the same but mostly unstable.
+//!    - **x2** and **x3** when prograde with two apocentres and elongated perpendicular to the
+//!      bar. Two such arcs joined at a fold (born together at a saddle-node) are x2 and x3 by
+//!      shape, x3 the more elongated (Contopoulos & Papayannopoulos 1980); an arc on its own is
+//!      x2 when stable over most of its length and x3 when mostly unstable.
 
 use crate::frame::Frame;
 use crate::integrate::{find_crossing, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
@@ -494,6 +496,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Two perpendicular arcs born together at a saddle-node are x2 and x3 by shape, x3 the more
+    /// elongated, whatever their stability; a perpendicular arc on its own goes by stability.
+    /// Model S's real x2/x3 loop with its stability rewritten: x2 unstable throughout, as in a
+    /// bar strong enough to destabilise it, which the stability rule alone would call x3.
+    #[test]
+    fn x2_and_x3_born_together_are_named_by_shape_not_stability() {
+        let f = traced("S");
+        let arc = |n: FamilyName| f.get(n).unwrap().branches[0].orbits.clone();
+        let set_stable = |mut v: Vec<PeriodicOrbit>, stable: bool| {
+            v.iter_mut().for_each(|o| o.stable = stable);
+            v
+        };
+        let names = |orbits: Vec<PeriodicOrbit>| -> Vec<Option<FamilyName>> {
+            label_arcs(orbits, "start", "end").into_iter().map(|a| a.1).collect()
+        };
+        // The loop from the saddle-node up x2 and back down x3 (x3's first orbit is the fold's).
+        let (x2, x3) = (arc(FamilyName::X2), arc(FamilyName::X3));
+        for (s2, s3) in [(false, false), (false, true), (true, true)] {
+            let mut lp = set_stable(x2.clone(), s2);
+            lp.extend(set_stable(x3[1..].to_vec(), s3));
+            assert_eq!(names(lp), [Some(FamilyName::X2), Some(FamilyName::X3)], "x2 stable {s2}, x3 stable {s3}");
+        }
+        // Alone, an arc keeps the stability rule.
+        assert_eq!(names(set_stable(x2.clone(), false)), [Some(FamilyName::X3)]);
+        assert_eq!(names(x2), [Some(FamilyName::X2)]);
     }
 
     #[test]
