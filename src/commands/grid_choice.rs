@@ -62,7 +62,7 @@ impl GridChoice {
         Ok(Some((self.grid_mesh, spec)))
     }
 
-    /// "grid512-hw8[-LIMITER][-aDEG][-polar]", the part of a default folder's name that keeps
+    /// `grid512-hw8[-LIMITER][-aDEG][-polar]`, the part of a default folder's name that keeps
     /// runs on different grids apart; None for SPH.
     pub fn folder_tag(&self) -> Option<String> {
         let cells = self.grid?;

@@ -693,7 +693,7 @@ impl GridSolver for Grid {
 
     /// One particle per interior cell at its centre, with the cell's mass Σ dx², its Σ and
     /// velocity, and h = ζ dx, which is eq. (10)'s ζ √(m/Σ) for a cell; `/Parameters` as
-    /// [`describe`] writes them.
+    /// `describe` writes them.
     fn snapshot(&self, config: &RunConfig, model: &Model) -> Snapshot {
         let cells = self.cells();
         let area = self.dx * self.dx;
