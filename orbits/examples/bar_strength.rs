@@ -17,54 +17,42 @@ use orbits::{Families, LagrangePoints, Model, Resonances};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let Some(path) = args.first() else {
-        eprintln!("usage: bar_strength MODEL.toml [BAR_FACTOR ...]");
-        return ExitCode::from(2);
-    };
-    let factors: Vec<f64> = if args.len() > 1 {
-        match args[1..].iter().map(|a| a.parse::<f64>()).collect() {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("a bar factor is not a number: {e}");
-                return ExitCode::from(2);
-            }
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(2)
         }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let path = args.first().ok_or("usage: bar_strength MODEL.toml [BAR_FACTOR ...]")?;
+    let factors: Vec<f64> = if args.len() > 1 {
+        args[1..]
+            .iter()
+            .map(|a| a.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("a bar factor is not a number: {e}"))?
     } else {
         vec![1.0]
     };
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("{path}: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
     for factor in factors {
         // Scale the file's own [bar] rho0 and let the model reader validate the result, so a
         // factor that makes the model unphysical gets the reader's error.
-        let mut table: toml::Table = match text.parse() {
-            Ok(t) => t,
-            Err(e) => {
-                eprintln!("{path}: {e}");
-                return ExitCode::from(2);
-            }
-        };
+        let mut table: toml::Table = text.parse().map_err(|e| format!("{path}: {e}"))?;
         if let Some(rho) = table.get_mut("bar").and_then(|b| b.get_mut("rho0")) {
             if let Some(v) = rho.as_float() {
                 *rho = toml::Value::Float(v * factor);
             }
         }
-        let model = match Model::from_toml_str(&table.to_string(), path, "model") {
-            Ok(m) => m,
-            Err(e) => {
-                eprintln!("bar factor {factor}: {e}");
-                return ExitCode::from(2);
-            }
-        };
+        let model =
+            Model::from_toml_str(&table.to_string(), path, "model").map_err(|e| format!("bar factor {factor}: {e}"))?;
         report(&model, factor);
     }
-    ExitCode::SUCCESS
+    Ok(())
 }
 
 fn report(model: &Model, factor: f64) {

@@ -22,43 +22,36 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [run_file, scale, out, overrides @ ..] = args.as_slice() else {
-        eprintln!("usage: exponential_disc RUN.toml SCALE_LENGTH_KPC OUT_DIR [KEY=VALUE ...]");
-        return ExitCode::from(2);
+        return Err("usage: exponential_disc RUN.toml SCALE_LENGTH_KPC OUT_DIR [KEY=VALUE ...]".into());
     };
     let out = PathBuf::from(out);
     if std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some()) {
-        eprintln!("{}: not empty; give a new folder (nothing is replaced)", out.display());
-        return ExitCode::from(2);
+        return Err(format!("{}: not empty; give a new folder (nothing is replaced)", out.display()));
     }
     let r_d: f64 = match scale.parse() {
         Ok(r) if r > 0.0 && f64::is_finite(r) => r,
-        _ => {
-            eprintln!("scale length {scale:?}: must be a positive number of kpc");
-            return ExitCode::from(2);
-        }
+        _ => return Err(format!("scale length {scale:?}: must be a positive number of kpc")),
     };
-    let config = match RunConfig::from_file(run_file, overrides) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(2);
-        }
-    };
-    let model = match orbits::Model::from_file(&config.model) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(2);
-        }
-    };
+    let config = RunConfig::from_file(run_file, overrides).map_err(|e| e.to_string())?;
+    let model = orbits::Model::from_file(&config.model).map_err(|e| e.to_string())?;
 
     // With point symmetry the run integrates half the particles; the library adds their
     // partners at −r, −v.
     let n = if config.point_symmetry { config.particles / 2 } else { config.particles };
     let (r0, r1) = (config.r_inner, config.r_disk);
-    let total = PI * config.sigma0 * 1e6 * (r1 * r1 - r0 * r0);
+    let total = PI * config.sigma0 * orbits::units::MSUN_PER_PC2 * (r1 * r1 - r0 * r0);
     // Mass inside R of Σ ∝ exp(−R/R_d), up to a constant factor.
     let enclosed = |r: f64| 1.0 - (1.0 + r / r_d) * (-r / r_d).exp();
     let (m0, m1) = (enclosed(r0), enclosed(r1));
@@ -76,24 +69,16 @@ fn main() -> ExitCode {
     let all = if config.point_symmetry { 2 * n } else { n };
     let mass = vec![total / all as f64; n];
 
-    let result = Simulation::with_state(config, model, pos, vel, mass)
-        .and_then(|mut sim| sim.run(&out, &mut |_: &sim::run::Progress| {}));
-    match result {
-        Ok(summary) => {
-            println!(
-                "{} snapshots and {} in {:.1} s; next: barflow classify {}",
-                summary.snapshots.len(),
-                summary.log.display(),
-                summary.wall_seconds,
-                out.display()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("{}: {e}", out.display());
-            ExitCode::from(2)
-        }
-    }
+    let mut sim = Simulation::with_state(config, model, pos, vel, mass).map_err(|e| e.to_string())?;
+    let summary = sim.run(&out, &mut |_: &sim::run::Progress| {}).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!(
+        "{} snapshots and {} in {:.1} s; next: barflow classify {}",
+        summary.snapshots.len(),
+        summary.log.display(),
+        summary.wall_seconds,
+        out.display()
+    );
+    Ok(())
 }
 
 /// The root of an increasing `f` in [lo, hi], to 1e-12 kpc.
