@@ -521,6 +521,12 @@ impl RunConfig {
         (k - k.round()).abs() <= 1e-6
     }
 
+    /// The number of the snapshot at `t_gyr`, a time on the output grid ([`Self::on_output_grid`]):
+    /// t / output.every, to the nearest whole number. The last snapshot's is `output_number(t_end)`.
+    pub fn output_number(&self, t_gyr: f64) -> usize {
+        (t_gyr / self.output.every).round() as usize
+    }
+
     /// Snapshots fall on whole multiples of output.every, and at most [`MAX_SNAPSHOTS`] of them
     /// (the bounds of t_end and output.every alone still allow 1e8).
     fn check_output_grid(&self, r: &TomlReader, t: &toml::Table, ot: &toml::Table) -> Result<(), ConfigError> {

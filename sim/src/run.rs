@@ -323,7 +323,7 @@ impl Simulation {
     ) -> Result<Self, SimError> {
         let tl = TimeLine::new(config.output.every, config.dt_max);
         check_bar_sampling(&tl, &model)?;
-        let end_tick = tl.every_ticks * (config.t_end / config.output.every).round() as u64;
+        let end_tick = tl.every_ticks * config.output_number(config.t_end) as u64;
         let hp = HydroParams {
             cs: config.sound_speed,
             alpha: config.viscosity.alpha,

@@ -163,9 +163,9 @@ fn continue_grid<G: GridSolver>(
     mut each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
     let every = config.output.every;
-    let first = (grid.time() * GYR_PER_TIME_UNIT / every - 1e-9).ceil().max(0.0) as usize;
-    // The run file holds t_end to a whole number of output.every (to 1e-6 of one).
-    let n_out = (config.t_end / every).round() as usize;
+    // A start from a snapshot lies on the output grid (`check_time_and_growth`), as t_end does.
+    let first = config.output_number(grid.time() * GYR_PER_TIME_UNIT);
+    let n_out = config.output_number(config.t_end);
     let mut last = None;
     let mut log = GridLog::start(&out.join("log.csv"), &grid, config).map_err(|e| anyhow::anyhow!("{e}"))?;
     for k in first..=n_out {

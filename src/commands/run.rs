@@ -140,7 +140,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     let stale: Vec<PathBuf> = if in_place {
         // Snapshots are numbered by t / output.every: in place, that numbering must not change,
         // or the new run's files would take the old run's names.
-        let index = (sim.time_gyr() / sim.config.output.every).round() as usize;
+        let index = sim.config.output_number(sim.time_gyr());
         if args.restart.as_deref().and_then(number).is_some_and(|k| k != index) {
             return Err(input_error(format!(
                 "{}: a restart in its own folder keeps the folder's snapshot numbering, so output.every cannot \
