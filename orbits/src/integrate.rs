@@ -8,8 +8,8 @@
 //! allow without rebuilding the solver and its output vectors for every step. Our stepper works
 //! on fixed-size arrays (`[f64; 4]` for orbits, `[f64; 20]` with the variational equations)
 //! with no allocation, which makes it several times faster. The Butcher tableau is the one in
-//! `ode_solvers` 0.6 (Hairer's `dop853.f`). `ode_solvers::Dop853` is kept as the independent
-//! check in the tests.
+//! `ode_solvers` 0.6 (Hairer's `dop853.f`). `ode_solvers::Dop853` (a dev-dependency) is the
+//! independent check in the tests.
 //!
 //! Hénon's trick (Hénon 1982, Physica D 5, 412): when a step crosses the section s = z_c = 0,
 //! go back to the start of that step and integrate dz/ds = ż/ż_c, dt/ds = 1/ż_c from s = z_c to
@@ -613,6 +613,44 @@ mod tests {
             // Positions to 1e-9 kpc, velocities to 1e-9 of a 200 km/s orbital speed.
             let scale = if i < 2 { 1.0 } else { 200.0 };
             assert!((ours[i] - theirs[i]).abs() < 1e-9 * scale, "{i}: {ours:?} vs {theirs:?}");
+        }
+    }
+
+    /// The bar-frame equations for `ode_solvers`.
+    struct BarFrame<'a>(Frame<'a>);
+
+    impl ode_solvers::System<f64, ode_solvers::Vector4<f64>> for BarFrame<'_> {
+        fn system(&self, _t: f64, y: &ode_solvers::Vector4<f64>, dy: &mut ode_solvers::Vector4<f64>) {
+            let d = self.0.rhs(&[y[0], y[1], y[2], y[3]]);
+            dy.copy_from_slice(&d);
+        }
+    }
+
+    #[test]
+    fn agrees_with_ode_solvers_dop853() {
+        // The same method coded independently (ode_solvers 0.6, its own step control): a slip
+        // in our transcription of the tableau or of the controller would show here, at tight
+        // tolerance, over a bar orbit and a box-like orbit through the centre of each model.
+        for name in ["S", "A"] {
+            let m = model(name);
+            let fr = Frame::new(&m);
+            let t_end = 3.0 * 2.0 * std::f64::consts::PI / fr.omega;
+            for z0 in [[2.0, 0.0, 0.0, 170.0], [0.5, 0.3, 120.0, -40.0]] {
+                let (ours, _) = integrate(&fr, &z0, t_end, 1e-13).unwrap();
+                let y0 = ode_solvers::Vector4::new(z0[0], z0[1], z0[2], z0[3]);
+                let mut solver =
+                    ode_solvers::Dop853::new(BarFrame(Frame::new(&m)), 0.0, t_end, t_end, y0, 1e-13, 1e-13);
+                // Sparse output (every accepted step): its dense output's last point is not the end state.
+                solver.set_output(ode_solvers::OutputType::Sparse);
+                solver.integrate().unwrap();
+                let (t, theirs) = (solver.x_out().last().unwrap(), solver.y_out().last().unwrap());
+                assert!((t - t_end).abs() < 1e-12 * t_end, "ode_solvers stopped at {t}, not {t_end}");
+                for i in 0..4 {
+                    // Positions to 1e-8 kpc, velocities to 1e-8 of a 200 km/s orbital speed.
+                    let scale = if i < 2 { 1.0 } else { 200.0 };
+                    assert!((ours[i] - theirs[i]).abs() < 1e-8 * scale, "{name} {z0:?} {i}: {ours:?} vs {theirs:?}");
+                }
+            }
         }
     }
 }
