@@ -92,4 +92,26 @@ mod tests {
             assert!((d.tau_on_gyr(&m) - want).abs() <= tol, "{name}: τ_on {} Gyr", d.tau_on_gyr(&m));
         }
     }
+
+    /// Section 4.1: S-2's 4/1 spiral shock starts on the major axis at ≈ 3.7 kpc, "where the x1
+    /// family meets the 4/1 family". Model S's 4/1 orbits cross the major axis on both sides of
+    /// that point (to the paper's rounding of 0.05 kpc): the 4/1 curve spans it (x1, reaching the
+    /// bar's end, is checked in the orbits crate).
+    #[test]
+    fn x1_meets_4_1_where_the_papers_s2_shock_starts() {
+        use orbits::families::{Families, FamilyName, FamilyOptions};
+        let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models");
+        let m = orbits::Model::from_file(models.join("S.toml")).unwrap();
+        let f = Families::trace(&m, &FamilyOptions { min_points: 40, ..FamilyOptions::default() });
+        let meet = number("section_4", "shock_start_S2", "value");
+        let span = |name| {
+            let fam = f.get(name).unwrap_or_else(|| panic!("Model S has {name}"));
+            fam.orbits().map(|o| o.x0).fold((f64::INFINITY, 0.0_f64), |(lo, hi), x| (lo.min(x), hi.max(x)))
+        };
+        let (four_lo, four_hi) = span(FamilyName::FourOne);
+        assert!(
+            four_lo <= meet + 0.05 && four_hi >= meet - 0.05,
+            "4/1 crosses the major axis at {four_lo:.2}–{four_hi:.2} kpc"
+        );
+    }
 }

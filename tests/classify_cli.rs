@@ -236,6 +236,10 @@ fn shocks_start_farther_out_in_colder_gas() {
 ///    gone; without recycling the same restart is still on-axis. (With `ic_seed` 0, 1 and 2:
 ///    x2 0.46–0.51 against x1 0.38–0.43 with recycling, x1 0.67–0.74 without, the gas inside
 ///    1 kpc 2.5–2.8e6 against 3.6e7 M☉.)
+///
+/// The cold start has S-2's parameters, so its shocks must start on the major axis where the
+/// paper's S-2 has them (Section 4.1, ≈ 3.7 kpc), to the paper's rounding and the shock's own
+/// width, two smoothing lengths of the shocked gas.
 #[test]
 fn the_restart_experiment_of_fig6() {
     let hot = &small_runs()[1].0;
@@ -254,6 +258,13 @@ fn the_restart_experiment_of_fig6() {
     let restarted = classify(&on_axis);
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     assert_eq!(cold["mode"], "off-axis", "{cold}");
+    let start = cold["shocks"]["major_axis_start_kpc"].as_f64().expect("S-2's shocks reach the major axis");
+    let width = 2.0 * f(&cold["shocks"]["cusped"], "median_h_kpc");
+    let paper = barflow::reference::number("section_4", "shock_start_S2", "value");
+    assert!(
+        (start - paper).abs() <= width + 0.05,
+        "shocks start at {start:.2} kpc, the paper's S-2 at {paper}: {cold}"
+    );
     assert_eq!(restarted["mode"], "on-axis", "{restarted}");
     assert_eq!(restarted["sound_speed"], 15.0);
     assert!(f(&restarted, "x1_inner_mass_fraction") > f(&restarted, "x2_mass_fraction"), "{restarted}");

@@ -476,16 +476,18 @@ mod tests {
             // x2 and x3 are born together at one E_J (a saddle-node fold).
             let (b2, b3) = (x2.ej_range().0, x3.ej_range().0);
             assert!((b2 - b3).abs() < 1e-3 * (f.ej_l1 - f.ej_centre), "{name}: x2 born at {b2}, x3 at {b3}");
-            // x2 lies inside the outer ILR; mostly stable; x3 mostly unstable.
+            // x2 crosses the bar's major axis inside the outer ILR (its long axis, across the
+            // bar, reaches beyond the m = 0 resonance radius: 2.24 against 2.04 kpc in S); mostly
+            // stable; x3 mostly unstable.
             let ilr = *res.ilr.last().unwrap();
-            assert!(x2.orbits().all(|o| o.x0 < ilr), "{name}: x2 beyond the ILR {ilr}");
+            assert!(x2.orbits().all(|o| o.x0 < ilr), "{name}: x2 crosses the major axis beyond the ILR {ilr}");
             assert!(x2.branches.iter().all(|b| b.stable_fraction() > 0.5));
             assert!(x3.branches.iter().all(|b| b.stable_fraction() < 0.5));
-            // The extent of x1 along x grows out toward the bar end.
+            // x1 supports the bar out to its end (and beyond, toward corotation).
             let x1 = f.get(FamilyName::X1).expect("x1 exists");
             let far = x1.orbits().map(|o| o.x0).fold(0.0, f64::max);
             let a = m.bar.as_ref().unwrap().a;
-            assert!(far > 0.7 * a, "{name}: x1 reaches only {far} kpc");
+            assert!(far > a, "{name}: x1 reaches only {far} kpc, short of the bar's end {a}");
             // A 4/1 family near the 4:1 (ultraharmonic) resonance, inside corotation.
             let uhr = res.uhr[0];
             let four = f.get(FamilyName::FourOne).expect("4/1 exists");
