@@ -729,9 +729,11 @@ mod tests {
     }
 
     #[test]
-    fn momentum_change_from_hydro_forces_is_zero_without_point_symmetry() {
+    fn momentum_and_angular_momentum_change_from_hydro_forces_is_zero_without_point_symmetry() {
         // A barred run without point symmetry: the hydrodynamic part of the accelerations at a
-        // full sync point sums to zero momentum change (pair antisymmetry of eq. 13).
+        // full sync point sums to zero momentum change (pair antisymmetry of eq. 13) and zero
+        // torque about the centre (each pair's force lies along r_ij, pressure and viscosity
+        // alike), so the gas can change its angular momentum only through the bar.
         let m = model("S");
         let cfg = config(&[
             "particles=1500",
@@ -746,14 +748,19 @@ mod tests {
         let p = sim.particles();
         let f = sim.external().frame(sim.time_gyr() / GYR_PER_TIME_UNIT);
         let (mut px, mut py, mut scale) = (0.0, 0.0, 0.0);
+        let (mut torque, mut torque_scale) = (0.0, 0.0);
         for i in 0..p.len() {
             let ext = sim.external().accel(&f, p.pos[i]);
             let (hx, hy) = (p.acc[i][0] - ext[0], p.acc[i][1] - ext[1]);
+            let [x, y] = p.pos[i];
             px += p.mass[i] * hx;
             py += p.mass[i] * hy;
             scale += p.mass[i] * hx.hypot(hy);
+            torque += p.mass[i] * (x * hy - y * hx);
+            torque_scale += p.mass[i] * x.hypot(y) * hx.hypot(hy);
         }
         assert!(scale > 0.0);
         assert!(px.abs() < 1e-9 * scale && py.abs() < 1e-9 * scale, "net hydro force {px}, {py} of {scale}");
+        assert!(torque.abs() < 1e-9 * torque_scale, "net hydro torque {torque} of {torque_scale}");
     }
 }
