@@ -633,12 +633,44 @@ mod tests {
         assert_eq!(end_a.vel, end_b.vel);
         assert_eq!(end_a.extra, end_b.extra);
         assert_eq!(end_a, end_b);
-        // Point symmetry: the centre of mass is exactly at the origin.
-        let (mx, my) = end_a.pos.iter().zip(&end_a.mass).fold((0.0, 0.0), |s, (p, m)| (s.0 + m * p[0], s.1 + m * p[1]));
-        assert!(mx.abs() < 1e-6 && my.abs() < 1e-6, "centre of mass {mx}, {my}");
         // A restart with a changed parameter runs and takes it.
         let c = Simulation::from_snapshot(&back, &["sound_speed=10".into()]).unwrap();
         assert_eq!(c.config.sound_speed, 10.0);
+    }
+
+    #[test]
+    fn imposed_point_symmetry_equals_integrating_every_particle() {
+        // Section 2.2 imposes point symmetry: only half the particles are integrated, each
+        // partner sitting at −r, −v. From a point-symmetric start, integrating all particles
+        // (point_symmetry = false) must give the same flow, each particle where its half-run
+        // twin is. The two runs sum neighbours in different orders, so they agree to rounding
+        // (3e-14 kpc after 0.02 Gyr), not bitwise; a partner placed, moved or weighted wrongly
+        // (in the density, the forces or the time steps) shows far above that: a partner's Σ
+        // off by 1e-6 of itself fails.
+        let m = model("S");
+        let cfg = short_barred_config();
+        let start = Simulation::with_model(cfg.clone(), m.clone()).unwrap();
+        let p = start.particles();
+        let n = p.len();
+        let half = |v: &[[f64; 2]]| v.to_vec();
+        let mirrored = |v: &[[f64; 2]]| {
+            v.iter().chain(v).enumerate().map(|(i, x)| if i < n { *x } else { [-x[0], -x[1]] }).collect()
+        };
+        let mut sym =
+            Simulation::with_state(cfg.clone(), m.clone(), half(&p.pos), half(&p.vel), p.mass.clone()).unwrap();
+        let full_cfg = RunConfig { point_symmetry: false, ..cfg };
+        let mass = p.mass.iter().chain(&p.mass).copied().collect();
+        let mut full = Simulation::with_state(full_cfg, m, mirrored(&p.pos), mirrored(&p.vel), mass).unwrap();
+        sym.advance_to(0.02).unwrap();
+        full.advance_to(0.02).unwrap();
+        let (a, b) = (sym.snapshot(), full.snapshot());
+        assert_eq!(a.ids.len(), 2 * n);
+        assert_eq!(a.ids, b.ids, "partners have ids i + n in both runs");
+        let moved =
+            a.pos.iter().zip(&start.snapshot().pos).map(|(x, y)| (x[0] - y[0]).hypot(x[1] - y[1])).fold(0.0, f64::max);
+        let worst = a.pos.iter().zip(&b.pos).map(|(x, y)| (x[0] - y[0]).hypot(x[1] - y[1])).fold(0.0, f64::max);
+        assert!(moved > 0.1, "the flow moved the gas (at most {moved} kpc)");
+        assert!(worst < 1e-10, "a particle differs by {worst:e} kpc between the imposed and the integrated symmetry");
     }
 
     #[test]
