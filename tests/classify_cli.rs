@@ -168,7 +168,9 @@ fn cold_gas_settles_on_x2_orbits_off_axis() {
 /// does not depend on how densely the orbits are sampled, where the match by position does
 /// (README, "Flow analysis"; why the default changed): by velocity the shares at 256 and 4096
 /// samples per orbit agree to 0.01; by position x2 moves by more than 0.05 (0.87 → 0.74 on this
-/// snapshot), and the report says how it matched.
+/// snapshot), and the report says how it matched. The match by position is the control: were
+/// `--orbit-samples` ignored, or the samples not refined, the velocity shares would agree
+/// trivially and it would not move.
 #[test]
 fn the_velocity_match_is_converged_in_the_orbits_sampling() {
     let (dir, series) = &small_runs()[0];
