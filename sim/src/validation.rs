@@ -739,6 +739,36 @@ mod tests {
     }
 
     #[test]
+    fn the_neighbour_number_stays_near_n0_in_a_barred_flow() {
+        // eq. (12) aims at N_i ≈ N0 = 4πζ² everywhere and at all times, in the bar's shocks too:
+        // after the bar has grown and the gas has piled up in its shocks (Σ up to 7 Σ0), the
+        // median count and the median over the densest tenth of the gas both lie within two of
+        // N0, for ζ = 1.2 and 1.8 (a count that did not follow ζ² would miss the second by 2.25×).
+        let m = model("S");
+        for zeta in [1.2, 1.8] {
+            let mut cfg = short_barred_config();
+            cfg.zeta = zeta;
+            let mut sim = Simulation::with_model(cfg, m.clone()).unwrap();
+            sim.advance_to(0.04).unwrap();
+            let p = sim.particles();
+            let n0 = crate::hydro::n0(zeta);
+            let median = |mut v: Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                v[v.len() / 2]
+            };
+            let all = median(p.n_ngb.iter().map(|&n| f64::from(n)).collect());
+            let mut by_density: Vec<usize> = (0..p.len()).collect();
+            by_density.sort_by(|&a, &b| p.sigma[b].total_cmp(&p.sigma[a]));
+            let densest = median(by_density[..p.len() / 10].iter().map(|&i| f64::from(p.n_ngb[i])).collect());
+            let (lo, hi) = (p.sigma[by_density[p.len() - 1]], p.sigma[by_density[0]]);
+            assert!(hi > 3.0 * lo, "the bar has compressed the gas: Σ {lo:.3e}..{hi:.3e}");
+            // Within two of N0 (the counts are whole numbers; measured: 18 and 41, both ways).
+            assert!((all - n0).abs() <= 2.0, "ζ = {zeta}: median N {all} against N0 = {n0:.1}");
+            assert!((densest - n0).abs() <= 2.0, "ζ = {zeta}: densest tenth's median N {densest} against N0 = {n0:.1}");
+        }
+    }
+
+    #[test]
     fn no_smoothing_length_falls_below_h_min() {
         // Without a floor the gas compressing in the bar's first 0.04 Gyr gets h below the
         // median; with h_min at the median every h stays at or above it, at the start and later,
