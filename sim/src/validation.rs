@@ -421,6 +421,63 @@ mod tests {
     }
 
     #[test]
+    fn a_pressure_supported_exponential_disc_stays_in_equilibrium() {
+        // No bar, Σ ∝ exp(−R/R_s) at c_s = 60 km/s: the pressure gradient c_s² dlnΣ/dR of
+        // eq. (13) supports the gas, so it is in equilibrium on circles at
+        // v_φ² = v_c² − c_s² R/R_s (30% below v_c² at 3 kpc). The control starts the same disc
+        // at v_c, out of balance by the pressure's c_s²/R_s: it swings in radial epicycles of
+        // about (c_s²/R_s)/κ ≈ 40 km/s (measured: rms v_R up to 32 km/s over 1.5–4 kpc). The
+        // supported disc stays within a fifth of that (measured 4 km/s, a slow outflow of 2–4
+        // km/s at 2.5–4 kpc, the same at 16000 particles); with the pressure force 20% too
+        // strong it moves at 12 km/s, 20% too weak at 6 against a control of 26 (both fail).
+        let (r_s, cs) = (1.0, 60.0);
+        let m = model("S").without_bar();
+        let cfg = config(&["particles=4000", "t_end=0.12", "output.every=0.02", "sound_speed=60"]);
+        let lat = crate::ic::ring_lattice(cfg.particles, 0.0, cfg.r_disk, 1e6, true, 0);
+        let n = cfg.particles / 2;
+        let pos = lat.pos[..n].to_vec();
+        let mass: Vec<f64> = pos.iter().zip(&lat.mass).map(|(p, m)| m * (1.0 - p[0].hypot(p[1]) / r_s).exp()).collect();
+        let start = |supported: bool| {
+            let vel = pos
+                .iter()
+                .map(|&[x, y]| {
+                    let r = x.hypot(y);
+                    let vc2 = m.circular_speed(r).powi(2);
+                    let v = if supported { (vc2 - cs * cs * r / r_s).max(0.0).sqrt() } else { vc2.sqrt() };
+                    [-v * y / r, v * x / r]
+                })
+                .collect();
+            Simulation::with_state(cfg.clone(), m.clone(), pos.clone(), vel, mass.clone()).unwrap()
+        };
+        // Mass-weighted rms radial velocity over 1.5–4 kpc, and Σ(R) there.
+        let ring = |s: &Snapshot| {
+            let (mut w, mut v2) = (0.0, 0.0);
+            for ((p, v), m) in s.pos.iter().zip(&s.vel).zip(&s.mass) {
+                let r = p[0].hypot(p[1]);
+                if (1.5..4.0).contains(&r) {
+                    let vr = (p[0] * v[0] + p[1] * v[1]) / r;
+                    (w, v2) = (w + m, v2 + m * vr * vr);
+                }
+            }
+            (v2 / w).sqrt()
+        };
+        let (mut eq, mut control) = (start(true), start(false));
+        let (mut eq_worst, mut control_worst) = (0.0f64, 0.0f64);
+        for k in 1..=6 {
+            let t = 0.02 * k as f64;
+            eq.advance_to(t).unwrap();
+            control.advance_to(t).unwrap();
+            eq_worst = eq_worst.max(ring(&eq.snapshot()));
+            control_worst = control_worst.max(ring(&control.snapshot()));
+        }
+        eprintln!(
+            "rms v_R over 1.5–4 kpc, worst of 6 snapshots: supported {eq_worst:.2} km/s, at v_c {control_worst:.2}"
+        );
+        assert!(control_worst > 25.0, "the unsupported disc swings by only {control_worst} km/s");
+        assert!(eq_worst < 0.2 * control_worst, "the supported disc moves radially at {eq_worst} km/s");
+    }
+
+    #[test]
     fn each_bar_growth_starts_the_gas_in_equilibrium() {
         // Section 2.2's circular orbits, in the potential the run has at t = 0: bulge + disc +
         // the bar's m = 0 part when only the non-axisymmetric part is grown, bulge + disc alone
