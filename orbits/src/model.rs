@@ -130,6 +130,11 @@ impl Model {
     pub fn from_toml_str(text: &str, file: &str, default_name: &str) -> Result<Self, ModelError> {
         let r = TomlReader::new(file);
         let table = r.parse(text)?;
+        // A run file (its `model` names the model file) given where a model file belongs.
+        if let (Some(toml::Value::String(m)), None) = (table.get("model"), table.get("pattern_speed")) {
+            let why = format!("this looks like a run file, not a model file: give the model file it names ({m}, relative to the run file's folder)");
+            return Err(r.err("model", table.get("model"), &why));
+        }
         r.check_keys(&table, "", TOP_KEYS)?;
         let name = match table.get("name") {
             None => default_name.to_string(),
@@ -434,6 +439,10 @@ mod tests {
         let e = error_of("pattern_speed = [");
         assert!(e.message.starts_with("not valid TOML"), "{e}");
         assert!(e.to_string().starts_with("bad.toml"));
+        // A run file where a model file belongs is called one, with the model file it names.
+        let e = error_of("model = \"../models/S.toml\"\nsound_speed = 15.0\n");
+        assert_eq!(e.key.as_deref(), Some("model"));
+        assert!(e.message.contains("looks like a run file") && e.message.contains("../models/S.toml"), "{e}");
     }
 
     /// (key, value) of the error for S with `from` replaced by `to`.

@@ -37,8 +37,13 @@ pub const RESIDUAL_TOL: f64 = 1e-10;
 pub enum FindError {
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrationError),
-    #[error("Newton did not converge (residual {residual:e} km/s after {iterations} iterations)")]
-    NoConvergence { residual: f64, iterations: usize },
+    /// `residual` is ẏ_c at the last iterate, `tolerance` what it had to fall below
+    /// ([`RESIDUAL_TOL`] of |u₀|); the E_J or continuation-plane constraint must also hold to 1e-12.
+    #[error(
+        "Newton did not converge in {iterations} iterations (ẏ_c = {residual:.2e} km/s against a tolerance of \
+         {tolerance:.2e} km/s, and the E_J or plane constraint to 1e-12)"
+    )]
+    NoConvergence { residual: f64, tolerance: f64, iterations: usize },
     #[error("the launch point lies outside the zero-velocity curve")]
     Forbidden,
 }
@@ -133,6 +138,7 @@ pub fn correct(
 ) -> Result<Solution, FindError> {
     let (mut y0, mut u0) = (guess[0], guess[1]);
     let mut last_res = f64::INFINITY;
+    let tolerance = |u0: f64| RESIDUAL_TOL * u0.abs().max(1.0);
     for it in 0..=max_iter {
         if y0 <= 0.0 {
             return Err(FindError::Forbidden);
@@ -149,7 +155,7 @@ pub fn correct(
             }
             Constraint::Plane { p0, n } => (n[0] * (y0 / L_SCALE - p0[0]) + n[1] * (u0 / V_SCALE - p0[1]), n),
         };
-        let done = r.abs() < RESIDUAL_TOL * u0.abs().max(1.0) && c.abs() < 1e-12;
+        let done = r.abs() < tolerance(u0) && c.abs() < 1e-12;
         if done {
             return Ok(Solution { y0, u0, half, grad: gs, iterations: it });
         }
@@ -160,7 +166,7 @@ pub fn correct(
         let jm = Matrix2::new(gs[0], gs[1], cg[0], cg[1]);
         let rhs = Vector2::new(-r / V_SCALE, -c);
         let Some(dp) = jm.lu().solve(&rhs) else {
-            return Err(FindError::NoConvergence { residual: r, iterations: it });
+            return Err(FindError::NoConvergence { residual: r, tolerance: tolerance(u0), iterations: it });
         };
         // Damp steps that would jump across the diagram.
         let len = dp.norm();
@@ -169,7 +175,7 @@ pub fn correct(
         u0 += damp * dp[1] * V_SCALE;
         last_res = r;
     }
-    Err(FindError::NoConvergence { residual: last_res, iterations: max_iter })
+    Err(FindError::NoConvergence { residual: last_res, tolerance: tolerance(u0), iterations: max_iter })
 }
 
 /// A symmetric periodic orbit with its stability.

@@ -42,8 +42,15 @@ pub fn with_overrides(set: &[String]) -> String {
 pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(sim::config::RunConfig, orbits::Model)> {
     use crate::error::input_error;
     let config = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
-    let model = orbits::Model::from_file(&config.model)
-        .map_err(|e| input_error(format!("{}: key `model`: {e}", runfile.display())))?;
+    let model = orbits::Model::from_file(&config.model).map_err(|e| {
+        let dir = runfile.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        let hint = if std::path::Path::new(&config.model).exists() {
+            String::new()
+        } else {
+            format!(" (a relative model path is taken from the run file's folder, {})", dir.display())
+        };
+        input_error(format!("{}: key `model`: {e}{hint}", runfile.display()))
+    })?;
     Ok((config, model))
 }
 

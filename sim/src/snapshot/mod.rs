@@ -130,6 +130,9 @@ pub enum SnapshotError {
     /// A FIFO, device or socket: reading it could block or never end.
     #[error("{}: not a regular file (a FIFO or a device), not a snapshot", path.display())]
     NotAFile { path: PathBuf },
+    /// A folder (a run's, say) where one snapshot file was wanted.
+    #[error("{}: a folder, not a snapshot; give one of its snapshot files (snapshot_NNNN.hdf5)", path.display())]
+    Folder { path: PathBuf },
     /// The file has zero bytes.
     #[error("{}: file is empty (0 bytes), not a snapshot", path.display())]
     Empty { path: PathBuf },

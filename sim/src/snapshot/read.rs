@@ -14,8 +14,9 @@ const SIGNATURE: [u8; 8] = [0x89, b'H', b'D', b'F', b'\r', b'\n', 0x1a, b'\n'];
 /// `/Units` are optional then. Never panics, whatever the bytes.
 pub fn read_snapshot(path: &Path) -> Result<Snapshot, SnapshotError> {
     match fs::metadata(path) {
-        Ok(m) if !m.is_file() && !m.is_dir() => return Err(SnapshotError::NotAFile { path: path.to_path_buf() }),
-        _ => {} // a directory or a missing file: the read below names the OS's reason
+        Ok(m) if m.is_dir() => return Err(SnapshotError::Folder { path: path.to_path_buf() }),
+        Ok(m) if !m.is_file() => return Err(SnapshotError::NotAFile { path: path.to_path_buf() }),
+        _ => {} // a missing file: the read below names the OS's reason
     }
     let bytes = fs::read(path).map_err(|source| SnapshotError::Io { path: path.to_path_buf(), op: "read", source })?;
     precheck(path, &bytes)?;

@@ -271,6 +271,11 @@ fn empty_text_and_missing_files() {
     assert!(matches!(e, SnapshotError::Empty { .. }), "{e}");
     assert!(e.to_string().contains("empty.hdf5"));
 
+    // A run's folder given for one of its snapshots is named as a folder.
+    let e = read_err(&d.0);
+    assert!(matches!(e, SnapshotError::Folder { .. }), "{e}");
+    assert!(e.to_string().contains("a folder, not a snapshot"), "{e}");
+
     let text = d.0.join("notes.hdf5");
     fs::write(&text, "this is a text file\nnot HDF5 at all\n".repeat(100)).unwrap();
     let e = read_err(&text);
@@ -284,9 +289,6 @@ fn empty_text_and_missing_files() {
     let e = read_err(&d.0.join("absent.hdf5"));
     assert!(matches!(e, SnapshotError::Io { .. }), "{e}");
     assert!(e.to_string().contains("absent.hdf5"));
-
-    // A directory is not a file either.
-    assert!(matches!(read_err(&d.0), SnapshotError::Io { .. }));
 }
 
 #[test]
