@@ -666,4 +666,57 @@ mod tests {
         eprintln!("{passes} passes, {after_rebuild} after a tree rebuild");
         assert!(passes > 100 && after_rebuild >= 10, "{passes} passes, {after_rebuild} after a rebuild");
     }
+
+    /// The gas's angular momentum changes only through the external torque: pair forces act
+    /// along r_ij (`validation`'s instantaneous check), so over the bar's growth
+    /// ΔL_z = ∫ Σ_i m_i (x_i a_y − y_i a_x)_ext dt, the torque integrated over every step's sync
+    /// point (trapezoid rule). With block steps a pair's two kicks need not fall together, so
+    /// this holds to the integration error, which is second order: with the steps 4 times
+    /// shorter (orbit_factor, the binding condition here) the mismatch falls about 16-fold
+    /// (measured 0.43% → 0.026% of ΔL_z). (r_cut is lifted: the disc edge's per-particle pressure
+    /// cut is not antisymmetric.)
+    #[test]
+    fn the_gas_angular_momentum_changes_only_by_the_bars_torque() {
+        let model = Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml")).unwrap();
+        // (ΔL_z − ∫τ dt, ∫|τ| dt, L_z at the start) for a run at `orbit_factor`.
+        let mismatch = |orbit_factor: f64| {
+            let over: Vec<String> = ["particles=2000", "t_end=0.04", "output.every=0.02", "tau_on=0.01", "r_cut=100"]
+                .iter()
+                .map(|s| s.to_string())
+                .chain([format!("orbit_factor={orbit_factor}")])
+                .collect();
+            let cfg = RunConfig::from_toml_str("model = \"unused\"\n", "test", &over).unwrap();
+            let mut sim = Simulation::with_model(cfg, model.clone()).unwrap();
+            // (time, L_z, external torque) at the current sync point.
+            let state = |sim: &Simulation| {
+                let t = sim.tl.time(sim.tick);
+                let f = sim.ext.frame(t);
+                let (mut lz, mut torque) = (0.0, 0.0);
+                for i in 0..sim.p.len() {
+                    let (m, x, v) = (sim.p.mass[i], sim.p.pos[i], sim.v_now(i));
+                    let a = sim.ext.accel(&f, x);
+                    lz += m * (x[0] * v[1] - x[1] * v[0]);
+                    torque += m * (x[0] * a[1] - x[1] * a[0]);
+                }
+                (t, lz, torque)
+            };
+            let mut rows = vec![state(&sim)];
+            while sim.tick < sim.end_tick {
+                sim.step().unwrap();
+                rows.push(state(&sim));
+            }
+            let (integral, variation) = rows.windows(2).fold((0.0, 0.0), |(i, v), w| {
+                let dt = w[1].0 - w[0].0;
+                (i + 0.5 * (w[0].2 + w[1].2) * dt, v + 0.5 * (w[0].2.abs() + w[1].2.abs()) * dt)
+            });
+            let (l0, l1) = (rows[0].1, rows.last().unwrap().1);
+            (l1 - l0 - integral, variation, l0)
+        };
+        let default_factor = RunConfig::default().orbit_factor;
+        let (coarse, variation, l0) = mismatch(default_factor);
+        let (fine, _, _) = mismatch(default_factor / 4.0);
+        assert!(variation > 1e-3 * l0.abs(), "the bar hardly torqued the gas: ∫|τ| dt = {variation:e} of L = {l0:e}");
+        assert!(coarse.abs() < 0.01 * variation, "ΔL_z − ∫τ dt = {coarse:e}, of ∫|τ| dt = {variation:e}");
+        assert!(fine.abs() < coarse.abs() / 8.0, "not second order: {coarse:e} → {fine:e} at 4 times shorter steps");
+    }
 }
