@@ -192,3 +192,51 @@ fn log_inflow_is_the_time_weighted_mean_of_the_rows() {
     assert!((all[1].mdot_msun_per_gyr - (40.0 * 0.2 - 20.0 * 0.1) / 0.3).abs() < 1e-12, "{all:?}");
     assert!(mean_inflow(&rows, 0.5, 0.9).is_none());
 }
+
+/// Gas placed on Model S's own closed orbits, moving along them (bar-frame velocities, at
+/// phases between the classifier's samples), is counted on those orbits' family: x2 orbits
+/// give x2, x1 orbits inside the outer ILR give x1. The same gas moving backwards along the
+/// orbits is on no prograde family (x1, x2, x3 or 4/1), but for the thin x1 orbits' tips.
+#[test]
+fn gas_on_closed_orbits_is_counted_on_their_family() {
+    use super::occupation::occupation;
+    use super::report::OrbitMatch;
+    use orbits::families::{Families, FamilyName, FamilyOptions};
+    let model = orbits::Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+    let families = Families::trace(&model, &FamilyOptions { min_points: 40, ..FamilyOptions::default() });
+    let classifier = families.classifier(OrbitMatch::default().orbit_samples);
+    let frame = orbits::Frame::new(&model);
+    let ilr = *orbits::Resonances::of(&model).ilr.last().unwrap();
+    let on = |name: FamilyName, reverse: bool| {
+        let mut s = Snapshot::default();
+        let fam = families.get(name).unwrap();
+        for o in fam.orbits().filter(|o| o.max_abs_x.max(o.max_abs_y) < ilr).step_by(3) {
+            // 37 samples: prime to the classifier's 256, so no particle sits on a sample.
+            for (_, z) in o.sample(&frame, 37, 1e-10).unwrap().iter().skip(1) {
+                let sign = if reverse { -1.0 } else { 1.0 };
+                s.pos.push([z[0], z[1]]);
+                s.vel.push([sign * z[2], sign * z[3]]);
+                s.mass.push(1.0);
+                s.h.push(0.05);
+                s.density.push(SIGMA0);
+                s.ids.push(s.ids.len() as u64);
+            }
+        }
+        assert!(s.pos.len() > 200, "{name}: only {} particles", s.pos.len());
+        occupation(&s, &classifier, ilr, OrbitMatch::default())
+    };
+    let x2 = on(FamilyName::X2, false);
+    assert!(x2.fraction(FamilyName::X2) > 0.95, "{x2:?}");
+    let x1 = on(FamilyName::X1, false);
+    assert!(x1.fraction(FamilyName::X1) > 0.95, "{x1:?}");
+    let prograde = |o: &super::occupation::Occupation| -> f64 {
+        [FamilyName::X1, FamilyName::X2, FamilyName::X3, FamilyName::FourOne].iter().map(|&f| o.fraction(f)).sum()
+    };
+    let backwards = on(FamilyName::X2, true);
+    assert!(prograde(&backwards) < 0.02, "{backwards:?}");
+    // Backwards along x1 orbits: mostly retrograde x4 or none; but at the tips of the thin x1
+    // orbits (|y| < 0.07 kpc at |x| ≈ 1–1.75 kpc) the two legs of a neighbouring orbit pass
+    // within 2h in both directions, so a share of the gas matches x1 there (measured 0.14).
+    let backwards = on(FamilyName::X1, true);
+    assert!(prograde(&backwards) < 0.2, "{backwards:?}");
+}
