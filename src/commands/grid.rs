@@ -17,7 +17,7 @@ use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
 use sim::config::RunConfig;
 use sim::grid::polar::PolarGrid;
-use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, Mesh, INNER_FLOOR, MIN_CFL, MIN_HALF_WIDTH};
+use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, Mesh, INNER_FLOOR, MAX_CFL, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -117,8 +117,8 @@ pub fn check_spec(mesh: Mesh, spec: &GridSpec, names: &OptionNames) -> anyhow::R
             names.half_width, spec.half_width
         )));
     }
-    if !(spec.cfl >= MIN_CFL && spec.cfl <= 0.5) {
-        return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= 0.5", spec.cfl)));
+    if !(spec.cfl >= MIN_CFL && spec.cfl <= MAX_CFL) {
+        return Err(input_error(format!("--cfl {:?}: must be >= {MIN_CFL} and <= {MAX_CFL}", spec.cfl)));
     }
     if !spec.bar_angle_deg.is_finite() || spec.bar_angle_deg.abs() > 360.0 {
         return Err(input_error(format!("{} {:?}: must be degrees, -360 to 360", names.bar_angle, spec.bar_angle_deg)));

@@ -55,6 +55,9 @@ pub const MIN_HALF_WIDTH: f64 = 0.1;
 /// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
 /// t = 0 with "the flow blew up").
 pub const MIN_CFL: f64 = 1e-3;
+/// The largest CFL number: `max_dt` takes the faster direction's speed, and the unsplit update
+/// stays bounded while ν_x + ν_y ≤ 1, i.e. up to 0.5 for flow along the cells' diagonal.
+pub const MAX_CFL: f64 = 0.5;
 /// Σ/Σ0 inside r_inner at the start.
 pub const INNER_FLOOR: f64 = 1e-4;
 
@@ -333,8 +336,10 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
         }
     };
     let cfl = match param("grid.cfl") {
-        Some(ParamValue::Float(x)) if (MIN_CFL..=0.5).contains(x) => *x,
-        v => return Err(bad(format!("/Parameters grid.cfl = {}: must be a number in [{MIN_CFL}, 0.5]", shown(v)))),
+        Some(ParamValue::Float(x)) if (MIN_CFL..=MAX_CFL).contains(x) => *x,
+        v => {
+            return Err(bad(format!("/Parameters grid.cfl = {}: must be a number in [{MIN_CFL}, {MAX_CFL}]", shown(v))))
+        }
     };
     let limiter = match param("grid.limiter") {
         None => Some(Limiter::MonotonizedCentral),

@@ -209,6 +209,32 @@ fn shock_tube(limiter: Limiter, max_width: usize) -> usize {
     // (about 3e-12) of what the y-edges' fixed ghosts feed in, which advects towards the row.
     let row_mass: f64 = row.iter().map(|cl| cl.sigma).sum::<f64>() * g.dx;
     assert!((row_mass - (sl + sr)).abs() < 1e-10 * (sl + sr), "{row_mass}");
+    // Momenta along the row, from the ends' fluxes alone (u = 0 there): the x-momentum grows by
+    // the pressure difference c²(Σ_L − Σ_R) t, the y-momentum Σ_L·20 − Σ_R·20 (per unit length
+    // each side) stays.
+    let px: f64 = row.iter().map(|cl| cl.sigma * cl.vel[0]).sum::<f64>() * g.dx;
+    let py: f64 = row.iter().map(|cl| cl.sigma * cl.vel[1]).sum::<f64>() * g.dx;
+    let (px_exact, py_exact) = (c * c * (sl - sr) * t, 20.0 * (sl - sr));
+    assert!((px - px_exact).abs() < 1e-9 * px_exact, "{limiter:?}: x-momentum {px}, exact {px_exact}");
+    assert!((py - py_exact).abs() < 1e-9 * py_exact, "{limiter:?}: y-momentum {py}, exact {py_exact}");
+    // The rarefaction fan, −c t < x < (u* − c) t: u = c + x/t, Σ = Σ_L exp(−u/c), two cells in
+    // from its head and tail, to 3% in Σ and 0.03 c in u (the kinks at its ends are smeared
+    // over a few cells of a fan 17 wide: measured up to 2.5% and 0.27 km/s next to them). A
+    // sound speed 10% off would move u by c/10 across it.
+    let fan: Vec<&Cell> =
+        row.iter().filter(|cl| cl.pos[0] > -c * t + 2.0 * g.dx && cl.pos[0] < (u_star - c) * t - 2.0 * g.dx).collect();
+    assert!(fan.len() > 5, "{} cells in the fan", fan.len());
+    for cl in fan {
+        let u = c + cl.pos[0] / t;
+        let sigma = sl * (-u / c).exp();
+        assert!(
+            (cl.sigma / sigma - 1.0).abs() < 0.03,
+            "{limiter:?}: fan Σ {} at x {}, exact {sigma}",
+            cl.sigma,
+            cl.pos[0]
+        );
+        assert!((cl.vel[0] - u).abs() < 0.03 * c, "{limiter:?}: fan u {} at x {}, exact {u}", cl.vel[0], cl.pos[0]);
+    }
     inside.len()
 }
 
@@ -436,4 +462,33 @@ fn results_do_not_depend_on_the_thread_count_on_either_mesh() {
     same(on_threads(1, cartesian, &config, &m), on_threads(3, cartesian, &config, &m), "Cartesian grid");
     let polar = || polar::for_run(&config, &m, &spec);
     same(on_threads(1, polar, &config, &m), on_threads(3, polar, &config, &m), "polar mesh");
+}
+
+/// At the largest CFL number allowed ([`MAX_CFL`]), a square of twice the density carried
+/// diagonally across the Cartesian cells (the worst direction: max_dt takes the faster of u
+/// and v, so ν_x + ν_y = 2 CFL = 1) makes no new extremum with any limiter over 50 steps. At
+/// CFL 0.7 the same flow runs away (Σ to hundreds): the bound is where the scheme is stable.
+#[test]
+fn diagonal_advection_at_the_largest_cfl_makes_no_new_extrema() {
+    for lim in [Limiter::MonotonizedCentral, Limiter::VanLeer, Limiter::Minmod] {
+        // c_s ≪ |v|: advection alone.
+        let g = Grid::with_initial(no_galaxy(), 64, 32.0, 1e-3, MAX_CFL, |x, _| {
+            // Centred on (−14, −14) kpc, so that in 50 steps of half a cell it stays in the box.
+            let s = if (x[0] + 14.0).abs() < 6.0 && (x[1] + 14.0).abs() < 6.0 { 2.0 } else { 1.0 };
+            (s, [100.0, 100.0])
+        });
+        let mut g = g.with_limiter(lim);
+        let dt = g.max_dt();
+        g.advance_to(50.0 * dt).unwrap();
+        let cells = g.cells();
+        let (lo, hi) = cells.iter().fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c.sigma), b.max(c.sigma)));
+        assert!(lo >= 1.0 - 1e-9 && hi <= 2.0 + 1e-9, "{lim:?}: Σ in [{lo}, {hi}], started in [1, 2]");
+        // The square itself was carried along: its excess's centroid moved by v t (to a cell).
+        let excess: f64 = cells.iter().map(|c| c.sigma - 1.0).sum();
+        let centroid = |k: usize| cells.iter().map(|c| (c.sigma - 1.0) * c.pos[k]).sum::<f64>() / excess;
+        let moved = -14.0 + 100.0 * g.time();
+        for k in 0..2 {
+            assert!((centroid(k) - moved).abs() < g.dx, "{lim:?}: centroid at {} kpc, carried to {moved}", centroid(k));
+        }
+    }
 }
