@@ -183,12 +183,20 @@ mod tests {
             .filter(|p| p[0].hypot(p[1]) < 3.5)
             .collect();
         assert_eq!(cusped.particles, 2 * line.len(), "both halves counted");
+        assert_eq!(cusped.mass, cusped.particles as f64, "unit masses");
+        assert_eq!(cusped.median_h_kpc, 0.1);
+        // The 4/1 locus: the shocked points of both lines between R_41 and corotation.
+        let four_one =
+            (0..n).filter(|&i| shocked[i] && (3.5..5.9).contains(&snap.pos[i][0].hypot(snap.pos[i][1]))).count();
+        assert_eq!(shocks.four_one.expect("the 4/1 line").particles, four_one);
         line.sort_by(|a, b| a[0].total_cmp(&b[0]));
         let [mx, my] = cusped.median_folded_position_kpc;
         assert!(my > 0.0, "the +y side: {my}");
         // The line is straight: the median x and median y belong to its median point.
         let mid = line[line.len() / 2];
         assert!((mx - mid[0]).abs() < 0.03 && (my - mid[1]).abs() < 0.03, "({mx}, {my}) vs {mid:?}");
+        // All on the +y side, so the median distance from the axis is the median y.
+        assert_eq!(cusped.median_offset_kpc, my);
     }
 
     #[test]

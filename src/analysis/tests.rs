@@ -240,3 +240,50 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
     let backwards = on(FamilyName::X1, true);
     assert!(prograde(&backwards) < 0.2, "{backwards:?}");
 }
+
+/// A head-on collision on the lattice, v_x = +u for x < 0 and −u for x > 0: the shock flag
+/// −h∇·v > c_s marks the gas at the jump and nothing beyond the kernels' reach of it (where
+/// ∇·v is exactly 0), ∇·v summed across a row is the jump −2u, and the same flow reversed (gas
+/// streaming apart) is never shocked.
+#[test]
+fn a_colliding_flow_is_shocked_at_the_collision_only() {
+    use super::shocks::find_shocks;
+    let u = 100.0;
+    for (sign, name) in [(1.0, "colliding"), (-1.0, "diverging")] {
+        let snap = lattice(0.05, 1.0, |x, _| [if x < 0.0 { sign * u } else { -sign * u }, 0.0]);
+        let div = Smoother::new(&snap).divergence_at_particles();
+        let reach = 2.0 * snap.h[0] + 1e-9;
+        let shocks = find_shocks(&snap, &div, u / 4.0, 0.0, 10.0, 20.0);
+        for (i, p) in snap.pos.iter().enumerate() {
+            if p[0].abs() > reach {
+                assert_eq!(div[i], 0.0, "{name}: ∇·v = {} at {p:?}, beyond the jump's reach", div[i]);
+                assert!(!shocks.shocked[i], "{name}: shocked at {p:?}");
+            }
+        }
+        if sign > 0.0 {
+            let mut at_jump = 0;
+            for (i, p) in snap.pos.iter().enumerate() {
+                if p[0].abs() < 0.5 * snap.h[i] && p[1].abs() < 0.8 {
+                    assert!(
+                        shocks.shocked[i],
+                        "the collision at {p:?} is not flagged (−h∇·v = {})",
+                        -snap.h[i] * div[i]
+                    );
+                    at_jump += 1;
+                }
+            }
+            assert!(at_jump > 20, "{at_jump} particles at the jump");
+            // One row of the lattice (spacing d along x): Σ ∇·v d = ∫ ∂v_x/∂x dx = −2u (to
+            // rounding on the regular lattice, where the pair terms telescope).
+            let row: f64 = snap.pos.iter().zip(&div).filter(|(p, _)| p[1].abs() < 1e-9).map(|(_, d)| d * 0.05).sum();
+            assert!((row / (-2.0 * u) - 1.0).abs() < 1e-9, "Σ ∇·v dx = {row} across a jump of {}", -2.0 * u);
+            // The flag's threshold is c_s itself: the most compressed particle's −h∇·v = q is
+            // shocked at c_s = 0.9 q and not at 1.1 q.
+            let (k, q) = (0..div.len()).map(|i| (i, -snap.h[i] * div[i])).max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+            assert!(find_shocks(&snap, &div, 0.9 * q, 0.0, 10.0, 20.0).shocked[k]);
+            assert!(!find_shocks(&snap, &div, 1.1 * q, 0.0, 10.0, 20.0).shocked[k]);
+        } else {
+            assert!(shocks.shocked.iter().all(|s| !s), "gas streaming apart is shocked");
+        }
+    }
+}
