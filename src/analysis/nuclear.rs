@@ -274,6 +274,47 @@ mod tests {
         assert!((after - full).abs() < 1e-12 * full.abs());
     }
 
+    /// The budget's torque is the rate at which its angular momentum changes along the orbits:
+    /// pressureless gas on an eccentric ring leading the bar, each particle integrated in Model
+    /// S's full potential over ±dt (orbits::integrate, in the bar frame), changes its inertial
+    /// L = x v_y − y v_x + Ω_p R² at the τ of the middle state, with time taken in Gyr from the
+    /// integration's own kpc/(km/s). This ties the L of the rotating frame, the sign of τ and
+    /// its per-Gyr units to Newton's law, where the −dU/dψ check ties τ to the potential only.
+    #[test]
+    fn the_torque_is_the_rate_of_change_of_the_angular_momentum_along_the_orbits() {
+        let model = model_s();
+        let ext = External::new(&model, 0.0, BarGrowth::NonAxisymmetric);
+        let frame = orbits::Frame::new(&model);
+        let dt = 1e-5; // kpc/(km/s)
+                       // Leading the bar by 40°, elongated, with a radial velocity: an orbit-crossing state.
+        let start = ring(
+            90,
+            0.7,
+            |th| 1.0 + 0.8 * (2.0 * (th - 40f64.to_radians())).cos(),
+            |th| {
+                let w = 150.0 - ext.omega_p * 0.7;
+                [-w * th.sin() + 30.0 * th.cos(), w * th.cos() + 30.0 * th.sin()]
+            },
+        );
+        let moved = |t: f64| {
+            let mut s = start.clone();
+            for i in 0..s.pos.len() {
+                let z0 = [s.pos[i][0], s.pos[i][1], s.vel[i][0], s.vel[i][1]];
+                let (z, _) = orbits::integrate::integrate(&frame, &z0, t, 1e-13).unwrap();
+                (s.pos[i], s.vel[i]) = ([z[0], z[1]], [z[2], z[3]]);
+            }
+            nuclear_budget(&s, &ext, &[0.0, 1.5])
+        };
+        let (before, mid, after) = (nuclear_budget(&start, &ext, &[0.0, 1.5]), moved(dt), moved(2.0 * dt));
+        let rate = (after.angular_momentum - before.angular_momentum) / (2.0 * dt * GYR_PER_TIME_UNIT);
+        assert!(mid.bar_torque < 0.0, "gas leading the bar is pulled back: {:e}", mid.bar_torque);
+        assert!(
+            (rate - mid.bar_torque).abs() < 1e-5 * mid.bar_torque.abs(),
+            "dL/dt = {rate:e}, τ = {:e}",
+            mid.bar_torque
+        );
+    }
+
     #[test]
     fn ring_edges_must_increase_from_zero_or_more() {
         assert!(check_edges(&DEFAULT_EDGES).is_ok());
