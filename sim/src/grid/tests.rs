@@ -44,29 +44,38 @@ fn recycling_follows_the_exact_solution_of_eq_5_and_keeps_the_velocity() {
 /// rotating-frame equations (gravity, centrifugal and Coriolis forces balance the bar-frame
 /// rotation (v_c − Ω_p R)), so after a bar period on a coarse 128² grid (dx = 0.125 kpc) Σ and
 /// the velocity must still be those of the start, to the scheme's truncation error, outside
-/// 1 kpc (8 cells; nearer the centre the fast rotation is resolved by too few cells).
+/// 1 kpc (8 cells; nearer the centre the fast rotation is resolved by too few cells). That
+/// error is second order: from 64² to 128² its rms falls at least 3-fold in Σ and in v (first
+/// order would give 2; measured 5.1 and 5.2, and 4.7 and 5.0 on to 256²).
 #[test]
 fn the_axisymmetric_disc_stays_in_equilibrium_in_the_rotating_frame() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/models/S.toml");
     let mut m = Model::from_file(path).unwrap();
     m.bar = None;
-    let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
-    let sigma0 = 1e6;
-    let mut g = Grid::new(ext, &GridSpec { cells: 128, ..GridSpec::default() }, 15.0, sigma0, 0.0);
-    let start = g.cells();
-    g.advance_to(0.2).unwrap();
-    let (mut ds, mut dv) = (0.0f64, 0.0f64);
-    let end = g.cells();
-    assert!(end.iter().all(|c| c.sigma.is_finite() && c.vel[0].is_finite() && c.vel[1].is_finite()));
-    for (a, b) in start.iter().zip(end) {
-        let r = a.pos[0].hypot(a.pos[1]);
-        if (1.0..6.0).contains(&r) {
-            ds = ds.max((b.sigma / a.sigma - 1.0).abs());
-            dv = dv.max((b.vel[0] - a.vel[0]).hypot(b.vel[1] - a.vel[1]));
+    // (max |ΔΣ/Σ|, max |Δv|, rms |ΔΣ/Σ|, rms |Δv|) over 1–6 kpc after 0.2 Gyr on `cells`².
+    let errors = |cells: usize| {
+        let ext = External::new(&m, 0.0, BarGrowth::NonAxisymmetric);
+        let mut g = Grid::new(ext, &GridSpec { cells, ..GridSpec::default() }, 15.0, 1e6, 0.0);
+        let start = g.cells();
+        g.advance_to(0.2).unwrap();
+        let end = g.cells();
+        assert!(end.iter().all(|c| c.sigma.is_finite() && c.vel[0].is_finite() && c.vel[1].is_finite()));
+        let (mut ds, mut dv, mut ss, mut sv, mut n) = (0.0f64, 0.0f64, 0.0, 0.0, 0.0);
+        for (a, b) in start.iter().zip(end) {
+            if (1.0..6.0).contains(&a.pos[0].hypot(a.pos[1])) {
+                let (es, ev) = ((b.sigma / a.sigma - 1.0).abs(), (b.vel[0] - a.vel[0]).hypot(b.vel[1] - a.vel[1]));
+                (ds, dv, ss, sv, n) = (ds.max(es), dv.max(ev), ss + es * es, sv + ev * ev, n + 1.0);
+            }
         }
-    }
-    eprintln!("max |ΔΣ/Σ| {ds:.2e}, max |Δv| {dv:.2e} km/s");
+        (ds, dv, (ss / n).sqrt(), (sv / n).sqrt())
+    };
+    let (ds, dv, rms_s, rms_v) = errors(128);
     assert!(ds < 0.015 && dv < 1.0, "max |ΔΣ/Σ| {ds}, max |Δv| {dv} km/s");
+    let (_, _, coarse_s, coarse_v) = errors(64);
+    assert!(
+        coarse_s > 3.0 * rms_s && coarse_v > 3.0 * rms_v,
+        "rms ΔΣ/Σ {coarse_s:.2e} → {rms_s:.2e}, Δv {coarse_v:.2e} → {rms_v:.2e}"
+    );
 }
 
 /// The force is exactly linear in the ramp A(t): the two precomputed parts give
