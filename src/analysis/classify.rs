@@ -326,6 +326,53 @@ mod tests {
         assert_eq!(decide(&e).mode, Mode::Unsettled);
     }
 
+    /// Each dividing line of the README's criteria, pinned on both sides of it: the settling
+    /// time (full strength plus one bar period), the fewest inner particles, the shock's
+    /// 2 h, the occupation's two-thirds majority and the orientation's 15° from 45° for
+    /// "clear", and the 45° line itself.
+    #[test]
+    fn each_criterion_divides_where_the_readme_says() {
+        let base = settled();
+        let settles = base.bar_full_at_gyr + SETTLING_PERIODS * base.bar_period_gyr;
+        let mode = |e: Evidence| decide(&e).mode;
+        let verdict = |e: Evidence| {
+            let v = decide(&e);
+            (v.mode, v.confidence)
+        };
+        assert_eq!(mode(Evidence { t_gyr: settles - 1e-6, ..settled() }), Mode::Unsettled);
+        assert_eq!(mode(Evidence { t_gyr: settles + 1e-6, ..settled() }), Mode::OffAxis);
+        let n = MIN_INNER_PARTICLES;
+        assert_eq!(mode(Evidence { inner_particles: n - 1, ..settled() }), Mode::Unsettled);
+        assert_eq!(mode(Evidence { inner_particles: n, ..settled() }), Mode::OffAxis);
+        // The shock alone against the other two votes: it turns a clear verdict marginal when
+        // it lies within 2 h of the axis (h = 0.1 kpc).
+        assert_eq!(verdict(Evidence { shock_offset_kpc: Some(0.21), ..settled() }), (Mode::OffAxis, Confidence::Clear));
+        assert_eq!(
+            verdict(Evidence { shock_offset_kpc: Some(0.19), ..settled() }),
+            (Mode::OffAxis, Confidence::Marginal)
+        );
+        // Two thirds of the x1 + x2 gas on x2 is clear; less, marginal.
+        let share =
+            |x2: f64, x1: f64| verdict(Evidence { x2_mass_fraction: x2, x1_inner_mass_fraction: x1, ..settled() });
+        assert_eq!(share(0.67, 0.33), (Mode::OffAxis, Confidence::Clear));
+        assert_eq!(share(0.6, 0.35), (Mode::OffAxis, Confidence::Marginal));
+        // The disc at least 15° from 45° is clear; nearer, marginal; across 45° it votes on-axis.
+        let angle = |deg: f64| verdict(Evidence { inner_disk_orientation_deg: deg, ..settled() });
+        assert_eq!(angle(61.0), (Mode::OffAxis, Confidence::Clear));
+        assert_eq!(angle(59.0), (Mode::OffAxis, Confidence::Marginal));
+        assert_eq!(angle(46.0), (Mode::OffAxis, Confidence::Marginal));
+        let on_side =
+            Evidence { x2_mass_fraction: 0.1, x1_inner_mass_fraction: 0.8, shock_offset_kpc: Some(0.1), ..settled() };
+        assert_eq!(
+            verdict(Evidence { inner_disk_orientation_deg: 44.0, ..on_side.clone() }),
+            (Mode::OnAxis, Confidence::Marginal)
+        );
+        assert_eq!(
+            verdict(Evidence { inner_disk_orientation_deg: 29.0, ..on_side }),
+            (Mode::OnAxis, Confidence::Clear)
+        );
+    }
+
     #[test]
     fn youth_and_an_empty_centre_are_unsettled() {
         let e = Evidence { t_gyr: 0.0, ..settled() };
