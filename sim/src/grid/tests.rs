@@ -335,7 +335,12 @@ fn logged_rates(name: &str, mut g: Grid, t_end: f64) -> Vec<(f64, f64, f64)> {
 /// A constructed inflow: gas of uniform Σ0 streaming radially inwards at V = 10 km/s, with no
 /// galaxy and a sound speed of 1 km/s (so it coasts). Continuity gives Σ(R, t) = Σ0 (R + V t)/R,
 /// so the inflow through R = 1 kpc is Ṁ = 2π R Σ0 V (1 + V t / R), linear in t: each log row's
-/// rate must be that at the middle of its interval. On 128² cells of 1/32 kpc.
+/// rate must be that at the middle of its interval. On 128² cells of 1/32 kpc. The log counts
+/// the cells whose centres lie inside 1 kpc, whose edge is a staircase: through any closed
+/// curve around the centre this flow carries Σ0 V (∫ dA/R + 2π V t) (the divergence theorem
+/// for r̂, and ∮ r̂·n/R dl = 2π), with the integral over the counted cells; against that the
+/// log's rates hold to 2e-3 (measured 6e-4; a rate taken at an end of its interval instead of
+/// the middle is 0.35–1.1% off here).
 #[test]
 fn the_grid_log_measures_a_constructed_inflow_through_1_kpc() {
     let (sigma0, v_in) = (1e6, 10.0);
@@ -345,13 +350,34 @@ fn the_grid_log_measures_a_constructed_inflow_through_1_kpc() {
     });
     // Four of the SPH's largest steps (output.every / 32 = 1.5625e-3 Gyr).
     let t_end = 4.0 * 0.05 / 32.0 / GYR_PER_TIME_UNIT;
+    let dx = g.dx;
+    let cells: Vec<[f64; 2]> = g.cells().iter().map(|c| c.pos).filter(|p| p[0].hypot(p[1]) < 1.0).collect();
+    // ∫ dA/R over the counted cells, by 16 × 16 midpoints in each.
+    let s_region: f64 = cells
+        .iter()
+        .map(|c| {
+            let k = 16;
+            (0..k * k)
+                .map(|q| {
+                    let (x, y) = (
+                        c[0] + dx * ((q % k) as f64 + 0.5) / k as f64 - 0.5 * dx,
+                        c[1] + dx * ((q / k) as f64 + 0.5) / k as f64 - 0.5 * dx,
+                    );
+                    dx * dx / (k * k) as f64 / x.hypot(y)
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    let staircase = |t: f64| sigma0 * v_in * (s_region + 2.0 * std::f64::consts::PI * v_in * t) / GYR_PER_TIME_UNIT;
     let rows = logged_rates("inflow", g, t_end);
     assert_eq!(rows.len(), 4, "{rows:?}");
     let mut t_prev = 0.0;
     for &(t, mdot, recycling) in &rows {
         let t_mid = 0.5 * (t + t_prev) / GYR_PER_TIME_UNIT;
-        let exact = 2.0 * std::f64::consts::PI * sigma0 * v_in * (1.0 + v_in * t_mid) / GYR_PER_TIME_UNIT;
-        assert!((mdot / exact - 1.0).abs() < 0.01, "at {t} Gyr: Ṁ {mdot:.4e}, exact {exact:.4e}");
+        let circle = 2.0 * std::f64::consts::PI * sigma0 * v_in * (1.0 + v_in * t_mid) / GYR_PER_TIME_UNIT;
+        assert!((mdot / circle - 1.0).abs() < 0.01, "at {t} Gyr: Ṁ {mdot:.4e}, through the circle {circle:.4e}");
+        let exact = staircase(t_mid);
+        assert!((mdot / exact - 1.0).abs() < 2e-3, "at {t} Gyr: Ṁ {mdot:.6e}, through the cells' edge {exact:.6e}");
         assert_eq!(recycling, 0.0);
         t_prev = t;
     }
