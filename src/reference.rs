@@ -95,10 +95,10 @@ mod tests {
 
     /// Section 4.1: S-2's 4/1 spiral shock starts on the major axis at ≈ 3.7 kpc, "where the x1
     /// family meets the 4/1 family". Model S's 4/1 orbits cross the major axis on both sides of
-    /// that point (to the paper's rounding of 0.05 kpc): the 4/1 curve spans it (x1, reaching the
-    /// bar's end, is checked in the orbits crate).
+    /// that point (to the paper's rounding of 0.05 kpc), 3.40–4.16 kpc. (Where barflow's x1
+    /// branch turns into 4/1, 3.97 kpc, is not held to 3.7 here: the README compares them.)
     #[test]
-    fn x1_meets_4_1_where_the_papers_s2_shock_starts() {
+    fn the_4_1_family_spans_where_the_papers_s2_shock_starts() {
         use orbits::families::{Families, FamilyName, FamilyOptions};
         let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models");
         let m = orbits::Model::from_file(models.join("S.toml")).unwrap();

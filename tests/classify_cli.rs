@@ -239,7 +239,7 @@ fn shocks_start_farther_out_in_colder_gas() {
 ///    x2 0.46–0.51 against x1 0.38–0.43 with recycling, x1 0.67–0.74 without, the gas inside
 ///    1 kpc 2.5–2.8e6 against 3.6e7 M☉.)
 ///
-/// The cold start has S-2's parameters, so its shocks must start on the major axis where the
+/// The cold start has S-2's parameters (at 8000 particles, to 0.4 Gyr), so its shocks must start on the major axis where the
 /// paper's S-2 has them (Section 4.1, ≈ 3.7 kpc), to the paper's rounding and the shock's own
 /// width, two smoothing lengths of the shocked gas.
 #[test]

@@ -21,7 +21,7 @@ fn steps(v: &Value) -> Vec<(f64, bool)> {
 }
 
 /// Model A between A-1's 10 km/s (off-axis in Table 1) and 30 km/s: the ends keep the paper's
-/// modes, the midpoint 20 km/s (A-3's c_s) is on-axis, so the switch lies below Model S's
+/// modes, the midpoint 20 km/s (A-3's c_s, here without A-3's recycling) is on-axis, so the switch lies below Model S's
 /// 20–25 km/s (Section 4.4: the stronger bar has the lower critical sound speed). (These small
 /// runs say nothing sharper: at 15 km/s, 8000 particles and 0.4 Gyr the evidence is split, x2
 /// 0.87 against a round central disc and a shock near the axis.)
@@ -40,6 +40,7 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let c = v["critical_sound_speed"].as_f64().unwrap();
     let [lo, hi] = [v["bracket"][0].as_f64().unwrap(), v["bracket"][1].as_f64().unwrap()];
     assert_eq!([lo, hi], [10.0, 20.0], "{v}");
+    assert!(lo < c && c < hi, "{v}");
     // Below Model S's transition (the paper's lower end of it, Fig. 5).
     assert!(c < barflow::reference::number("section_4", "cs_transition_S", "lo"), "{v}");
     // Narrowed with --reuse: the finished steps are classified from their folders, as the

@@ -628,9 +628,10 @@ mod tests {
 
     #[test]
     fn agrees_with_ode_solvers_dop853() {
-        // The same method coded independently (ode_solvers 0.6, its own step control): a slip
-        // in our transcription of the tableau or of the controller would show here, at tight
-        // tolerance, over a bar orbit and a box-like orbit through the centre of each model.
+        // The same method coded independently (ode_solvers 0.6, its own step control): our
+        // stepper must reach the same end states at tight tolerance, over a bar orbit and a
+        // box-like orbit through the centre of each model. (A coefficient slip small enough for
+        // the error control to absorb shows in the order test above, not here.)
         for name in ["S", "A"] {
             let m = model(name);
             let fr = Frame::new(&m);

@@ -131,9 +131,9 @@ impl Model {
         let r = TomlReader::new(file);
         let table = r.parse(text)?;
         // A run file (its `model` names the model file) given where a model file belongs.
-        if let (Some(toml::Value::String(m)), None) = (table.get("model"), table.get("pattern_speed")) {
-            let why = format!("this looks like a run file, not a model file: give the model file it names ({m}, relative to the run file's folder)");
-            return Err(r.err("model", table.get("model"), &why));
+        if let (Some(v @ toml::Value::String(_)), None) = (table.get("model"), table.get("pattern_speed")) {
+            let why = "this looks like a run file, not a model file: give the model file it names (a path relative to the run file's folder)";
+            return Err(r.err("model", Some(v), why));
         }
         r.check_keys(&table, "", TOP_KEYS)?;
         let name = match table.get("name") {
@@ -442,7 +442,8 @@ mod tests {
         // A run file where a model file belongs is called one, with the model file it names.
         let e = error_of("model = \"../models/S.toml\"\nsound_speed = 15.0\n");
         assert_eq!(e.key.as_deref(), Some("model"));
-        assert!(e.message.contains("looks like a run file") && e.message.contains("../models/S.toml"), "{e}");
+        assert!(e.message.contains("looks like a run file"), "{e}");
+        assert_eq!(e.value.as_deref(), Some("\"../models/S.toml\""), "{e}");
     }
 
     /// (key, value) of the error for S with `from` replaced by `to`.

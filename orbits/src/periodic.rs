@@ -31,6 +31,8 @@ pub const L_SCALE: f64 = 1.0;
 pub const V_SCALE: f64 = 100.0;
 /// Convergence: |ẏ_c| / |u₀| below this, i.e. the return map closes to 1e-10 relative.
 pub const RESIDUAL_TOL: f64 = 1e-10;
+/// Convergence of the E_J or plane constraint, in the scaled variables.
+pub const CONSTRAINT_TOL: f64 = 1e-12;
 
 /// Why no periodic orbit was found.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -38,12 +40,15 @@ pub enum FindError {
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrationError),
     /// `residual` is ẏ_c at the last iterate, `tolerance` what it had to fall below
-    /// ([`RESIDUAL_TOL`] of |u₀|); the E_J or continuation-plane constraint must also hold to 1e-12.
+    /// ([`RESIDUAL_TOL`] of max(|u₀|, 1 km/s)); `constraint` the E_J or continuation-plane
+    /// constraint's residual there (scaled, to fall below [`CONSTRAINT_TOL`]).
     #[error(
         "Newton did not converge in {iterations} iterations (ẏ_c = {residual:.2e} km/s against a tolerance of \
-         {tolerance:.2e} km/s, and the E_J or plane constraint to 1e-12)"
+         {tolerance:.2e} km/s; the E_J or plane constraint {constraint:.2e} against {CONSTRAINT_TOL:.0e})"
     )]
-    NoConvergence { residual: f64, tolerance: f64, iterations: usize },
+    NoConvergence { residual: f64, tolerance: f64, constraint: f64, iterations: usize },
+    #[error("Newton's Jacobian is singular after {iterations} iterations (ẏ_c = {residual:.2e} km/s)")]
+    Singular { residual: f64, iterations: usize },
     #[error("the launch point lies outside the zero-velocity curve")]
     Forbidden,
 }
@@ -137,9 +142,9 @@ pub fn correct(
     max_iter: usize,
 ) -> Result<Solution, FindError> {
     let (mut y0, mut u0) = (guess[0], guess[1]);
-    let mut last_res = f64::INFINITY;
     let tolerance = |u0: f64| RESIDUAL_TOL * u0.abs().max(1.0);
-    for it in 0..=max_iter {
+    let mut it = 0;
+    loop {
         if y0 <= 0.0 {
             return Err(FindError::Forbidden);
         }
@@ -155,27 +160,30 @@ pub fn correct(
             }
             Constraint::Plane { p0, n } => (n[0] * (y0 / L_SCALE - p0[0]) + n[1] * (u0 / V_SCALE - p0[1]), n),
         };
-        let done = r.abs() < tolerance(u0) && c.abs() < 1e-12;
+        let done = r.abs() < tolerance(u0) && c.abs() < CONSTRAINT_TOL;
         if done {
             return Ok(Solution { y0, u0, half, grad: gs, iterations: it });
         }
         if it == max_iter || !r.is_finite() {
-            last_res = r;
-            break;
+            return Err(FindError::NoConvergence {
+                residual: r,
+                tolerance: tolerance(u0),
+                constraint: c,
+                iterations: it,
+            });
         }
         let jm = Matrix2::new(gs[0], gs[1], cg[0], cg[1]);
         let rhs = Vector2::new(-r / V_SCALE, -c);
         let Some(dp) = jm.lu().solve(&rhs) else {
-            return Err(FindError::NoConvergence { residual: r, tolerance: tolerance(u0), iterations: it });
+            return Err(FindError::Singular { residual: r, iterations: it });
         };
         // Damp steps that would jump across the diagram.
         let len = dp.norm();
         let damp = if len > 0.2 { 0.2 / len } else { 1.0 };
         y0 += damp * dp[0] * L_SCALE;
         u0 += damp * dp[1] * V_SCALE;
-        last_res = r;
+        it += 1;
     }
-    Err(FindError::NoConvergence { residual: last_res, tolerance: tolerance(u0), iterations: max_iter })
 }
 
 /// A symmetric periodic orbit with its stability.

@@ -331,9 +331,11 @@ mod tests {
                 // For v = A r the SPH estimates are the lattice's kernel moments
                 // M_ab = Σ_j m_j g_ij d_a d_b (d = r_i − r_j, ∇_i W̄_ij = g_ij d) contracted with A:
                 // ∇·v = −(A_xx M_xx + A_yy M_yy + (A_xy + A_yx) M_xy)/Σ_i and
-                // ∇×v = (A_yx M_xx − A_xy M_yy + (A_yy − A_xx) M_xy)/Σ_i, here with A = [[3, −5],
+                // ∇×v = −(A_yx M_xx − A_xy M_yy + (A_yy − A_xx) M_xy)/Σ_i, here with A = [[3, −5],
                 // [5, 2]]. On a lattice the moments are −Σ_i (1 + 2.7%) δ_ab (h = 1.12 d), so the
-                // estimates are exact to that factor, and to rounding given the moments.
+                // estimates are exact to that factor. The moments are summed here from the same
+                // kernel and neighbours, so the 1e-10 check is of the velocity terms' contraction
+                // (which difference, which component, which sign); the 3.5% bounds are of the kernel.
                 let (mut mxx, mut myy, mut mxy) = (0.0, 0.0, 0.0);
                 for &j in &lists[i] {
                     let o = &sl[j as usize];
@@ -343,9 +345,9 @@ mod tests {
                         (mxx + o.mass * g * dx * dx, myy + o.mass * g * dy * dy, mxy + o.mass * g * dx * dy);
                 }
                 let div = -(3.0 * mxx + 2.0 * myy) / d.sigma;
-                let curl = (5.0 * mxx + 5.0 * myy - mxy) / d.sigma;
+                let curl = -(5.0 * mxx + 5.0 * myy - mxy) / d.sigma;
                 assert!((d.divv - div).abs() < 1e-10 * div.abs(), "div {} against {div}", d.divv);
-                assert!((d.curlv - curl.abs()).abs() < 1e-10 * curl.abs(), "curl {} against {curl}", d.curlv);
+                assert!(curl > 0.0 && (d.curlv - curl).abs() < 1e-10 * curl, "curl {} against {curl}", d.curlv);
                 assert!((d.divv / 5.0 - 1.0).abs() < 0.035, "div {}", d.divv);
                 assert!((d.curlv / 10.0 - 1.0).abs() < 0.035, "curl {}", d.curlv);
                 assert!((d.divv / d.curlv - 0.5).abs() < 1e-4, "div/curl {}", d.divv / d.curlv);

@@ -673,7 +673,8 @@ mod tests {
     /// point (trapezoid rule). With block steps a pair's two kicks need not fall together, so
     /// this holds to the integration error, which is second order: with the steps 4 times
     /// shorter (orbit_factor, the binding condition here) the mismatch falls about 16-fold
-    /// (measured 0.43% → 0.026% of ΔL_z). (r_cut is lifted: the disc edge's per-particle pressure
+    /// (measured 0.43% → 0.026% of ∫|τ| dt, here |∫τ dt| as the torque keeps its sign; asserted
+    /// below 1% and at least 8-fold). (r_cut is lifted: the disc edge's per-particle pressure
     /// cut is not antisymmetric.)
     #[test]
     fn the_gas_angular_momentum_changes_only_by_the_bars_torque() {

@@ -429,7 +429,8 @@ mod tests {
         // about (c_s²/R_s)/κ ≈ 40 km/s (measured: rms v_R up to 32 km/s over 1.5–4 kpc). The
         // supported disc stays within a fifth of that (measured 4 km/s, a slow outflow of 2–4
         // km/s at 2.5–4 kpc, the same at 16000 particles); with the pressure force 20% too
-        // strong it moves at 12 km/s, 20% too weak at 6 against a control of 26 (both fail).
+        // strong it moves at 12 km/s against its control's 36, 20% too weak at 5.9 against 26
+        // (both fail, the second by 13%).
         let (r_s, cs) = (1.0, 60.0);
         let m = model("S").without_bar();
         let cfg = config(&["particles=4000", "t_end=0.12", "output.every=0.02", "sound_speed=60"]);
@@ -449,7 +450,7 @@ mod tests {
                 .collect();
             Simulation::with_state(cfg.clone(), m.clone(), pos.clone(), vel, mass.clone()).unwrap()
         };
-        // Mass-weighted rms radial velocity over 1.5–4 kpc, and Σ(R) there.
+        // Mass-weighted rms radial velocity over 1.5–4 kpc.
         let ring = |s: &Snapshot| {
             let (mut w, mut v2) = (0.0, 0.0);
             for ((p, v), m) in s.pos.iter().zip(&s.vel).zip(&s.mass) {
@@ -709,12 +710,11 @@ mod tests {
         let start = Simulation::with_model(cfg.clone(), m.clone()).unwrap();
         let p = start.particles();
         let n = p.len();
-        let half = |v: &[[f64; 2]]| v.to_vec();
         let mirrored = |v: &[[f64; 2]]| {
             v.iter().chain(v).enumerate().map(|(i, x)| if i < n { *x } else { [-x[0], -x[1]] }).collect()
         };
         let mut sym =
-            Simulation::with_state(cfg.clone(), m.clone(), half(&p.pos), half(&p.vel), p.mass.clone()).unwrap();
+            Simulation::with_state(cfg.clone(), m.clone(), p.pos.clone(), p.vel.clone(), p.mass.clone()).unwrap();
         let full_cfg = RunConfig { point_symmetry: false, ..cfg };
         let mass = p.mass.iter().chain(&p.mass).copied().collect();
         let mut full = Simulation::with_state(full_cfg, m, mirrored(&p.pos), mirrored(&p.vel), mass).unwrap();
@@ -798,8 +798,8 @@ mod tests {
     #[test]
     fn the_neighbour_number_stays_near_n0_in_a_barred_flow() {
         // eq. (12) aims at N_i ≈ N0 = 4πζ² everywhere and at all times, in the bar's shocks too:
-        // after the bar has grown and the gas has piled up in its shocks (Σ up to 7 Σ0), the
-        // median count and the median over the densest tenth of the gas both lie within two of
+        // after the bar has grown and the gas has piled up in its shocks (the densest tenth at
+        // about 2 Σ0), the median count and the median over the densest tenth of the gas both lie within two of
         // N0, for ζ = 1.2 and 1.8 (a count that did not follow ζ² would miss the second by 2.25×).
         let m = model("S");
         for zeta in [1.2, 1.8] {
@@ -817,8 +817,9 @@ mod tests {
             let mut by_density: Vec<usize> = (0..p.len()).collect();
             by_density.sort_by(|&a, &b| p.sigma[b].total_cmp(&p.sigma[a]));
             let densest = median(by_density[..p.len() / 10].iter().map(|&i| f64::from(p.n_ngb[i])).collect());
-            let (lo, hi) = (p.sigma[by_density[p.len() - 1]], p.sigma[by_density[0]]);
-            assert!(hi > 3.0 * lo, "the bar has compressed the gas: Σ {lo:.3e}..{hi:.3e}");
+            let compressed = median(by_density[..p.len() / 10].iter().map(|&i| p.sigma[i]).collect());
+            // Σ0 = 1 M☉/pc² = 1e6 M☉/kpc²; measured 2.0 and 1.9 Σ0.
+            assert!(compressed > 1.5e6, "the bar has compressed the densest tenth to only Σ = {compressed:.3e}");
             // Within two of N0 (the counts are whole numbers; measured: 18 and 41, both ways).
             assert!((all - n0).abs() <= 2.0, "ζ = {zeta}: median N {all} against N0 = {n0:.1}");
             assert!((densest - n0).abs() <= 2.0, "ζ = {zeta}: densest tenth's median N {densest} against N0 = {n0:.1}");

@@ -355,22 +355,22 @@ mod tests {
         let share =
             |x2: f64, x1: f64| verdict(Evidence { x2_mass_fraction: x2, x1_inner_mass_fraction: x1, ..settled() });
         assert_eq!(share(0.67, 0.33), (Mode::OffAxis, Confidence::Clear));
-        assert_eq!(share(0.6, 0.35), (Mode::OffAxis, Confidence::Marginal));
-        // The disc at least 15° from 45° is clear; nearer, marginal; across 45° it votes on-axis.
+        assert_eq!(share(0.66, 0.34), (Mode::OffAxis, Confidence::Marginal));
+        // The disc at least 15° from 45° is clear, nearer marginal, on either side.
         let angle = |deg: f64| verdict(Evidence { inner_disk_orientation_deg: deg, ..settled() });
         assert_eq!(angle(61.0), (Mode::OffAxis, Confidence::Clear));
         assert_eq!(angle(59.0), (Mode::OffAxis, Confidence::Marginal));
-        assert_eq!(angle(46.0), (Mode::OffAxis, Confidence::Marginal));
         let on_side =
             Evidence { x2_mass_fraction: 0.1, x1_inner_mass_fraction: 0.8, shock_offset_kpc: Some(0.1), ..settled() };
-        assert_eq!(
-            verdict(Evidence { inner_disk_orientation_deg: 44.0, ..on_side.clone() }),
-            (Mode::OnAxis, Confidence::Marginal)
-        );
-        assert_eq!(
-            verdict(Evidence { inner_disk_orientation_deg: 29.0, ..on_side }),
-            (Mode::OnAxis, Confidence::Clear)
-        );
+        let on_angle = |deg: f64| verdict(Evidence { inner_disk_orientation_deg: deg, ..on_side.clone() });
+        assert_eq!(on_angle(29.0), (Mode::OnAxis, Confidence::Clear));
+        assert_eq!(on_angle(31.0), (Mode::OnAxis, Confidence::Marginal));
+        // The 45° line itself: with the occupation voting off-axis and no shock vote, the disc
+        // at 46° agrees with it and at 44° splits the evidence.
+        let no_shock =
+            |deg: f64| decide(&Evidence { inner_disk_orientation_deg: deg, shock_offset_kpc: None, ..settled() });
+        assert_eq!((no_shock(46.0).mode, no_shock(46.0).confidence), (Mode::OffAxis, Confidence::Marginal));
+        assert_eq!(no_shock(44.0).unsettled_because, Some(Unsettled::Split));
     }
 
     #[test]

@@ -275,7 +275,7 @@ mod tests {
     }
 
     /// The budget's torque is the rate at which its angular momentum changes along the orbits:
-    /// pressureless gas on an eccentric ring leading the bar, each particle integrated in Model
+    /// pressureless gas on a ring weighted in m = 2 leading the bar, each particle integrated in Model
     /// S's full potential over ±dt (orbits::integrate, in the bar frame), changes its inertial
     /// L = x v_y − y v_x + Ω_p R² at the τ of the middle state, with time taken in Gyr from the
     /// integration's own kpc/(km/s). This ties the L of the rotating frame, the sign of τ and
@@ -285,8 +285,9 @@ mod tests {
         let model = model_s();
         let ext = External::new(&model, 0.0, BarGrowth::NonAxisymmetric);
         let frame = orbits::Frame::new(&model);
-        let dt = 1e-5; // kpc/(km/s)
-                       // Leading the bar by 40°, elongated, with a radial velocity: an orbit-crossing state.
+        // kpc/(km/s)
+        let dt = 1e-5;
+        // Leading the bar by 40°, weighted in m = 2, with a radial velocity: an orbit-crossing state.
         let start = ring(
             90,
             0.7,

@@ -211,8 +211,9 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
         let mut s = Snapshot::default();
         let fam = families.get(name).unwrap();
         for o in fam.orbits().filter(|o| o.max_abs_x.max(o.max_abs_y) < ilr).step_by(3) {
-            // 37 samples: prime to the classifier's 256, so no particle sits on a sample.
-            for (_, z) in o.sample(&frame, 37, 1e-10).unwrap().iter().skip(1) {
+            // 37 phases prime to the classifier's 256, so that no particle sits on a sample
+            // (the ends, t = 0 and T, are the launch point, which the classifier samples).
+            for (_, z) in &o.sample(&frame, 37, 1e-10).unwrap()[1..37] {
                 let sign = if reverse { -1.0 } else { 1.0 };
                 s.pos.push([z[0], z[1]]);
                 s.vel.push([sign * z[2], sign * z[3]]);
@@ -248,9 +249,9 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
 #[test]
 fn a_colliding_flow_is_shocked_at_the_collision_only() {
     use super::shocks::find_shocks;
-    let u = 100.0;
+    let (u, d) = (100.0, 0.05);
     for (sign, name) in [(1.0, "colliding"), (-1.0, "diverging")] {
-        let snap = lattice(0.05, 1.0, |x, _| [if x < 0.0 { sign * u } else { -sign * u }, 0.0]);
+        let snap = lattice(d, 1.0, |x, _| [if x < 0.0 { sign * u } else { -sign * u }, 0.0]);
         let div = Smoother::new(&snap).divergence_at_particles();
         let reach = 2.0 * snap.h[0] + 1e-9;
         let shocks = find_shocks(&snap, &div, u / 4.0, 0.0, 10.0, 20.0);
@@ -274,8 +275,9 @@ fn a_colliding_flow_is_shocked_at_the_collision_only() {
             }
             assert!(at_jump > 20, "{at_jump} particles at the jump");
             // One row of the lattice (spacing d along x): Σ ∇·v d = ∫ ∂v_x/∂x dx = −2u (to
-            // rounding on the regular lattice, where the pair terms telescope).
-            let row: f64 = snap.pos.iter().zip(&div).filter(|(p, _)| p[1].abs() < 1e-9).map(|(_, d)| d * 0.05).sum();
+            // rounding on the regular lattice, where the pair terms telescope and B⁻¹ removes
+            // the kernel's moment; the plain SPH sum would give −2u times that moment).
+            let row: f64 = snap.pos.iter().zip(&div).filter(|(p, _)| p[1].abs() < 1e-9).map(|(_, dv)| dv * d).sum();
             assert!((row / (-2.0 * u) - 1.0).abs() < 1e-9, "Σ ∇·v dx = {row} across a jump of {}", -2.0 * u);
             // The flag's threshold is c_s itself: the most compressed particle's −h∇·v = q is
             // shocked at c_s = 0.9 q and not at 1.1 q.

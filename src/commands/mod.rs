@@ -43,11 +43,15 @@ pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(si
     use crate::error::input_error;
     let config = sim::config::RunConfig::from_file(runfile, set).map_err(|e| input_error(e.to_string()))?;
     let model = orbits::Model::from_file(&config.model).map_err(|e| {
-        let dir = runfile.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-        let hint = if std::path::Path::new(&config.model).exists() {
-            String::new()
-        } else {
-            format!(" (a relative model path is taken from the run file's folder, {})", dir.display())
+        // A relative `model` was joined to the run file's folder; say so when that is not found.
+        let dir = runfile.parent().filter(|d| !d.as_os_str().is_empty());
+        let joined = dir.is_some_and(|d| std::path::Path::new(&config.model).starts_with(d));
+        let missing = matches!(std::path::Path::new(&config.model).try_exists(), Ok(false));
+        let hint = match dir {
+            Some(d) if joined && missing => {
+                format!(" (a relative model path is taken from the run file's folder, {})", d.display())
+            }
+            _ => String::new(),
         };
         input_error(format!("{}: key `model`: {e}{hint}", runfile.display()))
     })?;

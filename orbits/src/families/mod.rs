@@ -477,13 +477,14 @@ mod tests {
             let (b2, b3) = (x2.ej_range().0, x3.ej_range().0);
             assert!((b2 - b3).abs() < 1e-3 * (f.ej_l1 - f.ej_centre), "{name}: x2 born at {b2}, x3 at {b3}");
             // x2 crosses the bar's major axis inside the outer ILR (its long axis, across the
-            // bar, reaches beyond the m = 0 resonance radius: 2.24 against 2.04 kpc in S); mostly
+            // bar, reaches beyond the ILR of the m = 0 potential: 2.24 against 2.04 kpc in S); mostly
             // stable; x3 mostly unstable.
             let ilr = *res.ilr.last().unwrap();
             assert!(x2.orbits().all(|o| o.x0 < ilr), "{name}: x2 crosses the major axis beyond the ILR {ilr}");
             assert!(x2.branches.iter().all(|b| b.stable_fraction() > 0.5));
             assert!(x3.branches.iter().all(|b| b.stable_fraction() < 0.5));
-            // x1 supports the bar out to its end (and beyond, toward corotation).
+            // x1 orbits reach past the bar's end: the main branch turns into 4/1 inside it
+            // (3.97 kpc in S, README), the x1 arcs between the UHR and corotation carry x1 on.
             let x1 = f.get(FamilyName::X1).expect("x1 exists");
             let far = x1.orbits().map(|o| o.x0).fold(0.0, f64::max);
             let a = m.bar.as_ref().unwrap().a;

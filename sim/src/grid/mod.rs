@@ -55,8 +55,10 @@ pub const MIN_HALF_WIDTH: f64 = 0.1;
 /// The smallest CFL number, as the SPH `courant`'s: below it the step collapses (1e-9 stopped at
 /// t = 0 with "the flow blew up").
 pub const MIN_CFL: f64 = 1e-3;
-/// The largest CFL number: `max_dt` takes the faster direction's speed, and the unsplit update
-/// stays bounded while ν_x + ν_y ≤ 1, i.e. up to 0.5 for flow along the cells' diagonal.
+/// The largest CFL number: `max_dt` takes the faster direction's speed, so along the cells'
+/// diagonal ν_x + ν_y = 2 CFL. At 0.5 a square carried diagonally makes no new extremum with any
+/// limiter, at 0.7 it runs away (measured, `diagonal_advection_at_the_largest_cfl...`); the
+/// textbook sufficient condition for such an update is ν_x + ν_y ≤ ½, i.e. CFL ≤ 0.25.
 pub const MAX_CFL: f64 = 0.5;
 /// Σ/Σ0 inside r_inner at the start.
 pub const INNER_FLOOR: f64 = 1e-4;

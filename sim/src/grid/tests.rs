@@ -502,7 +502,8 @@ fn results_do_not_depend_on_the_thread_count_on_either_mesh() {
 /// At the largest CFL number allowed ([`MAX_CFL`]), a square of twice the density carried
 /// diagonally across the Cartesian cells (the worst direction: max_dt takes the faster of u
 /// and v, so ν_x + ν_y = 2 CFL = 1) makes no new extremum with any limiter over 50 steps. At
-/// CFL 0.7 the same flow runs away (Σ to hundreds): the bound is where the scheme is stable.
+/// CFL 0.7 the same flow runs away (Σ to hundreds): the bound lies below where this test
+/// finds the scheme unstable (measured on this profile, not a proof).
 #[test]
 fn diagonal_advection_at_the_largest_cfl_makes_no_new_extrema() {
     for lim in [Limiter::MonotonizedCentral, Limiter::VanLeer, Limiter::Minmod] {
