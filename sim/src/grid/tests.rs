@@ -313,9 +313,9 @@ fn a_restart_keeps_the_snapshots_limiter() {
     assert!(e.is_input() && e.to_string().contains("snapshot row 5") && e.to_string().contains("light"), "{e}");
 }
 
-/// The rows of a grid log written by `run` (a grid advanced with its log to `t_end`, internal
-/// time), as (time in Gyr, Ṁ and recycling rate in M☉/Gyr) after the first row.
-fn logged_rates(name: &str, mut g: Grid, t_end: f64) -> Vec<(f64, f64, f64)> {
+/// The rows of a grid log written by `run` (a grid, of either mesh, advanced with its log to
+/// `t_end`, internal time), as (time in Gyr, Ṁ and recycling rate in M☉/Gyr) after the first row.
+pub(super) fn logged_rates<G: GridSolver>(name: &str, mut g: G, t_end: f64) -> Vec<(f64, f64, f64)> {
     let dir = std::env::temp_dir().join(format!("barflow-grid-log-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("log.csv");

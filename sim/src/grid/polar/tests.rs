@@ -366,3 +366,35 @@ fn the_face_state_at_a_doubling_stays_within_its_neighbours_values() {
     }
     assert!(limited > 100, "the slopes were steep enough to be limited ({limited} times)");
 }
+
+/// The Cartesian grid's constructed inflow on the polar mesh (`grid::tests`): Σ0 streaming in
+/// radially at V = 10 km/s, no galaxy, c_s = 1 km/s, so Σ(R, t) = Σ0 (R + V t)/R. The rings'
+/// edges fall on 1 kpc (dr = 1/8 kpc), so the log's cells inside are the annulus from the
+/// central wall to R = 1 kpc and its rate must be 2π R Σ0 V (1 + V t/R) at the middle of each
+/// row's interval, with no staircase (the wall's reflection travels about V t, 0.06 kpc, from
+/// r = dr in this time). To 1e-3 (measured 5e-5 and 1.6e-4 in the two rows the mesh's longer
+/// steps give); a rate taken at an end of its interval is 1–2% off.
+#[test]
+fn the_log_measures_a_constructed_inflow_through_1_kpc_on_the_polar_mesh() {
+    use orbits::units::GYR_PER_TIME_UNIT;
+    let empty = Model { name: "empty".into(), pattern_speed: 0.0, bulge: None, disk: None, bar: None };
+    let (sigma0, v_in) = (1e6, 10.0);
+    let ext = External::new(&empty, 0.0, BarGrowth::NonAxisymmetric);
+    let spec = GridSpec { cells: 32, half_width: 2.0, ..GridSpec::default() };
+    let g = PolarGrid::with_initial(ext, &spec, 1.0, |x, _| {
+        let r = x[0].hypot(x[1]);
+        (sigma0, [-v_in * x[0] / r, -v_in * x[1] / r])
+    });
+    assert_eq!(g.dr, 0.125);
+    let t_end = 4.0 * 0.05 / 32.0 / GYR_PER_TIME_UNIT;
+    let rows = crate::grid::tests::logged_rates("polar-inflow", g, t_end);
+    assert!(rows.len() >= 2, "{rows:?}");
+    let mut t_prev = 0.0;
+    for &(t, mdot, recycling) in &rows {
+        let t_mid = 0.5 * (t + t_prev) / GYR_PER_TIME_UNIT;
+        let exact = 2.0 * PI * sigma0 * v_in * (1.0 + v_in * t_mid) / GYR_PER_TIME_UNIT;
+        assert!((mdot / exact - 1.0).abs() < 1e-3, "at {t} Gyr: Ṁ {mdot:.6e}, exact {exact:.6e}");
+        assert_eq!(recycling, 0.0);
+        t_prev = t;
+    }
+}
