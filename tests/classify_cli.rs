@@ -371,3 +371,34 @@ fn without_a_bar_a_flow_is_neither_mode() {
     assert_eq!(f["families"].as_array().map(Vec::len), Some(0), "{f}");
     assert!(f["notes"][0].as_str().unwrap().starts_with("no bar"), "{f}");
 }
+
+/// The paper's accretion rates through 1 kpc (Section 2.4) are those of the settled flow
+/// (README, "Inflow"): S-1 and S-5 at the paper's resolution, run on to 1.2 Gyr, give a mean Ṁ
+/// over 0.9–1.2 Gyr within a factor 1.5 of 7.6e6 and 1.9e7 M☉/Gyr, and S-5's exceeds S-1's by
+/// more than that factor, as the rate rises with c_s. Over 0.3–0.6 Gyr, where the first infall
+/// still dominates, S-1's is 5 times the paper's, so the window matters. Slow (two runs of a
+/// few minutes on 2 cores): `cargo test --release --test classify_cli -- --ignored`.
+#[test]
+#[ignore]
+fn the_settled_accretion_rates_are_the_papers() {
+    let settled_rate = |name: &str| {
+        let dir = run(&format!("settled/{name}"), &format!("data/runs/{name}.toml"), &["t_end=1.2"]);
+        let out = barflow_ok(&["inflow", dir.to_str().unwrap(), "--window", "0.3", "--json"]);
+        let windows: Vec<Value> = serde_json::from_slice(&out.stdout).unwrap();
+        let last = windows.last().unwrap();
+        assert!((last["t_from_gyr"].as_f64().unwrap() - 0.9).abs() < 1e-9, "{windows:?}");
+        last["mdot_msun_per_gyr"].as_f64().unwrap()
+    };
+    let [s1, s5] = std::thread::scope(|s| {
+        let cold = s.spawn(|| settled_rate("S-1"));
+        let hot = s.spawn(|| settled_rate("S-5"));
+        [cold.join().unwrap(), hot.join().unwrap()]
+    });
+    let paper = |key: &str| barflow::reference::number("section_2_4", key, "value");
+    eprintln!("Ṁ(1 kpc) over 0.9–1.2 Gyr: S-1 {s1:.3e}, S-5 {s5:.3e} M☉/Gyr");
+    for (run, rate, key) in [("S-1", s1, "accretion_S1"), ("S-5", s5, "accretion_S5")] {
+        let ratio = rate / paper(key);
+        assert!((1.0 / 1.5..1.5).contains(&ratio), "{run}: Ṁ = {rate:.3e} M☉/Gyr, {ratio:.2} times the paper's");
+    }
+    assert!(s5 > 1.5 * s1, "the rate rises with c_s: S-1 {s1:.3e}, S-5 {s5:.3e}");
+}
