@@ -1,6 +1,7 @@
 use super::scheme::interface_flux;
 use super::*;
 use crate::config::BarGrowth;
+use crate::snapshot::ParamValue;
 use orbits::Model;
 
 fn no_galaxy() -> External {
