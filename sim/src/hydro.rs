@@ -82,7 +82,7 @@ impl DensityAcc {
 
     /// As [`DensityAcc::add`], returning the pair's gradient factor g (∇_i W̄_ij = g (r_i − r_j)).
     /// One term of eq. (7) with the symmetrized kernel of eq. (11), of the neighbour count N_i
-    /// of eq. (12) (within 2h_i), and of the ∇·v and ∇×v sums behind eqs. (14) and (17).
+    /// of eq. (12) (within 2h_i), and of the ∇·v and ∇×v sums behind eq. (17) (and the shock flag and the time step).
     #[inline(always)]
     pub fn add_grad(&mut self, me: &Slot, o: &Slot, dx: f64, dy: f64, r2: f64) -> f64 {
         let r = r2.sqrt();
@@ -161,7 +161,7 @@ pub struct ForceOut {
 
 /// eq. (13) for an isothermal gas, P = c_s²Σ so P/Σ² = c_s²/Σ:
 /// dv_i/dt = −Σ_j m_j (c_s²/Σ_i + c_s²/Σ_j + Q_ij) ∇_i W̄(r_i − r_j, h_i, h_j),
-/// with Q_ij of eq. (14), μ_ij of eq. (15) and, if on, the Balsara factor of eq. (16).
+/// with Q_ij of eq. (14), μ_ij of eq. (15) and, if on, the Balsara factor ½(f_i + f_j) of eqs. (16)–(17).
 /// Beyond r_cut the pressure terms of particle i are zero (Section 2.2); viscosity stays.
 #[inline]
 /// `grads[k]`, if given, is the kernel gradient factor g of `ngb[k]` from the density pass
