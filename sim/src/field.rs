@@ -11,6 +11,16 @@ use crate::neighbours::Tree;
 use crate::snapshot::Snapshot;
 use rayon::prelude::*;
 
+/// A particle's area m/Σ in the sums of eq. (6), kpc²: zero for a massless one, which a
+/// snapshot may hold with Σ = 0 (0/0 would spread NaN through every sum it enters).
+pub fn particle_area(mass: f64, sigma: f64) -> f64 {
+    if mass == 0.0 {
+        0.0
+    } else {
+        mass / sigma
+    }
+}
+
 /// Smoothed values at one point.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FieldValue {
@@ -57,7 +67,7 @@ impl Field {
             let o = &self.slots[j];
             let wj = w(r2.sqrt(), o.h);
             v.sigma += o.mass * wj;
-            let vol = o.mass / o.sigma * wj;
+            let vol = particle_area(o.mass, o.sigma) * wj;
             v.weight += vol;
             v.vel[0] += vol * o.vel[0];
             v.vel[1] += vol * o.vel[1];
@@ -112,5 +122,16 @@ mod tests {
         assert_eq!(f.sample([-5.0, -5.0]), FieldValue::default());
         let many = f.sample_many(&[[1.0, 1.0], [2.0, 2.0]]);
         assert_eq!(many[1], f.sample([2.0, 2.0]));
+        // A massless particle with Σ = 0 (a snapshot may hold one) adds nothing, and no NaN.
+        let (mut pos0, mut vel0) = (pos.clone(), vel.clone());
+        pos0.push([2.0, 2.0]);
+        vel0.push([1e3, 1e3]);
+        let (mut mass0, mut sigma0) = (vec![m; n], vec![1e6; n]);
+        mass0.push(0.0);
+        sigma0.push(0.0);
+        let f0 = Field::new(&pos0, &vel0, &mass0, &vec![1.2 * (m / 1e6).sqrt(); n + 1], &sigma0);
+        let (with, without) = (f0.sample([2.01, 2.0]), f.sample([2.01, 2.0]));
+        assert!((with.sigma - without.sigma).abs() < 1e-9 * without.sigma, "{with:?} vs {without:?}");
+        assert!((with.vel[0] - without.vel[0]).abs() < 1e-9 && with.weight.is_finite(), "{with:?} vs {without:?}");
     }
 }

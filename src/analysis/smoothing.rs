@@ -56,7 +56,7 @@ impl<'a> Smoother<'a> {
                         return;
                     }
                     let dw = kernel::dw_dr(d, s.h[j]);
-                    let vol = s.mass[j] / s.density[j];
+                    let vol = sim::field::particle_area(s.mass[j], s.density[j]);
                     let g = [vol * dw * dx[0] / d, vol * dw * dx[1] / d];
                     let dv = [s.vel[j][0] - s.vel[i][0], s.vel[j][1] - s.vel[i][1]];
                     for p in 0..2 {
