@@ -30,6 +30,11 @@ pub struct Evidence {
     pub inner_radius_kpc: Option<f64>,
     /// Number of particles in the inner region.
     pub inner_particles: usize,
+    /// The gas mass in the inner region, and what the initial disc of Σ0 held there (Σ0 π r²),
+    /// M☉: a grid's cells are there however little gas they hold, so the count alone cannot tell
+    /// an empty centre.
+    pub inner_mass_msun: f64,
+    pub inner_start_mass_msun: f64,
     /// Fraction of the inner gas mass whose phase-space point lies on (near) an x2 orbit.
     pub x2_mass_fraction: f64,
     /// Fraction of the inner gas mass on x1 orbits.
@@ -74,7 +79,8 @@ pub enum Unsettled {
     NoBar,
     /// Younger than one bar period after the bar reached full strength.
     TooYoung,
-    /// Fewer than [`MIN_INNER_PARTICLES`] particles in the inner region.
+    /// Fewer than [`MIN_INNER_PARTICLES`] particles in the inner region, or less than
+    /// [`MIN_INNER_MASS_SHARE`] of the initial disc's mass there.
     LittleGas,
     /// No ILR, and the central gas is round or lies across the bar.
     NoDisc,
@@ -97,6 +103,11 @@ pub struct Verdict {
 pub const SETTLING_PERIODS: f64 = 1.0;
 /// Fewest inner particles for the occupation and orientation to mean anything.
 pub const MIN_INNER_PARTICLES: usize = 50;
+/// Least share of the initial disc's mass in the inner region (Σ0 π r²) for the gas there to be
+/// judged: 2%, about the mass of `MIN_INNER_PARTICLES` particles at the paper's resolution in
+/// Model S (20000 over the 6 kpc disc, inside its 2.04 kpc outer ILR), and independent of the
+/// resolution. A grid's floor cells (1e-4 Σ0) inside an emptied centre hold far less.
+pub const MIN_INNER_MASS_SHARE: f64 = 0.02;
 
 /// Farther from the major axis than this many smoothing lengths, a shock is resolved as off the
 /// axis; within it SPH cannot tell it from an on-axis shock.
@@ -157,6 +168,16 @@ pub fn decide(e: &Evidence) -> Verdict {
         ));
         return unsettled(Unsettled::LittleGas, reasons);
     }
+    if e.inner_mass_msun < MIN_INNER_MASS_SHARE * e.inner_start_mass_msun {
+        reasons.push(format!(
+            "only {:.3e} M☉ of gas {region}, {:.2}% of the {:.3e} M☉ the initial disc held there: too little to judge (need {:.0}%)",
+            e.inner_mass_msun,
+            100.0 * e.inner_mass_msun / e.inner_start_mass_msun,
+            e.inner_start_mass_msun,
+            100.0 * MIN_INNER_MASS_SHARE
+        ));
+        return unsettled(Unsettled::LittleGas, reasons);
+    }
     if e.inner_radius_kpc.is_none() {
         return if elongated && ang < 45.0 {
             reasons.push(format!("the central disc lies along the bar ({ang:.0}°; {shape})"));
@@ -175,8 +196,14 @@ pub fn decide(e: &Evidence) -> Verdict {
         };
     }
     let (x2, x1) = (e.x2_mass_fraction, e.x1_inner_mass_fraction);
-    let occupation_vote = if x2 > x1 { Mode::OffAxis } else { Mode::OnAxis };
-    reasons.push(format!("{region}: {:.0}% of the gas mass on x2 orbits, {:.0}% on x1", 100.0 * x2, 100.0 * x1));
+    // No gas on either family is no evidence for either mode.
+    let occupation_vote = if x1 + x2 == 0.0 { None } else { Some(if x2 > x1 { Mode::OffAxis } else { Mode::OnAxis }) };
+    reasons.push(format!(
+        "{region}: {:.0}% of the gas mass on x2 orbits, {:.0}% on x1{}",
+        100.0 * x2,
+        100.0 * x1,
+        if occupation_vote.is_none() { ": the occupation does not vote" } else { "" }
+    ));
     let orientation_vote = if elongated {
         reasons.push(format!(
             "the central disc's long axis is {ang:.0}° from the bar's ({}; {shape})",
@@ -188,7 +215,7 @@ pub fn decide(e: &Evidence) -> Verdict {
         None
     };
     reasons.push(shock_reason);
-    let votes = [Some(occupation_vote), orientation_vote, shock_vote];
+    let votes = [occupation_vote, orientation_vote, shock_vote];
     let count = |m: Mode| votes.iter().filter(|v| **v == Some(m)).count();
     let (off, on) = (count(Mode::OffAxis), count(Mode::OnAxis));
     if off == on {
@@ -289,6 +316,8 @@ mod tests {
             bar_period_gyr: 0.192,
             inner_radius_kpc: Some(2.0),
             inner_particles: 3000,
+            inner_mass_msun: 1e7,
+            inner_start_mass_msun: 1.26e7,
             x2_mass_fraction: 0.8,
             x1_inner_mass_fraction: 0.1,
             inner_disk_orientation_deg: 85.0,
@@ -344,6 +373,19 @@ mod tests {
         let n = MIN_INNER_PARTICLES;
         assert_eq!(mode(Evidence { inner_particles: n - 1, ..settled() }), Mode::Unsettled);
         assert_eq!(mode(Evidence { inner_particles: n, ..settled() }), Mode::OffAxis);
+        // The inner mass against 2% of the initial disc's there, whatever the count (a grid's
+        // emptied centre keeps its cells).
+        let start = settled().inner_start_mass_msun;
+        let little = |share: f64| decide(&Evidence { inner_mass_msun: share * start, ..settled() });
+        assert_eq!(little(0.0199).unsettled_because, Some(Unsettled::LittleGas));
+        assert_eq!(little(0.0201).mode, Mode::OffAxis);
+        // No gas on x1 or x2 orbits is no occupation vote: the disc across the bar and a shock on
+        // the axis then split the evidence, where "x2 > x1 or else on-axis" called it on-axis.
+        let no_family =
+            Evidence { x2_mass_fraction: 0.0, x1_inner_mass_fraction: 0.0, shock_offset_kpc: Some(0.1), ..settled() };
+        assert_eq!(decide(&no_family).unsettled_because, Some(Unsettled::Split));
+        let some_x1 = Evidence { x1_inner_mass_fraction: 0.01, ..no_family };
+        assert_eq!(decide(&some_x1).mode, Mode::OnAxis);
         // The shock alone against the other two votes: it turns a clear verdict marginal when
         // it lies within 2 h of the axis (h = 0.1 kpc).
         assert_eq!(verdict(Evidence { shock_offset_kpc: Some(0.21), ..settled() }), (Mode::OffAxis, Confidence::Clear));

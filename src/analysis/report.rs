@@ -12,8 +12,8 @@ use serde::Serialize;
 use sim::config::{BarGrowth, RunConfig};
 use sim::snapshot::Snapshot;
 
-/// Radius of the inflow measurement, kpc (Section 2.4).
-pub const INFLOW_RADIUS: f64 = 1.0;
+/// Radius of the inflow measurement, kpc (Section 2.4): the run log's.
+pub use sim::run::INFLOW_RADIUS_KPC as INFLOW_RADIUS;
 /// Width of the annulus the inflow is measured in, kpc.
 pub const INFLOW_WIDTH: f64 = 0.2;
 /// How gas is matched to the closed orbits: samples per orbit, and which candidate is taken.
@@ -113,10 +113,11 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
     // that the dense disc, not the diffuse gas around it, sets the orientation.
     let r_disc = r_in.unwrap_or(INFLOW_RADIUS);
-    let inner: Vec<([f64; 2], f64)> = (0..snap.pos.len())
-        .filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc)
-        .map(|i| (snap.pos[i], snap.mass[i] * snap.density[i]))
-        .collect();
+    let inner_ids: Vec<usize> =
+        (0..snap.pos.len()).filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc).collect();
+    let inner: Vec<([f64; 2], f64)> =
+        inner_ids.iter().map(|&i| (snap.pos[i], snap.mass[i] * snap.density[i])).collect();
+    let inner_mass_msun = inner_ids.iter().map(|&i| snap.mass[i]).sum::<f64>();
     let shape = DiscShape::of(inner.iter().copied(), if config.point_symmetry { 2.0 } else { 1.0 });
     let orientation = shape.angle_deg;
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
@@ -128,6 +129,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         bar_period_gyr: model.bar_period_gyr(),
         inner_radius_kpc: r_in,
         inner_particles: inner.len(),
+        inner_mass_msun,
+        inner_start_mass_msun: config.sigma0 * orbits::units::MSUN_PER_PC2 * std::f64::consts::PI * r_disc * r_disc,
         x2_mass_fraction: x2,
         x1_inner_mass_fraction: x1,
         inner_disk_orientation_deg: orientation,

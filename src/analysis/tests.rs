@@ -190,6 +190,8 @@ fn log_inflow_is_the_time_weighted_mean_of_the_rows() {
     // Windows (0, 0.2] and (0.2, 0.4]: the row at 0.3 belongs to the first window that holds its end.
     assert!((all[0].mdot_msun_per_gyr - 10.0).abs() < 1e-12, "{all:?}");
     assert!((all[1].mdot_msun_per_gyr - (40.0 * 0.2 - 20.0 * 0.1) / 0.3).abs() < 1e-12, "{all:?}");
+    // Each window reports the time its rows cover, the mean's denominator: (0, 0.1] and (0.1, 0.4].
+    assert_eq!([all[0].t_from_gyr, all[0].t_to_gyr, all[1].t_from_gyr, all[1].t_to_gyr], [0.0, 0.1, 0.1, 0.4]);
     assert!(mean_inflow(&rows, 0.5, 0.9).is_none());
 }
 
@@ -288,4 +290,39 @@ fn a_colliding_flow_is_shocked_at_the_collision_only() {
             assert!(shocks.shocked.iter().all(|s| !s), "gas streaming apart is shocked");
         }
     }
+}
+
+/// A centre emptied to a grid's floor (its cells stay, each with 1e-4 Σ0) is too little gas to
+/// judge however many cells lie there, while the same lattice at Σ0 is judged: the count alone
+/// (thousands of cells) would have classified the floor gas.
+#[test]
+fn an_emptied_centre_is_little_gas_whatever_its_cell_count() {
+    use super::classify::{Mode, Unsettled};
+    use super::report::{analyse, ModelContext};
+    let model = orbits::Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+    let ctx = ModelContext::new(&model);
+    let r_in = ctx.inner_radius().unwrap();
+    let config = sim::config::RunConfig { point_symmetry: false, ..sim::config::RunConfig::default() };
+    let mut full = lattice(0.06, 3.0, |x, y| {
+        // Prograde circular motion in the bar frame, so the gas is on neither shocked nor still.
+        let r = x.hypot(y).max(1e-9);
+        let vphi = 150.0 * (r / 0.5).min(1.0) - model.pattern_speed * r;
+        [-vphi * y / r, vphi * x / r]
+    });
+    full.time_gyr = 0.6;
+    let mut emptied = full.clone();
+    let mut cells = 0;
+    for i in 0..emptied.pos.len() {
+        if emptied.pos[i][0].hypot(emptied.pos[i][1]) < r_in {
+            emptied.mass[i] *= 1e-4;
+            emptied.density[i] *= 1e-4;
+            cells += 1;
+        }
+    }
+    assert!(cells > 1000, "{cells} cells inside {r_in} kpc");
+    // (Σ0 π r² in the wrong units, by the 1e6 of M☉/pc² to M☉/kpc², fails one of the two.)
+    let e = analyse(&emptied, &config, &ctx);
+    assert_eq!(e.unsettled_because, Some(Unsettled::LittleGas), "{:?}", e.reasons);
+    let f = analyse(&full, &config, &ctx);
+    assert_ne!(f.mode, Mode::Unsettled, "{:?}", f.reasons);
 }
