@@ -113,21 +113,24 @@ pub struct InflowWindow {
 }
 
 /// The time-weighted mean of Ṁ over the rows with t_from < t ≤ t_to (each row's Ṁ holds since
-/// the previous row), i.e. the net mass that crossed 1 kpc in the window per unit time.
+/// the previous row), i.e. the net mass that crossed 1 kpc in the window per unit time. The
+/// window reported runs from the row before the first of them to the last, the time it covers
+/// (t_from itself where the rows fall on it).
 pub fn mean_inflow(rows: &[LogRow], t_from: f64, t_to: f64) -> Option<InflowWindow> {
-    let (mut mass, mut time, mut last) = (0.0, 0.0, None);
+    let (mut mass, mut time, mut first, mut last) = (0.0, 0.0, None, None);
     for w in rows.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b.t_gyr > t_from + 1e-9 && b.t_gyr <= t_to + 1e-9 {
             let dt = b.t_gyr - a.t_gyr;
             mass += b.mdot * dt;
             time += dt;
+            first.get_or_insert(a.t_gyr);
             last = Some(b);
         }
     }
-    let last = last?;
+    let (first, last) = (first?, last?);
     Some(InflowWindow {
-        t_from_gyr: t_from,
+        t_from_gyr: first,
         t_to_gyr: last.t_gyr,
         mdot_msun_per_gyr: mass / time,
         mass_inside_1kpc: last.mass_inside,
