@@ -148,23 +148,28 @@ pub fn column_titles(last: &str, width: usize) -> String {
     )
 }
 
+/// One snapshot's row under [`column_titles`], the last column `last` (already formatted),
+/// `width` wide.
+pub fn row(r: &FlowReport, last: &str, width: usize) -> String {
+    format!(
+        "{:>7.3}  {:<21} {:>5} {:>5} {:>5.0}° {:>6} {:>6} {last:>width$}",
+        r.time_gyr,
+        mode_label(r),
+        share_or_dash(r, r.x2_mass_fraction),
+        share_or_dash(r, r.x1_inner_mass_fraction),
+        r.inner_disk_orientation_deg,
+        kpc_or_dash(r.shock_offset_kpc),
+        kpc_or_dash(r.shocks.major_axis_start_kpc),
+    )
+}
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
     crate::outln!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
     crate::outln!("({COLUMNS}; M(<1 kpc) in M☉)");
     crate::outln!("{}", column_titles("M(<1 kpc)", 12));
     for (_, r) in reps {
-        crate::outln!(
-            "{:>7.3}  {:<21} {:>5} {:>5} {:>5.0}° {:>6} {:>6} {:>12.3e}",
-            r.time_gyr,
-            mode_label(r),
-            share_or_dash(r, r.x2_mass_fraction),
-            share_or_dash(r, r.x1_inner_mass_fraction),
-            r.inner_disk_orientation_deg,
-            kpc_or_dash(r.shock_offset_kpc),
-            kpc_or_dash(r.shocks.major_axis_start_kpc),
-            r.mass_inside_1kpc
-        );
+        crate::outln!("{}", row(r, &format!("{:.3e}", r.mass_inside_1kpc), 12));
     }
 }
 

@@ -8,7 +8,6 @@
 //! smoothed Σ and velocity (eqs. 6–7), to tell a difference in the state the methods reach from
 //! one in how they evolve it.
 
-use super::classify::{kpc_or_dash, mode_label};
 use super::{load_run, run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::analysis::smoothing::Smoother;
@@ -355,17 +354,7 @@ fn start_run<G: GridSolver>(
     crate::outln!("({})", super::classify::COLUMNS);
     crate::outln!("{}", super::classify::column_titles("wall [s]", 8));
     continue_grid(grid, config, model, &ctx, &args.out, |r| {
-        crate::outln!(
-            "{:>7.3}  {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>8.1}",
-            r.time_gyr,
-            mode_label(r),
-            r.x2_mass_fraction,
-            r.x1_inner_mass_fraction,
-            r.inner_disk_orientation_deg,
-            kpc_or_dash(r.shock_offset_kpc),
-            kpc_or_dash(r.shocks.major_axis_start_kpc),
-            started.elapsed().as_secs_f64()
-        );
+        crate::outln!("{}", super::classify::row(r, &format!("{:.1}", started.elapsed().as_secs_f64()), 8));
     })?;
     crate::outln!("done in {:.1} s; snapshots in {}", started.elapsed().as_secs_f64(), args.out.display());
     Ok(())

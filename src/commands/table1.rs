@@ -251,7 +251,7 @@ pub fn print_table(table: &[Row]) {
         let p = &r.report;
         let mode = super::classify::mode_label(p);
         crate::outln!(
-            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>10.3e}",
+            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>10}",
             r.run,
             p.sound_speed,
             if p.recycling { "yes" } else { "no" },
@@ -264,7 +264,8 @@ pub fn print_table(table: &[Row]) {
             p.inner_disk_orientation_deg,
             kpc_or_dash(p.shock_offset_kpc),
             kpc_or_dash(p.shocks.major_axis_start_kpc),
-            r.mean_accretion_rate_1kpc.unwrap_or(p.accretion_rate_1kpc)
+            // The log's mean or nothing: the one-snapshot estimate is a different quantity.
+            r.mean_accretion_rate_1kpc.map_or("-".to_string(), |m| format!("{m:.3e}"))
         );
     }
 }
