@@ -29,15 +29,7 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
     if !is_grid_snapshot(snap) {
         return Err(bad("not a grid snapshot (no /Parameters solver = \"grid\"); restart SPH snapshots with `barflow run --restart`".into()));
     }
-    let mesh = match param("grid.mesh") {
-        None => Some(Mesh::Cartesian),
-        Some(ParamValue::Str(name)) => Mesh::from_name(name),
-        Some(_) => None,
-    };
-    let Some(mesh) = mesh else {
-        let v = shown(param("grid.mesh"));
-        return Err(bad(format!("/Parameters grid.mesh = {v}: must be one of {}", Mesh::names())));
-    };
+    let mesh = named(param("grid.mesh"), "grid.mesh", Mesh::Cartesian, Mesh::from_name, &Mesh::names())?;
     let cells = match param("grid.cells") {
         Some(ParamValue::Int(n)) if (16..=4096).contains(n) => *n as usize,
         v => return Err(bad(format!("/Parameters grid.cells = {}: must be a whole number 16 to 4096", shown(v)))),
@@ -57,15 +49,13 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
             return Err(bad(format!("/Parameters grid.cfl = {}: must be a number in [{MIN_CFL}, {MAX_CFL}]", shown(v))))
         }
     };
-    let limiter = match param("grid.limiter") {
-        None => Some(Limiter::MonotonizedCentral),
-        Some(ParamValue::Str(name)) => Limiter::from_name(name),
-        Some(_) => None,
-    };
-    let Some(limiter) = limiter else {
-        let v = shown(param("grid.limiter"));
-        return Err(bad(format!("/Parameters grid.limiter = {v}: must be one of {}", Limiter::names())));
-    };
+    let limiter = named(
+        param("grid.limiter"),
+        "grid.limiter",
+        Limiter::MonotonizedCentral,
+        Limiter::from_name,
+        &Limiter::names(),
+    )?;
     // Absent in snapshots written before the bar could be turned against the grid.
     let bar_angle_deg = match param("grid.bar_angle_deg") {
         None => 0.0,
@@ -84,6 +74,20 @@ pub fn written_by(snap: &Snapshot) -> Result<(Mesh, GridSpec), SimError> {
         )));
     }
     Ok((mesh, spec))
+}
+
+/// A choice by name in /Parameters `key` (`value`): `absent` where the key is missing (a snapshot
+/// written before the choice existed), refused naming the names where it is none of them.
+fn named<T>(
+    value: Option<&ParamValue>,
+    key: &str,
+    absent: T,
+    from_name: impl Fn(&str) -> Option<T>,
+    names: &str,
+) -> Result<T, SimError> {
+    let Some(v) = value else { return Ok(absent) };
+    let found = if let ParamValue::Str(name) = v { from_name(name) } else { None };
+    found.ok_or_else(|| SimError::Input(format!("/Parameters {key} = {v}: must be one of {names}")))
 }
 
 /// The Cartesian grid a snapshot was written by ([`written_by`]); a polar grid's is refused,
