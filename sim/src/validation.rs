@@ -659,6 +659,12 @@ mod tests {
         sim.advance_to(0.02).unwrap();
         let mut whole = Simulation::from_snapshot(&sim.snapshot(), &["bar_growth=whole".into()]).unwrap();
         assert_eq!(whole.config.bar_growth, crate::config::BarGrowth::Whole);
+        // A grown bar cannot be made to grow again (a τ_on past t: A(t) would fall from 1), but
+        // a τ_on that also ended before t changes nothing and is taken.
+        let grown = sim.snapshot();
+        let err = Simulation::from_snapshot(&grown, &["tau_on=0.05".into()]).err().expect("refused");
+        assert!(err.to_string().contains("tau_on"), "{err}");
+        assert!(Simulation::from_snapshot(&grown, &["tau_on=0.015".into()]).is_ok());
         // Past τ_on both modes apply the full model's force (ramp A = 1: the bar whole, no m = 0
         // table), so the run with the switched mode goes on exactly as the uninterrupted one.
         sim.advance_to(0.04).unwrap();

@@ -100,17 +100,19 @@ pub(crate) fn check_time_and_growth(
             new.output.every
         )));
     }
-    let tau_on = old.tau_on_gyr(model);
-    if t_gyr < tau_on {
+    // The bar's growth is fixed until it is over under the old and the new τ_on alike: a τ_on
+    // past t after the bar had grown would weaken it at once (A(t) < 1 again).
+    let (tau_on, new_tau_on) = (old.tau_on_gyr(model), new.tau_on_gyr(model));
+    if t_gyr < tau_on.max(new_tau_on) {
         let growing = |key: &str, was: String| {
             SimError::Input(format!(
-                "{key} cannot change on a restart while the bar is still growing (t = {t_gyr} Gyr < tau_on = {tau_on} Gyr; the snapshot's value is {was})"
+                "{key} cannot change on a restart while the bar grows under either value (t = {t_gyr} Gyr, tau_on = {tau_on} Gyr in the snapshot, {new_tau_on} Gyr asked; the snapshot's value is {was})"
             ))
         };
         if old.bar_growth != new.bar_growth {
             return Err(growing("bar_growth", old.bar_growth.name().to_string()));
         }
-        if new.tau_on_gyr(model) != tau_on {
+        if new_tau_on != tau_on {
             return Err(growing("tau_on", format!("{tau_on} Gyr")));
         }
     }
