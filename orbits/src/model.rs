@@ -301,7 +301,11 @@ impl Model {
 
     /// The model as TOML in the file schema, so a snapshot can carry it whole.
     pub fn to_toml_string(&self) -> String {
-        let mut s = format!("name = {:?}\npattern_speed = {:?}\n", self.name, self.pattern_speed);
+        let mut s = format!(
+            "name = {}\npattern_speed = {:?}\n",
+            crate::toml_reader::toml_string(&self.name),
+            self.pattern_speed
+        );
         if let Some(b) = &self.bulge {
             s += &format!("[bulge]\nrho0 = {:?}\nr_core = {:?}\n", b.rho0 / MSUN_PER_PC3, b.r_core);
         }
@@ -418,6 +422,9 @@ mod tests {
         let m = Model::from_toml_str(S, "S.toml", "S").unwrap();
         let back = Model::from_toml_str(&m.to_toml_string(), "x", "x").unwrap();
         assert_eq!(m, back);
+        // A name with a combining accent, which Rust's `{:?}` writes as `\u{301}` (not TOML).
+        let accented = Model { name: "Mode\u{301}le S".into(), ..m };
+        assert_eq!(Model::from_toml_str(&accented.to_toml_string(), "x", "x").unwrap(), accented);
     }
 
     fn error_of(text: &str) -> ModelError {

@@ -181,6 +181,12 @@ fn show(v: &toml::Value) -> String {
     }
 }
 
+/// `s` as a TOML basic string, quoted and escaped as TOML escapes (Rust's `{:?}` writes
+/// `\u{301}` for a combining accent, which TOML does not read back).
+pub fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

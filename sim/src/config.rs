@@ -563,7 +563,7 @@ impl RunConfig {
     /// The configuration as run-file TOML (every key, defaults included), e.g. for snapshots.
     pub fn to_toml_string(&self) -> String {
         let mut s = String::new();
-        s += &format!("model = {:?}\n", self.model);
+        s += &format!("model = {}\n", orbits::toml_reader::toml_string(&self.model));
         s += &format!("sound_speed = {:?}\n", self.sound_speed);
         s += &format!("zeta = {:?}\n", self.zeta);
         s += &format!("particles = {}\n", self.particles);
@@ -581,7 +581,7 @@ impl RunConfig {
         if let Some(t) = self.tau_on {
             s += &format!("tau_on = {t:?}\n");
         }
-        s += &format!("bar_growth = {:?}\n", self.bar_growth.name());
+        s += &format!("bar_growth = {}\n", orbits::toml_reader::toml_string(self.bar_growth.name()));
         s += &format!("courant = {:?}\n", self.courant);
         s += &format!("accel_factor = {:?}\n", self.accel_factor);
         s += &format!("orbit_factor = {:?}\n", self.orbit_factor);
@@ -649,6 +649,13 @@ mod tests {
         assert!(!c.recycling.enabled);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
+        // A model path with what Rust's `{:?}` escapes but TOML does not read (a decomposed
+        // accent, as folders copied from macOS have; a zero-width joiner) and a quote and
+        // backslash round-trips, and gives the snapshot's /Parameters (this panicked).
+        let odd = RunConfig { model: "/data/Cafe\u{301}/\u{200d}\"q\"\\S.toml".into(), ..c };
+        let again = RunConfig::from_toml_str(&odd.to_toml_string(), "y.toml", &[]).unwrap();
+        assert_eq!(again.model, odd.model);
+        assert!(odd.flat_parameters().iter().any(|(k, v)| k == "model" && *v == ParamValue::Str(odd.model.clone())));
     }
 
     #[test]
