@@ -571,7 +571,10 @@ impl Simulation {
         while self.tick < self.end_tick {
             let r = self.step();
             if let Err(e) = r {
-                log.flush().map_err(io(&log_path))?;
+                // The step's error is the news; a log that cannot be flushed as well must not hide it.
+                if let Err(flush) = log.flush() {
+                    eprintln!("warning: {}: {flush}", log_path.display());
+                }
                 return Err(e);
             }
             if self.tick.is_multiple_of(self.tl.dt_max_ticks()) {
@@ -579,7 +582,8 @@ impl Simulation {
                 writeln!(log, "{row}").map_err(io(&log_path))?;
             }
             if self.tick.is_multiple_of(self.tl.every_ticks) {
-                log.flush().map_err(io(&log_path))?;
+                // The log's rows on disk before the snapshot that a restart in place matches them to.
+                log.flush().and_then(|_| log.get_ref().sync_data()).map_err(io(&log_path))?;
                 self.check_state()?;
                 let path = snapshot::snapshot_path(out_dir, index(self));
                 snapshot::write_snapshot(&path, &self.snapshot())?;
