@@ -184,6 +184,22 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
         log.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
     };
     assert_eq!(no_wall(&b), no_wall(&a), "the continued log differs from the uninterrupted one");
+    // Into another folder the log starts at the snapshot with the uninterrupted run's rows, but
+    // for the first row's Ṁ (the crossings before the snapshot are not in it: 0) and, until
+    // 2026-12-24, its active count (0 for all of them).
+    let elsewhere = tmp("folder-elsewhere");
+    let mid = a.join("snapshot_0001.hdf5");
+    barflow_ok(&["run", "--restart", mid.to_str().unwrap(), "--out", elsewhere.to_str().unwrap(), "--quiet"]);
+    let (full, moved) = (no_wall(&a), no_wall(&elsewhere));
+    let from = full.iter().position(|l| l.starts_with("0.020000000,")).expect("a row at 0.02 Gyr");
+    assert_eq!((moved.len(), &moved[0]), (full.len() - from + 1, &full[0]));
+    let without_mdot = |l: &str| -> Vec<String> {
+        let mut c: Vec<String> = l.split(',').map(String::from).collect();
+        c.remove(11); // mdot_in_1kpc_msun_per_gyr
+        c
+    };
+    assert_eq!(without_mdot(&moved[1]), without_mdot(&full[from]), "the first row after the restart");
+    assert_eq!(moved[2..], full[from + 1..], "the rows after it");
     assert!(
         std::fs::read(b.join("snapshot_0002.hdf5")).unwrap() == std::fs::read(a.join("snapshot_0002.hdf5")).unwrap()
     );

@@ -422,6 +422,9 @@ impl Simulation {
         sim.pairs = c.pairs;
         sim.sink_mass = c.sink_mass;
         sim.fresh = false;
+        // At a sync point after t = 0 the last step ended every particle's, as the
+        // uninterrupted run's log row there says (at t = 0 no step has been taken).
+        sim.last_active = if tick > 0 { sim.n_integrated() } else { 0 };
         sim.reset_log_state();
         Ok(sim)
     }
