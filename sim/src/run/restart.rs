@@ -158,6 +158,8 @@ fn state_rule(name: &str) -> (fn(f64) -> bool, &'static str) {
         "StateH" => (|h| (MIN_H_KPC..=MAX_POSITION_KPC).contains(&h), "a length of 1e-9 to 1e6 kpc"),
         "StateMass" | "InitialMass" | "StateSigma" | "StepTime" => (|x| x.is_finite() && x > 0.0, "finite and > 0"),
         "NeighbourCount" => (|x| x.is_finite() && x >= 0.0 && x.fract() == 0.0, "a whole number >= 0"),
+        // f_i of eq. (17) is a share of |∇·v| in |∇·v| + |∇×v| + 1e-4 c_s/h_i.
+        "Balsara" => (|f| (0.0..=1.0).contains(&f), "a number in [0, 1] (eq. 17)"),
         _ => (f64::is_finite, "finite"),
     }
 }
@@ -611,6 +613,7 @@ mod tests {
             ("StateVX", 9, f64::NAN, "NaN"),
             ("StateAY", 8, f64::NEG_INFINITY, "-inf"),
             ("NeighbourCount", 6, -1.0, "-1.0"),
+            ("Balsara", 7, 1.5, "in [0, 1]"),
             // Finite but no galaxy's: they failed only in the first step, naming no file.
             ("StateVX", 9, 1e200, "below light's"),
             ("StateY", 2, -1e30, "within ±1e6 kpc"),
