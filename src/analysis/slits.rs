@@ -6,7 +6,8 @@ use super::smoothing::Smoother;
 use serde::Serialize;
 use sim::snapshot::Snapshot;
 
-/// A line segment in the bar frame, kpc.
+/// A line segment in the bar frame, kpc, with start ≠ end: one of zero length has no direction,
+/// and its profile would be NaN (`barflow plot slit` refuses one, naming both points).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Slit {
     pub start: [f64; 2],
