@@ -160,6 +160,10 @@ mod tests {
             let hi = x_start + AXIS_BAND / slope;
             assert!(start > x_start - 0.03, "meeting point {x_start}: measured {start}");
             assert!(start > x_start + 0.5 * (hi - x_start), "meeting point {x_start}: measured {start}, band to {hi}");
+            // Nor may it lie beyond the spiral's part of the band, and that part is at most 0.3
+            // kpc long here (the spiral leaves the axis at 45° or more): a wider band would move
+            // every start quoted against the paper's 3.7 and 4.3 kpc outward.
+            assert!(start <= hi && start < x_start + 0.31, "meeting point {x_start}: measured {start}, band to {hi}");
         }
     }
 

@@ -177,6 +177,22 @@ fn accretion_rate_matches_a_constructed_inflow() {
 }
 
 #[test]
+fn a_steady_inflow_has_one_accretion_rate_at_every_radius_and_width() {
+    // Uniform Σ0 with v_R = −u (1 kpc / R) satisfies continuity: Ṁ(R) = 2π Σ0 u (1 kpc) through
+    // every circle, so each annulus, narrow or wide, must give it.
+    let u = 7.0;
+    let snap = lattice(0.01, 2.0, |x, y| {
+        let r2 = (x * x + y * y).max(1e-12);
+        [-u * x / r2, -u * y / r2]
+    });
+    let want = 2.0 * PI * SIGMA0 * u / GYR_PER_TIME_UNIT;
+    for (radius, width) in [(0.5, 0.1), (1.0, 0.2), (1.0, 0.05), (1.5, 0.4)] {
+        let got = accretion_rate(&snap, radius, width);
+        assert!((got / want - 1.0).abs() < 0.02, "R = {radius}, width {width}: {got:e} vs {want:e} M☉/Gyr");
+    }
+}
+
+#[test]
 fn log_inflow_is_the_time_weighted_mean_of_the_rows() {
     use super::inflow::{inflow_windows, mean_inflow, LogRow};
     // Rows at uneven times; each row's Ṁ holds since the previous row.
@@ -325,4 +341,27 @@ fn an_emptied_centre_is_little_gas_whatever_its_cell_count() {
     assert_eq!(e.unsettled_because, Some(Unsettled::LittleGas), "{:?}", e.reasons);
     let f = analyse(&full, &config, &ctx);
     assert_ne!(f.mode, Mode::Unsettled, "{:?}", f.reasons);
+}
+
+/// R_41 splits the shocked gas into the cusped locus and the 4/1 locus: the innermost crossing
+/// of the major axis by a 4/1 orbit of Model S, between its outer ILR and corotation (and
+/// inside the epicyclic inner 4:1 resonance); with the 4/1 family gone, that resonance itself.
+#[test]
+fn the_four_one_radius_is_the_innermost_four_one_crossing() {
+    use super::report::ModelContext;
+    use orbits::families::FamilyName;
+    let model = orbits::Model::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+    let mut ctx = ModelContext::new(&model);
+    let r41 = ctx.four_one_radius();
+    let res = &ctx.resonances;
+    let (ilr, uhr, cr) = (*res.ilr.last().unwrap(), res.uhr[0], res.corotation.unwrap());
+    assert!(ilr < r41 && r41 < uhr && uhr < cr, "R_41 {r41} against ILR {ilr}, UHR {uhr}, CR {cr}");
+    let crossings: Vec<f64> = ctx.families.get(FamilyName::FourOne).unwrap().orbits().map(|o| o.x0.abs()).collect();
+    assert!(crossings.iter().all(|&x| x >= r41), "a 4/1 orbit crosses inside R_41 = {r41}");
+    assert!(crossings.iter().any(|&x| x == r41), "no 4/1 orbit crosses at R_41 = {r41}");
+    // The 4/1 family spans about 0.8 kpc of the axis; the split is at its inner end, not its outer.
+    let outer = crossings.iter().fold(0.0f64, |a, &b| a.max(b));
+    assert!(outer > r41 + 0.3, "4/1 crossings {r41} to {outer} kpc");
+    ctx.families.families.retain(|f| f.name != FamilyName::FourOne);
+    assert_eq!(ctx.four_one_radius(), uhr);
 }
