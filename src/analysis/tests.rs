@@ -358,7 +358,7 @@ fn the_four_one_radius_is_the_innermost_four_one_crossing() {
     assert!(ilr < r41 && r41 < uhr && uhr < cr, "R_41 {r41} against ILR {ilr}, UHR {uhr}, CR {cr}");
     let crossings: Vec<f64> = ctx.families.get(FamilyName::FourOne).unwrap().orbits().map(|o| o.x0.abs()).collect();
     assert!(crossings.iter().all(|&x| x >= r41), "a 4/1 orbit crosses inside R_41 = {r41}");
-    assert!(crossings.iter().any(|&x| x == r41), "no 4/1 orbit crosses at R_41 = {r41}");
+    assert!(crossings.contains(&r41), "no 4/1 orbit crosses at R_41 = {r41}");
     // The 4/1 family spans about 0.8 kpc of the axis; the split is at its inner end, not its outer.
     let outer = crossings.iter().fold(0.0f64, |a, &b| a.max(b));
     assert!(outer > r41 + 0.3, "4/1 crossings {r41} to {outer} kpc");
