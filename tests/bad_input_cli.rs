@@ -202,7 +202,8 @@ fn an_unwritable_json_path_leaves_the_existing_png_alone() {
 }
 
 /// An existing --out folder that takes no files: `run` and `grid` stopped with exit code 1 at
-/// their first write, `figures` ran its SPH runs first and `families` traced first.
+/// their first write, `figures` ran its SPH runs first (and named an unwritable --runs as
+/// --out, after drawing Fig. 1) and `families` traced first.
 #[cfg(target_os = "linux")]
 #[test]
 fn an_unwritable_out_folder_is_refused_before_any_work() {
@@ -219,6 +220,13 @@ fn an_unwritable_out_folder_is_refused_before_any_work() {
     figures.extend_from_slice(&quick);
     expect_input_error(&figures, &["--out", UNWRITABLE]);
     assert_eq!(std::fs::read_dir(&runs).unwrap().count(), 0, "figures ran S-2 before finding --out unwritable");
+    // An unwritable --runs is named as --runs, before Fig. 1 is drawn.
+    let figs = fresh_scratch("bad-input/figures-out");
+    let mut figures = vec!["figures", "--only", "1", "--only", "2", "--runs", UNWRITABLE];
+    figures.extend_from_slice(&["--out", figs.to_str().unwrap()]);
+    figures.extend_from_slice(&quick);
+    expect_input_error(&figures, &["--runs", UNWRITABLE]);
+    assert!(!figs.join("fig1.png").exists(), "Fig. 1 drawn before --runs was found unwritable");
 }
 
 /// A vanishing grid or CFL number made the time step collapse at once: exit code 1 with "the
@@ -251,6 +259,36 @@ fn a_grid_too_small_or_a_cfl_near_zero_is_refused() {
         assert_input_error(&args, &out, &[shown]);
     }
     assert!(!Path::new(d).exists() || std::fs::read_dir(d).unwrap().count() == 0, "nothing written");
+}
+
+/// A `log.csv` that is a folder stopped `grid --overwrite` after the old run was removed (exit
+/// 1): it is refused first, naming it, and the old snapshots stay.
+#[test]
+fn grid_refuses_a_log_slot_it_cannot_write_before_removing_the_old_run() {
+    let dir = fresh_scratch("bad-input/grid-log");
+    let d = dir.join("out");
+    let ds = d.to_str().unwrap();
+    let mut args = vec!["grid", "data/runs/S-2.toml", "--out", ds, "--cells", "16"];
+    args.extend(["--set", "t_end=0.02", "--set", "output.every=0.02"]);
+    barflow_ok(&args);
+    let snap = d.join("snapshot_0001.hdf5");
+    let written = std::fs::read(&snap).unwrap();
+    std::fs::remove_file(d.join("log.csv")).unwrap();
+    std::fs::create_dir(d.join("log.csv")).unwrap();
+    args.push("--overwrite");
+    expect_input_error(&args, &[d.join("log.csv").to_str().unwrap(), "is not a file"]);
+    assert!(std::fs::read(&snap).unwrap() == written, "the old run was removed");
+}
+
+/// `critical --lo 20 --hi 20.0004` ran its first end and then found the second's folder (named
+/// by c_s to 0.001 km/s) taken by it: ends closer than the narrowest bracket are refused first.
+#[test]
+fn critical_refuses_ends_closer_than_its_narrowest_bracket() {
+    let dir = fresh_scratch("bad-input/critical-close");
+    let d = dir.join("out");
+    let args = ["critical", "data/models/S.toml", "--lo", "20", "--hi", "20.0004", "--out", d.to_str().unwrap()];
+    expect_input_error(&args, &["--lo 20 --hi 20.0004", "at least 0.01 km/s"]);
+    assert!(!d.exists(), "nothing run");
 }
 
 /// `critical --grid N --grid-half-width L` named a bad value as `--cells` or `--half-width`,

@@ -288,3 +288,37 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     assert!(err.contains("ic_seed = default (this one has ic_seed = 3)"), "{err}");
     std::fs::remove_dir_all(out).ok();
 }
+
+/// `table1` checks every row's folder before it clears any: a finished S-1 to be re-run is kept
+/// when S-2's folder holds another run and the table is refused; an `--only` name that is no
+/// Table 1 run is refused, naming it, even beside one that is.
+#[test]
+fn table1_refuses_before_it_clears_any_folder() {
+    let out = tmp("table1-check-first");
+    let o = out.to_str().unwrap();
+    let small = ["--set", "particles=2000", "--set", "t_end=0.05"];
+    let mut args = vec!["table1", "--only", "S-1", "--out", o, "--json"];
+    args.extend_from_slice(&small);
+    succeeded(barflow(&args));
+    let snap = out.join("S-1").join("snapshot_0001.hdf5");
+    let written = std::fs::read(&snap).unwrap();
+    let s2 = out.join("S-2");
+    let mut foreign = vec!["run", "data/runs/S-2.toml", "--quiet", "--out", s2.to_str().unwrap(), "--set", "ic_seed=7"];
+    foreign.extend_from_slice(&small);
+    succeeded(barflow(&foreign));
+    let mut both = vec!["table1", "--only", "S-1", "--only", "S-2", "--out", o];
+    both.extend_from_slice(&small);
+    let r = barflow(&both);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("ic_seed") && err.contains("S-2"), "{err}");
+    assert!(std::fs::read(&snap).unwrap() == written, "S-1's finished run was cleared by a refused table");
+    let mut unknown = vec!["table1", "--only", "S-1", "--only", "S-9", "--out", o];
+    unknown.extend_from_slice(&small);
+    let r = barflow(&unknown);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("--only S-9: not a Table 1 run"), "{err}");
+    assert!(std::fs::read(&snap).unwrap() == written, "S-1 was touched by a refused --only");
+    std::fs::remove_dir_all(out).ok();
+}

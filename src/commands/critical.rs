@@ -15,6 +15,7 @@
 //! "Hysteresis"), so c_s,crit is the sound speed that divides the modes a cold start reaches.
 
 use super::classify::name_of;
+use super::grid_choice::Prepared;
 use super::sim_error;
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
@@ -149,8 +150,8 @@ pub fn paper_statement(model: &Model) -> Option<String> {
     }
 }
 
-/// The narrowest bracket: bisection steps then differ by at least 0.005 km/s, so the runs'
-/// folders (named by c_s to 0.001) never coincide.
+/// The narrowest bracket: the ends and bisection steps then differ by at least 0.005 km/s, so
+/// the runs' folders (named by c_s to 0.001) never coincide.
 const MIN_TOL: f64 = 0.01;
 
 /// out/critical/NAME[-BASE][-KEY=VALUE...] (see [`run_folder::folder_named`]).
@@ -164,9 +165,11 @@ fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> P
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cs = sim::config::SOUND_SPEED;
-    if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi > args.lo) {
+    // The ends at least MIN_TOL apart, so that their folders differ too.
+    if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi - args.lo >= MIN_TOL) {
         return Err(input_error(format!(
-            "--lo {} --hi {}: need --lo < --hi, both in [{}, {}] km/s (the run file's sound_speed range)",
+            "--lo {} --hi {}: need --lo < --hi by at least {MIN_TOL} km/s, both in [{}, {}] km/s (the run file's \
+             sound_speed range)",
             args.lo, args.hi, cs.lo, cs.hi
         )));
     }
@@ -201,7 +204,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let label = args.base.as_ref().map_or("standard run".to_string(), |p| p.display().to_string());
     // A step's run file: the base with this model, this c_s and the --set overrides.
     let config_at = |cs: f64| -> anyhow::Result<RunConfig> {
-        let mut set = vec![format!("model={model_path:?}"), format!("sound_speed={cs}")];
+        let mut set =
+            vec![format!("model={}", orbits::toml_reader::toml_string(&model_path)), format!("sound_speed={cs}")];
         set.extend(args.set.iter().cloned());
         RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))
     };
@@ -230,7 +234,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
         let config = config_at(cs)?;
         let out = out_dir.join(format!("cs{cs:.3}"));
-        let finished = super::grid_choice::ready_or_reused(&grid, &config, &model, &out, args.reuse)?;
+        let finished = match super::grid_choice::check_or_reuse("--out", &grid, &config, &model, &out, args.reuse)? {
+            Prepared::Reused(last, loaded) => Some((last, *loaded)),
+            Prepared::Run { replace } => {
+                if replace {
+                    super::run_folder::clear(&out)?;
+                }
+                None
+            }
+        };
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own
@@ -335,6 +347,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 mod tests {
     use super::*;
     use crate::reference::{number, table};
+
+    /// The steps' run file is Table 1's standard run: S-2's with its model and c_s set, key
+    /// for key (a drift in either would bisect another run than the table's).
+    #[test]
+    fn the_standard_run_is_table_1s() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/runs/S-2.toml");
+        let s2 = RunConfig::from_file(dir, &[]).unwrap();
+        let set = [
+            format!("model={}", orbits::toml_reader::toml_string(&s2.model)),
+            format!("sound_speed={}", s2.sound_speed),
+        ];
+        let standard = RunConfig::from_toml_str(STANDARD_RUN, "standard run", &set).unwrap();
+        assert_eq!(standard.flat_parameters(), s2.flat_parameters());
+    }
 
     /// The paper's statements come whole from data/reference, for its two models only.
     #[test]

@@ -77,7 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if runs.dir.exists() && !runs.dir.is_dir() {
         return Err(input_error(format!("--runs {}: is not a folder (of the Table 1 runs)", runs.dir.display())));
     }
-    run_folder::prepare(&args.out)?;
+    run_folder::prepare("--out", &args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     // Each figure's file before any run: one that cannot be written fails now, not after them.
     for k in (1..=9).filter(|&k| want(k)) {
@@ -88,6 +88,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         for name in names {
             crate::plots::style::check_output_file("--out", &args.out.join(name), &["png"])?;
         }
+    }
+    // The runs' folder when a figure needs a run: one that cannot be written fails now.
+    if (2..=9).any(want) {
+        run_folder::prepare("--runs", &runs.dir)?;
     }
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
     if want(1) {
@@ -253,7 +257,7 @@ fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow
         let label = from.display().to_string();
         let snap = sim::snapshot::read_snapshot(from).map_err(|e| input_error(e.to_string()))?;
         let mut sim = sim::run::Simulation::from_snapshot(&snap, extra).map_err(|e| sim_error(e, &label))?;
-        if let Some(last) = run_folder::make_ready(&d, &sim.config, &sim.model, true)? {
+        if let Some(last) = run_folder::make_ready("--runs", &d, &sim.config, &sim.model, true)? {
             return Ok(last);
         }
         let summary = sim.run(&d, &mut |_| {}).map_err(|e| sim_error(e, &label))?;

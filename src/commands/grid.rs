@@ -343,7 +343,8 @@ fn start_run<G: GridSolver>(
     model: &Model,
     args: &Args,
 ) -> anyhow::Result<()> {
-    run_folder::prepare(&args.out)?;
+    run_folder::prepare("--out", &args.out)?;
+    run_folder::check_log_slot(&args.out)?;
     let stale = run_folder::run_files(&args.out);
     run_folder::refuse_unless_overwrite(&args.out, &stale, "a run", args.overwrite)?;
     // The header before the old run goes: an unwritable stdout ends the process first.

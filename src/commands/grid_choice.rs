@@ -126,24 +126,37 @@ pub fn held_config(grid: &Option<(Mesh, GridSpec)>, config: &RunConfig) -> RunCo
 /// A snapshot read with the model and run file it holds (`classify::load`).
 pub type Loaded = (Snapshot, orbits::Model, RunConfig);
 
-/// Make `dir` ready for a run of `config` in `model` on `grid` (see `run_folder::make_ready`);
-/// with `reuse`, the same run finished there before is taken instead: its last snapshot, read,
-/// after checking it was made on `grid`.
-pub fn ready_or_reused(
+/// What a folder of `table1` or `critical` needs before a run of `config` on `grid`.
+pub enum Prepared {
+    /// Run there (after [`super::run_folder::clear`] if `replace`).
+    Run { replace: bool },
+    /// The same run, finished there before (with `reuse`): its last snapshot, read, and checked
+    /// to be of `grid`.
+    Reused(std::path::PathBuf, Box<Loaded>),
+}
+
+/// Check `dir` for a run of `config` in `model` on `grid` (see `run_folder::check_ready`),
+/// removing nothing; with `reuse`, the same run finished there before is taken instead.
+pub fn check_or_reuse(
+    option: &str,
     grid: &Option<(Mesh, GridSpec)>,
     config: &RunConfig,
     model: &orbits::Model,
     dir: &Path,
     reuse: bool,
-) -> anyhow::Result<Option<(std::path::PathBuf, Loaded)>> {
+) -> anyhow::Result<Prepared> {
+    use super::run_folder::{check_ready, Ready};
     // A grid run's snapshots carry the run file as it holds for the grid (one particle per
     // cell), so a folder is compared with that; a reused one must be of this grid.
-    let Some(last) = super::run_folder::make_ready(dir, &held_config(grid, config), model, reuse)? else {
-        return Ok(None);
-    };
-    let loaded = super::classify::load(&last)?;
-    check_reused(grid, &loaded.0, &last, dir)?;
-    Ok(Some((last, loaded)))
+    match check_ready(option, dir, &held_config(grid, config), model, reuse)? {
+        Ready::Empty => Ok(Prepared::Run { replace: false }),
+        Ready::Replace => Ok(Prepared::Run { replace: true }),
+        Ready::Reuse(last) => {
+            let loaded = super::classify::load(&last)?;
+            check_reused(grid, &loaded.0, &last, dir)?;
+            Ok(Prepared::Reused(last, Box::new(loaded)))
+        }
+    }
 }
 
 /// A finished run found in `out` (its last snapshot `snap`, read from `last`) may be reused

@@ -134,7 +134,7 @@ fn from_grid(path: &Path, set: &[String], out: &Path) -> anyhow::Result<Simulati
 /// (with --overwrite), which the caller removes.
 fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     let out = &args.out;
-    run_folder::prepare(out)?;
+    run_folder::prepare("--out", out)?;
     let in_place = args.restart.as_ref().is_some_and(|s| run_folder::holds(out, s));
     let number = |p: &Path| p.file_stem()?.to_str()?.strip_prefix("snapshot_")?.parse::<usize>().ok();
     let stale: Vec<PathBuf> = if in_place {
@@ -153,10 +153,8 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     } else {
         run_folder::run_files(out)
     };
+    run_folder::check_log_slot(out)?;
     let log = out.join("log.csv");
-    if log.exists() && !log.is_file() {
-        return Err(input_error(format!("{}: is not a file; the run's log goes there", log.display())));
-    }
     // In place the log is continued from the restart time; one without that row would be lost.
     if in_place && log.is_file() && sim::run::rows_continued(&log, sim.time_gyr()).is_empty() && !args.overwrite {
         return Err(input_error(format!(

@@ -51,8 +51,18 @@ pub fn same_folder(a: &Path, b: &Path) -> bool {
 
 /// Create `dir` for output. A path that names a file, that cannot be created, or a folder that
 /// takes no files, is an input error naming it.
-pub fn prepare(dir: &Path) -> anyhow::Result<()> {
-    crate::plots::style::check_output_dir("--out", dir)
+pub fn prepare(option: &str, dir: &Path) -> anyhow::Result<()> {
+    crate::plots::style::check_output_dir(option, dir)
+}
+
+/// A run's log goes to `dir/log.csv`: something other than a file there (a folder) would stop
+/// the run after the old one was removed, so it is refused first.
+pub fn check_log_slot(dir: &Path) -> anyhow::Result<()> {
+    let log = dir.join("log.csv");
+    if log.exists() && !log.is_file() {
+        return Err(input_error(format!("{}: is not a file; the run's log goes there", log.display())));
+    }
+    Ok(())
 }
 
 /// The snapshots of the run folder `dir` in time order; an input error naming it if it holds none.
@@ -241,19 +251,48 @@ fn first_difference(old: &RunConfig, new: &RunConfig) -> Option<String> {
     })
 }
 
-/// Make `dir` ready for a run of `config` that this command manages: keep nothing of another
-/// run's (refused: name the folder and the difference), clear an unfinished or earlier run of
-/// the same parameters. Returns the final snapshot if `reuse` and the run there is finished.
-pub fn make_ready(dir: &Path, config: &RunConfig, model: &Model, reuse: bool) -> anyhow::Result<Option<PathBuf>> {
-    prepare(dir)?;
+/// What a folder managed by `table1`, `critical` or `figures` needs before its run.
+#[derive(Debug)]
+pub enum Ready {
+    /// Nothing there: run.
+    Empty,
+    /// The same run, finished (with `reuse`): its last snapshot.
+    Reuse(PathBuf),
+    /// An unfinished or earlier run of the same parameters: [`clear`] it, then run.
+    Replace,
+}
+
+/// Whether `dir` (named by `option` in errors) can take a run of `config` that this command
+/// manages, removing nothing: another run's folder is refused (naming the folder and the
+/// difference), as is a log slot the run could not write. A command with several folders checks
+/// them all before it clears any, so a refused one costs the others nothing.
+pub fn check_ready(option: &str, dir: &Path, config: &RunConfig, model: &Model, reuse: bool) -> anyhow::Result<Ready> {
+    prepare(option, dir)?;
+    check_log_slot(dir)?;
     match held(dir, config, model) {
-        Held::Nothing => Ok(None),
-        Held::Finished(last) if reuse => Ok(Some(last)),
-        Held::Finished(_) | Held::Unfinished => clear(dir).map(|()| None),
+        Held::Nothing => Ok(Ready::Empty),
+        Held::Finished(last) if reuse => Ok(Ready::Reuse(last)),
+        Held::Finished(_) | Held::Unfinished => Ok(Ready::Replace),
         Held::Other(why) => Err(input_error(format!(
-            "{} holds {why}; it is kept: choose another output folder, or remove it",
+            "{option} {} holds {why}; it is kept: choose another output folder, or remove it",
             dir.display()
         ))),
+    }
+}
+
+/// [`check_ready`], then clear a run to be replaced. Returns the final snapshot if `reuse` and
+/// the run there is finished.
+pub fn make_ready(
+    option: &str,
+    dir: &Path,
+    config: &RunConfig,
+    model: &Model,
+    reuse: bool,
+) -> anyhow::Result<Option<PathBuf>> {
+    match check_ready(option, dir, config, model, reuse)? {
+        Ready::Empty => Ok(None),
+        Ready::Reuse(last) => Ok(Some(last)),
+        Ready::Replace => clear(dir).map(|()| None),
     }
 }
 

@@ -2,7 +2,7 @@
 //! classified at its final time, beside the mode the paper reports.
 
 use super::classify::{kpc_or_dash, name_of};
-use super::grid_choice::Loaded;
+use super::grid_choice::{Loaded, Prepared};
 use super::{run_folder, sim_error};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::input_error;
@@ -90,7 +90,7 @@ pub fn run_to_end(
     out: &Path,
     reuse: bool,
 ) -> anyhow::Result<(PathBuf, f64)> {
-    match run_folder::make_ready(out, &config, &model, reuse)? {
+    match run_folder::make_ready("--runs", out, &config, &model, reuse)? {
         Some(last) => Ok((last, 0.0)),
         None => run_in(config, model, label, out),
     }
@@ -129,13 +129,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if out.exists() && !out.is_dir() {
         return Err(input_error(format!("--out {}: is not a folder", out.display())));
     }
-    let rows: Vec<(String, String)> =
-        paper_rows().into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
-    if rows.is_empty() {
-        return Err(input_error(format!("--only {:?} matches none of the Table 1 runs", args.only)));
+    let all = paper_rows();
+    if let Some(bad) = args.only.iter().find(|o| !all.iter().any(|(r, _)| r == *o)) {
+        let names: Vec<&str> = all.iter().map(|(r, _)| r.as_str()).collect();
+        return Err(input_error(format!("--only {bad}: not a Table 1 run (one of {})", names.join(", "))));
     }
+    let rows: Vec<(String, String)> =
+        all.into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     // Every run file and model is read before any run starts, so a bad one costs no time.
-    let mut runs = Vec::new();
+    let (mut runs, mut to_clear) = (Vec::new(), Vec::new());
     for (r, mode) in &rows {
         let f = args.runs.join(format!("{r}.toml"));
         if !f.exists() {
@@ -143,13 +145,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         let (config, model) = super::load_run(&f, &args.set)?;
         // So is its folder: one that holds another run (or a run on another grid) stops the
-        // table before anything runs.
+        // table before anything runs or any folder is cleared.
         let dir = out.join(r);
-        let reused = super::grid_choice::ready_or_reused(&grid, &config, &model, &dir, args.reuse)?;
-        if args.reuse && reused.is_none() {
-            eprintln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
-        }
+        let reused = match super::grid_choice::check_or_reuse("--out", &grid, &config, &model, &dir, args.reuse)? {
+            Prepared::Reused(last, loaded) => Some((last, *loaded)),
+            Prepared::Run { replace } => {
+                if replace {
+                    to_clear.push(dir.clone());
+                }
+                if args.reuse {
+                    eprintln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
+                }
+                None
+            }
+        };
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
+    }
+    for dir in &to_clear {
+        run_folder::clear(dir)?;
     }
     // A grid run reports every snapshot it writes, with its model's orbit families.
     let mut contexts: BTreeMap<String, ModelContext> = BTreeMap::new();
@@ -211,7 +224,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report,
         });
     }
-    run_folder::prepare(&out)?;
+    run_folder::prepare("--out", &out)?;
     super::write_json_file(&out.join("table1.json"), &table)?;
     if args.json {
         return super::print_json(&table);
