@@ -78,7 +78,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            barflow::errln!("error: {e:#}");
             if barflow::error::is_input_error(&e) {
                 ExitCode::from(2)
             } else {

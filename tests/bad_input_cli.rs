@@ -428,6 +428,30 @@ fn an_unwritable_stdout_is_an_error_not_a_panic_and_costs_no_run() {
     assert!(files(&run) == before, "the refused run changed its folder");
 }
 
+/// A full disc behind stderr (`2>/dev/full`) made `eprintln!` panic: a bad model exited 101, not
+/// 2, and a run that finished said it failed. The messages are dropped; the exit codes stand.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_stderr_costs_the_exit_code_nothing() {
+    let with_full_stderr = |args: &[&str]| {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
+        std::process::Command::new(env!("CARGO_BIN_EXE_barflow"))
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stderr(full)
+            .output()
+            .expect("run barflow")
+    };
+    assert_eq!(with_full_stderr(&["model", "no-such-model.toml"]).status.code(), Some(2));
+    let dir = fresh_scratch("bad-input/stderr-full");
+    let out = dir.join("run");
+    let args = ["run", "data/runs/S-2.toml", "--out", out.to_str().unwrap(), "--set", "particles=500"];
+    let quick = ["--set", "t_end=0.02", "--set", "output.every=0.02"];
+    let o = with_full_stderr(&[&args[..], &quick[..]].concat());
+    assert_eq!(o.status.code(), Some(0), "a finished run with its progress lines on a full stderr");
+    assert!(out.join("snapshot_0001.hdf5").is_file());
+}
+
 /// An output path that is a symbolic link, FIFO or device was replaced by a regular file (the
 /// atomic write renames over it: `orbit --out /dev/null` as root left a CSV file there).
 #[cfg(unix)]

@@ -212,7 +212,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let probe = config_at(args.lo)?;
     let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
     if model.bar.is_some() && probe.t_end < settled_at {
-        eprintln!(
+        crate::errln!(
             "warning: t_end = {} Gyr is before the flow settles ({settled_at:.3} Gyr: the bar's growth and a bar \
              period), so every step will be unsettled",
             probe.t_end
@@ -222,7 +222,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // What the steps ran with, for the report's first and last lines.
     let on_grid = args.grid.describe();
     let with = on_grid + &super::with_overrides(&args.set) + &args.orbit_match.describe();
-    eprintln!(
+    crate::errln!(
         "critical: model {}, c_s from {} to {} km/s to within {} km/s, into {}{with}",
         model.name,
         args.lo,
@@ -258,7 +258,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         let off = report.mode == Mode::OffAxis;
         let clear = report.confidence == Confidence::Clear;
-        eprintln!(
+        crate::errln!(
             "  c_s = {cs:6.3} km/s: {}, disc {:.0}° → {} ({})",
             match report.occupation {
                 Some(_) => format!("x2 {:.2}, x1 {:.2}", report.x2_mass_fraction, report.x1_inner_mass_fraction),

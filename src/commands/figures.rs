@@ -97,7 +97,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if want(1) {
         let out = args.out.join("fig1.png");
         crate::plots::rotation_curve::draw(&[model("S")?, model("A")?], &out)?;
-        eprintln!("wrote {}", out.display());
+        crate::errln!("wrote {}", out.display());
     }
     if want(2) || want(3) || want(4) {
         let (snap, m, c) = runs.final_snapshot("S-2")?;
@@ -162,7 +162,7 @@ fn three_panel(snap: &Snapshot, model: &Model, families: &Families, caption: &st
         root.present()?;
         Ok(())
     })?;
-    eprintln!("wrote {}", out.display());
+    crate::errln!("wrote {}", out.display());
     Ok(())
 }
 
@@ -191,7 +191,7 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
         root.present()?;
         Ok(())
     })?;
-    eprintln!("wrote {}", out.display());
+    crate::errln!("wrote {}", out.display());
     Ok(())
 }
 
@@ -228,7 +228,7 @@ fn slits(
         let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let f1 = out.join(format!("fig{}.png", figs[0]));
         slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock, x = {x1:.2} kpc ({frame})"), &f1)?;
-        eprintln!("wrote {}", f1.display());
+        crate::errln!("wrote {}", f1.display());
     }
     if figs[1] != 0 {
         let x4 = rep.shocks.major_axis_start_kpc.unwrap_or(r_uhr);
@@ -236,7 +236,7 @@ fn slits(
         let p2 = slit2.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let f2 = out.join(format!("fig{}.png", figs[1]));
         slit::draw(&p2, &format!("{run}: slit along the major axis through the 4/1 shock ({frame})"), &f2)?;
-        eprintln!("wrote {}", f2.display());
+        crate::errln!("wrote {}", f2.display());
     }
     Ok(())
 }

@@ -94,7 +94,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             check_image_file(&out)?;
             let ms = models.iter().map(|p| load_model(p)).collect::<anyhow::Result<Vec<_>>>()?;
             crate::plots::rotation_curve::draw(&ms, &out)?;
-            eprintln!("wrote {}", out.display());
+            crate::errln!("wrote {}", out.display());
             Ok(())
         }
         PlotCommand::Particles { snapshot, extent, out } => {
@@ -103,7 +103,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             let (snap, model, config) = super::classify::load(&snapshot)?;
             let caption = format!("{}  c_s = {} km/s  t = {:.3} Gyr", model.name, config.sound_speed, snap.time_gyr);
             crate::plots::particles::draw(&snap, &model, extent, &caption, &out)?;
-            eprintln!("wrote {}", out.display());
+            crate::errln!("wrote {}", out.display());
             Ok(())
         }
         PlotCommand::VelocityField { snapshot, extent, cells, v_ref, out, json } => {
@@ -128,7 +128,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
                 root.present()?;
                 Ok(())
             })?;
-            eprintln!("wrote {}", out.display());
+            crate::errln!("wrote {}", out.display());
             write_json(json.as_deref(), &field)
         }
         PlotCommand::Slit { snapshot, from, to, width, inertial, out, json } => {
@@ -157,7 +157,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
                 model.name, config.sound_speed, snap.time_gyr
             );
             crate::plots::slit::draw(&profile, &title, &out)?;
-            eprintln!("wrote {}", out.display());
+            crate::errln!("wrote {}", out.display());
             write_json(json.as_deref(), &profile)
         }
     }
@@ -212,7 +212,7 @@ fn check_outputs(png: &Path, json: Option<&Path>) -> anyhow::Result<()> {
 fn write_json(path: Option<&Path>, value: &impl serde::Serialize) -> anyhow::Result<()> {
     let Some(path) = path else { return Ok(()) };
     super::write_json_file(path, value)?;
-    eprintln!("wrote {}", path.display());
+    crate::errln!("wrote {}", path.display());
     Ok(())
 }
 

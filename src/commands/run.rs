@@ -88,7 +88,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             b.set_position((frac * 1000.0) as u64);
             b.set_message(msg);
         } else if !quiet && (last_line.elapsed().as_secs_f64() > 10.0 || frac >= 1.0) {
-            eprintln!("[{:6.1} s] {:5.1}% {msg}", started.elapsed().as_secs_f64(), 100.0 * frac);
+            crate::errln!("[{:6.1} s] {:5.1}% {msg}", started.elapsed().as_secs_f64(), 100.0 * frac);
             last_line = Instant::now();
         }
     };
@@ -166,7 +166,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     let what = if in_place { "snapshots after the restart" } else { "a run" };
     run_folder::refuse_unless_overwrite(out, &stale, what, args.overwrite)?;
     if in_place && !log.exists() {
-        eprintln!(
+        crate::errln!(
             "note: {} is missing; the log starts anew at the restart time, {} Gyr",
             log.display(),
             sim.time_gyr()

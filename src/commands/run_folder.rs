@@ -171,7 +171,7 @@ pub fn remove(files: &[PathBuf]) -> anyhow::Result<()> {
             for (from, to) in moved.iter().rev() {
                 // Back where it was; a failure here leaves the file in `aside`, which is said.
                 if std::fs::rename(to, from).is_err() {
-                    eprintln!("warning: {} could not be put back; it is in {}", from.display(), aside.display());
+                    crate::errln!("warning: {} could not be put back; it is in {}", from.display(), aside.display());
                 }
             }
             let _ = std::fs::remove_dir(&aside);
@@ -180,7 +180,7 @@ pub fn remove(files: &[PathBuf]) -> anyhow::Result<()> {
         moved.push((f, to));
     }
     if let Err(e) = std::fs::remove_dir_all(&aside) {
-        eprintln!("warning: the replaced run's files are left in {}: {e}", aside.display());
+        crate::errln!("warning: the replaced run's files are left in {}: {e}", aside.display());
     }
     Ok(())
 }

@@ -109,7 +109,7 @@ fn run_in(config: RunConfig, model: Model, label: &str, out: &Path) -> anyhow::R
 /// when the log cannot be read (the table then shows "-" for it).
 pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
     let rows = crate::analysis::inflow::read_log(&run_dir.join("log.csv"))
-        .map_err(|e| eprintln!("  (no mean accretion rate: {e})"))
+        .map_err(|e| crate::errln!("  (no mean accretion rate: {e})"))
         .ok()?;
     let t_end = rows.last()?.t_gyr;
     crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
@@ -154,7 +154,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     to_clear.push(dir.clone());
                 }
                 if args.reuse {
-                    eprintln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
+                    crate::errln!("  {r}: no finished run to reuse in {}; it runs", dir.display());
                 }
                 None
             }
@@ -175,14 +175,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let t0 = Instant::now();
     let with = args.grid.describe() + &super::with_overrides(&args.set) + &args.orbit_match.describe();
-    eprintln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
+    crate::errln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
     // A reused run's last snapshot, read once above, goes on to be classified.
     let results: Vec<anyhow::Result<Finished>> = runs
         .into_par_iter()
         .map(|(run, paper_mode, label, config, model, reused)| {
             let dir = out.join(&run);
             if let Some((snapshot, loaded)) = reused {
-                eprintln!("  {run}: reused {}", snapshot.display());
+                crate::errln!("  {run}: reused {}", snapshot.display());
                 return Ok(Finished { run, paper_mode, snapshot, loaded: Some(loaded), wall_seconds: 0.0 });
             }
             let (snapshot, wall_seconds) = match &grid {
@@ -196,7 +196,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     (last.ok_or_else(|| anyhow::anyhow!("{label}: no snapshot written"))?, t.elapsed().as_secs_f64())
                 }
             };
-            eprintln!("  {run}: done in {wall_seconds:.0} s");
+            crate::errln!("  {run}: done in {wall_seconds:.0} s");
             Ok(Finished { run, paper_mode, snapshot, loaded: None, wall_seconds })
         })
         .collect();
