@@ -249,6 +249,27 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
         assert!(err.contains(what) && err.contains("output.every"), "{err}");
         assert!(files(&b) == before, "a refused restart (output.every={every}) changed the folder");
     }
+    // A link to a snapshot is that snapshot (its numbering is checked); a copy under another
+    // name in the folder is none of the run's: refused, and --overwrite removes nothing.
+    #[cfg(unix)]
+    {
+        let link = b.join("start-link.hdf5");
+        std::os::unix::fs::symlink("snapshot_0001.hdf5", &link).unwrap();
+        let copy = b.join("start-copy.hdf5");
+        std::fs::copy(b.join("snapshot_0001.hdf5"), &copy).unwrap();
+        let before = files(&b);
+        for (start, what) in [(&link, "snapshot numbering"), (&copy, "one of the folder's snapshots")] {
+            let mut restart = args.to_vec();
+            restart[2] = start.to_str().unwrap();
+            let o = barflow(&[&restart[..], &["--overwrite", "--set", "output.every=0.01"]].concat());
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "from {start:?}: {err}");
+            assert!(err.contains(what), "{err}");
+            assert!(files(&b) == before, "a refused restart from {start:?} changed the folder");
+        }
+        std::fs::remove_file(link).unwrap();
+        std::fs::remove_file(copy).unwrap();
+    }
     for d in [a, b] {
         std::fs::remove_dir_all(d).ok();
     }

@@ -141,7 +141,17 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
         // Snapshots are numbered by t / output.every: in place, that numbering must not change,
         // or the new run's files would take the old run's names.
         let index = sim.config.output_number(sim.time_gyr());
-        if args.restart.as_deref().and_then(number).is_some_and(|k| k != index) {
+        // By its real name: a link to a snapshot here is that snapshot; a file here under
+        // another name is none of the run's, and its numbering cannot be checked.
+        let restart = args.restart.as_deref().and_then(|s| std::fs::canonicalize(s).ok());
+        let Some(own) = restart.as_deref().and_then(number) else {
+            return Err(input_error(format!(
+                "{}: a restart in its own folder starts from one of the folder's snapshots \
+                 (snapshot_NNNN.hdf5); restart into another --out",
+                args.restart.as_deref().unwrap_or(out).display()
+            )));
+        };
+        if own != index {
             return Err(input_error(format!(
                 "{}: a restart in its own folder keeps the folder's snapshot numbering, so output.every cannot \
                  change ({} Gyr now); restart into another --out",
