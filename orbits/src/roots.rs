@@ -1,6 +1,8 @@
 //! Scalar root finding: a bracketing scan and Brent's method.
 
-/// Brent's method on [a, b] with f(a)·f(b) ≤ 0, to |Δx| ≤ `tol`.
+/// Brent's method on [a, b] with f(a)·f(b) ≤ 0, to |Δx| ≤ `tol`. None without a bracket, when
+/// f is not finite at a trial point (the bracket would then close on it, not on a root), or if
+/// 200 iterations do not converge.
 pub fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> Option<f64> {
     let (mut fa, mut fb) = (f(a), f(b));
     if fa == 0.0 {
@@ -66,8 +68,11 @@ pub fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> Option
         fa = fb;
         b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
         fb = f(b);
+        if !fb.is_finite() {
+            return None;
+        }
     }
-    Some(b)
+    None
 }
 
 /// Every root of f on a grid of `n` log-spaced points in [lo, hi], refined by Brent, ascending.
@@ -105,12 +110,13 @@ pub fn all_roots_log(f: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize, tol: f6
     roots
 }
 
-/// The minimum of a unimodal g on [a, b] by golden section, to |Δx| ≤ `tol`.
+/// The minimum of a unimodal g on [a, b] by golden section, to |Δx| ≤ `tol` (or the
+/// floating-point spacing at a and b, whichever is wider: a `tol` of 0 still ends).
 fn golden_min(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
     let (mut gc, mut gd) = (g(c), g(d));
-    while (b - a).abs() > tol {
+    while (b - a).abs() > tol.max(4.0 * f64::EPSILON * a.abs().max(b.abs())) {
         if gc < gd {
             (b, d, gd) = (d, c, gc);
             c = b - r * (b - a);
@@ -138,6 +144,19 @@ mod tests {
         let upside_down = all_roots_log(|x| -(x - 3.0) * (x - 3.001), 0.01, 100.0, 300, 1e-13);
         assert_eq!(upside_down.len(), 2, "{upside_down:?}");
         assert!(all_roots_log(|x| (x - 1.0).powi(2) + 1e-6, 0.01, 100.0, 300, 1e-13).is_empty());
+    }
+
+    /// A function that is NaN where it cannot be evaluated (as a failed orbit integration reads)
+    /// has no root there: Brent says so instead of closing its bracket on the NaN point. A
+    /// tolerance of 0 ends at the floating-point spacing, in both searches.
+    #[test]
+    fn a_nan_is_no_root_and_a_zero_tolerance_ends() {
+        let f = |x: f64| if (0.4..0.6).contains(&x) { f64::NAN } else { x - 0.5 };
+        assert_eq!(brent(f, 0.0, 1.0, 1e-12), None);
+        let r = brent(|x: f64| x * x - 2.0, 0.0, 2.0, 0.0).unwrap();
+        assert!((r - 2f64.sqrt()).abs() <= 4.0 * f64::EPSILON, "{r}");
+        let m = golden_min(|x: f64| (x - 0.3).powi(2), 0.0, 1.0, 0.0);
+        assert!((m - 0.3).abs() < 1e-7, "{m}");
     }
 
     #[test]

@@ -69,19 +69,23 @@ pub(super) fn resample_at(fr: &Frame, c: &Curve, s: f64, opts: &SearchOptions) -
         let sol = correct(fr, [p[0] * L_SCALE, p[1] * V_SCALE], Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
         return PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok();
     }
-    let (a, b) = (&c.points[i - 1], &c.points[i]);
     let seg = sl[i] - sl[i - 1];
     let t = if seg > 0.0 { ((s - sl[i - 1]) / seg).clamp(0.0, 1.0) } else { 0.0 };
-    let p0 = [a.p[0] + t * (b.p[0] - a.p[0]), a.p[1] + t * (b.p[1] - a.p[1])];
-    let d = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
-    let nd = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-300);
-    let n = [d[0] / nd, d[1] / nd];
+    on_chord(fr, c.points[i - 1].p, c.points[i].p, t, opts)
+}
+
+/// The doubly symmetric orbit on the plane normal to the chord from `a` to `b` (points of a
+/// traced curve, in its scaled (y₀, u₀)) through a + t (b − a). Next to a pitchfork the
+/// corrector can land on the crossing branch of orbits symmetric about the minor axis only, and
+/// it must stay near the chord (no jump to another curve): None then.
+pub(super) fn on_chord(fr: &Frame, a: [f64; 2], b: [f64; 2], t: f64, opts: &SearchOptions) -> Option<PeriodicOrbit> {
+    let p0 = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let nd = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let n = [d[0] / nd.max(1e-300), d[1] / nd.max(1e-300)];
     let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n }, opts, 20).ok()?;
-    // Every traced curve is doubly symmetric; next to a pitchfork the corrector can land on the
-    // crossing branch of orbits symmetric about the minor axis only: drop those.
-    // And the corrector must stay near the chord: no jump to another curve.
     let q = [sol.y0 / L_SCALE - p0[0], sol.u0 / V_SCALE - p0[1]];
-    if (q[0] * q[0] + q[1] * q[1]).sqrt() > seg.max(1e-3) {
+    if (q[0] * q[0] + q[1] * q[1]).sqrt() > nd.max(1e-3) {
         return None;
     }
     PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok().filter(|o| o.double_symmetry_defect < SYMMETRY_TOL)

@@ -27,7 +27,7 @@ use crate::frame::Frame;
 use crate::integrate::{find_crossing, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
 use crate::lagrange::LagrangePoints;
 use crate::model::Model;
-use crate::periodic::{correct, Constraint, PeriodicOrbit, L_SCALE, V_SCALE};
+use crate::periodic::{PeriodicOrbit, L_SCALE, V_SCALE};
 use crate::roots::brent;
 use rayon::prelude::*;
 use std::fmt;
@@ -322,7 +322,7 @@ impl Families {
         for (ci, (c, mut orbits)) in curves.iter().zip(per_curve).enumerate() {
             // A closed curve starts and ends at its lowest resampled E_J (the saddle-node); the
             // arclength then runs on past the curve's length (it wraps in `resample_at`).
-            if c.closed && !orbits.is_empty() {
+            if c.closed && orbits.len() >= 2 {
                 orbits.pop();
                 let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].1.ej.total_cmp(&orbits[j].1.ej)).unwrap_or(0);
                 orbits.rotate_left(lowest);
@@ -389,26 +389,32 @@ impl Families {
         self.families.iter().find(|f| f.name == name)
     }
 
-    /// The members of `name` at energy `ej`, one per branch that spans it, refined by Newton at
-    /// exactly that energy. Err gives the E_J span of the family (None if absent).
+    /// The members of `name` at energy `ej`, one per branch that spans it: on the chord between
+    /// the two traced members that bracket `ej`, the orbit whose E_J is `ej` (Brent on the
+    /// position along the chord, each trial corrected on the plane normal to it, as the family
+    /// was resampled). A Newton step at fixed E_J would not do: next to a fold E_J alone does not
+    /// pick one orbit, and it lands on x3 as readily as on x2. Err gives the E_J span of the
+    /// family (None if absent).
     pub fn at_energy(&self, name: FamilyName, ej: f64) -> Result<Vec<PeriodicOrbit>, Option<(f64, f64)>> {
         let fam = self.get(name).ok_or(None)?;
         let fr = Frame::new(&self.model);
         let opts = SearchOptions::for_frame(&fr, 12.0);
+        let scaled = |o: &PeriodicOrbit| [o.y0 / L_SCALE, o.u0 / V_SCALE];
         let mut out = Vec::new();
         for b in &fam.branches {
             for w in b.orbits.windows(2) {
-                let (a, c) = (&w[0], &w[1]);
-                if (a.ej - ej) * (c.ej - ej) <= 0.0 && a.ej != c.ej {
-                    let t = (ej - a.ej) / (c.ej - a.ej);
-                    let guess = [a.y0 + t * (c.y0 - a.y0), a.u0 + t * (c.u0 - a.u0)];
-                    if let Ok(sol) = correct(&fr, guess, Constraint::Energy(ej), &opts, 30) {
-                        if let Ok(po) = PeriodicOrbit::from_solution(&fr, &sol, opts.tol) {
-                            if !out.iter().any(|q: &PeriodicOrbit| (q.y0 - po.y0).abs() < 1e-6) {
-                                out.push(po);
-                            }
-                        }
-                    }
+                let (lo, hi) = (&w[0], &w[1]);
+                if (lo.ej - ej) * (hi.ej - ej) > 0.0 || lo.ej == hi.ej {
+                    continue;
+                }
+                let (pa, pb) = (scaled(lo), scaled(hi));
+                let at = |t: f64| continuation::on_chord(&fr, pa, pb, t, &opts);
+                let Some(t) = crate::roots::brent(|t| at(t).map_or(f64::NAN, |o| o.ej - ej), 0.0, 1.0, 1e-13) else {
+                    continue;
+                };
+                let Some(po) = at(t) else { continue };
+                if !out.iter().any(|q: &PeriodicOrbit| (q.y0 - po.y0).abs() < 1e-6) {
+                    out.push(po);
                 }
             }
         }
@@ -533,6 +539,29 @@ mod tests {
         // Alone, an arc keeps the stability rule.
         assert_eq!(names(set_stable(x2.clone(), false)), [Some(FamilyName::X3)]);
         assert_eq!(names(x2), [Some(FamilyName::X2)]);
+    }
+
+    /// `at_energy` refines each family's members at one E_J. Just above the fold where x2 and x3
+    /// are born together, E_J alone does not tell them apart: each name must still give its own
+    /// orbits (x2 the rounder, as traced), at exactly that E_J, never one orbit under both.
+    #[test]
+    fn at_energy_gives_each_family_its_own_members_next_to_the_fold() {
+        let f = traced("S");
+        let (born, top) = f.get(FamilyName::X2).unwrap().ej_range();
+        let ratio = |o: &PeriodicOrbit| o.max_abs_x.max(o.max_abs_y) / o.max_abs_x.min(o.max_abs_y);
+        for frac in [1e-4, 1e-3, 1e-2, 0.3] {
+            let ej = born + frac * (top - born);
+            let x2 = f.at_energy(FamilyName::X2, ej).unwrap_or_else(|e| panic!("no x2 at {ej}: {e:?}"));
+            let x3 = f.at_energy(FamilyName::X3, ej).unwrap_or_else(|e| panic!("no x3 at {ej}: {e:?}"));
+            for o in x2.iter().chain(&x3) {
+                assert!((o.ej - ej).abs() < 1e-6 * ej.abs(), "E_J {} asked {ej}", o.ej);
+                assert!(o.max_abs_y > o.max_abs_x, "E_J {ej}: a member along the bar");
+            }
+            for (a, b) in x2.iter().flat_map(|a| x3.iter().map(move |b| (a, b))) {
+                assert!((a.y0 - b.y0).abs() > 1e-6, "E_J {ej}: one orbit named x2 and x3");
+                assert!(ratio(a) < ratio(b), "E_J {ej}: x2 axis ratio {} against x3's {}", ratio(a), ratio(b));
+            }
+        }
     }
 
     #[test]
