@@ -195,7 +195,9 @@ impl Families {
         let ej_centre = model.effective_potential(0.0, 0.0);
         let lp = LagrangePoints::of(model);
         let ej_l1 = lp.map(|l| l.points[0].ej.min(l.points[1].ej)).unwrap_or(0.0);
-        if model.bar.is_none() {
+        // A round bar (b = a, the sphere of Ferrers n = 1) is axisymmetric: its circular orbits
+        // would be named x1 or x2 by rounding alone.
+        if model.bar.as_ref().is_none_or(|b| b.b >= b.a) {
             return Families { model: model.clone(), ej_centre, ej_l1, families: Vec::new(), unnamed: Vec::new() };
         }
         let y_top = lp.map(|l| l.points[3].y).unwrap_or(100.0);
@@ -598,6 +600,19 @@ mod tests {
     fn a_model_without_a_bar_has_no_families() {
         let bare = model("S").without_bar();
         let f = Families::trace(&bare, &FamilyOptions { min_points: 20, ..FamilyOptions::default() });
+        assert!(
+            f.families.is_empty() && f.unnamed.is_empty(),
+            "{:?}",
+            f.families.iter().map(|f| f.name).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn a_round_bar_has_no_families() {
+        let text = std::fs::read_to_string(format!("{}/../data/models/S.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let round = Model::from_toml_str(&text.replace("b = 2.0 ", "b = 5.0 "), "S-round", "S-round").unwrap();
+        assert_eq!(round.bar.as_ref().map(|b| (b.a, b.b)), Some((5.0, 5.0)));
+        let f = Families::trace(&round, &FamilyOptions { min_points: 20, ..FamilyOptions::default() });
         assert!(
             f.families.is_empty() && f.unnamed.is_empty(),
             "{:?}",
