@@ -104,30 +104,72 @@ fn paper_mode(run: &str) -> String {
 }
 
 /// Table 1's S-1 (10 km/s) and S-5 (30 km/s) reduced (8000 particles, 0.4 Gyr: two bar periods
-/// after the bar is fully on), run once in parallel and shared by the tests below: for each,
-/// the folder and `classify --json` of every snapshot in time order.
+/// after the bar is fully on), run once by `table1` (in parallel) and shared by the tests below:
+/// for each, the folder, `classify --json` of every snapshot in time order, and its table row.
 fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
-    static RUNS: OnceLock<[(PathBuf, Vec<Value>); 2]> = OnceLock::new();
+    &small_table().0
+}
+
+fn small_table() -> &'static ([(PathBuf, Vec<Value>); 2], Vec<Value>) {
+    static RUNS: OnceLock<([(PathBuf, Vec<Value>); 2], Vec<Value>)> = OnceLock::new();
     RUNS.get_or_init(|| {
+        let out = scratch("table1");
+        let o = out.to_str().unwrap();
+        let args = ["table1", "--only", "S-1", "--only", "S-5", "--out", o, "--json"];
+        let small = ["--set", "particles=8000", "--set", "t_end=0.4"];
+        let rows: Vec<Value> = serde_json::from_slice(&barflow_ok(&[&args[..], &small[..]].concat()).stdout).unwrap();
         let one = |name: &str| {
-            let dir = run(name, &format!("data/runs/{name}.toml"), &["particles=8000", "t_end=0.4"]);
+            let dir = out.join(name);
             let series = classify(&dir);
             (dir, series.as_array().expect("a run folder gives a list").clone())
         };
-        std::thread::scope(|s| {
-            let cold = s.spawn(|| one("S-1"));
-            let hot = s.spawn(|| one("S-5"));
-            [cold.join().unwrap(), hot.join().unwrap()]
-        })
+        ([one("S-1"), one("S-5")], rows)
     })
+}
+
+/// `table1`'s rows of the two small runs: the paper's mode from data/reference, the verdict of
+/// `classify` on the run's last snapshot, the agreement of the two, and the mean Ṁ(1 kpc) over
+/// the run's second half, which without recycling is the log's mass change over it per time.
+#[test]
+fn table1_rows_hold_the_papers_mode_the_verdict_and_the_logs_inflow() {
+    let (runs, rows) = small_table();
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    for ((dir, series), row) in runs.iter().zip(rows) {
+        let run = row["run"].as_str().unwrap();
+        assert_eq!(dir.file_name().unwrap().to_str(), Some(run));
+        assert_eq!(row["paper_mode"], paper_mode(run).as_str(), "{row}");
+        let last = series.last().unwrap();
+        assert_eq!(row["mode"], last["mode"], "{run}: the table's verdict is classify's");
+        assert_eq!(row["x2_mass_fraction"], last["x2_mass_fraction"], "{run}");
+        assert_eq!(row["agrees"], row["mode"] == row["paper_mode"], "{row}");
+        assert_eq!(row["agrees"], true, "{run} at 8000 particles and 0.4 Gyr: {row}");
+        let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+        let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+        let col = |k: &str| header.iter().position(|&c| c == k).unwrap();
+        let (t, m) = (col("time_gyr"), col("mass_in_1kpc"));
+        let rows: Vec<(f64, f64)> = log
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let v: Vec<&str> = l.split(',').collect();
+                (v[t].parse().unwrap(), v[m].parse().unwrap())
+            })
+            .collect();
+        let (t_end, m_end) = *rows.last().unwrap();
+        let (t_half, m_half) = *rows.iter().rev().find(|r| r.0 <= 0.5 * t_end).unwrap();
+        let want = (m_end - m_half) / (t_end - t_half);
+        let got = row["mean_accretion_rate_1kpc"].as_f64().unwrap();
+        assert!((got - want).abs() < 1e-6 * m_end, "{run}: table Ṁ {got:e} against the log's ΔM/Δt {want:e}");
+    }
 }
 
 /// Without recycling or a sink, the net inflow through 1 kpc that `inflow` reports for each
 /// window (the log's count of particles crossing the circle, averaged over the window with each
 /// row's time span) equals the change of the mass inside 1 kpc (the log's sum over positions).
-/// This checks the bookkeeping, not the flow: it fails if crossings are missed between log rows,
-/// if the particles' inside flags start wrong, or if a window averages its rows unweighted. The
-/// flux estimator from one snapshot's velocities is checked against a constructed inflow in
+/// This checks the bookkeeping, not the flow: it fails if crossings are missed between log rows
+/// or if a window averages its rows unweighted; over the whole run, ∫Ṁ dt over the windows must
+/// be the change from the log's first row, t = 0, which the first window is measured from too.
+/// The flux estimator from one snapshot's velocities is checked against a constructed inflow in
 /// `analysis::tests`.
 fn inflow_conserves_mass(dir: &Path) {
     let out = barflow_ok(&["inflow", dir.to_str().unwrap(), "--window", "0.1", "--json"]);
@@ -144,6 +186,14 @@ fn inflow_conserves_mass(dir: &Path) {
             p[1]
         );
     }
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|&c| c == "mass_in_1kpc").expect("mass_in_1kpc column");
+    let m0: f64 = log.lines().nth(1).unwrap().split(',').nth(col).unwrap().parse().unwrap();
+    assert_eq!(f(&w[0], "t_from_gyr"), 0.0, "{w:?}");
+    let inflow: f64 = w.iter().map(|v| f(v, "mdot_msun_per_gyr") * (f(v, "t_to_gyr") - f(v, "t_from_gyr"))).sum();
+    let dm = f(&w[w.len() - 1], "mass_inside_1kpc") - m0;
+    assert!((inflow - dm).abs() < 1e-6 * m0, "∫Ṁ dt = {inflow:.6e}, ΔM = {dm:.6e} since t = 0");
     // The first 0.1 Gyr, while the bar grows and the gas first falls in, carry net inflow.
     assert!(f(&w[0], "mdot_msun_per_gyr") > 0.0, "{w:?}");
     // A window too short to move the time (it once looped for ever) is refused.
@@ -287,9 +337,11 @@ fn the_restart_experiment_of_fig6() {
 }
 
 /// The criteria are the model's, not Model S's: `data/models/A-no-ILR.toml` (Model A with a
-/// less concentrated bulge) has no ILR, hence no x2 orbits, and the same cold gas that goes
-/// off-axis in Model S (above) must not: no snapshot is off-axis, and once settled the central
-/// gas forms a disc along the bar, elongated well beyond its shot noise.
+/// less concentrated bulge) has no ILR, hence no x2 orbits. With no inner region `classify`
+/// cannot call a flow off-axis and counts no orbits (the loop below checks that wiring, which
+/// holds by construction once `resonances` finds no ILR); the physics is the last two
+/// snapshots: the same cold gas that goes off-axis in Model S (above) settles into a central
+/// disc along the bar, elongated well beyond its shot noise.
 #[test]
 fn without_an_ilr_cold_gas_is_on_axis() {
     let model = "data/models/A-no-ILR.toml";

@@ -20,9 +20,10 @@ fn steps(v: &Value) -> Vec<(f64, bool)> {
     v["steps"].as_array().unwrap().iter().map(|s| (s["sound_speed"].as_f64().unwrap(), s["off_axis"] == true)).collect()
 }
 
-/// Model A between A-1's 10 km/s (off-axis in Table 1) and 30 km/s: the ends keep the paper's
-/// modes, the midpoint 20 km/s (A-3's c_s, here without A-3's recycling) is on-axis, so the switch lies below Model S's
-/// 20–25 km/s (Section 4.4: the stronger bar has the lower critical sound speed). (These small
+/// Model A in the standard run (ζ = 1.2, no recycling: not A-1's ζ = 1.8 nor A-3's recycling)
+/// between A-1's 10 km/s and 30 km/s: off-axis at 10, on-axis at 30 and at the midpoint 20 km/s
+/// (A-3's c_s), so the bracket [10, 20] lies below Model S's 20–25 km/s (Section 4.4: the
+/// stronger bar has the lower critical sound speed). (These small
 /// runs say nothing sharper: at 15 km/s, 8000 particles and 0.4 Gyr the evidence is split, x2
 /// 0.87 against a round central disc and a shock near the axis.)
 #[test]
@@ -34,15 +35,19 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let s = steps(&v);
     assert_eq!(s.len(), 3, "two ends and one bisection step for tol = half the range: {v}");
     assert!(v["grid"].is_null(), "SPH steps: {v}");
-    assert_eq!(s[0], (10.0, true), "A at 10 km/s is off-axis (A-1): {v}");
+    assert_eq!(s[0], (10.0, true), "A at 10 km/s (A-1's c_s) is off-axis: {v}");
     assert_eq!(s[1], (30.0, false), "A at 30 km/s is on-axis: {v}");
-    assert_eq!(s[2], (20.0, false), "A at 20 km/s is on-axis (A-3): {v}");
+    assert_eq!(s[2], (20.0, false), "A at 20 km/s (A-3's c_s) is on-axis: {v}");
     let c = v["critical_sound_speed"].as_f64().unwrap();
     let [lo, hi] = [v["bracket"][0].as_f64().unwrap(), v["bracket"][1].as_f64().unwrap()];
     assert_eq!([lo, hi], [10.0, 20.0], "{v}");
-    assert!(lo < c && c < hi, "{v}");
-    // Below Model S's transition (the paper's lower end of it, Fig. 5).
-    assert!(c < barflow::reference::number("section_4", "cs_transition_S", "lo"), "{v}");
+    // The whole bracket at or below Model S's transition (the paper's lower end of it, Fig. 5).
+    assert!(hi <= barflow::reference::number("section_4", "cs_transition_S", "lo"), "{v}");
+    // The power n is read across the final bracket, from the x2 shares of its two ends' runs
+    // (not of --lo and --hi): n = ln(f(10) / f(20)) / ln 2, each share floored at 0.01.
+    let x2 = |k: usize| v["steps"][k]["x2_mass_fraction"].as_f64().unwrap().max(0.01);
+    let n = v["x2_power"].as_f64().unwrap();
+    assert!((n - (x2(0) / x2(2)).ln() / 2f64.ln()).abs() < 1e-9, "n = {n}: {v}");
     // Narrowed with --reuse: the finished steps are classified from their folders, as the
     // runs themselves reported them, untouched; only the new midpoint runs.
     let last_snapshot = |cs: f64| out.join(format!("cs{cs:.3}")).join("snapshot_0008.hdf5");

@@ -8,6 +8,9 @@ use common::{barflow, barflow_ok, fresh_scratch, json_of, scratch, succeeded};
 use std::path::Path;
 use std::time::Duration;
 
+/// G in kpc (km/s)² / M☉, written out here so that the closed forms below do not share the code's.
+const G: f64 = 4.300917e-6;
+
 const MODELS: [&str; 2] = ["data/models/S.toml", "data/models/A.toml"];
 
 #[test]
@@ -83,9 +86,23 @@ fn rotation_curves_are_flat_near_200_km_s() {
             let r = row["r"].as_f64().unwrap();
             let v: Vec<f64> =
                 ["v_total", "v_bulge", "v_disk", "v_bar"].iter().map(|k| row[*k].as_f64().unwrap()).collect();
-            // Components add in quadrature, because forces add.
+            // Components add in quadrature, because forces add (so the total is their sum as
+            // the JSON reports it; the components themselves are checked next).
             let quad = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3]).sqrt();
             assert!((quad - v[0]).abs() < 1e-9 * v[0], "{m} at R = {r}");
+            // The disc and the bulge against their closed forms, from the JSON's own parameters:
+            // Kuzmin–Toomre v² = G M R² / (R² + a²)^{3/2} (eq. 2), and for eq. (1)'s density
+            // ρ0 (1 + s²)^{-3/2}, s = r/r_c, M(r) = 4π ρ0 r_c³ [asinh s − s / √(1 + s²)].
+            let c = &s["components"];
+            let (md, a) = (c["disk"]["mass"].as_f64().unwrap(), c["disk"]["scale_kpc"].as_f64().unwrap());
+            let v_disk = (G * md * r * r / (r * r + a * a).powf(1.5)).sqrt();
+            assert!((v[2] / v_disk - 1.0).abs() < 1e-9, "{m}: v_disk({r}) = {} against {v_disk}", v[2]);
+            let rho0 = c["bulge"]["rho0_msun_pc3"].as_f64().unwrap() * 1e9;
+            let rc = c["bulge"]["r_core_kpc"].as_f64().unwrap();
+            let x = r / rc;
+            let mb = 4.0 * std::f64::consts::PI * rho0 * rc.powi(3) * (x.asinh() - x / (1.0 + x * x).sqrt());
+            let v_bulge = (G * mb / r).sqrt();
+            assert!((v[1] / v_bulge - 1.0).abs() < 1e-9, "{m}: v_bulge({r}) = {} against {v_bulge}", v[1]);
             if r > r_lo && r < r_hi {
                 assert!(v[0] > lo && v[0] < hi, "{m}: v_c({r}) = {}", v[0]);
             }

@@ -225,7 +225,7 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
     let classifier = families.classifier(OrbitMatch::default().orbit_samples);
     let frame = orbits::Frame::new(&model);
     let ilr = *orbits::Resonances::of(&model).ilr.last().unwrap();
-    let on = |name: FamilyName, reverse: bool| {
+    let on_with_h = |name: FamilyName, reverse: bool, h: f64| {
         let mut s = Snapshot::default();
         let fam = families.get(name).unwrap();
         for o in fam.orbits().filter(|o| o.max_abs_x.max(o.max_abs_y) < ilr).step_by(3) {
@@ -236,7 +236,7 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
                 s.pos.push([z[0], z[1]]);
                 s.vel.push([sign * z[2], sign * z[3]]);
                 s.mass.push(1.0);
-                s.h.push(0.05);
+                s.h.push(h);
                 s.density.push(SIGMA0);
                 s.ids.push(s.ids.len() as u64);
             }
@@ -244,8 +244,16 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
         assert!(s.pos.len() > 200, "{name}: only {} particles", s.pos.len());
         occupation(&s, &classifier, ilr, OrbitMatch::default())
     };
+    let on = |name: FamilyName, reverse: bool| on_with_h(name, reverse, 0.05);
     let x2 = on(FamilyName::X2, false);
     assert!(x2.fraction(FamilyName::X2) > 0.95, "{x2:?}");
+    // The shares and the unmatched rest make up the inner mass.
+    let total: f64 = x2.fractions.iter().map(|(_, f)| f).sum::<f64>() + x2.unmatched;
+    assert!((total - 1.0).abs() < 1e-12, "{x2:?}");
+    // The match reaches 2h and no farther: the particles lie between the classifier's samples
+    // (37 phases against 256), so with h = 1e-5 kpc no sample lies within 2h of any of them.
+    let far = on_with_h(FamilyName::X2, false, 1e-5);
+    assert!(far.unmatched > 0.99, "{far:?}");
     let x1 = on(FamilyName::X1, false);
     assert!(x1.fraction(FamilyName::X1) > 0.95, "{x1:?}");
     let prograde = |o: &super::occupation::Occupation| -> f64 {
