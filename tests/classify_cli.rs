@@ -110,8 +110,11 @@ fn small_runs() -> &'static [(PathBuf, Vec<Value>); 2] {
     &small_table().0
 }
 
-fn small_table() -> &'static ([(PathBuf, Vec<Value>); 2], Vec<Value>) {
-    static RUNS: OnceLock<([(PathBuf, Vec<Value>); 2], Vec<Value>)> = OnceLock::new();
+/// The two small runs (folder and classify series each) and their `table1 --json` rows.
+type SmallTable = ([(PathBuf, Vec<Value>); 2], Vec<Value>);
+
+fn small_table() -> &'static SmallTable {
+    static RUNS: OnceLock<SmallTable> = OnceLock::new();
     RUNS.get_or_init(|| {
         let out = scratch("table1");
         let o = out.to_str().unwrap();
