@@ -33,6 +33,38 @@ fn a_run_starts_on_circular_orbits_without_torque() {
     assert!(later["torque_rate_per_gyr"].as_f64().unwrap().abs() > 1e-6, "{later}");
 }
 
+/// The bar's torque on all the gas is the rate its angular momentum changes (the gas's own
+/// forces are pairwise and central, the disc and bulge axisymmetric): `nuclear`'s torque, from one
+/// snapshot's positions and the bar's strength at that time, against the centred difference of
+/// the log's L_z either side of it, which the simulator integrated. At 0.06 Gyr, halfway through
+/// the bar's growth, a full bar from the start, a wrong sign or a wrong factor fails by far more
+/// than the 2% allowed (measured 0.5%; at 0.03 Gyr, where the torque is 25 times weaker, the
+/// particles' individual time steps leave 10% in L_z's change).
+#[test]
+fn the_bar_torque_is_the_rate_of_change_of_the_gas_angular_momentum() {
+    let dir = small_run("nuclear-torque", &["particles=4000", "t_end=0.09", "output.every=0.03"]);
+    let v = json_of(&["nuclear", dir.join("snapshot_0002.hdf5").to_str().unwrap(), "--rings", "0,50", "--json"]);
+    assert_eq!(v["time_gyr"], 0.06, "{v}");
+    assert_eq!(v["rings"][0]["particles"], 4000, "every particle inside 50 kpc: {v}");
+    let torque = v["bar_torque"].as_f64().unwrap();
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
+    let col = |k: &str| header.iter().position(|&c| c == k).unwrap();
+    let (t, l) = (col("time_gyr"), col("l_z"));
+    let rows: Vec<(f64, f64)> = log
+        .lines()
+        .skip(1)
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            (f[t].parse().unwrap(), f[l].parse().unwrap())
+        })
+        .collect();
+    let i = rows.iter().position(|r| (r.0 - 0.06).abs() < 1e-9).expect("a log row at the snapshot");
+    let dl_dt = (rows[i + 1].1 - rows[i - 1].1) / (rows[i + 1].0 - rows[i - 1].0);
+    assert!(torque < 0.0, "the growing bar takes angular momentum from the gas: {torque:e}");
+    assert!((torque / dl_dt - 1.0).abs() < 0.02, "bar torque {torque:e}, dL_z/dt from the log {dl_dt:e}");
+}
+
 #[test]
 fn bad_rings_and_missing_snapshots_are_refused() {
     for (rings, what) in
