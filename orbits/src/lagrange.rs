@@ -81,8 +81,10 @@ mod tests {
         Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
     }
 
+    /// The root finder is asked for 1e-10 kpc; 1e-8 leaves room for the Hessian's rounding. (L3
+    /// is the centre by symmetry and passes trivially; L1, L2, L4 and L5 carry the test.)
     #[test]
-    fn effective_force_vanishes_at_every_point_to_1e_4_kpc() {
+    fn effective_force_vanishes_at_every_point_to_1e_8_kpc() {
         for name in ["S", "A"] {
             let m = model(name);
             let om2 = m.pattern_speed.powi(2);
@@ -93,7 +95,7 @@ mod tests {
                 // Newton step to the true equilibrium: its length bounds the position error.
                 let (hxx, hyy) = (h[0][0] - om2, h[1][1] - om2);
                 let step = ((g[0] / hxx).powi(2) + (g[1] / hyy).powi(2)).sqrt();
-                assert!(step < 1e-4, "{name}: {p:?} is {step} kpc from equilibrium");
+                assert!(step < 1e-8, "{name}: {p:?} is {step} kpc from equilibrium");
             }
         }
     }

@@ -378,7 +378,17 @@ mod tests {
             po.stability,
             0.5 * (tr - 2.0)
         );
-        assert!((po.monodromy.determinant() - 1.0).abs() < 1e-8);
+        // The flow is Hamiltonian: in canonical coordinates (x, y, p_x, p_y), p = v + Ω_p × r
+        // of the rotating frame, one period is symplectic, Mᵀ J M = J (which det M = 1 alone,
+        // true of M = R Φ⁻¹ R Φ for any Φ, does not show).
+        let om = m.pattern_speed;
+        let mut t = nalgebra::Matrix4::<f64>::identity();
+        (t[(2, 1)], t[(3, 0)]) = (-om, om);
+        let mc = t * po.monodromy * t.try_inverse().unwrap();
+        let mut j = nalgebra::Matrix4::<f64>::zeros();
+        (j[(0, 2)], j[(1, 3)], j[(2, 0)], j[(3, 1)]) = (1.0, 1.0, -1.0, -1.0);
+        let defect = (mc.transpose() * j * mc - j).abs().max();
+        assert!(defect < 1e-6 * mc.abs().max().powi(2), "Mᵀ J M − J: {defect:e}");
         let prod = po.eigen_moduli.iter().product::<f64>();
         assert!((prod - 1.0).abs() < 1e-8);
         // The unit pair itself: one period maps the flow direction at the launch point onto
