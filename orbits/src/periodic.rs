@@ -346,15 +346,22 @@ mod tests {
         let po = some_x1(&m);
         let z0 = po.launch();
         let scale = [1.0, 1.0, V_SCALE, V_SCALE];
-        for j in 0..4 {
-            let h = 1e-5 * scale[j];
+        // Centred differences at steps h and 2h, Richardson-extrapolated (the h² error cancels):
+        // small steps would be swamped by the integrator's own rounding (~1e-9 kpc over the
+        // period at tol 1e-14), large ones by the flow's curvature.
+        let centred = |j: usize, h: f64| {
             let (mut a, mut b) = (z0, z0);
             a[j] += h;
             b[j] -= h;
             let (za, _) = integrate(&fr, &a, po.period, 1e-14).unwrap();
             let (zb, _) = integrate(&fr, &b, po.period, 1e-14).unwrap();
+            [0, 1, 2, 3].map(|i| (za[i] - zb[i]) / (2.0 * h))
+        };
+        for j in 0..4 {
+            let h = 1e-4 * scale[j];
+            let (d1, d2) = (centred(j, h), centred(j, 2.0 * h));
             for i in 0..4 {
-                let fd = (za[i] - zb[i]) / (2.0 * h);
+                let fd = (4.0 * d1[i] - d2[i]) / 3.0;
                 let norm = scale[j] / scale[i];
                 let err = (fd - po.monodromy[(i, j)]).abs() * norm;
                 assert!(

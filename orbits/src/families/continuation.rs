@@ -212,7 +212,7 @@ fn march(
             Ok(sol) => {
                 let np = point_of(fr, &sol);
                 let jump = (np.ej - cur.ej).abs();
-                if jump > max_dej && ds > DS_MIN {
+                if jump > max_dej {
                     last_err = "E_J step too large".into();
                     None
                 } else if symmetry_defect(fr, &sol, opts.tol) > SYMMETRY_TOL {

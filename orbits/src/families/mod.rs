@@ -118,10 +118,6 @@ impl Family {
             .map(|b| b.ej_range())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)))
     }
-    /// Number of distinct E_J levels (orbits) traced.
-    pub fn levels(&self) -> usize {
-        self.len()
-    }
 }
 
 /// Options of the family search.
@@ -266,7 +262,7 @@ impl Families {
             })
             .collect();
         seeds.sort_by(|a, b| a.ej.total_cmp(&b.ej));
-        if std::env::var_os("BARFLOW_DEBUG").is_some() {
+        if debug {
             eprintln!("{} seeds after {:.2} s", seeds.len(), clock.elapsed().as_secs_f64());
         }
 
@@ -285,7 +281,7 @@ impl Families {
                     }
                     continue;
                 }
-                if std::env::var_os("BARFLOW_DEBUG").is_some() {
+                if debug {
                     eprintln!("curve from seed {:?}: {} points, [{}] .. [{}]", s.p, c.points.len(), c.start, c.end);
                 }
                 curves.push(c);
