@@ -65,7 +65,10 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
         lz += m * (p[0] * vi[1] - p[1] * vi[0]);
         ek += 0.5 * m * (vi[0] * vi[0] + vi[1] * vi[1]);
     }
-    let disc_mass = 1e6 * std::f64::consts::PI * 36.0;
+    // Σ0 (M☉/pc², so 1e6 per kpc²) and r_disk as the run file gives them.
+    let run_file = sim::config::RunConfig::from_file("data/runs/S-2.toml", &[]).unwrap();
+    let (sigma0, r_disk) = (run_file.sigma0 * 1e6, run_file.r_disk);
+    let disc_mass = sigma0 * std::f64::consts::PI * r_disk * r_disk;
     assert!(
         (rows[0][mass_col] / disc_mass - 1.0).abs() < 1e-9,
         "gas mass {} vs Σ0 π r_disk² {disc_mass}",
@@ -78,7 +81,7 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
     // 2π Σ0 ∫₀⁶ R² v_c dR by the trapezoid rule on the model's 0.25 kpc rotation curve (v_c(0) = 0);
     // the 2000-particle lattice gives it to 1.2e-3 (measured), 5e-3 allowed. The bar-frame L_z
     // would be 26% of it.
-    let curve: Vec<(f64, f64)> = curve.into_iter().filter(|p| p.0 <= 6.0).collect();
+    let curve: Vec<(f64, f64)> = curve.into_iter().filter(|p| p.0 <= r_disk).collect();
     let integrand = |(r, v): (f64, f64)| r * r * v;
     let integral: f64 = std::iter::once((0.0, 0.0))
         .chain(curve.iter().copied())
@@ -86,7 +89,7 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
         .windows(2)
         .map(|w| 0.5 * (integrand(w[0]) + integrand(w[1])) * (w[1].0 - w[0].0))
         .sum();
-    let lz_disc = 2.0 * std::f64::consts::PI * 1e6 * integral;
+    let lz_disc = 2.0 * std::f64::consts::PI * sigma0 * integral;
     assert!((lz / lz_disc - 1.0).abs() < 0.005, "L_z at t = 0: {lz:e}, uniform disc on circular orbits {lz_disc:e}");
     // The snapshot is in the bar frame with every particle, partners included.
     let snap = sim::snapshot::read_snapshot(&out.join("snapshot_0002.hdf5")).unwrap();
