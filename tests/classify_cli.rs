@@ -146,18 +146,8 @@ fn table1_rows_hold_the_papers_mode_the_verdict_and_the_logs_inflow() {
         assert_eq!(row["x2_mass_fraction"], last["x2_mass_fraction"], "{run}");
         assert_eq!(row["agrees"], row["mode"] == row["paper_mode"], "{row}");
         assert_eq!(row["agrees"], true, "{run} at 8000 particles and 0.4 Gyr: {row}");
-        let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-        let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
-        let col = |k: &str| header.iter().position(|&c| c == k).unwrap();
-        let (t, m) = (col("time_gyr"), col("mass_in_1kpc"));
-        let rows: Vec<(f64, f64)> = log
-            .lines()
-            .skip(1)
-            .map(|l| {
-                let v: Vec<&str> = l.split(',').collect();
-                (v[t].parse().unwrap(), v[m].parse().unwrap())
-            })
-            .collect();
+        let rows: Vec<(f64, f64)> =
+            common::log_columns(dir, &["time_gyr", "mass_in_1kpc"]).into_iter().map(|r| (r[0], r[1])).collect();
         let (t_end, m_end) = *rows.last().unwrap();
         let (t_half, m_half) = *rows.iter().rev().find(|r| r.0 <= 0.5 * t_end).unwrap();
         let want = (m_end - m_half) / (t_end - t_half);
@@ -189,10 +179,7 @@ fn inflow_conserves_mass(dir: &Path) {
             p[1]
         );
     }
-    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
-    let col = header.iter().position(|&c| c == "mass_in_1kpc").expect("mass_in_1kpc column");
-    let m0: f64 = log.lines().nth(1).unwrap().split(',').nth(col).unwrap().parse().unwrap();
+    let m0 = common::log_columns(dir, &["mass_in_1kpc"])[0][0];
     assert_eq!(f(&w[0], "t_from_gyr"), 0.0, "{w:?}");
     let inflow: f64 = w.iter().map(|v| f(v, "mdot_msun_per_gyr") * (f(v, "t_to_gyr") - f(v, "t_from_gyr"))).sum();
     let dm = f(&w[w.len() - 1], "mass_inside_1kpc") - m0;

@@ -47,18 +47,8 @@ fn the_bar_torque_is_the_rate_of_change_of_the_gas_angular_momentum() {
     assert_eq!(v["time_gyr"], 0.06, "{v}");
     assert_eq!(v["rings"][0]["particles"], 4000, "every particle inside 50 kpc: {v}");
     let torque = v["bar_torque"].as_f64().unwrap();
-    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
-    let header: Vec<&str> = log.lines().next().unwrap().split(',').collect();
-    let col = |k: &str| header.iter().position(|&c| c == k).unwrap();
-    let (t, l) = (col("time_gyr"), col("l_z"));
-    let rows: Vec<(f64, f64)> = log
-        .lines()
-        .skip(1)
-        .map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
-            (f[t].parse().unwrap(), f[l].parse().unwrap())
-        })
-        .collect();
+    let rows: Vec<(f64, f64)> =
+        common::log_columns(&dir, &["time_gyr", "l_z"]).into_iter().map(|r| (r[0], r[1])).collect();
     let i = rows.iter().position(|r| (r.0 - 0.06).abs() < 1e-9).expect("a log row at the snapshot");
     let dl_dt = (rows[i + 1].1 - rows[i - 1].1) / (rows[i + 1].0 - rows[i - 1].0);
     assert!(torque < 0.0, "the growing bar takes angular momentum from the gas: {torque:e}");

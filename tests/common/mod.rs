@@ -109,3 +109,20 @@ pub fn barflow_within(args: &[&str], limit: Duration) -> Option<Output> {
     let _ = child.wait();
     None
 }
+
+/// Columns `names` of the run log `dir/log.csv`, one Vec per row, read as numbers.
+pub fn log_columns(dir: &std::path::Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let log = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let mut lines = log.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cols: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|c| c == n).unwrap_or_else(|| panic!("no log column {n}")))
+        .collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            cols.iter().map(|&c| f[c].parse().unwrap()).collect()
+        })
+        .collect()
+}
