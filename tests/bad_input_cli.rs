@@ -391,14 +391,21 @@ fn inflow_of_a_run_file_asks_for_the_log() {
     expect_input_error(&["inflow", run], &[run, "no column `time_gyr`", "not a run's log.csv"]);
 }
 
+/// `barflow`, its stdout (or with `stderr`, its stderr) sent to `file`.
+fn barflow_to_file(args: &[&str], file: std::fs::File, stderr: bool) -> Output {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_barflow"));
+    c.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    if stderr {
+        c.stderr(file);
+    } else {
+        c.stdout(file);
+    }
+    c.output().expect("run barflow")
+}
+
 /// `barflow`, its stdout sent to `stdout`.
 fn barflow_to(args: &[&str], stdout: std::fs::File) -> Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_barflow"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(stdout)
-        .output()
-        .expect("run barflow")
+    barflow_to_file(args, stdout, false)
 }
 
 /// A full disc behind stdout (`> /dev/full`) made every printing command panic (exit 101), and
@@ -435,12 +442,7 @@ fn an_unwritable_stdout_is_an_error_not_a_panic_and_costs_no_run() {
 fn an_unwritable_stderr_costs_the_exit_code_nothing() {
     let with_full_stderr = |args: &[&str]| {
         let full = std::fs::OpenOptions::new().write(true).open("/dev/full").expect("/dev/full");
-        std::process::Command::new(env!("CARGO_BIN_EXE_barflow"))
-            .args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stderr(full)
-            .output()
-            .expect("run barflow")
+        barflow_to_file(args, full, true)
     };
     assert_eq!(with_full_stderr(&["model", "no-such-model.toml"]).status.code(), Some(2));
     let dir = fresh_scratch("bad-input/stderr-full");
