@@ -51,6 +51,8 @@ pub enum FindError {
     Singular { residual: f64, iterations: usize },
     #[error("the launch point lies outside the zero-velocity curve")]
     Forbidden,
+    #[error("Newton left the positive minor axis (y₀ = {y0:.3e} kpc after {iterations} iterations)")]
+    LeftTheAxis { y0: f64, iterations: usize },
 }
 
 /// The half orbit from the minor axis to its next opposite crossing, with what we learn on the way.
@@ -146,7 +148,7 @@ pub fn correct(
     let mut it = 0;
     loop {
         if y0 <= 0.0 {
-            return Err(FindError::Forbidden);
+            return Err(FindError::LeftTheAxis { y0, iterations: it });
         }
         let half = half_orbit(frame, y0, u0, opts)?;
         let (r, g) = residual(frame, &half);
