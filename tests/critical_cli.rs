@@ -101,6 +101,38 @@ fn no_ilr_no_transition() {
     assert!(line.contains("no transition bracketed in [10, 30] km/s: on-axis at 10 and on-axis at 30 km/s"), "{line}");
 }
 
+/// `--base RUNFILE` runs every step with that run file's keys, the model and c_s set by
+/// `critical`: with A-1's run file (ζ = 1.8, not the standard run's 1.2) under Model S, each
+/// step reports A-1's ζ, Model S and its own c_s. (Short steps: both ends are unsettled.)
+#[test]
+fn the_steps_run_with_the_base_run_files_keys() {
+    let out = fresh_scratch("critical/base");
+    let args = [
+        "critical",
+        "data/models/S.toml",
+        "--base",
+        "data/runs/A-1.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--tol",
+        "20",
+        "--set",
+        "particles=2000",
+        "--set",
+        "t_end=0.05",
+        "--json",
+    ];
+    let v = json_of(&args);
+    let steps = v["steps"].as_array().unwrap();
+    assert_eq!(steps.len(), 2, "{v}");
+    for (s, cs) in steps.iter().zip([10.0, 30.0]) {
+        assert_eq!(s["report"]["zeta"], 1.8, "{s}");
+        assert_eq!(s["report"]["model"], "S", "{s}");
+        assert_eq!(s["report"]["sound_speed"], cs, "{s}");
+        assert_eq!(s["report"]["particles"], 2000, "{s}");
+    }
+}
+
 /// Bad options: exit 2, the option and its value named, and no run started.
 #[test]
 fn bad_options_are_refused_before_any_run() {
