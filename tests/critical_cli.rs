@@ -40,9 +40,8 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     assert_eq!(s[2], (20.0, false), "A at 20 km/s (A-3's c_s) is on-axis: {v}");
     let c = v["critical_sound_speed"].as_f64().unwrap();
     let [lo, hi] = [v["bracket"][0].as_f64().unwrap(), v["bracket"][1].as_f64().unwrap()];
+    // [10, 20]: at or below Model S's transition (the paper's 20–25 km/s, Fig. 5).
     assert_eq!([lo, hi], [10.0, 20.0], "{v}");
-    // The whole bracket at or below Model S's transition (the paper's lower end of it, Fig. 5).
-    assert!(hi <= barflow::reference::number("section_4", "cs_transition_S", "lo"), "{v}");
     // The power n is read across the final bracket, from the x2 shares of its two ends' runs
     // (not of --lo and --hi): n = ln(f(10) / f(20)) / ln 2, each share floored at 0.01.
     let x2 = |k: usize| v["steps"][k]["x2_mass_fraction"].as_f64().unwrap().max(0.01);

@@ -260,8 +260,14 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
         std::os::unix::fs::symlink("snapshot_0001.hdf5", &link).unwrap();
         let copy = b.join("start-copy.hdf5");
         std::fs::copy(b.join("snapshot_0001.hdf5"), &copy).unwrap();
+        let bak = b.join("snapshot_0001.bak");
+        std::fs::copy(b.join("snapshot_0001.hdf5"), &bak).unwrap();
         let before = files(&b);
-        for (start, what) in [(&link, "snapshot numbering"), (&copy, "one of the folder's snapshots")] {
+        for (start, what) in [
+            (&link, "snapshot numbering"),
+            (&copy, "one of the folder's snapshots"),
+            (&bak, "one of the folder's snapshots"),
+        ] {
             let mut restart = args.to_vec();
             restart[2] = start.to_str().unwrap();
             let o = barflow(&[&restart[..], &["--overwrite", "--set", "output.every=0.01"]].concat());
@@ -270,8 +276,9 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
             assert!(err.contains(what), "{err}");
             assert!(files(&b) == before, "a refused restart from {start:?} changed the folder");
         }
-        std::fs::remove_file(link).unwrap();
-        std::fs::remove_file(copy).unwrap();
+        for f in [link, copy, bak] {
+            std::fs::remove_file(f).unwrap();
+        }
     }
     for d in [a, b] {
         std::fs::remove_dir_all(d).ok();
@@ -344,5 +351,13 @@ fn table1_refuses_before_it_clears_any_folder() {
     assert_eq!(r.status.code(), Some(2), "{err}");
     assert!(err.contains("--only S-9: not a Table 1 run"), "{err}");
     assert!(std::fs::read(&snap).unwrap() == written, "S-1 was touched by a refused --only");
+    // A finished run reused writes no log, so a log slot it could not write does not stop it.
+    let log = out.join("S-1").join("log.csv");
+    std::fs::remove_file(&log).unwrap();
+    std::fs::create_dir(&log).unwrap();
+    let mut reuse = vec!["table1", "--only", "S-1", "--out", o, "--reuse"];
+    reuse.extend_from_slice(&small);
+    succeeded(barflow(&reuse));
+    assert!(std::fs::read(&snap).unwrap() == written, "the reused run was run again");
     std::fs::remove_dir_all(out).ok();
 }

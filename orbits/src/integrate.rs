@@ -407,10 +407,18 @@ fn crossing_in_time<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
         }
         Ok(z)
     };
-    // A failed trial reads as NaN; the state at the root is integrated again below, and fails
-    // there with its own error if the integration cannot reach it.
-    let z_c = |t: f64| state_at(t).map_or(f64::NAN, |z| z[c]);
-    let t = brent(z_c, a.0, b.0, 0.0).ok_or(IntegrationError::NoCrossing { t: b.0 })?;
+    // A failed trial reads as NaN, which stops Brent; the trial's own error is then the answer.
+    let failed = std::cell::RefCell::new(None);
+    let z_c = |t: f64| match state_at(t) {
+        Ok(z) => z[c],
+        Err(e) => {
+            failed.borrow_mut().get_or_insert(e);
+            f64::NAN
+        }
+    };
+    let Some(t) = brent(z_c, a.0, b.0, 0.0) else {
+        return Err(failed.into_inner().unwrap_or(IntegrationError::NoCrossing { t: b.0 }));
+    };
     let mut z = state_at(t)?;
     z[c] = 0.0;
     Ok(Crossing { t, z, count })

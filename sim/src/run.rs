@@ -573,7 +573,8 @@ impl Simulation {
             if let Err(e) = r {
                 // The step's error is the news; a log that cannot be flushed as well must not hide it.
                 if let Err(flush) = log.flush() {
-                    eprintln!("warning: {}: {flush}", log_path.display());
+                    // Not eprintln!, which panics on a full stderr.
+                    let _ = writeln!(std::io::stderr(), "warning: {}: {flush}", log_path.display());
                 }
                 return Err(e);
             }

@@ -15,7 +15,6 @@
 //! "Hysteresis"), so c_s,crit is the sound speed that divides the modes a cold start reaches.
 
 use super::classify::name_of;
-use super::grid_choice::Prepared;
 use super::sim_error;
 use crate::analysis::classify::{Confidence, Mode};
 use crate::analysis::report::{analyse, FlowReport, ModelContext};
@@ -154,6 +153,12 @@ pub fn paper_statement(model: &Model) -> Option<String> {
 /// the runs' folders (named by c_s to 0.001) never coincide.
 const MIN_TOL: f64 = 0.01;
 
+/// Whether the ends lie at least MIN_TOL apart (so that their folders differ too), up to the
+/// rounding of the difference: 5.01 − 5 is 0.00999… in floating point.
+fn ends_apart(lo: f64, hi: f64) -> bool {
+    hi - lo >= MIN_TOL * (1.0 - 1e-9)
+}
+
 /// out/critical/NAME[-BASE][-KEY=VALUE...] (see [`run_folder::folder_named`]).
 fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> PathBuf {
     let mut name = model.to_string();
@@ -165,8 +170,7 @@ fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> P
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cs = sim::config::SOUND_SPEED;
-    // The ends at least MIN_TOL apart, so that their folders differ too.
-    if !(cs.contains(args.lo) && cs.contains(args.hi) && args.hi - args.lo >= MIN_TOL) {
+    if !(cs.contains(args.lo) && cs.contains(args.hi) && ends_apart(args.lo, args.hi)) {
         return Err(input_error(format!(
             "--lo {} --hi {}: need --lo < --hi by at least {MIN_TOL} km/s, both in [{}, {}] km/s (the run file's \
              sound_speed range)",
@@ -234,15 +238,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut eval = |cs: f64| -> anyhow::Result<bool> {
         let config = config_at(cs)?;
         let out = out_dir.join(format!("cs{cs:.3}"));
-        let finished = match super::grid_choice::check_or_reuse("--out", &grid, &config, &model, &out, args.reuse)? {
-            Prepared::Reused(last, loaded) => Some((last, *loaded)),
-            Prepared::Run { replace } => {
-                if replace {
-                    super::run_folder::clear(&out)?;
-                }
-                None
-            }
-        };
+        let finished =
+            super::grid_choice::check_or_reuse("--out", &grid, &config, &model, &out, args.reuse)?.cleared(&out)?;
         let t0 = std::time::Instant::now();
         let report = match (&finished, &grid) {
             // As `classify` reads it (with the snapshot's own run file), which is how a run's own
@@ -347,6 +344,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 mod tests {
     use super::*;
     use crate::reference::{number, table};
+
+    /// Ends exactly 0.01 km/s apart are accepted whatever their rounding; closer ones are not.
+    #[test]
+    fn ends_a_hundredth_apart_are_apart() {
+        for lo in [0.1, 5.0, 10.1, 25.0, 99.99] {
+            assert!(ends_apart(lo, lo + 0.01) && ends_apart(lo, format!("{:.2}", lo + 0.01).parse().unwrap()), "{lo}");
+            assert!(!ends_apart(lo, lo + 0.0004), "{lo}");
+        }
+        assert!(ends_apart(5.0, 5.01) && ends_apart(10.1, 10.11) && ends_apart(0.1, 0.11));
+    }
 
     /// The steps' run file is Table 1's standard run: S-2's with its model and c_s set, key
     /// for key (a drift in either would bisect another run than the table's).

@@ -135,6 +135,22 @@ pub enum Prepared {
     Reused(std::path::PathBuf, Box<Loaded>),
 }
 
+impl Prepared {
+    /// The reused run, if any; a run to be replaced in `dir` is cleared now (for a command with
+    /// one folder at a time; `table1` clears only once every row's folder has passed).
+    pub fn cleared(self, dir: &Path) -> anyhow::Result<Option<(std::path::PathBuf, Loaded)>> {
+        match self {
+            Prepared::Reused(last, loaded) => Ok(Some((last, *loaded))),
+            Prepared::Run { replace } => {
+                if replace {
+                    super::run_folder::clear(dir)?;
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
 /// Check `dir` for a run of `config` in `model` on `grid` (see `run_folder::check_ready`),
 /// removing nothing; with `reuse`, the same run finished there before is taken instead.
 pub fn check_or_reuse(

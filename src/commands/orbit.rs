@@ -133,18 +133,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let fams = Families::trace(&model, &FamilyOptions { min_points: 60, ..FamilyOptions::default() });
         let orbits = match fams.at_energy(name, ej) {
             Ok(o) => o,
-            Err(Some((lo, hi))) => {
+            Err(Some((lo, hi))) if (lo..=hi).contains(&ej) => {
                 return Err(input_error(format!(
-                    "family {name} of model {} has no member at E_J = {ej:?}: it spans E_J = {lo:.1} to {hi:.1} (km/s)^2",
+                    "family {name} of model {}: no member could be refined at E_J = {ej:?}, inside its traced span \
+                     E_J = {lo:.1} to {hi:.1} (km/s)^2; try an E_J nearby",
                     model.name
                 )))
             }
-            Err(None) if model.bar.is_none() => {
-                return Err(input_error(format!(
-                    "model {} has no bar, hence no {name} family: its closed orbits are circles and resonant orbits of any orientation",
-                    model.name
-                )))
-            }
+            Err(Some((lo, hi))) => return Err(input_error(format!(
+                "family {name} of model {} has no member at E_J = {ej:?}: it spans E_J = {lo:.1} to {hi:.1} (km/s)^2",
+                model.name
+            ))),
+            Err(None) if model.bar.as_ref().is_none_or(|b| b.b >= b.a) => return Err(input_error(format!(
+                "model {} has no bar (or a round one, b = a), hence no {name} family: its closed orbits are circles \
+                     and resonant orbits of any orientation",
+                model.name
+            ))),
             Err(None) => {
                 return Err(input_error(format!(
                     "model {} has no {name} family (between the centre, E_J = {:.1}, and L1, E_J = {:.1})",

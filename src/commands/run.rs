@@ -136,7 +136,10 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     let out = &args.out;
     run_folder::prepare("--out", out)?;
     let in_place = args.restart.as_ref().is_some_and(|s| run_folder::holds(out, s));
-    let number = |p: &Path| p.file_stem()?.to_str()?.strip_prefix("snapshot_")?.parse::<usize>().ok();
+    let number = |p: &Path| {
+        let name = p.file_name()?.to_str()?.strip_prefix("snapshot_")?.strip_suffix(".hdf5")?;
+        name.parse::<usize>().ok()
+    };
     let stale: Vec<PathBuf> = if in_place {
         // Snapshots are numbered by t / output.every: in place, that numbering must not change,
         // or the new run's files would take the old run's names.

@@ -264,15 +264,25 @@ pub enum Ready {
 
 /// Whether `dir` (named by `option` in errors) can take a run of `config` that this command
 /// manages, removing nothing: another run's folder is refused (naming the folder and the
-/// difference), as is a log slot the run could not write. A command with several folders checks
-/// them all before it clears any, so a refused one costs the others nothing.
+/// difference), as is, for a run to be made there, a log slot it could not write or an old
+/// run file that could not be removed. A command whose folders are known in advance (`table1`)
+/// checks them all before it clears any, so a refused one costs the others nothing.
 pub fn check_ready(option: &str, dir: &Path, config: &RunConfig, model: &Model, reuse: bool) -> anyhow::Result<Ready> {
     prepare(option, dir)?;
-    check_log_slot(dir)?;
+    let runs_here = |ready: Ready| -> anyhow::Result<Ready> {
+        check_log_slot(dir)?;
+        if let Some(f) = run_files(dir).into_iter().find(|f| !f.is_file()) {
+            return Err(input_error(format!(
+                "{}: is not a file, so the run here cannot be replaced; nothing removed",
+                f.display()
+            )));
+        }
+        Ok(ready)
+    };
     match held(dir, config, model) {
-        Held::Nothing => Ok(Ready::Empty),
+        Held::Nothing => runs_here(Ready::Empty),
         Held::Finished(last) if reuse => Ok(Ready::Reuse(last)),
-        Held::Finished(_) | Held::Unfinished => Ok(Ready::Replace),
+        Held::Finished(_) | Held::Unfinished => runs_here(Ready::Replace),
         Held::Other(why) => Err(input_error(format!(
             "{option} {} holds {why}; it is kept: choose another output folder, or remove it",
             dir.display()

@@ -407,7 +407,7 @@ impl Families {
                 }
                 let (pa, pb) = (scaled(lo), scaled(hi));
                 let at = |t: f64| continuation::on_chord(&fr, pa, pb, t, &opts);
-                let Some(t) = crate::roots::brent(|t| at(t).map_or(f64::NAN, |o| o.ej - ej), 0.0, 1.0, 1e-13) else {
+                let Some(t) = brent(|t| at(t).map_or(f64::NAN, |o| o.ej - ej), 0.0, 1.0, 1e-13) else {
                     continue;
                 };
                 let Some(po) = at(t) else { continue };
