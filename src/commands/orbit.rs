@@ -140,15 +140,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     model.name
                 )))
             }
-            Err(Some((lo, hi))) => return Err(input_error(format!(
+            Err(Some((lo, hi))) => {
+                return Err(input_error(format!(
                 "family {name} of model {} has no member at E_J = {ej:?}: it spans E_J = {lo:.1} to {hi:.1} (km/s)^2",
                 model.name
-            ))),
-            Err(None) if model.bar.as_ref().is_none_or(|b| b.b >= b.a) => return Err(input_error(format!(
+            )))
+            }
+            Err(None) if model.bar.as_ref().is_none_or(|b| b.b >= b.a) => {
+                return Err(input_error(format!(
                 "model {} has no bar (or a round one, b = a), hence no {name} family: its closed orbits are circles \
                      and resonant orbits of any orientation",
                 model.name
-            ))),
+            )))
+            }
             Err(None) => {
                 return Err(input_error(format!(
                     "model {} has no {name} family (between the centre, E_J = {:.1}, and L1, E_J = {:.1})",
