@@ -74,6 +74,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let runs =
         Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set, None)) };
+    // Refused even when the figures asked for need no run.
+    if runs.dir.exists() && !runs.dir.is_dir() {
+        return Err(input_error(format!("--runs {}: is not a folder (of the Table 1 runs)", runs.dir.display())));
+    }
     run_folder::prepare("--out", &args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     // Each figure's file before any run: one that cannot be written fails now, not after them.
