@@ -148,18 +148,25 @@ pub fn refuse_unless_overwrite(out: &Path, stale: &[PathBuf], what: &str, overwr
     Ok(())
 }
 
+/// An input error naming the first of a run's `files` that is not a file (a folder in a
+/// snapshot's place): such a run cannot be replaced.
+fn refuse_non_files(files: &[PathBuf]) -> anyhow::Result<()> {
+    match files.iter().find(|f| !f.is_file()) {
+        Some(f) => Err(input_error(format!(
+            "{}: is not a file, so the run here cannot be replaced; nothing removed",
+            f.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Remove these files (all in one folder), all or none: each is first moved aside into a
 /// hidden folder beside them, and if one cannot be moved (a directory in a snapshot's place, a
 /// file the system protects) those moved are put back and nothing is lost. An input error names
 /// the file that stopped it.
 pub fn remove(files: &[PathBuf]) -> anyhow::Result<()> {
     let Some(dir) = files.first().and_then(|f| f.parent()) else { return Ok(()) };
-    if let Some(f) = files.iter().find(|f| !f.is_file()) {
-        return Err(input_error(format!(
-            "{}: is not a file, so the run here cannot be replaced; nothing removed",
-            f.display()
-        )));
-    }
+    refuse_non_files(files)?;
     let aside = dir.join(format!(".barflow-replaced-{}", std::process::id()));
     std::fs::create_dir(&aside).map_err(|e| {
         input_error(format!("{}: cannot make room for the new run: {e}; nothing removed", dir.display()))
@@ -271,12 +278,7 @@ pub fn check_ready(option: &str, dir: &Path, config: &RunConfig, model: &Model, 
     prepare(option, dir)?;
     let runs_here = |ready: Ready| -> anyhow::Result<Ready> {
         check_log_slot(dir)?;
-        if let Some(f) = run_files(dir).into_iter().find(|f| !f.is_file()) {
-            return Err(input_error(format!(
-                "{}: is not a file, so the run here cannot be replaced; nothing removed",
-                f.display()
-            )));
-        }
+        refuse_non_files(&run_files(dir))?;
         Ok(ready)
     };
     match held(dir, config, model) {
