@@ -166,6 +166,8 @@ use tableau::{A, B, BHH, C, E};
 pub struct Dop853<const N: usize> {
     pub rtol: f64,
     pub atol: f64,
+    /// Component i's absolute tolerance is `atol * atol_scale[i]` (all 1 unless set).
+    pub atol_scale: [f64; N],
     /// Step to try next (signed).
     pub h: f64,
     fac_old: f64,
@@ -180,7 +182,23 @@ pub struct Dop853<const N: usize> {
 impl<const N: usize> Dop853<N> {
     /// A stepper with tolerance `tol` (relative and absolute) and first trial step `h`.
     pub fn new(tol: f64, h: f64) -> Self {
-        Self { rtol: tol, atol: tol, h, fac_old: 1e-4, reject: false, steps: 0, evals: 0, max_steps: 1_000_000 }
+        Self {
+            rtol: tol,
+            atol: tol,
+            atol_scale: [1.0; N],
+            h,
+            fac_old: 1e-4,
+            reject: false,
+            steps: 0,
+            evals: 0,
+            max_steps: 1_000_000,
+        }
+    }
+
+    /// The same stepper with per-component weights of the absolute tolerance.
+    pub fn with_atol_scale(mut self, atol_scale: [f64; N]) -> Self {
+        self.atol_scale = atol_scale;
+        self
     }
 
     /// One trial step of size h from (t, y) with k1 = f(t, y): the new state and the error norm.
@@ -219,7 +237,7 @@ impl<const N: usize> Dop853<N> {
             }
             ynew[i] += h * bsum;
             let e2 = bsum - BHH[0] * k[0][i] - BHH[1] * k[8][i] - BHH[2] * k[11][i];
-            let sc = self.atol + self.rtol * y[i].abs().max(ynew[i].abs());
+            let sc = self.atol * self.atol_scale[i] + self.rtol * y[i].abs().max(ynew[i].abs());
             err += (e / sc) * (e / sc);
             err2 += (e2 / sc) * (e2 / sc);
         }
@@ -339,15 +357,61 @@ pub struct SearchOptions {
     pub r_max: f64,
     /// First trial step.
     pub h0: f64,
+    /// Units of the periodic-orbit search (see [`search_units`]): its launch plane is
+    /// (y₀/length, u₀/speed), and its steps and tolerances are numbers in these units.
+    pub length: f64,
+    /// km/s.
+    pub speed: f64,
 }
 
 impl SearchOptions {
     /// Defaults scaled to a model: steps of 1/500 of a bar period, search up to `periods`
-    /// bar periods, escape at 60 kpc.
+    /// bar periods, the search's units of [`search_units`], escape at 60 units of length
+    /// (60 kpc in S and A).
     pub fn for_frame(frame: &Frame, periods: f64) -> Self {
         let tp = 2.0 * std::f64::consts::PI / frame.omega;
-        Self { tol: DEFAULT_TOL, t_max: periods * tp, r_max: 60.0, h0: tp / 500.0 }
+        let (length, speed) = search_units(frame.model);
+        Self { tol: DEFAULT_TOL, t_max: periods * tp, r_max: 60.0 * length, h0: tp / 500.0, length, speed }
     }
+
+    /// Weights of the absolute tolerance for an N-component state (4: an orbit; 20: with its
+    /// state transition matrix, row-major), in the search's units over S's (1 kpc, 100 km/s):
+    /// positions by the length's ratio, velocities by the speed's, Φ_ij = ∂z_i/∂z_j by the
+    /// ratio of i's to j's. All 1 in S, A and A-no-ILR; with them a model scaled by 2^k is
+    /// integrated with steps exactly scaled.
+    pub fn atol_scale<const N: usize>(&self) -> [f64; N] {
+        let (ml, mv) = (self.length, self.speed / 100.0);
+        let unit = [ml, ml, mv, mv];
+        std::array::from_fn(|k| if k < 4 { unit[k] } else { unit[(k - 4) / 4] / unit[(k - 4) % 4] })
+    }
+
+    /// The weight of time, kpc/(km/s), in the same units (the slot of Hénon's variable change).
+    fn time_scale(&self) -> f64 {
+        self.length / (self.speed / 100.0)
+    }
+}
+
+/// L1's radius and the corotation speed Ω_p R_L1 of Model S, the model on which the
+/// periodic-orbit search's steps and tolerances were set (in kpc and 100 km/s).
+const SEARCH_REFERENCE: (f64, f64) = (6.0, 192.0);
+
+/// The periodic-orbit search's units of length (kpc) and speed (km/s) for `model`: 1 kpc and
+/// 100 km/s, each times the power of two nearest the model's L1 radius and corotation speed
+/// Ω_p R_L1 over Model S's ([`SEARCH_REFERENCE`]). A model scaled from S by 2^k in length or
+/// speed so has S's search scaled exactly, and any other scale is within a factor √2 of that
+/// (a model a tenth of S's size, searched in S's kpc and 100 km/s, lost its x1 orbits beyond
+/// x0 = 0.40 kpc, where S's reach 0.55 kpc scaled, and its innermost ones). Rounding to
+/// powers of two, rather than scaling continuously, keeps the units of S, A and A-no-ILR
+/// (ratios 1.00, 1.10 and 0.97 in speed) at exactly 1 kpc and 100 km/s, so their families, and
+/// every occupation measured against them, are what they were when the search was tuned. A
+/// model without L1 (no bar, or no corotation) keeps 1 kpc and 100 km/s.
+pub fn search_units(model: &crate::model::Model) -> (f64, f64) {
+    let Some(lp) = crate::lagrange::LagrangePoints::of(model) else { return (1.0, 100.0) };
+    let r_l1 = lp.points[0].x.hypot(lp.points[0].y);
+    let nearest_power_of_two =
+        |ratio: f64| if ratio.is_finite() && ratio > 0.0 { ratio.log2().round().exp2() } else { 1.0 };
+    let (r_ref, v_ref) = SEARCH_REFERENCE;
+    (nearest_power_of_two(r_l1 / r_ref), 100.0 * nearest_power_of_two(model.pattern_speed.abs() * r_l1 / v_ref))
 }
 
 /// Locate exactly, by Hénon's trick, the crossing of z_c = 0 that lies inside the step from
@@ -357,7 +421,7 @@ fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
     c: usize,
     t0: f64,
     z0: &[f64; N],
-    tol: f64,
+    opts: &SearchOptions,
     count: usize,
 ) -> Result<Crossing<N>, IntegrationError> {
     // Independent variable s = z_c; slot c of the state now holds t.
@@ -376,7 +440,9 @@ fn henon_step<const N: usize, F: Fn(&[f64; N]) -> [f64; N]>(
     let mut w = *z0;
     w[c] = t0;
     let mut s = z0[c];
-    let mut st = Dop853::<N>::new(tol, -s);
+    let mut scale = opts.atol_scale::<N>();
+    scale[c] = opts.time_scale();
+    let mut st = Dop853::<N>::new(opts.tol, -s).with_atol_scale(scale);
     // A transversal crossing needs a handful of steps; many mean a near-tangential one.
     st.max_steps = 1000;
     st.integrate_to(&g, &mut s, &mut w, 0.0)?;
@@ -394,7 +460,7 @@ fn crossing_in_time<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
     c: usize,
     a: (f64, &[f64; N]),
     b: (f64, &[f64; N]),
-    tol: f64,
+    opts: &SearchOptions,
     count: usize,
 ) -> Result<Crossing<N>, IntegrationError> {
     let state_at = |t_end: f64| -> Result<[f64; N], IntegrationError> {
@@ -403,7 +469,9 @@ fn crossing_in_time<const N: usize, F: Fn(f64, &[f64; N]) -> [f64; N]>(
         }
         let (mut t, mut z) = (a.0, *a.1);
         if t_end != a.0 {
-            Dop853::<N>::new(tol, t_end - a.0).integrate_to(f, &mut t, &mut z, t_end)?;
+            Dop853::<N>::new(opts.tol, t_end - a.0)
+                .with_atol_scale(opts.atol_scale())
+                .integrate_to(f, &mut t, &mut z, t_end)?;
         }
         Ok(z)
     };
@@ -441,7 +509,7 @@ where
 {
     let c = section.index();
     let fa = |_t: f64, z: &[f64; N]| f(z);
-    let mut st = Dop853::<N>::new(opts.tol, opts.h0);
+    let mut st = Dop853::<N>::new(opts.tol, opts.h0).with_atol_scale(opts.atol_scale());
     let (mut t, mut z) = (0.0, *z0);
     let mut k1 = f(&z);
     let mut count = 0;
@@ -454,12 +522,12 @@ where
         }
         if zp[c] != 0.0 && (z[c] == 0.0 || (z[c] > 0.0) != (zp[c] > 0.0)) {
             count += 1;
-            let cr = match henon_step(&f, c, tp, &zp, opts.tol, count) {
+            let cr = match henon_step(&f, c, tp, &zp, opts, count) {
                 Ok(cr) if cr.t >= tp && cr.t <= t => cr,
                 // Near-tangential: the step also holds a turning point of z_c, where ds = dz_c
                 // vanishes (Hénon's integral fails) or changes sign (it runs backwards in time,
                 // to a crossing outside the step). Find the root in time instead.
-                _ => crossing_in_time(&fa, c, (tp, &zp), (t, &z), opts.tol, count)?,
+                _ => crossing_in_time(&fa, c, (tp, &zp), (t, &z), opts, count)?,
             };
             if accept(&cr) {
                 return Ok(cr);
@@ -537,7 +605,7 @@ mod tests {
     fn henon_crossing_of_a_circle_is_exact() {
         // z = (cos t, sin t, ...) crosses y = 0 downward at t = π.
         let f = |z: &[f64; 4]| [z[2], z[3], -z[0], -z[1]];
-        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.1 };
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.1, length: 1.0, speed: 1.0 };
         let c = find_crossing(f, &[1.0, 0.0, 0.0, 1.0], Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
         assert!((c.t - std::f64::consts::PI).abs() < 1e-12, "t = {}", c.t);
         assert!((c.z[0] + 1.0).abs() < 1e-12 && c.z[1] == 0.0);
@@ -553,7 +621,7 @@ mod tests {
         let f = move |z: &[f64; 4]| [z[2], z[3], -z[0], -(z[1] + 1.0 - eps)];
         let y0 = [1.0, eps - 1.0 + t_start.cos(), 0.0, -t_start.sin()];
         assert!(y0[1] > 0.0 && y0[3] > 0.0);
-        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.05 };
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.05, length: 1.0, speed: 1.0 };
         let c = find_crossing(f, &y0, Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
         let t_exact = (1.0 - eps).acos() - t_start;
         assert!((c.t - t_exact).abs() < 1e-11, "t = {:e}, exact {:e}", c.t, t_exact);

@@ -26,12 +26,10 @@ use crate::integrate::{find_crossing, integrate, sample_orbit, IntegrationError,
 use nalgebra::{Matrix2, Matrix4, Vector2};
 use thiserror::Error;
 
-/// Length and speed scales of the Newton and continuation variables (y₀/L, u₀/V).
-pub const L_SCALE: f64 = 1.0;
-pub const V_SCALE: f64 = 100.0;
 /// Convergence: |ẏ_c| / |u₀| below this, i.e. the return map closes to 1e-10 relative.
 pub const RESIDUAL_TOL: f64 = 1e-10;
-/// Convergence of the E_J or plane constraint, in the scaled variables.
+/// Convergence of the E_J or plane constraint, in the scaled variables (y₀/L, u₀/V) of the
+/// search's units L and V ([`SearchOptions::length`], [`SearchOptions::speed`]).
 pub const CONSTRAINT_TOL: f64 = 1e-12;
 
 /// Why no periodic orbit was found.
@@ -40,7 +38,7 @@ pub enum FindError {
     #[error("integration failed: {0}")]
     Integration(#[from] IntegrationError),
     /// `residual` is ẏ_c at the last iterate, `tolerance` what it had to fall below
-    /// ([`RESIDUAL_TOL`] of max(|u₀|, 1 km/s)); `constraint` the E_J or continuation-plane
+    /// ([`RESIDUAL_TOL`] of max(|u₀|, V/100), V the search's unit of speed: 1 km/s in S); `constraint` the E_J or continuation-plane
     /// constraint's residual there (scaled, to fall below [`CONSTRAINT_TOL`]).
     #[error(
         "Newton did not converge in {iterations} iterations (ẏ_c = {residual:.2e} km/s against a tolerance of \
@@ -144,7 +142,8 @@ pub fn correct(
     max_iter: usize,
 ) -> Result<Solution, FindError> {
     let (mut y0, mut u0) = (guess[0], guess[1]);
-    let tolerance = |u0: f64| RESIDUAL_TOL * u0.abs().max(1.0);
+    let (l_scale, v_scale) = (opts.length, opts.speed);
+    let tolerance = |u0: f64| RESIDUAL_TOL * u0.abs().max(0.01 * v_scale);
     let mut it = 0;
     loop {
         if y0 <= 0.0 {
@@ -152,15 +151,15 @@ pub fn correct(
         }
         let half = half_orbit(frame, y0, u0, opts)?;
         let (r, g) = residual(frame, &half);
-        let gs = [g[0] * L_SCALE / V_SCALE, g[1]];
+        let gs = [g[0] * l_scale / v_scale, g[1]];
         let (c, cg) = match constraint {
             Constraint::Energy(ej) => {
                 let e = frame.model.jacobi_energy(0.0, y0, u0, 0.0);
                 let ge = frame.grad_effective(0.0, y0);
-                let v2 = V_SCALE * V_SCALE;
-                ((e - ej) / v2, [ge[1] * L_SCALE / v2, u0 * V_SCALE / v2])
+                let v2 = v_scale * v_scale;
+                ((e - ej) / v2, [ge[1] * l_scale / v2, u0 * v_scale / v2])
             }
-            Constraint::Plane { p0, n } => (n[0] * (y0 / L_SCALE - p0[0]) + n[1] * (u0 / V_SCALE - p0[1]), n),
+            Constraint::Plane { p0, n } => (n[0] * (y0 / l_scale - p0[0]) + n[1] * (u0 / v_scale - p0[1]), n),
         };
         let done = r.abs() < tolerance(u0) && c.abs() < CONSTRAINT_TOL;
         if done {
@@ -175,15 +174,15 @@ pub fn correct(
             });
         }
         let jm = Matrix2::new(gs[0], gs[1], cg[0], cg[1]);
-        let rhs = Vector2::new(-r / V_SCALE, -c);
+        let rhs = Vector2::new(-r / v_scale, -c);
         let Some(dp) = jm.lu().solve(&rhs) else {
             return Err(FindError::Singular { residual: r, iterations: it });
         };
         // Damp steps that would jump across the diagram.
         let len = dp.norm();
         let damp = if len > 0.2 { 0.2 / len } else { 1.0 };
-        y0 += damp * dp[0] * L_SCALE;
-        u0 += damp * dp[1] * V_SCALE;
+        y0 += damp * dp[0] * l_scale;
+        u0 += damp * dp[1] * v_scale;
         it += 1;
     }
 }
@@ -211,7 +210,7 @@ pub struct PeriodicOrbit {
     /// |ẏ|/|u₀| at the half-period crossing: how closely the orbit closes (relative).
     pub residual: f64,
     /// Orbits symmetric about both axes cross the x axis perpendicularly a quarter period after
-    /// the minor axis: the size of (y, ẋ/V) there.
+    /// the minor axis: the size of (y/L, ẋ/V) there, in the search's units L and V.
     pub double_symmetry_defect: f64,
     /// Shape: the sense of rotation, extents and apocentres per period.
     pub prograde: bool,
@@ -224,7 +223,8 @@ pub struct PeriodicOrbit {
 
 impl PeriodicOrbit {
     /// Assemble the orbit from a converged launch.
-    pub fn from_solution(frame: &Frame, sol: &Solution, tol: f64) -> Result<Self, IntegrationError> {
+    /// The quarter period is integrated at `opts.tol`; the symmetry defect is in its units.
+    pub fn from_solution(frame: &Frame, sol: &Solution, opts: &SearchOptions) -> Result<Self, IntegrationError> {
         let (y0, u0, h) = (sol.y0, sol.u0, &sol.half);
         let phi_h = stm(&h.end);
         let r = Matrix4::from_diagonal(&nalgebra::Vector4::new(-1.0, 1.0, 1.0, -1.0));
@@ -242,7 +242,7 @@ impl PeriodicOrbit {
         };
         moduli.sort_by(|a, b| b.total_cmp(a));
         let period = 2.0 * h.t;
-        let (q, _) = integrate(frame, &[0.0, y0, u0, 0.0], 0.25 * period, tol)?;
+        let (q, _) = integrate(frame, &[0.0, y0, u0, 0.0], 0.25 * period, opts.tol)?;
         let (x0, vy0) = if u0 < 0.0 { (-q[0], -q[3]) } else { (q[0], q[3]) };
         Ok(Self {
             ej: frame.model.jacobi_energy(0.0, y0, u0, 0.0),
@@ -256,7 +256,7 @@ impl PeriodicOrbit {
             eigen_moduli: [moduli[0], moduli[1], moduli[2], moduli[3]],
             monodromy: m,
             residual: h.end[3].abs() / u0.abs(),
-            double_symmetry_defect: q[1].abs() + q[2].abs() / V_SCALE,
+            double_symmetry_defect: q[1].abs() / opts.length + q[2].abs() / opts.speed,
             prograde: u0 < 0.0,
             max_abs_x: h.max_abs_x.max(x0.abs()),
             max_abs_y: h.max_abs_y,
@@ -270,7 +270,7 @@ impl PeriodicOrbit {
         let v = frame.speed_at(ej, 0.0, y0).ok_or(FindError::Forbidden)?;
         let u0 = if prograde { -v } else { v };
         let sol = correct(frame, [y0, u0], Constraint::Energy(ej), opts, 15)?;
-        Ok(Self::from_solution(frame, &sol, opts.tol)?)
+        Ok(Self::from_solution(frame, &sol, opts)?)
     }
 
     /// The launch state (0, y₀, u₀, 0).
@@ -347,7 +347,8 @@ mod tests {
         let fr = Frame::new(&m);
         let po = some_x1(&m);
         let z0 = po.launch();
-        let scale = [1.0, 1.0, V_SCALE, V_SCALE];
+        let units = SearchOptions::for_frame(&fr, 1.0);
+        let scale = [units.length, units.length, units.speed, units.speed];
         // Centred differences at steps h and 2h, Richardson-extrapolated (the h² error cancels):
         // small steps would be swamped by the integrator's own rounding (~1e-9 kpc over the
         // period at tol 1e-14), large ones by the flow's curvature.

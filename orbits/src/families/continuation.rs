@@ -4,7 +4,7 @@
 
 use crate::frame::Frame;
 use crate::integrate::{integrate, SearchOptions, DEFAULT_TOL};
-use crate::periodic::{correct, Constraint, PeriodicOrbit, Solution, L_SCALE, V_SCALE};
+use crate::periodic::{correct, Constraint, PeriodicOrbit, Solution};
 
 /// A point of a traced curve.
 #[derive(Clone, Debug)]
@@ -23,13 +23,24 @@ pub(super) struct Curve {
     pub(super) closed: bool,
 }
 
+/// A launch point (y₀, u₀) in kpc and km/s from the scaled plane (y₀/L, u₀/V).
+pub(super) fn unscaled(p: [f64; 2], opts: &SearchOptions) -> [f64; 2] {
+    [p[0] * opts.length, p[1] * opts.speed]
+}
+
+/// The scaled plane's point of a launch (y₀, u₀).
+pub(super) fn scaled(y0: f64, u0: f64, opts: &SearchOptions) -> [f64; 2] {
+    [y0 / opts.length, u0 / opts.speed]
+}
+
 /// Energy of a launch point in scaled coordinates.
-fn ej_of(fr: &Frame, p: [f64; 2]) -> f64 {
-    fr.model.jacobi_energy(0.0, p[0] * L_SCALE, p[1] * V_SCALE, 0.0)
+fn ej_of(fr: &Frame, p: [f64; 2], opts: &SearchOptions) -> f64 {
+    let [y0, u0] = unscaled(p, opts);
+    fr.model.jacobi_energy(0.0, y0, u0, 0.0)
 }
 
 /// Is the seed already on this curve (its launch within 1e-2 of the curve in the scaled plane
-/// (y₀/L, u₀/V): 10 pc or 1 km/s)?
+/// (y₀/L, u₀/V): 10 pc or 1 km/s in S)?
 pub(super) fn covers(c: &Curve, s: &CurvePoint) -> bool {
     c.points.windows(2).any(|w| {
         let (a, b) = (&w[0], &w[1]);
@@ -66,8 +77,8 @@ pub(super) fn resample_at(fr: &Frame, c: &Curve, s: f64, opts: &SearchOptions) -
     let i = sl.partition_point(|&v| v < s).clamp(1, sl.len().max(2) - 1);
     if c.points.len() < 2 {
         let p = c.points.first()?.p;
-        let sol = correct(fr, [p[0] * L_SCALE, p[1] * V_SCALE], Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
-        return PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok();
+        let sol = correct(fr, unscaled(p, opts), Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
+        return PeriodicOrbit::from_solution(fr, &sol, opts).ok();
     }
     let seg = sl[i] - sl[i - 1];
     let t = if seg > 0.0 { ((s - sl[i - 1]) / seg).clamp(0.0, 1.0) } else { 0.0 };
@@ -83,12 +94,13 @@ pub(super) fn on_chord(fr: &Frame, a: [f64; 2], b: [f64; 2], t: f64, opts: &Sear
     let d = [b[0] - a[0], b[1] - a[1]];
     let nd = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let n = [d[0] / nd.max(1e-300), d[1] / nd.max(1e-300)];
-    let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n }, opts, 20).ok()?;
-    let q = [sol.y0 / L_SCALE - p0[0], sol.u0 / V_SCALE - p0[1]];
+    let sol = correct(fr, unscaled(p0, opts), Constraint::Plane { p0, n }, opts, 20).ok()?;
+    let p = scaled(sol.y0, sol.u0, opts);
+    let q = [p[0] - p0[0], p[1] - p0[1]];
     if (q[0] * q[0] + q[1] * q[1]).sqrt() > nd.max(1e-3) {
         return None;
     }
-    PeriodicOrbit::from_solution(fr, &sol, opts.tol).ok().filter(|o| o.double_symmetry_defect < SYMMETRY_TOL)
+    PeriodicOrbit::from_solution(fr, &sol, opts).ok().filter(|o| o.double_symmetry_defect < SYMMETRY_TOL)
 }
 
 /// Follow the solution curve through `seed` both ways.
@@ -99,8 +111,8 @@ pub(super) fn continue_curve(
     ej_hi: f64,
     opts: &SearchOptions,
 ) -> Option<Curve> {
-    let sol = correct(fr, [seed.p[0] * L_SCALE, seed.p[1] * V_SCALE], Constraint::Energy(seed.ej), opts, 20).ok()?;
-    let first = point_of(fr, &sol);
+    let sol = correct(fr, unscaled(seed.p, opts), Constraint::Energy(seed.ej), opts, 20).ok()?;
+    let first = point_of(fr, &sol, opts);
     // The coarse trace runs at a looser tolerance; the resampled orbits use the full one.
     let coarse = SearchOptions { tol: opts.tol.max(1e-10), ..*opts };
     let ((fwd, end_f), (bwd, end_b)) = rayon::join(
@@ -124,9 +136,9 @@ pub(super) fn continue_curve(
     Some(Curve { points, start: end_b, end: end_f, closed: false })
 }
 
-fn point_of(fr: &Frame, sol: &Solution) -> CurvePoint {
-    let p = [sol.y0 / L_SCALE, sol.u0 / V_SCALE];
-    CurvePoint { p, ej: ej_of(fr, p), grad: sol.grad }
+fn point_of(fr: &Frame, sol: &Solution, opts: &SearchOptions) -> CurvePoint {
+    let p = scaled(sol.y0, sol.u0, opts);
+    CurvePoint { p, ej: ej_of(fr, p, opts), grad: sol.grad }
 }
 
 fn tangent(g: [f64; 2]) -> [f64; 2] {
@@ -138,20 +150,21 @@ fn tangent(g: [f64; 2]) -> [f64; 2] {
 const CLOSES: &str = "closes on itself";
 
 /// Orbits whose quarter-period crossing of the x axis misses perpendicularity by more than this
-/// (|y| in kpc plus |ẋ|/V) are not symmetric about both axes.
+/// (|y|/L + |ẋ|/V in the search's units) are not symmetric about both axes.
 pub const SYMMETRY_TOL: f64 = 1e-7;
 
 /// The double-symmetry defect of a converged launch (see [`PeriodicOrbit::double_symmetry_defect`]).
-fn symmetry_defect(fr: &Frame, sol: &Solution, tol: f64) -> f64 {
-    match integrate(fr, &[0.0, sol.y0, sol.u0, 0.0], 0.5 * sol.half.t, tol) {
-        Ok((q, _)) => q[1].abs() + q[2].abs() / V_SCALE,
+fn symmetry_defect(fr: &Frame, sol: &Solution, opts: &SearchOptions) -> f64 {
+    match integrate(fr, &[0.0, sol.y0, sol.u0, 0.0], 0.5 * sol.half.t, opts.tol) {
+        Ok((q, _)) => q[1].abs() / opts.length + q[2].abs() / opts.speed,
         Err(_) => f64::INFINITY,
     }
 }
 
 /// The stability index of a converged launch (for end-of-branch messages).
-fn section_stability(fr: &Frame, sol: &Solution) -> f64 {
-    PeriodicOrbit::from_solution(fr, sol, DEFAULT_TOL).map(|o| o.stability).unwrap_or(f64::NAN)
+fn section_stability(fr: &Frame, sol: &Solution, opts: &SearchOptions) -> f64 {
+    let full = SearchOptions { tol: DEFAULT_TOL, ..*opts };
+    PeriodicOrbit::from_solution(fr, sol, &full).map(|o| o.stability).unwrap_or(f64::NAN)
 }
 
 /// Past a pitchfork the predictor-corrector may converge onto the crossing branch of singly
@@ -171,12 +184,12 @@ fn step_over_branch_point(
         let p0 = [cur.p[0] + dsb * t[0], cur.p[1] + dsb * t[1]];
         // Either on the corrector plane or at the predicted energy, where the doubly symmetric
         // orbit is the solution nearest the prediction.
-        let c = if at_energy { Constraint::Energy(ej_of(fr, p0)) } else { Constraint::Plane { p0, n: t } };
-        let sol = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], c, opts, 12).ok()?;
-        let np = point_of(fr, &sol);
+        let c = if at_energy { Constraint::Energy(ej_of(fr, p0, opts)) } else { Constraint::Plane { p0, n: t } };
+        let sol = correct(fr, unscaled(p0, opts), c, opts, 12).ok()?;
+        let np = point_of(fr, &sol, opts);
         let ok = matches!(sol.half.apocentres, 2 | 4)
             && (np.ej - cur.ej).abs() <= 2.0 * max_dej
-            && symmetry_defect(fr, &sol, opts.tol) < SYMMETRY_TOL;
+            && symmetry_defect(fr, &sol, opts) < SYMMETRY_TOL;
         ok.then_some((np, sol.iterations))
     })
 }
@@ -204,18 +217,18 @@ fn march(
     let mut last_err = String::new();
     while out.len() < MAX_POINTS {
         let p0 = [cur.p[0] + ds * t[0], cur.p[1] + ds * t[1]];
-        let attempt = correct(fr, [p0[0] * L_SCALE, p0[1] * V_SCALE], Constraint::Plane { p0, n: t }, opts, 8);
+        let attempt = correct(fr, unscaled(p0, opts), Constraint::Plane { p0, n: t }, opts, 8);
         let ok = match attempt {
             Ok(sol) if !matches!(sol.half.apocentres, 2 | 4) => {
                 return (out, format!("turns into an orbit with {} apocentres per period", sol.half.apocentres));
             }
             Ok(sol) => {
-                let np = point_of(fr, &sol);
+                let np = point_of(fr, &sol, opts);
                 let jump = (np.ej - cur.ej).abs();
                 if jump > max_dej {
                     last_err = "E_J step too large".into();
                     None
-                } else if symmetry_defect(fr, &sol, opts.tol) > SYMMETRY_TOL {
+                } else if symmetry_defect(fr, &sol, opts) > SYMMETRY_TOL {
                     // The step landed on a branch of orbits symmetric about the minor axis only:
                     // a symmetry-breaking (pitchfork) bifurcation of the doubly symmetric
                     // family. Step over the branch point along the doubly symmetric tangent.
@@ -226,7 +239,7 @@ fn march(
                                 out,
                                 format!(
                                     "symmetry-breaking bifurcation (k = {:+.3}): only orbits symmetric about the minor axis continue",
-                                    section_stability(fr, &sol)
+                                    section_stability(fr, &sol, opts)
                                 ),
                             );
                         }
@@ -255,7 +268,8 @@ fn march(
                 if np.ej > ej_hi {
                     return (out, "reaches E_J(L1)".into());
                 }
-                if np.p[0] * L_SCALE < 5e-3 || np.ej < ej_lo {
+                // 5e-3 units of length: 5 pc in S.
+                if np.p[0] < 5e-3 || np.ej < ej_lo {
                     return (out, "shrinks to the centre".into());
                 }
                 if out.len() > 4 {

@@ -24,10 +24,10 @@
 //!      x2 when stable over most of its length and x3 when mostly unstable.
 
 use crate::frame::Frame;
-use crate::integrate::{find_crossing, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
+use crate::integrate::{find_crossing, search_units, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
 use crate::lagrange::LagrangePoints;
 use crate::model::Model;
-use crate::periodic::{PeriodicOrbit, L_SCALE, V_SCALE};
+use crate::periodic::PeriodicOrbit;
 use crate::roots::brent;
 use rayon::prelude::*;
 use std::fmt;
@@ -39,7 +39,7 @@ mod labels;
 use classifier::ClassPoint;
 pub use classifier::{Classifier, MatchBy, Nearest};
 pub use continuation::SYMMETRY_TOL;
-use continuation::{arclength, continue_curve, covers, resample_at, same_curve, Curve, CurvePoint};
+use continuation::{arclength, continue_curve, covers, resample_at, same_curve, scaled, Curve, CurvePoint};
 use labels::label_arcs;
 
 /// The families we name.
@@ -159,13 +159,15 @@ pub struct Families {
     pub unnamed: Vec<Branch>,
 }
 
-/// Where Φ_eff(0, y) = E_J on the positive minor axis (the zero-velocity curve), below `y_top`.
-fn minor_axis_turning_point(fr: &Frame, ej: f64, y_top: f64) -> Option<f64> {
+/// Where Φ_eff(0, y) = E_J on the positive minor axis (the zero-velocity curve), below `y_top`;
+/// `length` is the search's unit (1 kpc in S).
+fn minor_axis_turning_point(fr: &Frame, ej: f64, y_top: f64, length: f64) -> Option<f64> {
     let f = |y: f64| fr.model.effective_potential(0.0, y) - ej;
-    if f(1e-6) >= 0.0 || f(y_top) <= 0.0 {
+    let y_bottom = 1e-6 * length;
+    if f(y_bottom) >= 0.0 || f(y_top) <= 0.0 {
         return None;
     }
-    brent(f, 1e-6, y_top, 1e-12)
+    brent(f, y_bottom, y_top, 1e-12 * length)
 }
 
 /// ẏ at the returning crossing without the variational equations (the scan's cheap residual).
@@ -213,7 +215,7 @@ impl Families {
             .flat_map_iter(|&(q, prograde)| {
                 let ej = ej_centre + range * q;
                 let mut found = Vec::new();
-                let Some(ymax) = minor_axis_turning_point(&fr, ej, y_top) else { return found };
+                let Some(ymax) = minor_axis_turning_point(&fr, ej, y_top, opts.length) else { return found };
                 let pt = |y: f64| {
                     let v = fr.speed_at(ej, 0.0, y)?;
                     let u = if prograde { -v } else { v };
@@ -251,7 +253,7 @@ impl Families {
                                     && (po.prograde || ratio < 2.0)
                                     && po.double_symmetry_defect < SYMMETRY_TOL;
                                 if simple && (po.y0 - y).abs() < 2.0 * (yb - ya) {
-                                    let p = [po.y0 / L_SCALE, po.u0 / V_SCALE];
+                                    let p = scaled(po.y0, po.u0, &opts);
                                     found.push(CurvePoint { p, ej, grad: [0.0, 0.0] });
                                 }
                             }
@@ -291,6 +293,10 @@ impl Families {
         if debug {
             eprintln!("continuation done after {:.2} s", clock.elapsed().as_secs_f64());
         }
+        // Every traced point lies below E_J(L1), but a corrector on a long chord can land on
+        // another curve beyond it (seen: a "4/1" member outside L1 in S scaled by 10, none in
+        // S, A or A-no-ILR): the search ends at E_J(L1), and so do its members.
+        let below_l1 = |po: Option<PeriodicOrbit>| po.filter(|o| o.ej <= ej_l1);
         // 3. Resample every curve evenly in arclength and evaluate stability, in parallel.
         let tasks: Vec<(usize, usize, f64)> = curves
             .iter()
@@ -304,7 +310,7 @@ impl Families {
             .collect();
         let lengths: Vec<f64> = curves.iter().map(|c| arclength(c).last().copied().unwrap_or(0.0)).collect();
         let orbits: Vec<(usize, f64, Option<PeriodicOrbit>)> =
-            tasks.par_iter().map(|&(ci, _, s)| (ci, s, resample_at(&fr, &curves[ci], s, &opts))).collect();
+            tasks.par_iter().map(|&(ci, _, s)| (ci, s, below_l1(resample_at(&fr, &curves[ci], s, &opts)))).collect();
         let mut per_curve: Vec<Vec<(f64, PeriodicOrbit)>> = vec![Vec::new(); curves.len()];
         for (ci, s, po) in orbits {
             if let Some(po) = po {
@@ -354,7 +360,7 @@ impl Families {
                     .into_par_iter()
                     .filter_map(|k| {
                         let s = s0 + (s1 - s0) * k as f64 / (n - 1) as f64;
-                        resample_at(&fr, &curves[*ci], s, &opts)
+                        below_l1(resample_at(&fr, &curves[*ci], s, &opts))
                     })
                     .collect();
                 (fine.len() > b.orbits.len()).then_some(fine)
@@ -397,7 +403,7 @@ impl Families {
         let fam = self.get(name).ok_or(None)?;
         let fr = Frame::new(&self.model);
         let opts = SearchOptions::for_frame(&fr, 12.0);
-        let scaled = |o: &PeriodicOrbit| [o.y0 / L_SCALE, o.u0 / V_SCALE];
+        let launch = |o: &PeriodicOrbit| scaled(o.y0, o.u0, &opts);
         let mut out = Vec::new();
         for b in &fam.branches {
             for w in b.orbits.windows(2) {
@@ -405,13 +411,13 @@ impl Families {
                 if (lo.ej - ej) * (hi.ej - ej) > 0.0 || lo.ej == hi.ej {
                     continue;
                 }
-                let (pa, pb) = (scaled(lo), scaled(hi));
+                let (pa, pb) = (launch(lo), launch(hi));
                 let at = |t: f64| continuation::on_chord(&fr, pa, pb, t, &opts);
                 let Some(t) = brent(|t| at(t).map_or(f64::NAN, |o| o.ej - ej), 0.0, 1.0, 1e-13) else {
                     continue;
                 };
                 let Some(po) = at(t) else { continue };
-                if !out.iter().any(|q: &PeriodicOrbit| (q.y0 - po.y0).abs() < 1e-6) {
+                if !out.iter().any(|q: &PeriodicOrbit| (q.y0 - po.y0).abs() < 1e-6 * opts.length) {
                     out.push(po);
                 }
             }
@@ -453,7 +459,8 @@ impl Families {
                     .unwrap_or_default()
             })
             .collect();
-        Classifier::new(pts.into_iter().flatten().collect(), 0.1)
+        // Lookup cells of a tenth of the search's unit of length: 0.1 kpc in S.
+        Classifier::new(pts.into_iter().flatten().collect(), 0.1 * search_units(&self.model).0)
     }
 }
 
@@ -590,6 +597,103 @@ mod tests {
         }
         let x1_outer = |fams: &[(FamilyName, (f64, f64), f64)]| fams.iter().find(|f| f.0 == FamilyName::X1).unwrap().2;
         assert!(x1_outer(&halved) < x1_outer(&default) - 1.0, "x1 ends at {} with 2 periods", x1_outer(&halved));
+    }
+
+    /// `m` with every length times `lam` and every density times `nu`: masses go as ν λ³,
+    /// speeds as λ √ν, Ω_p as √ν and E_J as ν λ², and the closed orbits with them.
+    fn scaled_model(m: &Model, lam: f64, nu: f64) -> Model {
+        use crate::potential::{FerrersBar, HubbleBulge, KuzminDisk};
+        Model {
+            name: format!("{} scaled", m.name),
+            pattern_speed: m.pattern_speed * nu.sqrt(),
+            bulge: m.bulge.as_ref().map(|b| HubbleBulge::new(b.rho0 * nu, b.r_core * lam)),
+            disk: m.disk.as_ref().map(|d| KuzminDisk::new(d.mass * nu * lam.powi(3), d.scale * lam)),
+            bar: m.bar.as_ref().map(|b| FerrersBar::new(b.rho0 * nu, b.a * lam, b.b * lam)),
+        }
+    }
+
+    /// Per family: members, x0 span (kpc) and E_J span ((km/s)²), in the units of a model
+    /// scaled by `lam` and `nu` back to the original's.
+    fn spans(f: &Families, lam: f64, nu: f64) -> Vec<(FamilyName, usize, (f64, f64), (f64, f64))> {
+        let e = nu * lam * lam;
+        f.families
+            .iter()
+            .map(|fam| {
+                let x0 = fam.orbits().fold((f64::INFINITY, 0.0f64), |(a, b), o| (a.min(o.x0 / lam), b.max(o.x0 / lam)));
+                let (lo, hi) = fam.ej_range();
+                (fam.name, fam.len(), x0, (lo / e, hi / e))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_model_scaled_by_powers_of_two_has_the_scaled_families() {
+        // A model scaled from S by 2^k in size or speed is searched in S's units scaled by the
+        // same powers of two, exactly: x1, x2, x3 and x4 come out scaled to rounding, member for
+        // member. (Searched in S's kpc and 100 km/s, an eighth of S lost the inner x1 and x4 orbits,
+        // E_J 0.5% of the range above S's, and the same S with twice its speeds (four times its
+        // densities) lost x4's innermost tenth in x0.) With S's lengths kept (ν = 4) the
+        // potential too scales exactly, and so does 4/1, member for member; it did not with the
+        // integrator's absolute tolerance left in kpc and km/s (two members more, 2.6% further
+        // out). Scaled in size, 4/1's short pieces near corotation end where Newton fails at the
+        // integrator's accuracy, and rounding in the potential moves them by a few members (at
+        // 40 points per family an eighth of S got two more, one of them at x0 = 5.78 kpc in
+        // S's units, past the others: the resampler's corrector landing on another curve): there
+        // only its innermost x0 (the R_41 of `classify`) is asserted.
+        let s = model("S");
+        let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
+        let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
+        let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
+        for (lam, nu) in [(0.125, 1.0), (1.0, 4.0)] {
+            let got = spans(&Families::trace(&scaled_model(&s, lam, nu), &opts), lam, nu);
+            assert_eq!(got.len(), reference.len(), "λ = {lam}, ν = {nu}: {got:?}");
+            for (a, b) in reference.iter().zip(&got) {
+                assert_eq!(a.0, b.0);
+                let close = |u: f64, v: f64, scale: f64, tol: f64| (u - v).abs() <= tol * scale;
+                if a.0 == FamilyName::FourOne && lam != 1.0 {
+                    assert!(close(a.2 .0, b.2 .0, a.2 .0, 1e-3), "λ = {lam}, ν = {nu}: R_41 {a:?} against {b:?}");
+                    continue;
+                }
+                assert_eq!(a.1, b.1, "λ = {lam}, ν = {nu}: {a:?} against {b:?}");
+                assert!(
+                    close(a.2 .0, b.2 .0, a.2 .0, 1e-6)
+                        && close(a.2 .1, b.2 .1, a.2 .1, 1e-6)
+                        && close(a.3 .0, b.3 .0, range, 1e-9)
+                        && close(a.3 .1, b.3 .1, range, 1e-9),
+                    "λ = {lam}, ν = {nu}: {a:?} against {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_a_tenth_of_s_has_s_families_scaled() {
+        // A tenth is no power of two: its units are an eighth of S's, within the factor √2 the
+        // rounding allows, and the families agree with S's scaled to what the search resolves:
+        // an end lies one continuation step from where it would be, a step being capped at a
+        // fiftieth of the E_J range. Asserted: every family's E_J ends within that, and its x0
+        // ends within a tenth of its x0 span (measured: 0.5% of the range and 4.4% of x1's
+        // span). Searched in S's kpc and 100 km/s, x1's outer end fell 28% of its span short.
+        let s = model("S");
+        let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
+        let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
+        let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
+        let got = spans(&Families::trace(&scaled_model(&s, 0.1, 1.0), &opts), 0.1, 1.0);
+        let names = |v: &[(FamilyName, usize, (f64, f64), (f64, f64))]| v.iter().map(|r| r.0).collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&reference));
+        for (a, b) in reference.iter().zip(&got) {
+            let ej_off = (a.3 .0 - b.3 .0).abs().max((a.3 .1 - b.3 .1).abs()) / range;
+            let x0_off = (a.2 .0 - b.2 .0).abs().max((a.2 .1 - b.2 .1).abs()) / (a.2 .1 - a.2 .0);
+            assert!(
+                ej_off < 1.0 / 50.0 && x0_off < 0.1,
+                "{:?}: E_J {:?}, x0 {:?} against S's {:?}, {:?} ({ej_off:.1e} of the range, {x0_off:.1e} of the span)",
+                a.0,
+                b.3,
+                b.2,
+                a.3,
+                a.2
+            );
+        }
     }
 
     #[test]
