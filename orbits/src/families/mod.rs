@@ -612,9 +612,12 @@ mod tests {
         }
     }
 
-    /// Per family: members, x0 span (kpc) and E_J span ((km/s)²), in the units of a model
-    /// scaled by `lam` and `nu` back to the original's.
-    fn spans(f: &Families, lam: f64, nu: f64) -> Vec<(FamilyName, usize, (f64, f64), (f64, f64))> {
+    /// A family's name, members, x0 span (kpc) and E_J span ((km/s)²).
+    type Span = (FamilyName, usize, (f64, f64), (f64, f64));
+
+    /// Per family, its [`Span`] in the units of a model scaled by `lam` and `nu` back to the
+    /// original's.
+    fn spans(f: &Families, lam: f64, nu: f64) -> Vec<Span> {
         let e = nu * lam * lam;
         f.families
             .iter()
@@ -679,7 +682,7 @@ mod tests {
         let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
         let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
         let got = spans(&Families::trace(&scaled_model(&s, 0.1, 1.0), &opts), 0.1, 1.0);
-        let names = |v: &[(FamilyName, usize, (f64, f64), (f64, f64))]| v.iter().map(|r| r.0).collect::<Vec<_>>();
+        let names = |v: &[Span]| v.iter().map(|r| r.0).collect::<Vec<_>>();
         assert_eq!(names(&got), names(&reference));
         for (a, b) in reference.iter().zip(&got) {
             let ej_off = (a.3 .0 - b.3 .0).abs().max((a.3 .1 - b.3 .1).abs()) / range;
