@@ -293,9 +293,9 @@ impl Families {
         if debug {
             eprintln!("continuation done after {:.2} s", clock.elapsed().as_secs_f64());
         }
-        // Every traced point lies below E_J(L1), but a corrector on a long chord can land on
-        // another curve beyond it (seen: a "4/1" member outside L1 in S scaled by 10, none in
-        // S, A or A-no-ILR): the search ends at E_J(L1), and so do its members.
+        // Every traced point lies below E_J(L1), but a member corrected between two of them
+        // need not (seen: a "4/1" member above it in S scaled by 10, none in S, A or A-no-ILR):
+        // the search ends at E_J(L1), and so do its members.
         let below_l1 = |po: Option<PeriodicOrbit>| po.filter(|o| o.ej <= ej_l1);
         // 3. Resample every curve evenly in arclength and evaluate stability, in parallel.
         let tasks: Vec<(usize, usize, f64)> = curves
@@ -640,9 +640,9 @@ mod tests {
         // integrator's absolute tolerance left in kpc and km/s (two members more, 2.6% further
         // out). Scaled in size, 4/1's short pieces near corotation end where Newton fails at the
         // integrator's accuracy, and rounding in the potential moves them by a few members (at
-        // 40 points per family an eighth of S got two more, one of them at x0 = 5.78 kpc in
-        // S's units, past the others: the resampler's corrector landing on another curve): there
-        // only its innermost x0 (the R_41 of `classify`) is asserted.
+        // 40 points per family an eighth of S got two more, one at x0 = 5.78 kpc in S's units,
+        // just below E_J(L1), past S's outermost 5.47): there only its innermost x0 (the R_41 of
+        // `classify`) is asserted.
         let s = model("S");
         let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
         let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
