@@ -146,6 +146,17 @@ fn tangent(g: [f64; 2]) -> [f64; 2] {
     [-g[1] / n, g[0] / n]
 }
 
+/// Does the step from `a` to `b` pass within half its length `ds` of `start`? A loop's march
+/// comes back past its start at some phase of its step; the step's end alone can miss it by up
+/// to ds/2 and go round again.
+fn passes_start(a: &[f64; 2], b: &[f64; 2], start: &[f64; 2], ds: f64) -> bool {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 { (((start[0] - a[0]) * d[0] + (start[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 1.0 };
+    let q = [a[0] + t * d[0] - start[0], a[1] + t * d[1] - start[1]];
+    (q[0] * q[0] + q[1] * q[1]).sqrt() < 0.5 * ds
+}
+
 /// Why a march ends when it comes back to its start.
 const CLOSES: &str = "closes on itself";
 
@@ -272,11 +283,14 @@ fn march(
                 if np.p[0] < 5e-3 || np.ej < ej_lo {
                     return (out, "shrinks to the centre".into());
                 }
-                if out.len() > 4 {
-                    let d = ((np.p[0] - start.p[0]).powi(2) + (np.p[1] - start.p[1]).powi(2)).sqrt();
-                    if d < 0.5 * ds {
-                        return (out, CLOSES.into());
-                    }
+                // Back past the start and heading the way the march set out: a curve can pass
+                // its seed going the other way (A-no-ILR's x1 curve, out to L1 and back to the
+                // centre, did) and is no loop.
+                if out.len() > 4
+                    && passes_start(&cur.p, &np.p, &start.p, ds)
+                    && tn[0] * t0[0] * dir + tn[1] * t0[1] * dir > 0.5
+                {
+                    return (out, CLOSES.into());
                 }
                 t = tn;
                 cur = np.clone();

@@ -679,9 +679,15 @@ mod tests {
         // span). Searched in S's kpc and 100 km/s, x1's outer end fell 28% of its span short.
         let s = model("S");
         let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
-        let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
+        let (s_families, tenth) = (Families::trace(&s, &opts), Families::trace(&scaled_model(&s, 0.1, 1.0), &opts));
+        // The x2/x3 loop is traced once, as in S. (When a march took only its steps' ends for
+        // coming back to its start, the tenth's went round twice: two x2 and two x3 arcs.)
+        let loop_arcs =
+            |f: &Families| [FamilyName::X2, FamilyName::X3].map(|n| f.get(n).map_or(0, |fam| fam.branches.len()));
+        assert_eq!(loop_arcs(&tenth), loop_arcs(&s_families));
+        let reference = spans(&s_families, 1.0, 1.0);
         let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
-        let got = spans(&Families::trace(&scaled_model(&s, 0.1, 1.0), &opts), 0.1, 1.0);
+        let got = spans(&tenth, 0.1, 1.0);
         let names = |v: &[Span]| v.iter().map(|r| r.0).collect::<Vec<_>>();
         assert_eq!(names(&got), names(&reference));
         for (a, b) in reference.iter().zip(&got) {
@@ -696,6 +702,29 @@ mod tests {
                 a.3,
                 a.2
             );
+        }
+    }
+
+    #[test]
+    fn a_curve_that_passes_its_seed_the_other_way_is_no_loop() {
+        // An x1 curve runs from its seed out to L1 and back in to the centre past the seed. The
+        // loop test by the step's end alone took S's with twice its bar density for a closed
+        // loop (its march cut short, "closes on itself"), and by the step's passage alone so
+        // it took A-no-ILR's; both now also ask that the march head the way it set out.
+        let s = model("S");
+        let bar = s.bar.as_ref().map(|b| crate::potential::FerrersBar::new(2.0 * b.rho0, b.a, b.b));
+        for m in [Model { bar, name: "S, bar density × 2".into(), ..s.clone() }, model("A-no-ILR")] {
+            let f = Families::trace(&m, &FamilyOptions { min_points: 40, ..FamilyOptions::default() });
+            let ends: Vec<&str> = f
+                .families
+                .iter()
+                .flat_map(|fam| fam.branches.iter())
+                .chain(&f.unnamed)
+                .flat_map(|b| [b.start.as_str(), b.end.as_str()])
+                .filter(|e| e.contains("closes on itself"))
+                .collect();
+            assert!(ends.is_empty(), "{}: {ends:?}", m.name);
+            assert!(f.get(FamilyName::X1).is_some());
         }
     }
 
