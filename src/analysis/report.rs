@@ -4,7 +4,7 @@
 use super::classify::{decide, Confidence, DiscShape, Evidence, Mode, Unsettled};
 use super::inflow::{accretion_rate, mass_inside};
 use super::occupation::{occupation, Occupation};
-use super::shocks::{find_shocks, Shocks};
+use super::shocks::{find_shocks, ShockRadii, Shocks};
 use super::smoothing::Smoother;
 use orbits::families::{Classifier, Families, FamilyName, FamilyOptions, MatchBy};
 use orbits::{LagrangePoints, Model, Resonances};
@@ -108,7 +108,13 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let res = &ctx.resonances;
     let r_cr = res.corotation.unwrap_or_else(|| LagrangePoints::of(model).map_or(f64::INFINITY, |l| l.points[0].x));
     let r_in = ctx.inner_radius();
-    let shocks = find_shocks(snap, &div, config.sound_speed, r_in.unwrap_or(0.0), ctx.four_one_radius(), r_cr);
+    let radii = ShockRadii {
+        ilr: r_in.unwrap_or(0.0),
+        four_one: ctx.four_one_radius(),
+        corotation: r_cr,
+        length_unit: orbits::integrate::search_units(model).0,
+    };
+    let shocks = find_shocks(snap, &div, config.sound_speed, radii);
     let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));
     // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
     // that the dense disc, not the diffuse gas around it, sets the orientation.

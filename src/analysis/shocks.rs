@@ -46,26 +46,28 @@ pub struct Shocks {
     pub four_one: Option<ShockLocus>,
 }
 
-/// Distance from the major axis within which shocked gas counts as "on the axis", kpc: the
-/// paper's Fig. 2 resolution scale (h ≲ 0.1 kpc) times a few.
+/// Distance from the major axis within which shocked gas counts as "on the axis", in the
+/// model's unit of length (`orbits::integrate::search_units`: 1 kpc for S, A and A-no-ILR, so
+/// 0.3 kpc there): the paper's Fig. 2 resolution scale (h ≲ 0.1 kpc) times a few, scaled with
+/// the model's size as its resolution is at a given particle number.
 pub const AXIS_BAND: f64 = 0.3;
 
 /// Fewest distinct shocked positions on the axis for [`major_axis_start`] to be measured.
 pub const MIN_AXIS_PARTICLES: usize = 6;
 
 /// Where the shocks start on the major axis: the 95th percentile of the folded x of the shocked
-/// particles within [`AXIS_BAND`] of the axis with `r_in ≤ R < r_cr`, taken over distinct
+/// particles within `band` (kpc; [`AXIS_BAND`] units of length) of the axis with `r_in ≤ R < r_cr`, taken over distinct
 /// folded positions (a particle and its point-symmetric partner fold onto one) and never the
 /// outermost, so that one stray shocked particle does not set it. Where the 4/1 shock leaves
-/// the axis at an angle θ, its gas stays in the band for AXIS_BAND / tan θ beyond the meeting
+/// the axis at an angle θ, its gas stays in the band for band / tan θ beyond the meeting
 /// point, which bounds the measure's outward bias. None with fewer than
 /// [`MIN_AXIS_PARTICLES`] distinct positions.
-pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64) -> Option<f64> {
+pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64, band: f64) -> Option<f64> {
     let mut pts: Vec<[f64; 2]> = snap
         .pos
         .iter()
         .zip(shocked)
-        .filter(|&(&[x, y], &s)| s && y.abs() < AXIS_BAND && (r_in..r_cr).contains(&x.hypot(y)))
+        .filter(|&(&[x, y], &s)| s && y.abs() < band && (r_in..r_cr).contains(&x.hypot(y)))
         .map(|(&[x, y], _)| if x < 0.0 { [-x, -y] } else { [x, y] })
         .collect();
     pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
@@ -78,8 +80,21 @@ pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64)
     Some(pts[k][0])
 }
 
-/// Shocked flags and the two loci. `div` is ∇·v per particle; radii are from the run's model.
-pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64, r_cr: f64) -> Shocks {
+/// The radii of the run's model that bound the shock loci, kpc, and its unit of length.
+#[derive(Clone, Copy, Debug)]
+pub struct ShockRadii {
+    /// The outer ILR (0 without one).
+    pub ilr: f64,
+    /// R_41, where the cusped-orbit and 4/1 loci part.
+    pub four_one: f64,
+    pub corotation: f64,
+    /// The model's unit of length (`orbits::integrate::search_units`), kpc.
+    pub length_unit: f64,
+}
+
+/// Shocked flags and the two loci. `div` is ∇·v per particle.
+pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, radii: ShockRadii) -> Shocks {
+    let ShockRadii { ilr: r_ilr, four_one: r_41, corotation: r_cr, length_unit } = radii;
     let shocked: Vec<bool> = (0..snap.pos.len()).map(|i| -snap.h[i] * div[i] > c_s).collect();
     let n_shocked = shocked.iter().filter(|s| **s).count();
     let locus = |lo: f64, hi: f64| {
@@ -112,7 +127,7 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, r_ilr: f64, r_41: f64
     };
     Shocks {
         shocked_fraction: n_shocked as f64 / snap.pos.len().max(1) as f64,
-        major_axis_start_kpc: major_axis_start(snap, &shocked, r_ilr, r_cr),
+        major_axis_start_kpc: major_axis_start(snap, &shocked, r_ilr, r_cr, AXIS_BAND * length_unit),
         cusped: locus(r_ilr, r_41),
         four_one: locus(r_41, r_cr),
         shocked,
@@ -151,7 +166,7 @@ mod tests {
     fn both_shocks_start_where_they_meet_on_the_axis() {
         for x_start in [3.2, 3.7, 4.3] {
             let (snap, shocked) = two_shocks(x_start);
-            let start = major_axis_start(&snap, &shocked, 1.0, 5.9).expect("shocked gas on the axis");
+            let start = major_axis_start(&snap, &shocked, 1.0, 5.9, AXIS_BAND).expect("shocked gas on the axis");
             // The cusped shock's gas lies in the axis band from 0.8 kpc inside the meeting point
             // out to it, the 4/1 spiral's up to AXIS_BAND / slope beyond it: the start must not
             // fall short of the point (a median or a mean would), and lies within the spiral's
@@ -177,7 +192,8 @@ mod tests {
         snap.h = vec![0.1; n];
         snap.mass = vec![1.0; n];
         let div: Vec<f64> = shocked.iter().map(|&s| if s { -200.0 } else { 0.0 }).collect();
-        let shocks = find_shocks(&snap, &div, 10.0, 1.0, 3.5, 5.9);
+        let radii = ShockRadii { ilr: 1.0, four_one: 3.5, corotation: 5.9, length_unit: 1.0 };
+        let shocks = find_shocks(&snap, &div, 10.0, radii);
         let cusped = shocks.cusped.expect("the cusped line");
         let mut line: Vec<[f64; 2]> = (0..120)
             .map(|k| {
@@ -204,14 +220,40 @@ mod tests {
     }
 
     #[test]
+    fn the_shock_start_scales_with_the_model() {
+        // The same two shocks in a model an eighth of the size, with its unit of length an
+        // eighth of a kpc: the start is an eighth of the full-size one, to rounding. The band
+        // left at 0.3 kpc would hold the scaled 4/1 spiral to 2.4 kpc in full-size terms, far
+        // beyond where the two shocks meet.
+        let (mut snap, shocked) = two_shocks(3.7);
+        let n = snap.pos.len();
+        snap.mass = vec![1.0; n];
+        // The same velocities over an eighth of the lengths: ∇·v eight times larger.
+        let start = |snap: &Snapshot, scale: f64, length_unit: f64| {
+            let div: Vec<f64> = shocked.iter().map(|&s| if s { -200.0 / scale } else { 0.0 }).collect();
+            let radii = ShockRadii { ilr: 1.0 * scale, four_one: 3.5 * scale, corotation: 5.9 * scale, length_unit };
+            find_shocks(snap, &div, 10.0, radii).major_axis_start_kpc.unwrap() / scale
+        };
+        snap.h = vec![0.1; n];
+        let full = start(&snap, 1.0, 1.0);
+        let mut small = snap.clone();
+        small.pos.iter_mut().for_each(|p| *p = [p[0] / 8.0, p[1] / 8.0]);
+        small.h = vec![0.1 / 8.0; n];
+        let scaled = start(&small, 1.0 / 8.0, 1.0 / 8.0);
+        assert!((scaled - full).abs() < 1e-12, "{full} against {scaled} (the eighth's, times 8)");
+        let unscaled = start(&small, 1.0 / 8.0, 1.0);
+        assert!(unscaled > full + 0.5, "{full} against {unscaled} (the eighth's, times 8) with a 0.3 kpc band");
+    }
+
+    #[test]
     fn one_stray_particle_does_not_move_the_start() {
         let (mut snap, mut shocked) = two_shocks(3.7);
-        let before = major_axis_start(&snap, &shocked, 1.0, 5.9).unwrap();
+        let before = major_axis_start(&snap, &shocked, 1.0, 5.9, AXIS_BAND).unwrap();
         snap.pos.push([5.5, 0.0]);
         shocked.push(true);
-        let after = major_axis_start(&snap, &shocked, 1.0, 5.9).unwrap();
+        let after = major_axis_start(&snap, &shocked, 1.0, 5.9, AXIS_BAND).unwrap();
         assert!((after - before).abs() < 0.03, "{before} → {after}: at most one step along the locus");
         // Outside [r_in, r_cr) nothing counts.
-        assert_eq!(major_axis_start(&snap, &shocked, 4.5, 5.9), None);
+        assert_eq!(major_axis_start(&snap, &shocked, 4.5, 5.9, AXIS_BAND), None);
     }
 }

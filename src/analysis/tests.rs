@@ -274,13 +274,14 @@ fn gas_on_closed_orbits_is_counted_on_their_family() {
 /// streaming apart) is never shocked.
 #[test]
 fn a_colliding_flow_is_shocked_at_the_collision_only() {
-    use super::shocks::find_shocks;
+    use super::shocks::{find_shocks, ShockRadii};
+    const RADII: ShockRadii = ShockRadii { ilr: 0.0, four_one: 10.0, corotation: 20.0, length_unit: 1.0 };
     let (u, d) = (100.0, 0.05);
     for (sign, name) in [(1.0, "colliding"), (-1.0, "diverging")] {
         let snap = lattice(d, 1.0, |x, _| [if x < 0.0 { sign * u } else { -sign * u }, 0.0]);
         let div = Smoother::new(&snap).divergence_at_particles();
         let reach = 2.0 * snap.h[0] + 1e-9;
-        let shocks = find_shocks(&snap, &div, u / 4.0, 0.0, 10.0, 20.0);
+        let shocks = find_shocks(&snap, &div, u / 4.0, RADII);
         for (i, p) in snap.pos.iter().enumerate() {
             if p[0].abs() > reach {
                 assert_eq!(div[i], 0.0, "{name}: ∇·v = {} at {p:?}, beyond the jump's reach", div[i]);
@@ -308,8 +309,8 @@ fn a_colliding_flow_is_shocked_at_the_collision_only() {
             // The flag's threshold is c_s itself: the most compressed particle's −h∇·v = q is
             // shocked at c_s = 0.9 q and not at 1.1 q.
             let (k, q) = (0..div.len()).map(|i| (i, -snap.h[i] * div[i])).max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-            assert!(find_shocks(&snap, &div, 0.9 * q, 0.0, 10.0, 20.0).shocked[k]);
-            assert!(!find_shocks(&snap, &div, 1.1 * q, 0.0, 10.0, 20.0).shocked[k]);
+            assert!(find_shocks(&snap, &div, 0.9 * q, RADII).shocked[k]);
+            assert!(!find_shocks(&snap, &div, 1.1 * q, RADII).shocked[k]);
         } else {
             assert!(shocks.shocked.iter().all(|s| !s), "gas streaming apart is shocked");
         }
