@@ -323,6 +323,20 @@ impl Model {
         Model { bar: None, ..self.clone() }
     }
 
+    /// The same galaxy with every length times `length` and every density times `density`:
+    /// masses go as density × length³, speeds as length × √density, Ω_p as √density, potentials
+    /// and E_J as density × length², and times are unchanged when density is 1. Its closed
+    /// orbits and gas flows are the original's scaled (the tests that check barflow's units).
+    pub fn scaled(&self, length: f64, density: f64) -> Model {
+        Model {
+            name: format!("{} scaled by {length} in length and {density} in density", self.name),
+            pattern_speed: self.pattern_speed * density.sqrt(),
+            bulge: self.bulge.as_ref().map(|b| HubbleBulge::new(b.rho0 * density, b.r_core * length)),
+            disk: self.disk.as_ref().map(|d| KuzminDisk::new(d.mass * density * length.powi(3), d.scale * length)),
+            bar: self.bar.as_ref().map(|b| FerrersBar::new(b.rho0 * density, b.a * length, b.b * length)),
+        }
+    }
+
     /// One component as a potential, if present.
     pub fn component(&self, c: Component) -> Option<&dyn Potential> {
         match c {

@@ -599,19 +599,6 @@ mod tests {
         assert!(x1_outer(&halved) < x1_outer(&default) - 1.0, "x1 ends at {} with 2 periods", x1_outer(&halved));
     }
 
-    /// `m` with every length times `lam` and every density times `nu`: masses go as ν λ³,
-    /// speeds as λ √ν, Ω_p as √ν and E_J as ν λ², and the closed orbits with them.
-    fn scaled_model(m: &Model, lam: f64, nu: f64) -> Model {
-        use crate::potential::{FerrersBar, HubbleBulge, KuzminDisk};
-        Model {
-            name: format!("{} scaled", m.name),
-            pattern_speed: m.pattern_speed * nu.sqrt(),
-            bulge: m.bulge.as_ref().map(|b| HubbleBulge::new(b.rho0 * nu, b.r_core * lam)),
-            disk: m.disk.as_ref().map(|d| KuzminDisk::new(d.mass * nu * lam.powi(3), d.scale * lam)),
-            bar: m.bar.as_ref().map(|b| FerrersBar::new(b.rho0 * nu, b.a * lam, b.b * lam)),
-        }
-    }
-
     /// A family's name, members, x0 span (kpc) and E_J span ((km/s)²).
     type Span = (FamilyName, usize, (f64, f64), (f64, f64));
 
@@ -648,7 +635,7 @@ mod tests {
         let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
         let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
         for (lam, nu) in [(0.125, 1.0), (1.0, 4.0)] {
-            let got = spans(&Families::trace(&scaled_model(&s, lam, nu), &opts), lam, nu);
+            let got = spans(&Families::trace(&s.scaled(lam, nu), &opts), lam, nu);
             assert_eq!(got.len(), reference.len(), "λ = {lam}, ν = {nu}: {got:?}");
             for (a, b) in reference.iter().zip(&got) {
                 assert_eq!(a.0, b.0);
@@ -679,7 +666,7 @@ mod tests {
         // span). Searched in S's kpc and 100 km/s, x1's outer end fell 28% of its span short.
         let s = model("S");
         let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
-        let (s_families, tenth) = (Families::trace(&s, &opts), Families::trace(&scaled_model(&s, 0.1, 1.0), &opts));
+        let (s_families, tenth) = (Families::trace(&s, &opts), Families::trace(&s.scaled(0.1, 1.0), &opts));
         // The x2/x3 loop is traced once, as in S. (When a march took only its steps' ends for
         // coming back to its start, the tenth's went round twice: two x2 and two x3 arcs.)
         let loop_arcs =
