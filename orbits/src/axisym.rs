@@ -161,9 +161,12 @@ impl BarM0Table {
         Self { dr, nodes, bar: bar.clone() }
     }
 
-    /// The table the simulator uses: every 2.5 pc out to 60 kpc.
+    /// The table the simulator uses: nodes every a/2000 out to 12 a, a the bar's semi-major
+    /// axis (every 2.5 pc out to 60 kpc for the 5 kpc bars of S and A), so that a bar of
+    /// another size has the same table in its own units (with nodes every 2.5 pc, a bar an
+    /// eighth of the size moved the SPH particles by 6e-8 of the disc radius in 0.1 Gyr).
     pub fn standard(bar: &FerrersBar) -> Self {
-        Self::new(bar, 60.0, 0.0025)
+        Self::new(bar, 12.0 * bar.a, bar.a / 2000.0)
     }
 
     /// (⟨Φ⟩, ⟨∂Φ/∂R⟩) interpolated at r, or None off the table (beyond it, negative or NaN).

@@ -6,6 +6,7 @@
 mod free_particles;
 mod gas_disc;
 mod runs;
+mod scaling;
 mod shock_tube;
 
 use crate::config::RunConfig;
