@@ -448,8 +448,9 @@ fn the_settled_accretion_rates_are_the_papers() {
 /// Barflow's units end to end: Model S with every length an eighth at the same densities
 /// (speeds an eighth, Ω_p and times the same), run with S-2's run file at an eighth of its
 /// sound speed and disc radius, is S-2 in scaled units, bit for bit (a factor 2^-3 is exact in
-/// floating point), so `classify` must give it S-2's verdict, the same shares and disc angle,
-/// and an eighth of its shock offset and shock start. Every length in the chain (the bar's
+/// floating point), so `classify` must give it the full-size run's verdict, the same shares
+/// and disc angle, and an eighth of its shock offset and shock start (4000 particles to 0.4
+/// Gyr, both). Every length in the chain (the bar's
 /// m = 0 table, the orbit search, the shock start's axis band) is in the model's own units
 /// for this to hold: with the band left at 0.3 kpc the shock start came out at 3.46 kpc in
 /// S's units against S-2's 3.40.

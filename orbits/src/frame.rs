@@ -27,11 +27,25 @@ pub struct Frame<'a> {
     pub model: &'a Model,
     /// Ω_p, km/s/kpc.
     pub omega: f64,
+    /// The model's units of length (kpc) and speed (km/s) for tolerances and search steps
+    /// ([`crate::integrate::search_units`]: 1 kpc and 100 km/s for S, A and A-no-ILR).
+    pub length_unit: f64,
+    pub speed_unit: f64,
 }
 
 impl<'a> Frame<'a> {
     pub fn new(model: &'a Model) -> Self {
-        Self { model, omega: model.pattern_speed }
+        let (length_unit, speed_unit) = crate::integrate::search_units(model);
+        Self { model, omega: model.pattern_speed, length_unit, speed_unit }
+    }
+
+    /// Weights of the integrator's absolute tolerance for an N-component state (4: an orbit;
+    /// 20: with its state transition matrix, row-major), in the model's units over S's (1 kpc,
+    /// 100 km/s): positions by the length's ratio, velocities by the speed's, Φ_ij = ∂z_i/∂z_j
+    /// by the ratio of i's to j's. All 1 in S, A and A-no-ILR; with them the orbits of a model
+    /// scaled by 2^k are integrated with exactly scaled steps.
+    pub fn atol_scale<const N: usize>(&self) -> [f64; N] {
+        atol_scale(self.length_unit, self.speed_unit)
     }
 
     /// ż for the orbit alone.
@@ -104,6 +118,12 @@ pub fn stm(s: &VarState) -> nalgebra::Matrix4<f64> {
 /// The state part of a [`VarState`].
 pub fn state(s: &VarState) -> State {
     [s[0], s[1], s[2], s[3]]
+}
+
+/// [`Frame::atol_scale`] for the units `length` (kpc) and `speed` (km/s).
+pub fn atol_scale<const N: usize>(length: f64, speed: f64) -> [f64; N] {
+    let unit = [length, length, speed / 100.0, speed / 100.0];
+    std::array::from_fn(|k| if k < 4 { unit[k] } else { unit[(k - 4) / 4] / unit[(k - 4) % 4] })
 }
 
 #[cfg(test)]

@@ -357,10 +357,10 @@ pub struct SearchOptions {
     pub r_max: f64,
     /// First trial step.
     pub h0: f64,
-    /// Units of the periodic-orbit search (see [`search_units`]): its launch plane is
+    /// The search's unit of length, kpc (the frame's, [`search_units`]): its launch plane is
     /// (y₀/length, u₀/speed), and its steps and tolerances are numbers in these units.
     pub length: f64,
-    /// km/s.
+    /// The search's unit of speed, km/s.
     pub speed: f64,
 }
 
@@ -370,22 +370,17 @@ impl SearchOptions {
     /// (60 kpc in S and A).
     pub fn for_frame(frame: &Frame, periods: f64) -> Self {
         let tp = 2.0 * std::f64::consts::PI / frame.omega;
-        let (length, speed) = search_units(frame.model);
+        let (length, speed) = (frame.length_unit, frame.speed_unit);
         Self { tol: DEFAULT_TOL, t_max: periods * tp, r_max: 60.0 * length, h0: tp / 500.0, length, speed }
     }
 
-    /// Weights of the absolute tolerance for an N-component state (4: an orbit; 20: with its
-    /// state transition matrix, row-major), in the search's units over S's (1 kpc, 100 km/s):
-    /// positions by the length's ratio, velocities by the speed's, Φ_ij = ∂z_i/∂z_j by the
-    /// ratio of i's to j's. All 1 in S, A and A-no-ILR; with them a model scaled by 2^k is
-    /// integrated with steps exactly scaled.
+    /// [`Frame::atol_scale`] in these options' units.
     pub fn atol_scale<const N: usize>(&self) -> [f64; N] {
-        let (ml, mv) = (self.length, self.speed / 100.0);
-        let unit = [ml, ml, mv, mv];
-        std::array::from_fn(|k| if k < 4 { unit[k] } else { unit[(k - 4) / 4] / unit[(k - 4) % 4] })
+        crate::frame::atol_scale(self.length, self.speed)
     }
 
-    /// The weight of time, kpc/(km/s), in the same units (the slot of Hénon's variable change).
+    /// The weight of time in the same units: the length's ratio over the speed's, a pure number
+    /// (1 in S; the slot of Hénon's variable change).
     fn time_scale(&self) -> f64 {
         self.length / (self.speed / 100.0)
     }
@@ -404,7 +399,9 @@ const SEARCH_REFERENCE: (f64, f64) = (6.0, 192.0);
 /// powers of two, rather than scaling continuously, keeps the units of S, A and A-no-ILR
 /// (ratios 1.00, 1.10 and 0.97 in speed) at exactly 1 kpc and 100 km/s, so their families, and
 /// every occupation measured against them, are what they were when the search was tuned. A
-/// model without L1 (no bar, or no corotation) keeps 1 kpc and 100 km/s.
+/// model whose L1 the Lagrange-point search does not find (its windows are 1e-3–200 kpc)
+/// keeps 1 kpc and 100 km/s. A parameter scan across a ratio of √2·2^k changes the units by a
+/// factor 2 there, and the traced families by up to a continuation step at their ends.
 pub fn search_units(model: &crate::model::Model) -> (f64, f64) {
     let Some(lp) = crate::lagrange::LagrangePoints::of(model) else { return (1.0, 100.0) };
     let r_l1 = lp.points[0].x.hypot(lp.points[0].y);
@@ -541,7 +538,7 @@ where
 }
 
 /// One orbit of the bar frame sampled at `n + 1` equally spaced times over [0, t_end]
-/// (t_end in kpc/(km/s)), integrated at tolerance `tol`.
+/// (t_end in kpc/(km/s)), integrated at tolerance `tol` (absolute in the frame's units).
 pub fn sample_orbit(
     frame: &Frame,
     z0: &State,
@@ -551,7 +548,8 @@ pub fn sample_orbit(
 ) -> Result<Vec<(f64, State)>, IntegrationError> {
     let f = |_t: f64, z: &State| frame.rhs(z);
     let tp = 2.0 * std::f64::consts::PI / frame.omega;
-    let mut st = Dop853::<4>::new(tol, (tp / 500.0).min(t_end.abs().max(1e-12)) * t_end.signum());
+    let mut st = Dop853::<4>::new(tol, (tp / 500.0).min(t_end.abs().max(1e-12)) * t_end.signum())
+        .with_atol_scale(frame.atol_scale());
     let (mut t, mut z) = (0.0, *z0);
     let mut out = Vec::with_capacity(n + 1);
     out.push((t, z));
@@ -563,11 +561,12 @@ pub fn sample_orbit(
     Ok(out)
 }
 
-/// Integrate one orbit to `t_end` and return the end state (the benchmark's plain path).
+/// Integrate one orbit to `t_end` and return the end state (the benchmark's plain path). The
+/// absolute tolerance is `tol` in the frame's units ([`Frame::atol_scale`]).
 pub fn integrate(frame: &Frame, z0: &State, t_end: f64, tol: f64) -> Result<(State, usize), IntegrationError> {
     let f = |_t: f64, z: &State| frame.rhs(z);
     let tp = 2.0 * std::f64::consts::PI / frame.omega;
-    let mut st = Dop853::<4>::new(tol, tp / 500.0);
+    let mut st = Dop853::<4>::new(tol, tp / 500.0).with_atol_scale(frame.atol_scale());
     let (mut t, mut z) = (0.0, *z0);
     st.integrate_to(&f, &mut t, &mut z, t_end)?;
     Ok((z, st.steps))
@@ -605,7 +604,7 @@ mod tests {
     fn henon_crossing_of_a_circle_is_exact() {
         // z = (cos t, sin t, ...) crosses y = 0 downward at t = π.
         let f = |z: &[f64; 4]| [z[2], z[3], -z[0], -z[1]];
-        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.1, length: 1.0, speed: 1.0 };
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.1, length: 1.0, speed: 100.0 };
         let c = find_crossing(f, &[1.0, 0.0, 0.0, 1.0], Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
         assert!((c.t - std::f64::consts::PI).abs() < 1e-12, "t = {}", c.t);
         assert!((c.z[0] + 1.0).abs() < 1e-12 && c.z[1] == 0.0);
@@ -621,7 +620,7 @@ mod tests {
         let f = move |z: &[f64; 4]| [z[2], z[3], -z[0], -(z[1] + 1.0 - eps)];
         let y0 = [1.0, eps - 1.0 + t_start.cos(), 0.0, -t_start.sin()];
         assert!(y0[1] > 0.0 && y0[3] > 0.0);
-        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.05, length: 1.0, speed: 1.0 };
+        let opts = SearchOptions { tol: 1e-14, t_max: 10.0, r_max: 10.0, h0: 0.05, length: 1.0, speed: 100.0 };
         let c = find_crossing(f, &y0, Section::MajorAxis, &opts, |_| true, |_, _| {}).unwrap();
         let t_exact = (1.0 - eps).acos() - t_start;
         assert!((c.t - t_exact).abs() < 1e-11, "t = {:e}, exact {:e}", c.t, t_exact);

@@ -327,7 +327,13 @@ impl Model {
     /// masses go as density × length³, speeds as length × √density, Ω_p as √density, potentials
     /// and E_J as density × length², and times are unchanged when density is 1. Its closed
     /// orbits and gas flows are the original's scaled (the tests that check barflow's units).
+    /// Both factors must be positive and finite (a programming error otherwise: it panics); the
+    /// model file's checks are not repeated.
     pub fn scaled(&self, length: f64, density: f64) -> Model {
+        assert!(
+            length > 0.0 && length.is_finite() && density > 0.0 && density.is_finite(),
+            "Model::scaled({length}, {density}): both factors must be positive and finite"
+        );
         Model {
             name: format!("{} scaled by {length} in length and {density} in density", self.name),
             pattern_speed: self.pattern_speed * density.sqrt(),

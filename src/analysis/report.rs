@@ -37,6 +37,8 @@ pub struct ModelContext {
     pub families: Families,
     pub classifier: Classifier,
     pub orbit_match: OrbitMatch,
+    /// The model's unit of length, kpc (`orbits::integrate::search_units`; 1 for S and A).
+    pub length_unit: f64,
 }
 
 impl ModelContext {
@@ -47,7 +49,8 @@ impl ModelContext {
     pub fn with_match(model: &Model, orbit_match: OrbitMatch) -> Self {
         let families = Families::trace(model, &FamilyOptions::default());
         let classifier = families.classifier(orbit_match.orbit_samples);
-        Self { model: model.clone(), resonances: Resonances::of(model), families, classifier, orbit_match }
+        let length_unit = orbits::integrate::search_units(model).0;
+        Self { model: model.clone(), resonances: Resonances::of(model), families, classifier, orbit_match, length_unit }
     }
 
     /// Where the x1 family meets the 4/1 family on the major axis: the smallest x0 of the 4/1
@@ -112,7 +115,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         ilr: r_in.unwrap_or(0.0),
         four_one: ctx.four_one_radius(),
         corotation: r_cr,
-        length_unit: orbits::integrate::search_units(model).0,
+        length_unit: ctx.length_unit,
     };
     let shocks = find_shocks(snap, &div, config.sound_speed, radii);
     let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));

@@ -49,7 +49,8 @@ pub struct Shocks {
 /// Distance from the major axis within which shocked gas counts as "on the axis", in the
 /// model's unit of length (`orbits::integrate::search_units`: 1 kpc for S, A and A-no-ILR, so
 /// 0.3 kpc there): the paper's Fig. 2 resolution scale (h ≲ 0.1 kpc) times a few, scaled with
-/// the model's size as its resolution is at a given particle number.
+/// the model's size as the resolution is when the run's disc (r_disk) is scaled with it at a
+/// given particle number (h ∝ r_disk/√N).
 pub const AXIS_BAND: f64 = 0.3;
 
 /// Fewest distinct shocked positions on the axis for [`major_axis_start`] to be measured.

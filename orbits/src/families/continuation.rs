@@ -24,18 +24,18 @@ pub(super) struct Curve {
 }
 
 /// A launch point (y₀, u₀) in kpc and km/s from the scaled plane (y₀/L, u₀/V).
-pub(super) fn unscaled(p: [f64; 2], opts: &SearchOptions) -> [f64; 2] {
+pub(super) fn from_plane(p: [f64; 2], opts: &SearchOptions) -> [f64; 2] {
     [p[0] * opts.length, p[1] * opts.speed]
 }
 
 /// The scaled plane's point of a launch (y₀, u₀).
-pub(super) fn scaled(y0: f64, u0: f64, opts: &SearchOptions) -> [f64; 2] {
+pub(super) fn to_plane(y0: f64, u0: f64, opts: &SearchOptions) -> [f64; 2] {
     [y0 / opts.length, u0 / opts.speed]
 }
 
 /// Energy of a launch point in scaled coordinates.
 fn ej_of(fr: &Frame, p: [f64; 2], opts: &SearchOptions) -> f64 {
-    let [y0, u0] = unscaled(p, opts);
+    let [y0, u0] = from_plane(p, opts);
     fr.model.jacobi_energy(0.0, y0, u0, 0.0)
 }
 
@@ -77,7 +77,7 @@ pub(super) fn resample_at(fr: &Frame, c: &Curve, s: f64, opts: &SearchOptions) -
     let i = sl.partition_point(|&v| v < s).clamp(1, sl.len().max(2) - 1);
     if c.points.len() < 2 {
         let p = c.points.first()?.p;
-        let sol = correct(fr, unscaled(p, opts), Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
+        let sol = correct(fr, from_plane(p, opts), Constraint::Energy(c.points[0].ej), opts, 20).ok()?;
         return PeriodicOrbit::from_solution(fr, &sol, opts).ok();
     }
     let seg = sl[i] - sl[i - 1];
@@ -94,8 +94,8 @@ pub(super) fn on_chord(fr: &Frame, a: [f64; 2], b: [f64; 2], t: f64, opts: &Sear
     let d = [b[0] - a[0], b[1] - a[1]];
     let nd = (d[0] * d[0] + d[1] * d[1]).sqrt();
     let n = [d[0] / nd.max(1e-300), d[1] / nd.max(1e-300)];
-    let sol = correct(fr, unscaled(p0, opts), Constraint::Plane { p0, n }, opts, 20).ok()?;
-    let p = scaled(sol.y0, sol.u0, opts);
+    let sol = correct(fr, from_plane(p0, opts), Constraint::Plane { p0, n }, opts, 20).ok()?;
+    let p = to_plane(sol.y0, sol.u0, opts);
     let q = [p[0] - p0[0], p[1] - p0[1]];
     if (q[0] * q[0] + q[1] * q[1]).sqrt() > nd.max(1e-3) {
         return None;
@@ -111,7 +111,7 @@ pub(super) fn continue_curve(
     ej_hi: f64,
     opts: &SearchOptions,
 ) -> Option<Curve> {
-    let sol = correct(fr, unscaled(seed.p, opts), Constraint::Energy(seed.ej), opts, 20).ok()?;
+    let sol = correct(fr, from_plane(seed.p, opts), Constraint::Energy(seed.ej), opts, 20).ok()?;
     let first = point_of(fr, &sol, opts);
     // The coarse trace runs at a looser tolerance; the resampled orbits use the full one.
     let coarse = SearchOptions { tol: opts.tol.max(1e-10), ..*opts };
@@ -137,7 +137,7 @@ pub(super) fn continue_curve(
 }
 
 fn point_of(fr: &Frame, sol: &Solution, opts: &SearchOptions) -> CurvePoint {
-    let p = scaled(sol.y0, sol.u0, opts);
+    let p = to_plane(sol.y0, sol.u0, opts);
     CurvePoint { p, ej: ej_of(fr, p, opts), grad: sol.grad }
 }
 
@@ -196,7 +196,7 @@ fn step_over_branch_point(
         // Either on the corrector plane or at the predicted energy, where the doubly symmetric
         // orbit is the solution nearest the prediction.
         let c = if at_energy { Constraint::Energy(ej_of(fr, p0, opts)) } else { Constraint::Plane { p0, n: t } };
-        let sol = correct(fr, unscaled(p0, opts), c, opts, 12).ok()?;
+        let sol = correct(fr, from_plane(p0, opts), c, opts, 12).ok()?;
         let np = point_of(fr, &sol, opts);
         let ok = matches!(sol.half.apocentres, 2 | 4)
             && (np.ej - cur.ej).abs() <= 2.0 * max_dej
@@ -228,7 +228,7 @@ fn march(
     let mut last_err = String::new();
     while out.len() < MAX_POINTS {
         let p0 = [cur.p[0] + ds * t[0], cur.p[1] + ds * t[1]];
-        let attempt = correct(fr, unscaled(p0, opts), Constraint::Plane { p0, n: t }, opts, 8);
+        let attempt = correct(fr, from_plane(p0, opts), Constraint::Plane { p0, n: t }, opts, 8);
         let ok = match attempt {
             Ok(sol) if !matches!(sol.half.apocentres, 2 | 4) => {
                 return (out, format!("turns into an orbit with {} apocentres per period", sol.half.apocentres));

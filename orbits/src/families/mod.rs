@@ -24,7 +24,7 @@
 //!      x2 when stable over most of its length and x3 when mostly unstable.
 
 use crate::frame::Frame;
-use crate::integrate::{find_crossing, search_units, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
+use crate::integrate::{find_crossing, IntegrationError, SearchOptions, Section, DEFAULT_TOL};
 use crate::lagrange::LagrangePoints;
 use crate::model::Model;
 use crate::periodic::PeriodicOrbit;
@@ -39,7 +39,7 @@ mod labels;
 use classifier::ClassPoint;
 pub use classifier::{Classifier, MatchBy, Nearest};
 pub use continuation::SYMMETRY_TOL;
-use continuation::{arclength, continue_curve, covers, resample_at, same_curve, scaled, Curve, CurvePoint};
+use continuation::{arclength, continue_curve, covers, resample_at, same_curve, to_plane, Curve, CurvePoint};
 use labels::label_arcs;
 
 /// The families we name.
@@ -253,7 +253,7 @@ impl Families {
                                     && (po.prograde || ratio < 2.0)
                                     && po.double_symmetry_defect < SYMMETRY_TOL;
                                 if simple && (po.y0 - y).abs() < 2.0 * (yb - ya) {
-                                    let p = scaled(po.y0, po.u0, &opts);
+                                    let p = to_plane(po.y0, po.u0, &opts);
                                     found.push(CurvePoint { p, ej, grad: [0.0, 0.0] });
                                 }
                             }
@@ -403,7 +403,7 @@ impl Families {
         let fam = self.get(name).ok_or(None)?;
         let fr = Frame::new(&self.model);
         let opts = SearchOptions::for_frame(&fr, 12.0);
-        let launch = |o: &PeriodicOrbit| scaled(o.y0, o.u0, &opts);
+        let launch = |o: &PeriodicOrbit| to_plane(o.y0, o.u0, &opts);
         let mut out = Vec::new();
         for b in &fam.branches {
             for w in b.orbits.windows(2) {
@@ -460,7 +460,7 @@ impl Families {
             })
             .collect();
         // Lookup cells of a tenth of the search's unit of length: 0.1 kpc in S.
-        Classifier::new(pts.into_iter().flatten().collect(), 0.1 * search_units(&self.model).0)
+        Classifier::new(pts.into_iter().flatten().collect(), 0.1 * fr.length_unit)
     }
 }
 
@@ -620,9 +620,10 @@ mod tests {
     fn a_model_scaled_by_powers_of_two_has_the_scaled_families() {
         // A model scaled from S by 2^k in size or speed is searched in S's units scaled by the
         // same powers of two, exactly: x1, x2, x3 and x4 come out scaled to rounding, member for
-        // member. (Searched in S's kpc and 100 km/s, an eighth of S lost the inner x1 and x4 orbits,
-        // E_J 0.5% of the range above S's, and the same S with twice its speeds (four times its
-        // densities) lost x4's innermost tenth in x0.) With S's lengths kept (ν = 4) the
+        // member (launch, E_J and stability). (Searched in S's kpc and 100 km/s, an eighth of S
+        // lost the inner x1 and x4 orbits, E_J 0.5% of the range above S's, and the same S with
+        // twice its speeds (four times its densities) lost x4's innermost tenth in x0.) With S's
+        // lengths kept (ν = 4) the
         // potential too scales exactly, and so does 4/1, member for member; it did not with the
         // integrator's absolute tolerance left in kpc and km/s (two members more, 2.6% further
         // out). Scaled in size, 4/1's short pieces near corotation end where Newton fails at the
@@ -632,10 +633,12 @@ mod tests {
         // `classify`) is asserted.
         let s = model("S");
         let opts = FamilyOptions { min_points: 40, ..FamilyOptions::default() };
-        let reference = spans(&Families::trace(&s, &opts), 1.0, 1.0);
+        let s_families = Families::trace(&s, &opts);
+        let reference = spans(&s_families, 1.0, 1.0);
         let range = reference.iter().map(|r| r.3 .1 - r.3 .0).fold(0.0, f64::max);
         for (lam, nu) in [(0.125, 1.0), (1.0, 4.0)] {
-            let got = spans(&Families::trace(&s.scaled(lam, nu), &opts), lam, nu);
+            let scaled = Families::trace(&s.scaled(lam, nu), &opts);
+            let got = spans(&scaled, lam, nu);
             assert_eq!(got.len(), reference.len(), "λ = {lam}, ν = {nu}: {got:?}");
             for (a, b) in reference.iter().zip(&got) {
                 assert_eq!(a.0, b.0);
@@ -652,6 +655,19 @@ mod tests {
                         && close(a.3 .1, b.3 .1, range, 1e-9),
                     "λ = {lam}, ν = {nu}: {a:?} against {b:?}"
                 );
+                // Member for member: launch, energy and stability.
+                let (fa, fb) = (s_families.get(a.0).unwrap(), scaled.get(a.0).unwrap());
+                for (oa, ob) in fa.orbits().zip(fb.orbits()) {
+                    let (e, v) = (nu * lam * lam, lam * nu.sqrt());
+                    assert!(
+                        close(oa.y0, ob.y0 / lam, a.2 .1, 1e-6)
+                            && close(oa.u0, ob.u0 / v, 100.0, 1e-8)
+                            && close(oa.ej, ob.ej / e, range, 1e-9)
+                            && oa.stable == ob.stable,
+                        "λ = {lam}, ν = {nu}, {:?}: {oa:?} against {ob:?}",
+                        a.0
+                    );
+                }
             }
         }
     }

@@ -34,5 +34,5 @@ fn a_galaxy_an_eighth_the_size_runs_the_same_flow_scaled() {
     let ds = worst(&|i| (small.density[i] - full.density[i]).abs() / full.density[i]);
     let dm = worst(&|i| (64.0 * small.mass[i] - full.mass[i]).abs() / full.mass[i]);
     eprintln!("an eighth of S against S after 0.1 Gyr: |Δx| {dx:.1e} kpc, |Δv| {dv:.1e} km/s, h {dh:.1e}, Σ {ds:.1e}, m {dm:.1e}");
-    assert!(dx < 1e-12 && dv < 1e-10 && dh < 1e-12 && ds < 1e-12 && dm < 1e-12, "{dx:e} {dv:e} {dh:e} {ds:e} {dm:e}");
+    assert!(dx == 0.0 && dv == 0.0 && dh == 0.0 && ds == 0.0 && dm == 0.0, "{dx:e} {dv:e} {dh:e} {ds:e} {dm:e}");
 }
