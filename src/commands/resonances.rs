@@ -42,12 +42,15 @@ pub fn notes(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Vec<St
     }
     match (lp, res.corotation) {
         (None, None) => notes.push(
-            "no Lagrange points: Ω(R) = Ω_p nowhere (no corotation radius), so the centre is the bar frame's only \
-             equilibrium; a pattern this fast or this slow has no corotation region for orbits or gas to respect"
+            "no Lagrange points: Ω(R) = Ω_p nowhere between 1e-3 and 200 kpc (no corotation radius there), so the \
+             centre is the bar frame's only equilibrium within them and no orbit family is traced; a pattern this \
+             fast or this slow has no corotation region for orbits or gas to respect"
                 .into(),
         ),
         (None, Some(_)) => notes.push(
-            "no Lagrange points found: the effective potential has no saddle or maximum within the search range".into(),
+            "no Lagrange points found: the effective potential has no saddle or maximum within the search range \
+             (1e-3–200 kpc), so no orbit family is traced"
+                .into(),
         ),
         _ => {}
     }

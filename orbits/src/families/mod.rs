@@ -194,11 +194,13 @@ impl Families {
         let lp = LagrangePoints::of(model);
         let ej_l1 = lp.map(|l| l.points[0].ej.min(l.points[1].ej)).unwrap_or(0.0);
         // A round bar (b = a, the sphere of Ferrers n = 1) is axisymmetric: its circular orbits
-        // would be named x1 or x2 by rounding alone.
-        if model.bar.as_ref().is_none_or(|b| b.b >= b.a) {
+        // would be named x1 or x2 by rounding alone. Without L1 (no corotation, or none inside
+        // the Lagrange-point search's 1e-3–200 kpc) the search has no top: none either (the
+        // `families` command's notes say why).
+        let Some(lp) = lp.filter(|_| model.bar.as_ref().is_some_and(|b| b.b < b.a)) else {
             return Families { model: model.clone(), ej_centre, ej_l1, families: Vec::new(), unnamed: Vec::new() };
-        }
-        let y_top = lp.map(|l| l.points[3].y).unwrap_or(100.0);
+        };
+        let y_top = lp.points[3].y;
         let opts = SearchOptions { tol: o.tol, ..SearchOptions::for_frame(&fr, o.launch_periods) };
         let range = ej_l1 - ej_centre;
 
@@ -729,6 +731,21 @@ mod tests {
             assert!(ends.is_empty(), "{}: {ends:?}", m.name);
             assert!(f.get(FamilyName::X1).is_some());
         }
+    }
+
+    #[test]
+    fn a_model_whose_l1_lies_beyond_the_search_has_no_families() {
+        // S 64 times the size has its L1 at 385 kpc, beyond the Lagrange-point search's 200 kpc:
+        // the search has no top. It traced x1–x4 up to E_J = 0 (the potential at infinity), with
+        // orbits escaping past 60 kpc; now it traces none.
+        let big = model("S").scaled(64.0, 1.0);
+        assert!(LagrangePoints::of(&big).is_none(), "the check needs a model without L1 found");
+        let f = Families::trace(&big, &FamilyOptions { min_points: 20, ..FamilyOptions::default() });
+        assert!(
+            f.families.is_empty() && f.unnamed.is_empty(),
+            "{:?}",
+            f.families.iter().map(|f| f.name).collect::<Vec<_>>()
+        );
     }
 
     #[test]
