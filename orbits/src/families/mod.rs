@@ -329,7 +329,11 @@ impl Families {
             // A closed curve starts and ends at its lowest resampled E_J (the saddle-node); the
             // arclength then runs on past the curve's length (it wraps in `resample_at`).
             if c.closed && orbits.len() >= 2 {
-                orbits.pop();
+                // The last sample, at the curve's full length, repeats the first; drop it (and
+                // only it: a member dropped above E_J(L1) would leave a real one last).
+                if orbits.last().is_some_and(|e| e.0 >= lengths[ci] * (1.0 - 1e-12)) {
+                    orbits.pop();
+                }
                 let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].1.ej.total_cmp(&orbits[j].1.ej)).unwrap_or(0);
                 orbits.rotate_left(lowest);
                 let n = orbits.len();
