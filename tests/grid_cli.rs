@@ -589,3 +589,41 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
         assert!(err.contains(what) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// The grid's box follows the model's size: Model S with every length an eighth (same
+/// densities), run with S-2's file at an eighth of its c_s and r_disk and no --half-width, gets
+/// a box of ±1 kpc where S gets ±8 (with a fixed ±8 kpc it had 8 times too few cells across its
+/// bar), and then runs S-2's grid flow scaled exactly: the same steps, a 64th of the gas mass
+/// (Σ0 is the run file's), and from `classify` the same verdict and shares.
+#[test]
+fn the_grid_box_follows_the_model_size() {
+    let dir = fresh_scratch("grid/eighth");
+    let model = dir.join("S-eighth.toml");
+    std::fs::write(
+        &model,
+        "name = \"S-eighth\"\npattern_speed = 32.0\n[bulge]\nrho0 = 23.6\nr_core = 0.04125\n\
+         [disk]\nmass = 449218750.0\nscale = 1.7625\n[bar]\nrho0 = 0.2238\na = 0.625\nb = 0.25\n",
+    )
+    .unwrap();
+    let m = format!("model={}", model.display());
+    let (full, small) = (dir.join("full"), dir.join("small"));
+    let common = ["--cells", "48", "--set", "t_end=0.35", "--set", "output.every=0.35"];
+    let full_text = grid_run_of_s2(&full, &common);
+    let scaled = ["--set", m.as_str(), "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
+    let small_text = grid_run_of_s2(&small, &[&common[..], &scaled[..]].concat());
+    assert!(full_text.contains("over ±8 kpc"), "{full_text}");
+    assert!(small_text.contains("over ±1 kpc"), "{small_text}");
+    let last = |d: &Path| common::log_columns(d, &["steps", "mass_gas"]).last().unwrap().clone();
+    let (a, b) = (last(&full), last(&small));
+    assert_eq!(a[0], b[0], "steps");
+    assert!((a[1] - 64.0 * b[1]).abs() < 1e-9 * a[1], "gas mass {} against 64 × {}", a[1], b[1]);
+    let verdict = |d: &Path| -> Value {
+        let out = barflow_ok(&["classify", d.join("snapshot_0001.hdf5").to_str().unwrap(), "--json"]);
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (va, vb) = (verdict(&full), verdict(&small));
+    assert_eq!(va["mode"], vb["mode"], "{va}\n{vb}");
+    for k in ["x2_mass_fraction", "x1_inner_mass_fraction"] {
+        assert!((va[k].as_f64().unwrap() - vb[k].as_f64().unwrap()).abs() < 1e-9, "{k}: {va}\n{vb}");
+    }
+}

@@ -188,8 +188,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
         )));
     }
-    let grid = args.grid.spec()?;
     let model = load_model(&args.model)?;
+    let mut args = args;
+    args.grid.size_for(&model);
+    let grid = args.grid.spec()?;
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
         Some(p) => {

@@ -47,9 +47,10 @@ pub struct Args {
     /// Cells along each side (16 to 4096).
     #[arg(long, default_value_t = 256, conflicts_with = "restart")]
     pub cells: usize,
-    /// Half-width of the square grid, kpc (0.1 to 1000).
-    #[arg(long, default_value_t = 8.0, allow_hyphen_values = true, conflicts_with = "restart")]
-    pub half_width: f64,
+    /// Half-width of the square grid, kpc (0.1 to 1000; default 8 kpc times the model's unit of
+    /// length, so 8 kpc for Models S and A: see `default_half_width`).
+    #[arg(long, value_name = "KPC", allow_hyphen_values = true, conflicts_with = "restart")]
+    pub half_width: Option<f64>,
     /// CFL number of the time step (1e-3 to 0.5).
     #[arg(long, default_value_t = 0.4, allow_hyphen_values = true, conflicts_with = "restart")]
     pub cfl: f64,
@@ -97,6 +98,17 @@ pub struct OptionNames {
 
 pub const GRID_OPTIONS: OptionNames =
     OptionNames { cells: "--cells", half_width: "--half-width", bar_angle: "--bar-angle" };
+
+/// The grid's half-width for Models S and A, kpc.
+pub const DEFAULT_HALF_WIDTH: f64 = 8.0;
+
+/// The grid's default half-width for `model`: [`DEFAULT_HALF_WIDTH`] times the model's unit of
+/// length (`orbits::integrate::search_units`: 1 kpc for S, A and A-no-ILR, an eighth of a kpc
+/// for a galaxy a tenth of S's size), so that a galaxy of another size gets the box S's gets,
+/// scaled (the gas fills the box).
+pub fn default_half_width(model: &Model) -> f64 {
+    DEFAULT_HALF_WIDTH * orbits::integrate::search_units(model).0
+}
 
 /// Refuse a grid the code cannot run, naming each option as the command calls it.
 pub fn check_spec(mesh: Mesh, spec: &GridSpec, names: &OptionNames) -> anyhow::Result<()> {
@@ -198,6 +210,7 @@ fn from_sph(
     within: Option<f64>,
 ) -> anyhow::Result<(Grid, RunConfig, Model)> {
     let (model, config) = sim::grid::sph_start(snap, set).map_err(|e| sim_error(e, &format!("--from-sph {label}")))?;
+    let spec = &sized_for(spec, None, &model)?;
     let within = within.unwrap_or(config.r_disk);
     if !(within.is_finite() && within > 0.0) {
         return Err(input_error(format!("--within {within:?}: must be a positive radius in kpc")));
@@ -219,10 +232,22 @@ fn from_sph(
     Ok((grid, config, model))
 }
 
+/// `spec` with its half-width, when none was given (NaN), the model's default; checked on
+/// `mesh` (the Cartesian grid's where None).
+fn sized_for(spec: &GridSpec, mesh: Option<Mesh>, model: &Model) -> anyhow::Result<GridSpec> {
+    if !spec.half_width.is_nan() {
+        return Ok(*spec);
+    }
+    let sized = GridSpec { half_width: default_half_width(model), ..*spec };
+    check_spec(mesh.unwrap_or(Mesh::Cartesian), &sized, &GRID_OPTIONS)
+        .map_err(|e| input_error(format!("{e} (the default for model {}; give --half-width)", model.name)))?;
+    Ok(sized)
+}
+
 pub fn run(args: Args) -> anyhow::Result<()> {
     let spec = GridSpec {
         cells: args.cells,
-        half_width: args.half_width,
+        half_width: args.half_width.unwrap_or(f64::NAN),
         cfl: args.cfl,
         limiter: args.limiter,
         bar_angle_deg: args.bar_angle,
@@ -236,10 +261,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(path) = &args.restart {
         return restart(path, &args);
     }
-    check_spec(args.mesh, &spec, &GRID_OPTIONS)?;
+    // The options alone first (the half-width may wait for the model), so a bad one costs nothing.
+    check_spec(
+        args.mesh,
+        &GridSpec { half_width: args.half_width.unwrap_or(DEFAULT_HALF_WIDTH), ..spec },
+        &GRID_OPTIONS,
+    )?;
     let (grid, config, model) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
+            let spec = sized_for(&spec, Some(args.mesh), &model)?;
             if args.mesh == Mesh::Polar {
                 let grid = sim::grid::polar::for_run(&config, &model, &spec);
                 let header = polar_header(&grid, &config, &model);

@@ -16,9 +16,10 @@ pub struct GridChoice {
     /// run files' SPH keys (particles, viscosity, time-step factors) then have no effect.
     #[arg(long, value_name = "CELLS")]
     pub grid: Option<usize>,
-    /// With --grid: half-width of the grid, kpc (0.1 to 1000).
-    #[arg(long, default_value_t = 8.0, requires = "grid")]
-    pub grid_half_width: f64,
+    /// With --grid: half-width of the grid, kpc (0.1 to 1000; default 8 kpc times the model's
+    /// unit of length, as `barflow grid`'s: 8 kpc for Models S and A, and so for `table1`).
+    #[arg(long, value_name = "KPC", requires = "grid")]
+    pub grid_half_width: Option<f64>,
     /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
     #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]
     pub grid_limiter: Limiter,
@@ -48,12 +49,24 @@ const OPTIONS: super::grid::OptionNames =
     super::grid::OptionNames { cells: "--grid", half_width: "--grid-half-width", bar_angle: "--grid-bar-angle" };
 
 impl GridChoice {
+    /// The half-width, kpc: as given, else the model's default if [`Self::size_for`] set it,
+    /// else that of S and A.
+    fn half_width(&self) -> f64 {
+        self.grid_half_width.unwrap_or(super::grid::DEFAULT_HALF_WIDTH)
+    }
+
+    /// Without --grid-half-width, the half-width `model` gets by default
+    /// (`barflow grid`'s, [`super::grid::default_half_width`]).
+    pub fn size_for(&mut self, model: &orbits::Model) {
+        self.grid_half_width.get_or_insert_with(|| super::grid::default_half_width(model));
+    }
+
     /// The mesh and grid of --grid, checked; None for SPH.
     pub fn spec(&self) -> anyhow::Result<Option<(Mesh, GridSpec)>> {
         let Some(cells) = self.grid else { return Ok(None) };
         let spec = GridSpec {
             cells,
-            half_width: self.grid_half_width,
+            half_width: self.half_width(),
             limiter: self.grid_limiter,
             bar_angle_deg: self.grid_bar_angle,
             ..Default::default()
@@ -78,7 +91,7 @@ impl GridChoice {
             Mesh::Cartesian => "",
             Mesh::Polar => "-polar",
         };
-        Some(format!("grid{cells}-hw{}{limiter}{turned}{mesh}", self.grid_half_width))
+        Some(format!("grid{cells}-hw{}{limiter}{turned}{mesh}", self.half_width()))
     }
 
     /// " on the 512² grid (±8 kpc, mc limiter)" or " on the polar mesh (...)"; empty for SPH.
@@ -88,14 +101,11 @@ impl GridChoice {
         let turned = super::grid::turned_note(self.grid_bar_angle, self.grid_mesh);
         match self.grid_mesh {
             Mesh::Cartesian => {
-                format!(" on the {cells}² grid (±{} kpc, {limiter} limiter{turned})", self.grid_half_width)
+                format!(" on the {cells}² grid (±{} kpc, {limiter} limiter{turned})", self.half_width())
             }
             Mesh::Polar => {
-                let dr = 2.0 * self.grid_half_width / cells as f64;
-                format!(
-                    " on the polar mesh ({dr} kpc rings to {} kpc, {limiter} limiter{turned})",
-                    self.grid_half_width
-                )
+                let dr = 2.0 * self.half_width() / cells as f64;
+                format!(" on the polar mesh ({dr} kpc rings to {} kpc, {limiter} limiter{turned})", self.half_width())
             }
         }
     }
@@ -104,7 +114,7 @@ impl GridChoice {
     pub fn used(&self) -> Option<GridUsed> {
         Some(GridUsed {
             cells: self.grid?,
-            half_width_kpc: self.grid_half_width,
+            half_width_kpc: self.half_width(),
             // These commands run the grid at its default CFL number.
             cfl: GridSpec::default().cfl,
             limiter: self.grid_limiter.name(),
