@@ -446,29 +446,20 @@ fn the_settled_accretion_rates_are_the_papers() {
 }
 
 /// Barflow's units end to end: Model S with every length an eighth at the same densities
-/// (speeds an eighth, Ω_p and times the same), run with S-2's run file at an eighth of its
-/// sound speed and disc radius, is S-2 in scaled units, bit for bit (a factor 2^-3 is exact in
-/// floating point), so `classify` must give it the full-size run's verdict, the same shares
-/// and disc angle, and an eighth of its shock offset and shock start (4000 particles to 0.4
-/// Gyr, both). Every length in the chain (the bar's
-/// m = 0 table, the orbit search, the shock start's axis band) is in the model's own units
-/// for this to hold: with the band left at 0.3 kpc the shock start came out at 3.46 kpc in
-/// S's units against S-2's 3.40.
+/// (`data/models/S-eighth.toml`: speeds an eighth, Ω_p and times the same), run with S-2's run
+/// file at an eighth of its sound speed and disc radius, is S-2 in scaled units, bit for bit (a
+/// factor 2^-3 is exact in floating point), so `classify` must give it the full-size run's
+/// verdict, the same shares and disc angle, and an eighth of its shock offset and shock start
+/// (4000 particles to 0.4 Gyr, both). Every length in the chain (the bar's m = 0 table, the
+/// orbit search, the shock start's axis band) is in the model's own units for this to hold:
+/// with the band left at 0.3 kpc the shock start came out at 3.46 kpc in S's units against
+/// S-2's 3.40.
 #[test]
 fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
-    let dir = scratch("eighth");
-    let model = dir.join("S-eighth.toml");
-    std::fs::write(
-        &model,
-        "name = \"S-eighth\"\npattern_speed = 32.0\n[bulge]\nrho0 = 23.6\nr_core = 0.04125\n\
-         [disk]\nmass = 449218750.0\nscale = 1.7625\n[bar]\nrho0 = 0.2238\na = 0.625\nb = 0.25\n",
-    )
-    .unwrap();
     let common = ["particles=4000", "t_end=0.4", "output.every=0.4"];
     let full = run("eighth-full", "data/runs/S-2.toml", &common);
-    let m = format!("model={}", model.display());
-    let small =
-        run("eighth-small", "data/runs/S-2.toml", &[&common[..], &[&m, "sound_speed=1.875", "r_disk=0.75"]].concat());
+    let eighth = ["model=../models/S-eighth.toml", "sound_speed=1.875", "r_disk=0.75"];
+    let small = run("eighth-small", "data/runs/S-2.toml", &[&common[..], &eighth[..]].concat());
     let last = |d: &Path| classify(&d.join("snapshot_0001.hdf5"));
     let (a, b) = (last(&full), last(&small));
     assert_eq!(a["mode"], b["mode"], "{a}\n{b}");

@@ -598,18 +598,10 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
 #[test]
 fn the_grid_box_follows_the_model_size() {
     let dir = fresh_scratch("grid/eighth");
-    let model = dir.join("S-eighth.toml");
-    std::fs::write(
-        &model,
-        "name = \"S-eighth\"\npattern_speed = 32.0\n[bulge]\nrho0 = 23.6\nr_core = 0.04125\n\
-         [disk]\nmass = 449218750.0\nscale = 1.7625\n[bar]\nrho0 = 0.2238\na = 0.625\nb = 0.25\n",
-    )
-    .unwrap();
-    let m = format!("model={}", model.display());
     let (full, small) = (dir.join("full"), dir.join("small"));
     let common = ["--cells", "48", "--set", "t_end=0.35", "--set", "output.every=0.35"];
     let full_text = grid_run_of_s2(&full, &common);
-    let scaled = ["--set", m.as_str(), "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
+    let scaled = ["--set", "model=../models/S-eighth.toml", "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
     let small_text = grid_run_of_s2(&small, &[&common[..], &scaled[..]].concat());
     assert!(full_text.contains("over ±8 kpc"), "{full_text}");
     assert!(small_text.contains("over ±1 kpc"), "{small_text}");
