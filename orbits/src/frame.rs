@@ -34,6 +34,8 @@ pub struct Frame<'a> {
 }
 
 impl<'a> Frame<'a> {
+    /// The frame of `model`, with its units (a Lagrange-point search: make one frame per model,
+    /// not one per orbit).
     pub fn new(model: &'a Model) -> Self {
         let (length_unit, speed_unit) = crate::integrate::search_units(model);
         Self { model, omega: model.pattern_speed, length_unit, speed_unit }

@@ -96,11 +96,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.json {
         crate::commands::print_json(&j)?;
     } else {
+        // Without L1 the search has no top and traces nothing (the notes say why).
+        let top = match orbits::LagrangePoints::of(&model) {
+            Some(_) => format!("L1 (E_J = {:.0})", f.ej_l1),
+            None => "L1, which is not found".to_string(),
+        };
         crate::outln!(
-            "model {}: families between the centre (E_J = {:.0}) and L1 (E_J = {:.0}), traced in {secs:.2} s",
+            "model {}: families between the centre (E_J = {:.0}) and {top}, traced in {secs:.2} s",
             model.name,
-            f.ej_centre,
-            f.ej_l1
+            f.ej_centre
         );
         for n in j["notes"].as_array().into_iter().flatten() {
             crate::outln!("  note: {}", n.as_str().unwrap_or_default());
