@@ -124,7 +124,8 @@ pub fn state(s: &VarState) -> State {
 
 /// [`Frame::atol_scale`] for the units `length` (kpc) and `speed` (km/s).
 pub fn atol_scale<const N: usize>(length: f64, speed: f64) -> [f64; N] {
-    let unit = [length, length, speed / 100.0, speed / 100.0];
+    let (l_s, v_s) = crate::integrate::S_UNITS;
+    let unit = [length / l_s, length / l_s, speed / v_s, speed / v_s];
     std::array::from_fn(|k| if k < 4 { unit[k] } else { unit[(k - 4) / 4] / unit[(k - 4) % 4] })
 }
 

@@ -382,13 +382,18 @@ impl SearchOptions {
     /// The weight of time in the same units: the length's ratio over the speed's, a pure number
     /// (1 in S; the slot of Hénon's variable change).
     fn time_scale(&self) -> f64 {
-        self.length / (self.speed / 100.0)
+        let [length, _, speed, _] = self.atol_scale::<4>();
+        length / speed
     }
 }
 
 /// L1's radius and the corotation speed Ω_p R_L1 of Model S, the model on which the
-/// periodic-orbit search's steps and tolerances were set (in kpc and 100 km/s).
+/// periodic-orbit search's steps and tolerances were set (in [`S_UNITS`]).
 const SEARCH_REFERENCE: (f64, f64) = (6.0, 192.0);
+
+/// The search's units of length (kpc) and speed (km/s) in Model S, and in every model whose
+/// size and speed round to S's.
+pub const S_UNITS: (f64, f64) = (1.0, 100.0);
 
 /// The periodic-orbit search's units of length (kpc) and speed (km/s) for `model`: 1 kpc and
 /// 100 km/s, each times the power of two nearest the model's L1 radius and corotation speed
@@ -403,12 +408,12 @@ const SEARCH_REFERENCE: (f64, f64) = (6.0, 192.0);
 /// keeps 1 kpc and 100 km/s. A parameter scan across a ratio of √2·2^k changes the units by a
 /// factor 2 there, and the traced families by up to a continuation step at their ends.
 pub fn search_units(model: &crate::model::Model) -> (f64, f64) {
-    let Some(lp) = crate::lagrange::LagrangePoints::of(model) else { return (1.0, 100.0) };
+    let Some(lp) = crate::lagrange::LagrangePoints::of(model) else { return S_UNITS };
     let r_l1 = lp.points[0].x.hypot(lp.points[0].y);
     let nearest_power_of_two =
         |ratio: f64| if ratio.is_finite() && ratio > 0.0 { ratio.log2().round().exp2() } else { 1.0 };
-    let (r_ref, v_ref) = SEARCH_REFERENCE;
-    (nearest_power_of_two(r_l1 / r_ref), 100.0 * nearest_power_of_two(model.pattern_speed.abs() * r_l1 / v_ref))
+    let ((r_ref, v_ref), (l_s, v_s)) = (SEARCH_REFERENCE, S_UNITS);
+    (l_s * nearest_power_of_two(r_l1 / r_ref), v_s * nearest_power_of_two(model.pattern_speed.abs() * r_l1 / v_ref))
 }
 
 /// Locate exactly, by Hénon's trick, the crossing of z_c = 0 that lies inside the step from
