@@ -151,7 +151,7 @@ fn table1_rows_hold_the_papers_mode_the_verdict_and_the_logs_inflow() {
         let (t_end, m_end) = *rows.last().unwrap();
         let (t_half, m_half) = *rows.iter().rev().find(|r| r.0 <= 0.5 * t_end).unwrap();
         let want = (m_end - m_half) / (t_end - t_half);
-        let got = row["mean_accretion_rate_1kpc"].as_f64().unwrap();
+        let got = row["mean_accretion_rate"].as_f64().unwrap();
         assert!((got - want).abs() < 1e-6 * m_end, "{run}: table Ṁ {got:e} against the log's ΔM/Δt {want:e}");
     }
 }
@@ -171,10 +171,10 @@ fn inflow_conserves_mass(dir: &Path) {
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     for p in w.windows(2) {
         let dt = f(&p[1], "t_to_gyr") - f(&p[0], "t_to_gyr");
-        let dm = f(&p[1], "mass_inside_1kpc") - f(&p[0], "mass_inside_1kpc");
+        let dm = f(&p[1], "mass_inside_inflow_radius") - f(&p[0], "mass_inside_inflow_radius");
         let flux = f(&p[1], "mdot_msun_per_gyr") * dt;
         assert!(
-            (flux - dm).abs() < 1e-6 * f(&p[1], "mass_inside_1kpc"),
+            (flux - dm).abs() < 1e-6 * f(&p[1], "mass_inside_inflow_radius"),
             "window {:?}: Ṁ dt = {flux:.6e}, ΔM = {dm:.6e}",
             p[1]
         );
@@ -182,7 +182,7 @@ fn inflow_conserves_mass(dir: &Path) {
     let m0 = common::log_columns(dir, &["mass_in_1kpc"])[0][0];
     assert_eq!(f(&w[0], "t_from_gyr"), 0.0, "{w:?}");
     let inflow: f64 = w.iter().map(|v| f(v, "mdot_msun_per_gyr") * (f(v, "t_to_gyr") - f(v, "t_from_gyr"))).sum();
-    let dm = f(&w[w.len() - 1], "mass_inside_1kpc") - m0;
+    let dm = f(&w[w.len() - 1], "mass_inside_inflow_radius") - m0;
     assert!((inflow - dm).abs() < 1e-6 * m0, "∫Ṁ dt = {inflow:.6e}, ΔM = {dm:.6e} since t = 0");
     // The first 0.1 Gyr, while the bar grows and the gas first falls in, carry net inflow.
     assert!(f(&w[0], "mdot_msun_per_gyr") > 0.0, "{w:?}");
@@ -322,7 +322,7 @@ fn the_restart_experiment_of_fig6() {
     assert!(f(&recycled, "x2_mass_fraction") > f(&recycled, "x1_inner_mass_fraction"), "{recycled}");
     assert_eq!(kept["mode"], "on-axis", "{kept}");
     assert!(f(&kept, "x1_inner_mass_fraction") > f(&kept, "x2_mass_fraction"), "{kept}");
-    let inside = |v: &Value| f(v, "mass_inside_1kpc");
+    let inside = |v: &Value| f(v, "mass_inside_inflow_radius");
     assert!(inside(&recycled) < 0.25 * inside(&kept), "recycled {recycled}\nkept {kept}");
 }
 
@@ -385,8 +385,8 @@ fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
         (full.join().unwrap(), annulus.join().unwrap())
     });
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
-    assert!(f(&full0, "mass_inside_1kpc") > 0.0, "{full0}");
-    assert_eq!(f(&annulus0, "mass_inside_1kpc"), 0.0, "{annulus0}");
+    assert!(f(&full0, "mass_inside_inflow_radius") > 0.0, "{full0}");
+    assert_eq!(f(&annulus0, "mass_inside_inflow_radius"), 0.0, "{annulus0}");
     assert_eq!(full["mode"], "off-axis", "{full}");
     assert!(f(&full, "x2_mass_fraction") > f(&full, "x1_inner_mass_fraction"), "{full}");
     assert!(f(&full, "inner_disk_orientation_deg") > 45.0, "{full}");
@@ -453,12 +453,15 @@ fn the_settled_accretion_rates_are_the_papers() {
 /// (4000 particles to 0.4 Gyr, both). Every length in the chain (the bar's m = 0 table, the
 /// orbit search, the shock start's axis band) is in the model's own units for this to hold:
 /// with the band left at 0.3 kpc the shock start came out at 3.46 kpc in S's units against
-/// S-2's 3.40.
+/// S-2's 3.40. The small run measures its inflow at an eighth of a kpc (`inflow_radius`): its
+/// log, `inflow` and `classify` must give a 64th of the full run's masses and rates there (the
+/// particles' masses are a 64th, times the same), which a radius left at 1 kpc, or an
+/// annulus left 0.2 kpc wide, breaks.
 #[test]
 fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
     let common = ["particles=4000", "t_end=0.4", "output.every=0.4"];
     let full = run("eighth-full", "data/runs/S-2.toml", &common);
-    let eighth = ["model=../models/S-eighth.toml", "sound_speed=1.875", "r_disk=0.75"];
+    let eighth = ["model=../models/S-eighth.toml", "sound_speed=1.875", "r_disk=0.75", "inflow_radius=0.125"];
     let small = run("eighth-small", "data/runs/S-2.toml", &[&common[..], &eighth[..]].concat());
     let last = |d: &Path| classify(&d.join("snapshot_0001.hdf5"));
     let (a, b) = (last(&full), last(&small));
@@ -474,4 +477,32 @@ fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
     {
         assert!((x - 8.0 * y).abs() < 1e-9 * x, "{what}: {x} kpc against 8 × {y}");
     }
+    assert_eq!((f(&a, "inflow_radius_kpc"), f(&b, "inflow_radius_kpc")), (1.0, 0.125));
+    // Exact but for the sums' rounding from the snapshot; to the log's 10 digits from the log.
+    let same_64th = |what: &str, x: f64, y: f64, tol: f64| {
+        assert!(x != 0.0 && (x - 64.0 * y).abs() <= tol * x.abs(), "{what}: {x} against 64 × {y}");
+    };
+    for k in ["accretion_rate", "mass_inside_inflow_radius"] {
+        same_64th(k, f(&a, k), f(&b, k), 1e-12);
+    }
+    let logged = |d: &Path, r: &str| {
+        common::log_columns(d, &[&format!("mass_in_{r}kpc"), &format!("mdot_in_{r}kpc_msun_per_gyr")])
+    };
+    let (log_full, log_small) = (logged(&full, "1"), logged(&small, "0.125"));
+    assert_eq!(log_full.len(), log_small.len());
+    // A row's Ṁ is 0 when no particle crossed since the row before.
+    for (row_full, row_small) in log_full.iter().zip(&log_small).skip(1) {
+        for (x, y) in row_full.iter().zip(row_small) {
+            assert!((x - 64.0 * y).abs() <= 1e-9 * x.abs(), "log: {row_full:?} against 64 × {row_small:?}");
+        }
+    }
+    assert!(log_full.iter().any(|r| r[1] != 0.0), "no inflow logged: {log_full:?}");
+    let windows = |d: &Path| -> Value {
+        serde_json::from_slice(&barflow_ok(&["inflow", d.to_str().unwrap(), "--json"]).stdout).unwrap()
+    };
+    let (w_full, w_small) = (windows(&full), windows(&small));
+    assert_eq!(w_small[0]["inflow_radius_kpc"], 0.125);
+    same_64th("inflow window Ṁ", f(&w_full[0], "mdot_msun_per_gyr"), f(&w_small[0], "mdot_msun_per_gyr"), 1e-9);
+    let text = String::from_utf8_lossy(&barflow_ok(&["inflow", small.to_str().unwrap()]).stdout).to_string();
+    assert!(text.contains("through R = 0.125 kpc") && text.contains("M(<0.125 kpc)"), "{text}");
 }

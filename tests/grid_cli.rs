@@ -37,7 +37,8 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     for (w, snap) in windows.iter().zip(&snaps[1..]) {
         let out = barflow_ok(&["classify", snap.to_str().unwrap(), "--json"]);
         let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-        let (logged, counted) = (w["mass_inside_1kpc"].as_f64().unwrap(), v["mass_inside_1kpc"].as_f64().unwrap());
+        let (logged, counted) =
+            (w["mass_inside_inflow_radius"].as_f64().unwrap(), v["mass_inside_inflow_radius"].as_f64().unwrap());
         assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
         assert!(w["mdot_msun_per_gyr"].as_f64().unwrap().is_finite());
     }
@@ -62,7 +63,7 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
         })
         .count();
     let expect = 1e6 * cells_inside as f64 * dx * dx;
-    let got = v0["mass_inside_1kpc"].as_f64().unwrap();
+    let got = v0["mass_inside_inflow_radius"].as_f64().unwrap();
     assert!((got - expect).abs() < 1e-9 * expect, "{got} vs {expect}");
     // The snapshot itself, as the module doc says: one particle per cell centre, mass Σ0 dx²,
     // density Σ0 and h = ζ dx (ζ = 1.2 in S-2), on circular orbits: v_R = 0.
@@ -125,13 +126,15 @@ fn a_polar_grid_run_writes_snapshots_that_classify_reads() {
     let v0 = classify(0);
     assert_eq!(v0["particles"].as_u64(), Some(s0.pos.len() as u64));
     let expect = 1e6 * std::f64::consts::PI * (1.0 - 0.0625);
-    let got = v0["mass_inside_1kpc"].as_f64().unwrap();
+    let got = v0["mass_inside_inflow_radius"].as_f64().unwrap();
     assert!((got / expect - 1.0).abs() < 1e-9, "mass inside 1 kpc at t = 0: {got} vs {expect}");
     let out = barflow_ok(&["inflow", d, "--window", "0.05", "--json"]);
     let windows: Value = serde_json::from_slice(&out.stdout).unwrap();
     for (k, w) in windows.as_array().unwrap().iter().enumerate() {
-        let (logged, counted) =
-            (w["mass_inside_1kpc"].as_f64().unwrap(), classify(k + 1)["mass_inside_1kpc"].as_f64().unwrap());
+        let (logged, counted) = (
+            w["mass_inside_inflow_radius"].as_f64().unwrap(),
+            classify(k + 1)["mass_inside_inflow_radius"].as_f64().unwrap(),
+        );
         assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
     }
 
@@ -594,14 +597,24 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
 /// densities), run with S-2's file at an eighth of its c_s and r_disk and no --half-width, gets
 /// a box of ±1 kpc where S gets ±8 (with a fixed ±8 kpc it had 8 times too few cells across its
 /// bar), and then runs S-2's grid flow scaled exactly: the same steps, a 64th of the gas mass
-/// (Σ0 is the run file's), and from `classify` the same verdict and shares.
+/// (Σ0 is the run file's), and from `classify` the same verdict and shares. With recycling on
+/// (eq. 5 keeps Σ, so it scales too) and the small run's inflow measured at an eighth of a kpc
+/// (`inflow_radius`), its log's mass inside, inflow and recycling there are a 64th of the full
+/// run's at 1 kpc: the cells counted, and the recycled mass taken out of the inflow, follow the
+/// run file's radius.
 #[test]
 fn the_grid_box_follows_the_model_size() {
     let dir = fresh_scratch("grid/eighth");
     let (full, small) = (dir.join("full"), dir.join("small"));
-    let common = ["--cells", "48", "--set", "t_end=0.35", "--set", "output.every=0.35"];
+    let common = ["--cells", "48", "--set", "t_end=0.35", "--set", "output.every=0.35", "--set", "recycling.alpha=3"];
     let full_text = grid_run_of_s2(&full, &common);
-    let scaled = ["--set", "model=../models/S-eighth.toml", "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
+    let scaled = [
+        ["--set", "model=../models/S-eighth.toml"],
+        ["--set", "sound_speed=1.875"],
+        ["--set", "r_disk=0.75"],
+        ["--set", "inflow_radius=0.125"],
+    ]
+    .concat();
     let small_text = grid_run_of_s2(&small, &[&common[..], &scaled[..]].concat());
     assert!(full_text.contains("over ±8 kpc"), "{full_text}");
     assert!(small_text.contains("over ±1 kpc"), "{small_text}");
@@ -609,6 +622,25 @@ fn the_grid_box_follows_the_model_size() {
     let (a, b) = (last(&full), last(&small));
     assert_eq!(a[0], b[0], "steps");
     assert!((a[1] - 64.0 * b[1]).abs() < 1e-9 * a[1], "gas mass {} against 64 × {}", a[1], b[1]);
+    let inflow = |d: &Path, r: &str| {
+        let names = ["mass_in_", "mdot_in_", "recycling_in_"].map(|c| {
+            let unit = if c == "mass_in_" { "kpc" } else { "kpc_msun_per_gyr" };
+            format!("{c}{r}{unit}")
+        });
+        common::log_columns(d, &names.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let (rows_full, rows_small) = (inflow(&full, "1"), inflow(&small, "0.125"));
+    assert_eq!(rows_full.len(), rows_small.len());
+    // The log prints 10 digits, and a rate is a difference of masses over a short row: each
+    // number to 1e-9 of itself and of its column's largest.
+    assert!(rows_full.iter().skip(1).any(|r| r[1] != 0.0 && r[2] != 0.0), "no inflow, no recycling: {rows_full:?}");
+    for c in 0..3 {
+        let largest = rows_full.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+        for (x, y) in rows_full.iter().zip(&rows_small) {
+            let tol = 1e-9 * (x[c].abs() + largest);
+            assert!((x[c] - 64.0 * y[c]).abs() <= tol, "column {c}: {x:?} against 64 × {y:?}");
+        }
+    }
     let verdict = |d: &Path| -> Value {
         let out = barflow_ok(&["classify", d.join("snapshot_0001.hdf5").to_str().unwrap(), "--json"]);
         serde_json::from_slice(&out.stdout).unwrap()

@@ -98,6 +98,9 @@ pub struct RunConfig {
     pub ic_seed: u64,
     /// Beyond r_cut the pressure force is zero (Section 2.2); default r_disk.
     pub r_cut: Option<f64>,
+    /// Radius of the logged and reported inflow, kpc; default [`INFLOW_RADIUS_KPC`], the
+    /// paper's 1 kpc (Section 2.4). A galaxy of another size sets its own.
+    pub inflow_radius: Option<f64>,
     /// Initial surface density Σ0, M☉/pc².
     pub sigma0: f64,
     /// Bar turn-on time τ_on, Gyr; default half a bar period.
@@ -138,6 +141,7 @@ impl Default for RunConfig {
             r_inner: 0.0,
             ic_seed: 0,
             r_cut: None,
+            inflow_radius: None,
             sigma0: 1.0,
             tau_on: None,
             bar_growth: BarGrowth::NonAxisymmetric,
@@ -194,8 +198,9 @@ impl Bound {
     }
 }
 
-/// A number as short as it reads back (`1e-6`, `1e300`, `100`), for error messages.
-pub(crate) fn short(x: f64) -> String {
+/// A number as short as it reads back (`1e-6`, `1e300`, `100`), for error messages and the
+/// names of the inflow columns.
+pub fn short(x: f64) -> String {
     if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
         return format!("{x:e}");
     }
@@ -231,6 +236,10 @@ pub const DT_MAX: Bound = Bound::closed(MIN_STEP_GYR, MAX_GYR, "Gyr", "1000 yr t
 pub const R_DISK: Bound = Bound::closed(0.01, 1000.0, "kpc", "10 pc to 1 Mpc: smaller discs need ever shorter steps");
 /// r_cut, kpc: as r_disk.
 pub const R_CUT: Bound = Bound::closed(0.01, 1000.0, "kpc", "10 pc to 1 Mpc, as r_disk");
+/// The inflow radius unless the run file sets one, kpc: Section 2.4 gives the rates at 1 kpc.
+pub const INFLOW_RADIUS_KPC: f64 = 1.0;
+/// inflow_radius, kpc: as r_disk (a radius beyond the disc is allowed: the gas may spread).
+pub const INFLOW_RADIUS: Bound = Bound::closed(0.01, 1000.0, "kpc", "10 pc to 1 Mpc, as r_disk");
 /// h_min, sink_radius and r_inner, kpc: also inside r_disk (checked apart).
 pub const R_INSIDE: Bound = Bound::closed(0.0, 1000.0, "kpc", "0 for none; also inside r_disk");
 /// h_min at most r_disk / H_MIN_DIVISOR (checked in `RunConfig::check_inside_disc`).
@@ -294,6 +303,7 @@ const TOP_KEYS: &[&str] = &[
     "r_inner",
     "ic_seed",
     "r_cut",
+    "inflow_radius",
     "sigma0",
     "tau_on",
     "bar_growth",
@@ -471,6 +481,7 @@ impl RunConfig {
             r_inner: ranged(&r, t, "", "r_inner", d.r_inner, &R_INSIDE)?,
             ic_seed: ic_seed as u64,
             r_cut: opt_ranged(&r, t, "r_cut", &R_CUT)?,
+            inflow_radius: opt_ranged(&r, t, "inflow_radius", &INFLOW_RADIUS)?,
             sigma0: ranged(&r, t, "", "sigma0", d.sigma0, &SIGMA0)?,
             tau_on: opt_ranged(&r, t, "tau_on", &TAU_ON)?,
             bar_growth,
@@ -560,6 +571,11 @@ impl RunConfig {
         self.r_cut.unwrap_or(self.r_disk)
     }
 
+    /// Inflow radius in effect (kpc).
+    pub fn inflow_radius(&self) -> f64 {
+        self.inflow_radius.unwrap_or(INFLOW_RADIUS_KPC)
+    }
+
     /// The configuration as run-file TOML (every key, defaults included), e.g. for snapshots.
     pub fn to_toml_string(&self) -> String {
         let mut s = String::new();
@@ -576,6 +592,9 @@ impl RunConfig {
         }
         if let Some(r) = self.r_cut {
             s += &format!("r_cut = {r:?}\n");
+        }
+        if let Some(r) = self.inflow_radius {
+            s += &format!("inflow_radius = {r:?}\n");
         }
         s += &format!("sigma0 = {:?}\n", self.sigma0);
         if let Some(t) = self.tau_on {
@@ -646,6 +665,7 @@ mod tests {
         assert_eq!(c.particles, 20000);
         assert!(c.point_symmetry);
         assert_eq!(c.r_cut(), 6.0);
+        assert_eq!(c.inflow_radius(), 1.0);
         assert!(!c.recycling.enabled);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
@@ -669,6 +689,7 @@ mod tests {
             "bar_growth=whole",
             "r_inner=1.5",
             "ic_seed=7",
+            "inflow_radius=0.25",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -681,6 +702,7 @@ mod tests {
         assert_eq!(c.bar_growth, BarGrowth::Whole);
         assert_eq!(c.r_inner, 1.5);
         assert_eq!(c.ic_seed, 7);
+        assert_eq!(c.inflow_radius(), 0.25);
         let again = RunConfig::from_toml_str(&c.to_toml_string(), "y.toml", &[]).unwrap();
         assert_eq!(c, again);
     }
@@ -785,6 +807,8 @@ mod tests {
             ("r_disk=1e100", "r_disk"),
             ("r_disk=1e-6", "r_disk"),
             ("r_cut=1e300", "r_cut"),
+            ("inflow_radius=0", "inflow_radius"),
+            ("inflow_radius=1e300", "inflow_radius"),
             ("sigma0=1e-7", "sigma0"),
             ("sigma0=1e7", "sigma0"),
             ("tau_on=101", "tau_on"),

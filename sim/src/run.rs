@@ -45,7 +45,7 @@ pub(crate) mod restart;
 mod slots;
 
 use active::density_of;
-pub use log::{rows_continued, INFLOW_RADIUS_KPC};
+pub use log::inflow_columns;
 pub use restart::{model_and_config, require_before_t_end};
 
 /// Why a run stopped.
@@ -136,7 +136,7 @@ pub struct Simulation {
     last_active: usize,
     /// Wall time per part of the step (see [`Simulation::profile`]).
     prof: [f64; 7],
-    // Log state: which particles were inside 1 kpc at the last log row, and when that was.
+    // Log state: which particles were inside the inflow radius at the last log row, and when.
     inside: Vec<bool>,
     log_tick: u64,
     /// A new run, not a restart: its start is written as a snapshot (at t = 0, or at the time
@@ -549,10 +549,9 @@ impl Simulation {
         std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
         let log_path = out_dir.join("log.csv");
         // A restart in its own folder continues that run's log from the restart time.
-        let continued =
-            if self.tick > 0 && !self.fresh { log::rows_continued(&log_path, self.time_gyr()) } else { Vec::new() };
+        let continued = if self.tick > 0 && !self.fresh { self.continued_log_rows(&log_path) } else { Vec::new() };
         let mut log =
-            std::io::BufWriter::new(log::start(&log_path, Simulation::LOG_HEADER, &continued).map_err(io(&log_path))?);
+            std::io::BufWriter::new(log::start(&log_path, &self.log_header(), &continued).map_err(io(&log_path))?);
         let t0 = Instant::now();
         let (steps0, updates0) = (self.steps, self.updates);
         let mut written = Vec::new();

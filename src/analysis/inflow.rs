@@ -1,5 +1,6 @@
 //! The mass accretion rate through a circle (Section 2.4: about 7.6e6 M☉/Gyr at 1 kpc in S-1):
-//! from one snapshot's particles, and over time windows from a run's log.
+//! from one snapshot's particles, and over time windows from a run's log. The circle is the run
+//! file's `inflow_radius`, the paper's 1 kpc unless set.
 
 use orbits::units::GYR_PER_TIME_UNIT;
 use serde::Serialize;
@@ -32,15 +33,32 @@ pub fn mass_inside(snap: &Snapshot, radius: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LogRow {
     pub t_gyr: f64,
-    /// Net mass that crossed R = 1 kpc inward since the previous row, per Gyr.
+    /// Net mass that crossed the inflow radius inward since the previous row, per Gyr.
     pub mdot: f64,
-    /// Gas mass inside 1 kpc, M☉.
+    /// Gas mass inside the inflow radius, M☉.
     pub mass_inside: f64,
 }
 
-/// The time, Ṁ(1 kpc) and mass-inside-1-kpc columns of a run's `log.csv` (written by
-/// `sim::run`). Errors name the file, and the column or line at fault.
-pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
+/// The inflow columns of a run's log, and the radius they are measured at.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InflowLog {
+    /// kpc, read from the columns' names (`mass_in_1kpc`: 1 kpc).
+    pub radius_kpc: f64,
+    pub rows: Vec<LogRow>,
+}
+
+/// The inflow radius a log's header names in its `mass_in_<R>kpc` column, and that column's
+/// index.
+fn inflow_radius_column(header: &[&str]) -> Option<(f64, usize)> {
+    header.iter().enumerate().find_map(|(i, h)| {
+        let r: f64 = h.strip_prefix("mass_in_")?.strip_suffix("kpc")?.parse().ok()?;
+        (r.is_finite() && r > 0.0).then_some((r, i))
+    })
+}
+
+/// The time, Ṁ and mass-inside columns of a run's `log.csv` (written by `sim::run` or the grid
+/// code), and their radius. Errors name the file, and the column or line at fault.
+pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
     // A FIFO or a device would block or never end.
     if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
         return Err(format!("{}: cannot read the run log: not a regular file (a FIFO or a device)", path.display()));
@@ -58,7 +76,16 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
             )
         })
     };
-    let (it, im, iin) = (column("time_gyr")?, column("mdot_in_1kpc_msun_per_gyr")?, column("mass_in_1kpc")?);
+    let it = column("time_gyr")?;
+    let (radius_kpc, iin) = inflow_radius_column(&header).ok_or_else(|| {
+        format!(
+            "{}: no column `mass_in_<R>kpc` (e.g. mass_in_1kpc) in the first line, so not a run's log.csv (give a \
+             run's output folder or the log.csv in it)",
+            path.display()
+        )
+    })?;
+    let [mass_name, mdot_name] = sim::run::inflow_columns(radius_kpc);
+    let im = column(&mdot_name)?;
     let mut rows = Vec::new();
     for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
@@ -81,11 +108,8 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
             }
             Ok(x)
         };
-        let row = LogRow {
-            t_gyr: get(it, "time_gyr")?,
-            mdot: get(im, "mdot_in_1kpc_msun_per_gyr")?,
-            mass_inside: get(iin, "mass_in_1kpc")?,
-        };
+        let row =
+            LogRow { t_gyr: get(it, "time_gyr")?, mdot: get(im, &mdot_name)?, mass_inside: get(iin, &mass_name)? };
         if let Some(prev) = rows.last().filter(|prev: &&LogRow| row.t_gyr <= prev.t_gyr) {
             return Err(format!(
                 // {:?}: 1e300, not its 301 digits.
@@ -98,27 +122,30 @@ pub fn read_log(path: &std::path::Path) -> Result<Vec<LogRow>, String> {
         }
         rows.push(row);
     }
-    Ok(rows)
+    Ok(InflowLog { radius_kpc, rows })
 }
 
-/// Ṁ(1 kpc) averaged over a time window of a run's log.
+/// Ṁ at the inflow radius averaged over a time window of a run's log.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct InflowWindow {
     pub t_from_gyr: f64,
     pub t_to_gyr: f64,
+    /// The radius the inflow is measured at, kpc.
+    pub inflow_radius_kpc: f64,
     /// Net inflow over the window divided by its length, M☉/Gyr.
     pub mdot_msun_per_gyr: f64,
-    /// Gas mass inside 1 kpc at the window's end, M☉.
-    pub mass_inside_1kpc: f64,
+    /// Gas mass inside the inflow radius at the window's end, M☉.
+    pub mass_inside_inflow_radius: f64,
 }
 
 /// The time-weighted mean of Ṁ over the rows with t_from < t ≤ t_to (each row's Ṁ holds since
-/// the previous row), i.e. the net mass that crossed 1 kpc in the window per unit time. The
+/// the previous row), i.e. the net mass that crossed the inflow radius in the window per unit
+/// time. The
 /// window reported runs from the row before the first of them to the last, the time it covers
 /// (t_from itself where the rows fall on it).
-pub fn mean_inflow(rows: &[LogRow], t_from: f64, t_to: f64) -> Option<InflowWindow> {
+pub fn mean_inflow(log: &InflowLog, t_from: f64, t_to: f64) -> Option<InflowWindow> {
     let (mut mass, mut time, mut first, mut last) = (0.0, 0.0, None, None);
-    for w in rows.windows(2) {
+    for w in log.rows.windows(2) {
         let (a, b) = (w[0], w[1]);
         if b.t_gyr > t_from + 1e-9 && b.t_gyr <= t_to + 1e-9 {
             let dt = b.t_gyr - a.t_gyr;
@@ -132,20 +159,21 @@ pub fn mean_inflow(rows: &[LogRow], t_from: f64, t_to: f64) -> Option<InflowWind
     Some(InflowWindow {
         t_from_gyr: first,
         t_to_gyr: last.t_gyr,
+        inflow_radius_kpc: log.radius_kpc,
         mdot_msun_per_gyr: mass / time,
-        mass_inside_1kpc: last.mass_inside,
+        mass_inside_inflow_radius: last.mass_inside,
     })
 }
 
 /// Consecutive windows of `width` Gyr from the first row to the last.
-pub fn inflow_windows(rows: &[LogRow], width: f64) -> Vec<InflowWindow> {
-    let (Some(first), Some(end)) = (rows.first(), rows.last()) else { return Vec::new() };
+pub fn inflow_windows(log: &InflowLog, width: f64) -> Vec<InflowWindow> {
+    let (Some(first), Some(end)) = (log.rows.first(), log.rows.last()) else { return Vec::new() };
     // Window k starts at t0 + k·width, counted so that a width too small to move t ends too.
     let n = ((end.t_gyr - first.t_gyr - 1e-9) / width).ceil().max(0.0) as usize;
     (0..n)
         .filter_map(|k| {
             let t = first.t_gyr + k as f64 * width;
-            mean_inflow(rows, t, t + width)
+            mean_inflow(log, t, t + width)
         })
         .collect()
 }

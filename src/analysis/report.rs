@@ -12,10 +12,12 @@ use serde::Serialize;
 use sim::config::{BarGrowth, RunConfig};
 use sim::snapshot::Snapshot;
 
-/// Radius of the inflow measurement, kpc (Section 2.4): the run log's.
-pub use sim::run::INFLOW_RADIUS_KPC as INFLOW_RADIUS;
-/// Width of the annulus the inflow is measured in, kpc.
+/// Width of the annulus the inflow is measured in, in the inflow radius's units: 0.2 kpc at
+/// the paper's 1 kpc.
 pub const INFLOW_WIDTH: f64 = 0.2;
+/// The inner region of a model with no inner Lindblad resonance, in the model's unit of length
+/// (1 kpc for S and A): the paper's inflow radius.
+pub const INNER_RADIUS_WITHOUT_ILR: f64 = 1.0;
 /// How gas is matched to the closed orbits: samples per orbit, and which candidate is taken.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct OrbitMatch {
@@ -95,10 +97,13 @@ pub struct FlowReport {
     /// How the run started (run-file keys `r_inner`, kpc, and `bar_growth`).
     pub r_inner: f64,
     pub bar_growth: BarGrowth,
-    /// Inward mass flux through R = 1 kpc, M☉/Gyr.
-    pub accretion_rate_1kpc: f64,
-    /// Gas mass inside 1 kpc, M☉.
-    pub mass_inside_1kpc: f64,
+    /// The radius of the inflow measurement, kpc: the run file's `inflow_radius`, the paper's
+    /// 1 kpc unless set (the run log's too).
+    pub inflow_radius_kpc: f64,
+    /// Inward mass flux through the inflow radius, M☉/Gyr.
+    pub accretion_rate: f64,
+    /// Gas mass inside the inflow radius, M☉.
+    pub mass_inside_inflow_radius: f64,
     pub occupation: Option<Occupation>,
     pub shocks: Shocks,
 }
@@ -121,7 +126,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));
     // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
     // that the dense disc, not the diffuse gas around it, sets the orientation.
-    let r_disc = r_in.unwrap_or(INFLOW_RADIUS);
+    let r_disc = r_in.unwrap_or(INNER_RADIUS_WITHOUT_ILR * ctx.length_unit);
     let inner_ids: Vec<usize> =
         (0..snap.pos.len()).filter(|&i| snap.pos[i][0].hypot(snap.pos[i][1]) < r_disc).collect();
     let inner: Vec<([f64; 2], f64)> =
@@ -149,6 +154,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         shock_h_kpc: shocks.cusped.as_ref().map(|c| c.median_h_kpc),
     };
     let verdict = decide(&evidence);
+    let r_inflow = config.inflow_radius();
     FlowReport {
         mode: verdict.mode,
         x2_mass_fraction: x2,
@@ -168,8 +174,9 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         r_inner: config.r_inner,
         bar_growth: config.bar_growth,
         particles: snap.pos.len(),
-        accretion_rate_1kpc: accretion_rate(snap, INFLOW_RADIUS, INFLOW_WIDTH),
-        mass_inside_1kpc: mass_inside(snap, INFLOW_RADIUS),
+        inflow_radius_kpc: r_inflow,
+        accretion_rate: accretion_rate(snap, r_inflow, INFLOW_WIDTH * r_inflow),
+        mass_inside_inflow_radius: mass_inside(snap, r_inflow),
         occupation: occ,
         shocks,
     }

@@ -166,10 +166,11 @@ pub fn row(r: &FlowReport, last: &str, width: usize) -> String {
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
     crate::outln!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
-    crate::outln!("({COLUMNS}; M(<1 kpc) in M☉)");
-    crate::outln!("{}", column_titles("M(<1 kpc)", 12));
+    let inside = format!("M(<{} kpc)", sim::config::short(r0.inflow_radius_kpc));
+    crate::outln!("({COLUMNS}; {inside} in M☉)");
+    crate::outln!("{}", column_titles(&inside, 12));
     for (_, r) in reps {
-        crate::outln!("{}", row(r, &format!("{:.3e}", r.mass_inside_1kpc), 12));
+        crate::outln!("{}", row(r, &format!("{:.3e}", r.mass_inside_inflow_radius), 12));
     }
 }
 
@@ -208,10 +209,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for r in &rep.reasons {
         crate::outln!("  - {r}");
     }
+    let r = sim::config::short(rep.inflow_radius_kpc);
     crate::outln!(
-        "  accretion through 1 kpc: {:.3e} M☉/Gyr; gas inside 1 kpc: {:.3e} M☉",
-        rep.accretion_rate_1kpc,
-        rep.mass_inside_1kpc
+        "  accretion through {r} kpc: {:.3e} M☉/Gyr; gas inside {r} kpc: {:.3e} M☉",
+        rep.accretion_rate,
+        rep.mass_inside_inflow_radius
     );
     if let Some(x) = rep.shocks.major_axis_start_kpc {
         crate::outln!("  the shocks start on the major axis at {x:.2} kpc");

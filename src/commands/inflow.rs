@@ -1,5 +1,5 @@
-//! `barflow inflow RUN [--window 0.3] [--json]`: the mass accretion rate through R = 1 kpc over
-//! time windows of a run, SPH or grid, from its log (Section 2.4). The rate of a run falls as its inflow
+//! `barflow inflow RUN [--window 0.3] [--json]`: the mass accretion rate through the run's
+//! inflow radius (the paper's R = 1 kpc unless its run file sets `inflow_radius`) over time windows of a run, SPH or grid, from its log (Section 2.4). The rate of a run falls as its inflow
 //! settles, so which window is compared with the paper's numbers matters (see the README).
 
 use super::print_json;
@@ -43,7 +43,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(why) = not_a_log(&args.run, &log) {
         return Err(input_error(format!("{}: {why}", args.run.display())));
     }
-    let rows = read_log(&log).map_err(input_error)?;
+    let inflow = read_log(&log).map_err(input_error)?;
+    let rows = &inflow.rows;
     if rows.len() < 2 {
         return Err(input_error(format!("{}: fewer than two rows, no interval to measure", log.display())));
     }
@@ -55,11 +56,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             span / args.window
         )));
     }
-    let windows = inflow_windows(&rows, args.window);
+    let windows = inflow_windows(&inflow, args.window);
     if args.json {
         return print_json(&windows);
     }
-    crate::outln!("{}: net inflow through R = 1 kpc", log.display());
+    let r = sim::config::short(inflow.radius_kpc);
+    crate::outln!("{}: net inflow through R = {r} kpc", log.display());
     // The last window ends with the log; say so when it is shorter than asked.
     if let Some(w) = windows.last() {
         let length = w.t_to_gyr - w.t_from_gyr;
@@ -70,14 +72,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
-    crate::outln!("{:>8} {:>8} {:>16} {:>18}", "from", "to", "Ṁ [M☉/Gyr]", "M(<1 kpc) [M☉]");
+    crate::outln!("{:>8} {:>8} {:>16} {:>18}", "from", "to", "Ṁ [M☉/Gyr]", format!("M(<{r} kpc) [M☉]"));
     for w in &windows {
         crate::outln!(
             "{:>8.3} {:>8.3} {:>16.3e} {:>18.3e}",
             w.t_from_gyr,
             w.t_to_gyr,
             w.mdot_msun_per_gyr,
-            w.mass_inside_1kpc
+            w.mass_inside_inflow_radius
         );
     }
     Ok(())

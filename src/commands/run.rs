@@ -169,7 +169,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
     run_folder::check_log_slot(out)?;
     let log = out.join("log.csv");
     // In place the log is continued from the restart time; one without that row would be lost.
-    if in_place && log.is_file() && sim::run::rows_continued(&log, sim.time_gyr()).is_empty() && !args.overwrite {
+    if in_place && log.is_file() && sim.continued_log_rows(&log).is_empty() && !args.overwrite {
         return Err(input_error(format!(
             "{}: has no row at the restart time {} Gyr, so it cannot be continued; pass --overwrite to start a new log",
             log.display(),

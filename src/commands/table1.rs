@@ -63,9 +63,10 @@ pub struct Row {
     pub snapshot: PathBuf,
     /// The grid of `--grid`; None for SPH runs.
     pub grid: Option<super::grid_choice::GridUsed>,
-    /// Mass accretion rate through R = 1 kpc, M☉/Gyr, averaged over the second half of the
+    /// Mass accretion rate through the inflow radius (`report.inflow_radius_kpc`, the paper's
+    /// 1 kpc unless set), M☉/Gyr, averaged over the second half of the
     /// run from its log (the single-snapshot estimate in `report` is noisier).
-    pub mean_accretion_rate_1kpc: Option<f64>,
+    pub mean_accretion_rate: Option<f64>,
     #[serde(flatten)]
     pub report: FlowReport,
 }
@@ -105,14 +106,14 @@ fn run_in(config: RunConfig, model: Model, label: &str, out: &Path) -> anyhow::R
     Ok((last, t0.elapsed().as_secs_f64()))
 }
 
-/// Ṁ(1 kpc) from the run's log, averaged over the second half of the run; None, said on stderr,
-/// when the log cannot be read (the table then shows "-" for it).
+/// Ṁ at the inflow radius from the run's log, averaged over the second half of the run; None,
+/// said on stderr, when the log cannot be read (the table then shows "-" for it).
 pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
-    let rows = crate::analysis::inflow::read_log(&run_dir.join("log.csv"))
+    let log = crate::analysis::inflow::read_log(&run_dir.join("log.csv"))
         .map_err(|e| crate::errln!("  (no mean accretion rate: {e})"))
         .ok()?;
-    let t_end = rows.last()?.t_gyr;
-    crate::analysis::inflow::mean_inflow(&rows, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
+    let t_end = log.rows.last()?.t_gyr;
+    crate::analysis::inflow::mean_inflow(&log, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
 /// The folder of Table 1's runs with overrides `set` when no --out or --runs names one (on a
@@ -212,7 +213,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::with_match(&model, orbit_match));
         let report = analyse(&snap, &config, ctx);
         let mode = name_of(report.mode);
-        let mean_accretion_rate_1kpc = snap_path.parent().and_then(mean_accretion_from_log);
+        let mean_accretion_rate = snap_path.parent().and_then(mean_accretion_from_log);
         table.push(Row {
             agrees: mode == paper_mode,
             run,
@@ -220,7 +221,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             wall_seconds,
             snapshot: snap_path,
             grid: args.grid.used(),
-            mean_accretion_rate_1kpc,
+            mean_accretion_rate,
             report,
         });
     }
@@ -240,8 +241,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 pub fn print_table(table: &[Row]) {
+    let r_in = sim::config::short(table.first().map_or(sim::config::INFLOW_RADIUS_KPC, |r| r.report.inflow_radius_kpc));
+    let mdot = format!("Ṁ({r_in}kpc)");
     crate::outln!(
-        "({}; Ṁ(1kpc): mean inflow through 1 kpc over the run's second half, M☉/Gyr)",
+        "({}; {mdot}: mean inflow through {r_in} kpc over the run's second half, M☉/Gyr)",
         super::classify::COLUMNS
     );
     crate::outln!(
@@ -258,7 +261,7 @@ pub fn print_table(table: &[Row]) {
         "angle",
         "offset",
         "start",
-        "Ṁ(1kpc)"
+        mdot
     );
     for r in table {
         let p = &r.report;
@@ -278,7 +281,7 @@ pub fn print_table(table: &[Row]) {
             kpc_or_dash(p.shock_offset_kpc),
             kpc_or_dash(p.shocks.major_axis_start_kpc),
             // The log's mean or nothing: the one-snapshot estimate is a different quantity.
-            r.mean_accretion_rate_1kpc.map_or("-".to_string(), |m| format!("{m:.3e}"))
+            r.mean_accretion_rate.map_or("-".to_string(), |m| format!("{m:.3e}"))
         );
     }
 }

@@ -3,14 +3,14 @@
 //! (the run file's output.every / 2^k ≤ dt_max, so the rows fall where an SPH run's would, to
 //! within one grid step) and one at every snapshot time.
 //!
-//! The inflow through R = 1 kpc is measured on the cells whose centres lie inside it: the scheme
+//! The inflow through the inflow radius (the run file's `inflow_radius`, 1 kpc unless set) is
+//! measured on the cells whose centres lie inside it: the scheme
 //! is conservative, so what their mass gains between two rows, less what recycling (eq. 5) added
 //! to them, crossed the boundary of that region. (The density floor, 1e-8 of the largest initial
 //! Σ, is not counted; the gas at 1 kpc is many orders above it.)
 
 use super::GridSolver;
 use crate::config::RunConfig;
-use crate::run::INFLOW_RADIUS_KPC;
 use crate::timestep::TimeLine;
 use orbits::units::GYR_PER_TIME_UNIT;
 use std::io::{BufWriter, Write};
@@ -25,22 +25,26 @@ pub struct GridLog {
     every: f64,
     /// Internal time of the next row.
     next: f64,
-    /// Time, mass inside 1 kpc and recycled mass there at the last row.
+    /// Time, mass inside the inflow radius and recycled mass there at the last row.
     last: (f64, f64, f64),
     started: Instant,
 }
 
 impl GridLog {
     /// The columns: time, steps since the grid was made, the gas mass on the grid and inside
-    /// 1 kpc (M☉), the net inflow through 1 kpc since the last row and what recycling added
-    /// inside 1 kpc since then (M☉/Gyr), and the wall time (s).
-    pub const HEADER: &'static str = "time_gyr,steps,mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,\
-        recycling_in_1kpc_msun_per_gyr,wall_s";
+    /// the inflow radius (M☉), the net inflow through it since the last row and what recycling
+    /// added inside it since then (M☉/Gyr), and the wall time (s). The inflow columns are named
+    /// as the SPH log's, by the radius ([`crate::run::inflow_columns`]).
+    pub fn header(inflow_radius: f64) -> String {
+        let [mass_in, mdot_in] = crate::run::inflow_columns(inflow_radius);
+        let recycling = mdot_in.replacen("mdot_in", "recycling_in", 1);
+        format!("time_gyr,steps,mass_gas,{mass_in},{mdot_in},{recycling},wall_s")
+    }
 
     /// Start `path` (atomically, replacing any log there) with the header and a row at the
     /// grid's present time.
     pub fn start(path: &Path, grid: &impl GridSolver, config: &RunConfig) -> Result<GridLog, String> {
-        let file = crate::run::log::start(path, Self::HEADER, &[])
+        let file = crate::run::log::start(path, &Self::header(grid.inflow_radius()), &[])
             .map_err(|e| format!("{}: cannot write the log: {e}", path.display()))?;
         let tl = TimeLine::new(config.output.every, config.dt_max);
         let every = tl.time(tl.dt_max_ticks());
@@ -70,7 +74,7 @@ impl GridLog {
         if grid.time() == t_last {
             return Ok(());
         }
-        let (mass_in, mass_gas) = (grid.mass_inside(INFLOW_RADIUS_KPC), grid.mass_inside(f64::INFINITY));
+        let (mass_in, mass_gas) = (grid.mass_inside(grid.inflow_radius()), grid.mass_inside(f64::INFINITY));
         // A flow that has stopped being finite fails at the next step; its row would make the
         // log unreadable, so the log ends at the last finite row.
         if !(mass_in.is_finite() && mass_gas.is_finite()) {

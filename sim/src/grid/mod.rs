@@ -36,9 +36,10 @@
 //! Units are the simulator's: kpc, km/s, M☉/kpc², time in kpc/(km/s).
 
 use crate::config::RunConfig;
+use crate::config::INFLOW_RADIUS_KPC;
 use crate::external::External;
 use crate::recycling;
-use crate::run::{SimError, INFLOW_RADIUS_KPC};
+use crate::run::SimError;
 use crate::snapshot::Snapshot;
 use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
@@ -201,8 +202,10 @@ pub struct Grid {
     recycling: Option<(f64, f64)>,
     /// Steps taken since this grid was made (a restart counts from 0).
     pub steps: u64,
+    /// Radius of the logged inflow, kpc ([`INFLOW_RADIUS_KPC`] unless the run file sets one).
+    inflow_radius: f64,
     /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
-    /// [`INFLOW_RADIUS_KPC`] since this grid was made, M☉; the log takes it out of the change of
+    /// the inflow radius since this grid was made, M☉; the log takes it out of the change of
     /// the mass inside to leave the inflow.
     recycled_inside: f64,
     scratch: Scratch,
@@ -218,9 +221,11 @@ pub trait GridSolver {
     /// Gas mass in the interior cells whose centres lie inside `radius`, M☉ (all of them for
     /// an infinite radius): the grid's counterpart of the particles inside a circle.
     fn mass_inside(&self, radius: f64) -> f64;
+    /// Radius of the logged inflow, kpc.
+    fn inflow_radius(&self) -> f64;
     /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
-    /// [`INFLOW_RADIUS_KPC`] since this grid was made, M☉; the log takes it out of the change
-    /// of the mass inside to leave the inflow.
+    /// the inflow radius since this grid was made, M☉; the log takes it out of the change of
+    /// the mass inside to leave the inflow.
     fn recycled_inside(&self) -> f64;
     /// The largest stable step; NaN if any cell is not finite.
     fn max_dt(&self) -> f64;
@@ -297,7 +302,8 @@ pub fn snapshot_config(config: &RunConfig, cells: usize) -> RunConfig {
 pub fn for_run(config: &RunConfig, model: &Model, spec: &GridSpec) -> Grid {
     let ext = External::for_run(model, config);
     let sigma0 = config.sigma0 * MSUN_PER_PC2;
-    let grid = Grid::new(ext, spec, config.sound_speed, sigma0, config.r_inner);
+    let grid =
+        Grid::new(ext, spec, config.sound_speed, sigma0, config.r_inner).with_inflow_radius(config.inflow_radius());
     if config.recycling.enabled {
         grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0)
     } else {
@@ -434,6 +440,7 @@ impl Grid {
             sigma_floor,
             recycling: None,
             steps: 0,
+            inflow_radius: INFLOW_RADIUS_KPC,
             recycled_inside: 0.0,
             scratch: Scratch::default(),
         }
@@ -445,6 +452,12 @@ impl Grid {
         self
     }
 
+    /// Log the inflow through `radius_kpc` instead of [`INFLOW_RADIUS_KPC`].
+    pub fn with_inflow_radius(mut self, radius_kpc: f64) -> Self {
+        self.inflow_radius = radius_kpc;
+        self
+    }
+
     /// Turn on the recycling of eq. (5) with α in M☉⁻¹ kpc² per internal time unit (see
     /// `recycling::alpha_internal`) towards Σ0 in M☉/kpc².
     pub fn with_recycling(mut self, alpha: f64, sigma0: f64) -> Self {
@@ -453,13 +466,13 @@ impl Grid {
     }
 
     /// Advance eq. (5) by dt exactly in every interior cell, velocities kept, and add what it
-    /// changes inside [`INFLOW_RADIUS_KPC`] to `recycled_inside`.
+    /// changes inside the inflow radius to `recycled_inside`.
     /// eq. (5): the Riccati equation dΣ/dt = α (Σ0² − Σ²) has Σ(dt) = Σ0 (Σ + Σ0 τ)/(Σ0 + Σ τ),
     /// τ = tanh(α Σ0 dt).
     fn recycle(&mut self, dt: f64) {
         let Some((alpha, sigma0)) = self.recycling else { return };
         let tau = (alpha * sigma0 * dt).tanh();
-        let (np, half_width, dx) = (self.np(), self.half_width, self.dx);
+        let (np, half_width, dx, r_in) = (self.np(), self.half_width, self.dx, self.inflow_radius);
         // Per row, summed in order afterwards, so the log does not depend on the thread count.
         let added: Vec<f64> = self
             .u
@@ -473,7 +486,7 @@ impl Grid {
                 let mut added = 0.0;
                 for (ix, q) in row.iter_mut().enumerate().take(np - GHOSTS).skip(GHOSTS) {
                     let gained = recycle_cell(q, sigma0, tau);
-                    if cell_centre(ix, half_width, dx).hypot(y) < INFLOW_RADIUS_KPC {
+                    if cell_centre(ix, half_width, dx).hypot(y) < r_in {
                         added += gained;
                     }
                 }
@@ -510,6 +523,10 @@ impl GridSolver for Grid {
 
     fn steps(&self) -> u64 {
         self.steps
+    }
+
+    fn inflow_radius(&self) -> f64 {
+        self.inflow_radius
     }
 
     fn recycled_inside(&self) -> f64 {

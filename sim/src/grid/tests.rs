@@ -327,7 +327,7 @@ pub(super) fn logged_rates<G: GridSolver>(name: &str, mut g: G, t_end: f64) -> V
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(GridLog::HEADER));
+    assert_eq!(lines.next(), Some(GridLog::header(1.0).as_str()));
     let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     assert_eq!(rows[0][0], 0.0);
     rows[1..].iter().map(|r| (r[0], r[4], r[5])).collect()

@@ -1,22 +1,41 @@
 //! The run's CSV log (`log.csv`): one row per largest step with the energies, the angular
-//! momentum and the mass that crossed R = 1 kpc since the last row.
+//! momentum and the mass that crossed the inflow radius (the run file's `inflow_radius`, 1 kpc
+//! unless set) since the last row.
 
 use super::Simulation;
+use crate::config::short;
 use std::fs::File;
 use std::path::Path;
 
-/// Radius of the logged mass flux, kpc (Section 2.4 gives the rates at 1 kpc); the grid's log
-/// uses it too.
-pub const INFLOW_RADIUS_KPC: f64 = 1.0;
+/// The inflow radius as the log's columns name it: `mass_in_1kpc` at the paper's 1 kpc,
+/// `mass_in_0.125kpc` at 0.125 kpc (so a log says its radius, and `barflow inflow` reads it).
+pub fn inflow_columns(radius_kpc: f64) -> [String; 2] {
+    let r = short(radius_kpc);
+    [format!("mass_in_{r}kpc"), format!("mdot_in_{r}kpc_msun_per_gyr")]
+}
 
 impl Simulation {
     /// Log columns at the current (synchronous) time.
-    pub const LOG_HEADER: &'static str = "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,\
-        mass_gas,mass_in_1kpc,mdot_in_1kpc_msun_per_gyr,h_min,h_max,sink_mass,wall_s";
+    pub fn log_header(&self) -> String {
+        let [mass_in, mdot_in] = inflow_columns(self.config.inflow_radius());
+        format!(
+            "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,mass_gas,{mass_in},{mdot_in},\
+             h_min,h_max,sink_mass,wall_s"
+        )
+    }
 
-    /// Start counting crossings of INFLOW_RADIUS_KPC from the current state.
+    /// The rows of an existing log that a restart of this run continues: those up to and
+    /// including the present time, if the log has this run's header and a row at exactly that
+    /// time (so it is the log of the run being continued); otherwise none, and the restart
+    /// starts a new log.
+    pub fn continued_log_rows(&self, path: &Path) -> Vec<String> {
+        rows_continued(path, self.time_gyr(), &self.log_header())
+    }
+
+    /// Start counting crossings of the inflow radius from the current state.
     pub(super) fn reset_log_state(&mut self) {
-        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < INFLOW_RADIUS_KPC).collect();
+        let r = self.config.inflow_radius();
+        self.inside = self.p.pos.iter().map(|q| q[0].hypot(q[1]) < r).collect();
         self.log_tick = self.tick;
     }
 
@@ -26,6 +45,7 @@ impl Simulation {
         let (mut ek, mut ep, mut ej, mut lz, mut mg, mut min1) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         let (mut hmin, mut hmax) = (f64::INFINITY, 0.0f64);
         let mut crossed = 0.0;
+        let r_in = self.config.inflow_radius();
         for i in 0..self.p.len() {
             let m = self.p.mass[i];
             let x = self.p.pos[i];
@@ -40,7 +60,7 @@ impl Simulation {
                     - 0.5 * f.omega_p * f.omega_p * (xb[0] * xb[0] + xb[1] * xb[1]));
             lz += m * (x[0] * v[1] - x[1] * v[0]);
             mg += m;
-            let inside = x[0].hypot(x[1]) < INFLOW_RADIUS_KPC;
+            let inside = x[0].hypot(x[1]) < r_in;
             if inside {
                 min1 += m;
             }
@@ -76,13 +96,12 @@ impl Simulation {
     }
 }
 
-/// The rows of an existing log that a restart at `t_gyr` continues: those up to and including
-/// `t_gyr`, if the log has barflow's header and a row at exactly `t_gyr` (so it is the log of the
-/// run being continued); otherwise none, and the restart starts a new log.
-pub fn rows_continued(path: &Path, t_gyr: f64) -> Vec<String> {
+/// The rows of the log at `path` up to and including `t_gyr`, if it starts with `header` and has
+/// a row at exactly `t_gyr`; otherwise none.
+fn rows_continued(path: &Path, t_gyr: f64, header: &str) -> Vec<String> {
     let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
     let mut lines = text.lines();
-    if lines.next() != Some(Simulation::LOG_HEADER) {
+    if lines.next() != Some(header) {
         return Vec::new();
     }
     let time = |row: &str| row.split(',').next().and_then(|t| t.parse::<f64>().ok());

@@ -25,9 +25,10 @@
 
 use super::{circular, GridSolver, GridSpec, Mesh};
 use crate::config::RunConfig;
+use crate::config::INFLOW_RADIUS_KPC;
 use crate::external::External;
 use crate::recycling;
-use crate::run::{SimError, INFLOW_RADIUS_KPC};
+use crate::run::SimError;
 use crate::snapshot::{ParamValue, Snapshot};
 use orbits::units::{GYR_PER_TIME_UNIT, MSUN_PER_PC2};
 use orbits::Model;
@@ -119,6 +120,7 @@ pub struct PolarGrid {
     sigma_floor: f64,
     recycling: Option<(f64, f64)>,
     pub steps: u64,
+    inflow_radius: f64,
     recycled_inside: f64,
     scratch: Scratch,
 }
@@ -139,7 +141,8 @@ pub struct PolarCell {
 pub fn for_run(config: &RunConfig, model: &Model, spec: &GridSpec) -> PolarGrid {
     let ext = External::for_run(model, config);
     let sigma0 = config.sigma0 * MSUN_PER_PC2;
-    let grid = PolarGrid::new(ext, spec, config.sound_speed, sigma0, config.r_inner);
+    let grid = PolarGrid::new(ext, spec, config.sound_speed, sigma0, config.r_inner)
+        .with_inflow_radius(config.inflow_radius());
     match config.recycling.enabled {
         true => grid.with_recycling(recycling::alpha_internal(config.recycling.alpha), sigma0),
         false => grid,
@@ -207,6 +210,7 @@ impl PolarGrid {
             sigma_floor: 0.0,
             recycling: None,
             steps: 0,
+            inflow_radius: INFLOW_RADIUS_KPC,
             recycled_inside: 0.0,
             scratch: Scratch::default(),
         };
@@ -228,6 +232,12 @@ impl PolarGrid {
         grid.u = u0.clone();
         grid.u0 = u0;
         grid
+    }
+
+    /// Log the inflow through `radius_kpc`, as [`super::Grid::with_inflow_radius`].
+    pub fn with_inflow_radius(mut self, radius_kpc: f64) -> Self {
+        self.inflow_radius = radius_kpc;
+        self
     }
 
     /// Turn on the recycling of eq. (5), as [`super::Grid::with_recycling`].
@@ -271,7 +281,7 @@ impl PolarGrid {
             .into_par_iter()
             .map(|cells| cells.iter_mut().map(|q| super::recycle_cell(q, sigma0, tau)).sum::<f64>())
             .collect();
-        let inside = self.interior_rings().iter().zip(&gained).filter(|(ring, _)| ring.r < INFLOW_RADIUS_KPC);
+        let inside = self.interior_rings().iter().zip(&gained).filter(|(ring, _)| ring.r < self.inflow_radius);
         self.recycled_inside += inside.map(|(ring, g)| g * self.area(ring)).sum::<f64>();
     }
 
@@ -315,6 +325,10 @@ impl GridSolver for PolarGrid {
 
     fn steps(&self) -> u64 {
         self.steps
+    }
+
+    fn inflow_radius(&self) -> f64 {
+        self.inflow_radius
     }
 
     fn recycled_inside(&self) -> f64 {
