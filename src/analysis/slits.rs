@@ -6,12 +6,11 @@ use super::smoothing::Smoother;
 use serde::Serialize;
 use sim::snapshot::Snapshot;
 
-/// A line segment in the bar frame, kpc, with start ≠ end: one of zero length has no direction,
-/// and its profile would be NaN (`barflow plot slit` refuses one, naming both points).
+/// A line segment in the bar frame, kpc, with start ≠ end ([`Slit::new`]).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Slit {
-    pub start: [f64; 2],
-    pub end: [f64; 2],
+    start: [f64; 2],
+    end: [f64; 2],
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -52,6 +51,22 @@ pub fn with_inertial_velocities(snap: &Snapshot, pattern_speed: f64) -> Snapshot
 }
 
 impl Slit {
+    /// The slit from `start` to `end`, kpc; None unless its length is finite and positive: a
+    /// slit of zero length has no direction, and its profile would be NaN.
+    pub fn new(start: [f64; 2], end: [f64; 2]) -> Option<Slit> {
+        let slit = Slit { start, end };
+        let l = slit.length();
+        (l.is_finite() && l > 0.0).then_some(slit)
+    }
+
+    pub fn start(&self) -> [f64; 2] {
+        self.start
+    }
+
+    pub fn end(&self) -> [f64; 2] {
+        self.end
+    }
+
     pub fn length(&self) -> f64 {
         (self.end[0] - self.start[0]).hypot(self.end[1] - self.start[1])
     }

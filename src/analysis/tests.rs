@@ -115,7 +115,9 @@ fn slit_sees_the_lattice_and_projects_velocities() {
     let sm = Smoother::new(&snap);
     let div = sm.divergence_at_particles();
     // A slit at 45°: v∥ = v⊥ = 100/√2.
-    let slit = Slit { start: [-1.0, -1.0], end: [1.0, 1.0] };
+    let slit = Slit::new([-1.0, -1.0], [1.0, 1.0]).unwrap();
+    // A slit with no length has no direction: refused, not a NaN profile.
+    assert!(Slit::new([0.5, 0.5], [0.5, 0.5]).is_none() && Slit::new([0.0; 2], [f64::NAN, 0.0]).is_none());
     let prof = slit.profile(&snap, &sm, &div, 10.0, 1.0);
     // Particles within h of a line of length L: about 2hL Σ0/m of them.
     let expect = 2.0 * snap.h[0] * slit.length() / (snap.mass[0] / SIGMA0);
@@ -138,7 +140,7 @@ fn converging_flow_is_flagged_as_shocked() {
     let sm = Smoother::new(&snap);
     let div = sm.divergence_at_particles();
     let h = snap.h[0];
-    let slit = Slit { start: [-1.0, 0.0], end: [1.0, 0.0] };
+    let slit = Slit::new([-1.0, 0.0], [1.0, 0.0]).unwrap();
     let low = slit.profile(&snap, &sm, &div, 0.8 * g * h, 1.0);
     let high = slit.profile(&snap, &sm, &div, 1.2 * g * h, 1.0);
     // The flag is decided on real particles (an empty profile would pass the `all` checks below

@@ -223,7 +223,11 @@ fn slits(
     // halfway between the outer ILR and the UHR.
     let [x1, y_shock] =
         rep.shocks.cusped.as_ref().map_or([0.5 * (r_in + r_uhr), 0.5], |c| c.median_folded_position_kpc);
-    let slit1 = Slit { start: [x1, y_shock - 1.0], end: [x1, y_shock + 1.0] };
+    let slit_at = |a: [f64; 2], b: [f64; 2]| {
+        Slit::new(a, b)
+            .ok_or_else(|| anyhow::anyhow!("{run}: no slit from {a:?} to {b:?} kpc (a shock position not finite)"))
+    };
+    let slit1 = slit_at([x1, y_shock - 1.0], [x1, y_shock + 1.0])?;
     let frame = if inertial { "inertial velocities" } else { "bar frame" };
     if figs[0] != 0 {
         let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
@@ -233,7 +237,7 @@ fn slits(
     }
     if figs[1] != 0 {
         let x4 = rep.shocks.major_axis_start_kpc.unwrap_or(r_uhr);
-        let slit2 = Slit { start: [x4 - 1.0, 0.0], end: [x4 + 1.0, 0.0] };
+        let slit2 = slit_at([x4 - 1.0, 0.0], [x4 + 1.0, 0.0])?;
         let p2 = slit2.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let f2 = out.join(format!("fig{}.png", figs[1]));
         slit::draw(&p2, &format!("{run}: slit along the major axis through the 4/1 shock ({frame})"), &f2)?;

@@ -132,10 +132,9 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             write_json(json.as_deref(), &field)
         }
         PlotCommand::Slit { snapshot, from, to, width, inertial, out, json } => {
-            let slit = Slit { start: parse_point("--from", &from)?, end: parse_point("--to", &to)? };
-            if slit.length() == 0.0 {
+            let Some(slit) = Slit::new(parse_point("--from", &from)?, parse_point("--to", &to)?) else {
                 return Err(input_error(format!("--from {from} --to {to}: the slit has no length")));
-            }
+            };
             if !(width > 0.0 && width.is_finite()) {
                 return Err(input_error(format!("--width {width:?}: must be a number of smoothing lengths, > 0")));
             }

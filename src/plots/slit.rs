@@ -96,7 +96,7 @@ where
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e}");
     let font: TextStyle = (FONT, TICK_SIZE).into();
     let shocked = profile.particles.iter().filter(|p| p.shocked).count();
-    let (a, b) = (profile.slit.start, profile.slit.end);
+    let (a, b) = (profile.slit.start(), profile.slit.end());
     let mut x = 80;
     let y = 20;
     let items: [(Option<bool>, String); 3] = [
