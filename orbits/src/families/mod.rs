@@ -326,23 +326,8 @@ impl Families {
         // 4. Cut into arcs and label.
         let mut arcs: Vec<(usize, f64, f64, Branch, Option<FamilyName>)> = Vec::new();
         for (ci, (c, mut orbits)) in curves.iter().zip(per_curve).enumerate() {
-            // A closed curve starts and ends at its lowest resampled E_J (the saddle-node); the
-            // arclength then runs on past the curve's length (it wraps in `resample_at`).
             if c.closed && orbits.len() >= 2 {
-                // The last sample, at the curve's full length, repeats the first; drop it (and
-                // only it: a member dropped above E_J(L1) would leave a real one last).
-                if orbits.last().is_some_and(|e| e.0 >= lengths[ci] * (1.0 - 1e-12)) {
-                    orbits.pop();
-                }
-                let lowest = (0..orbits.len()).min_by(|&i, &j| orbits[i].1.ej.total_cmp(&orbits[j].1.ej)).unwrap_or(0);
-                orbits.rotate_left(lowest);
-                let n = orbits.len();
-                for e in orbits[n - lowest..].iter_mut() {
-                    e.0 += lengths[ci];
-                }
-                let mut again = orbits[0].clone();
-                again.0 += lengths[ci];
-                orbits.push(again);
+                orbits = from_lowest_ej(orbits, lengths[ci], |o| o.ej);
             }
             let sl: Vec<f64> = orbits.iter().map(|e| e.0).collect();
             let list: Vec<PeriodicOrbit> = orbits.into_iter().map(|e| e.1).collect();
@@ -470,6 +455,29 @@ impl Families {
     }
 }
 
+/// A closed curve's members `(arclength, member)`, sampled from arclength 0 to `length`, as
+/// an arc from the lowest E_J (the saddle-node where such a pair is born) round to it again:
+/// the arclength runs on past `length` (it wraps in `resample_at`), and the first member
+/// repeats at the end. The sample at the full length repeats the one at 0 and is dropped, and
+/// only it: a member dropped above E_J(L1) would leave a real one last.
+fn from_lowest_ej<T: Clone>(mut members: Vec<(f64, T)>, length: f64, ej: impl Fn(&T) -> f64) -> Vec<(f64, T)> {
+    if members.last().is_some_and(|e| e.0 >= length * (1.0 - 1e-12)) {
+        members.pop();
+    }
+    let Some(lowest) = (0..members.len()).min_by(|&i, &j| ej(&members[i].1).total_cmp(&ej(&members[j].1))) else {
+        return members;
+    };
+    members.rotate_left(lowest);
+    let n = members.len();
+    for e in members[n - lowest..].iter_mut() {
+        e.0 += length;
+    }
+    let mut again = members[0].clone();
+    again.0 += length;
+    members.push(again);
+    members
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -480,6 +488,19 @@ mod tests {
 
     fn traced(name: &str) -> Families {
         Families::trace(&model(name), &FamilyOptions { min_points: 40, ..FamilyOptions::default() })
+    }
+
+    #[test]
+    fn a_closed_curve_runs_from_its_lowest_energy_round_to_it_again() {
+        // Members (arclength, E_J) on a loop of length 4, the lowest at arclength 2.
+        let loop_of = |m: &[(f64, f64)]| from_lowest_ej(m.to_vec(), 4.0, |&ej| ej);
+        let want = vec![(2.0, 1.0), (3.0, 4.0), (4.0, 5.0), (5.0, 3.0), (6.0, 1.0)];
+        // Sampled to the full length: the last sample repeats the first and goes.
+        assert_eq!(loop_of(&[(0.0, 5.0), (1.0, 3.0), (2.0, 1.0), (3.0, 4.0), (4.0, 5.0)]), want);
+        // The sample at the full length already dropped (above E_J(L1), say): the member at
+        // arclength 3 is the loop's own, and stays.
+        let without_repeat = loop_of(&[(0.0, 5.0), (1.0, 3.0), (2.0, 1.0), (3.0, 4.0)]);
+        assert_eq!(without_repeat, want);
     }
 
     #[test]
