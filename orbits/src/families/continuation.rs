@@ -157,6 +157,23 @@ fn passes_start(a: &[f64; 2], b: &[f64; 2], start: &[f64; 2], ds: f64) -> bool {
     (q[0] * q[0] + q[1] * q[1]).sqrt() < 0.5 * ds
 }
 
+/// Is the march's step number `steps`, from `a` to `b` with the tangent `tb` at `b`, its return
+/// to `start`? It passes the start ([`passes_start`]) heading the way the march set out
+/// (`t_out`, unit vectors): a curve can pass its seed going the other way (A-no-ILR's x1 curve,
+/// out to L1 and back to the centre, did) and is no loop. The first steps, still near the
+/// start, never are.
+fn returns_to_start(
+    steps: usize,
+    a: &[f64; 2],
+    b: &[f64; 2],
+    tb: [f64; 2],
+    start: &[f64; 2],
+    t_out: [f64; 2],
+    ds: f64,
+) -> bool {
+    steps > 4 && passes_start(a, b, start, ds) && tb[0] * t_out[0] + tb[1] * t_out[1] > 0.5
+}
+
 /// Why a march ends when it comes back to its start.
 const CLOSES: &str = "closes on itself";
 
@@ -283,13 +300,7 @@ fn march(
                 if np.p[0] < 5e-3 || np.ej < ej_lo {
                     return (out, "shrinks to the centre".into());
                 }
-                // Back past the start and heading the way the march set out: a curve can pass
-                // its seed going the other way (A-no-ILR's x1 curve, out to L1 and back to the
-                // centre, did) and is no loop.
-                if out.len() > 4
-                    && passes_start(&cur.p, &np.p, &start.p, ds)
-                    && tn[0] * t0[0] * dir + tn[1] * t0[1] * dir > 0.5
-                {
+                if returns_to_start(out.len(), &cur.p, &np.p, tn, &start.p, [dir * t0[0], dir * t0[1]], ds) {
                     return (out, CLOSES.into());
                 }
                 t = tn;
@@ -300,4 +311,45 @@ fn march(
         }
     }
     (out, "too many points".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The march's loop test on curves laid out by hand, marched both ways from a start at the
+    /// origin: a loop (a circle through the start) closes when it comes round, in either
+    /// direction; a hairpin that comes back through its start the other way does not, in
+    /// either direction (the guard is tested on A-no-ILR's x1 curve in a backward march only).
+    #[test]
+    fn a_march_closes_when_it_comes_round_and_not_when_it_turns_back() {
+        let ds = 0.1;
+        // The step into the start from a point `ds`·0.6 before it along `along`, crossing it.
+        let crossing = |along: [f64; 2]| {
+            let a = [-0.6 * ds * along[0], -0.6 * ds * along[1]];
+            let b = [0.4 * ds * along[0], 0.4 * ds * along[1]];
+            (a, b)
+        };
+        for dir in [1.0, -1.0] {
+            // The march sets out along +x times dir.
+            let t_out = [dir, 0.0];
+            // Round a loop: back at the start heading the same way.
+            let (a, b) = crossing(t_out);
+            assert!(returns_to_start(20, &a, &b, t_out, &[0.0; 2], t_out, ds), "dir {dir}: the loop closes");
+            // A hairpin: back through the start heading the opposite way.
+            let back = [-dir, 0.0];
+            let (a, b) = crossing(back);
+            assert!(!returns_to_start(20, &a, &b, back, &[0.0; 2], t_out, ds), "dir {dir}: a hairpin is no loop");
+            // Across the start at right angles (a curve that crosses itself there): no loop.
+            let across = [0.0, 1.0];
+            let (a, b) = crossing(across);
+            assert!(!returns_to_start(20, &a, &b, across, &[0.0; 2], t_out, ds), "dir {dir}: a crossing");
+            // Passing the start a step's length to the side: not back at it.
+            let (a, b) = crossing(t_out);
+            let side = |p: [f64; 2]| [p[0], p[1] + ds];
+            assert!(!returns_to_start(20, &side(a), &side(b), t_out, &[0.0; 2], t_out, ds), "dir {dir}: beside it");
+            // The first steps, still at the start, never close.
+            assert!(!returns_to_start(4, &a, &b, t_out, &[0.0; 2], t_out, ds), "dir {dir}: too soon");
+        }
+    }
 }
