@@ -384,6 +384,19 @@ fn inflow_of_a_snapshot_asks_for_the_run() {
     expect_input_error(&["inflow", snap], &[snap, "a snapshot; inflow reads a run's log.csv"]);
 }
 
+/// A snapshot given for a run file or a model file said "stream did not contain valid UTF-8".
+#[test]
+fn a_snapshot_for_a_run_or_model_file_is_called_one() {
+    let snap = snapshot().to_str().unwrap();
+    let out = fresh_scratch("snapshot-as-run-file");
+    for (args, what) in [
+        (vec!["run", snap, "--out", out.to_str().unwrap()], "cannot read run file"),
+        (vec!["resonances", snap], "cannot read model file"),
+    ] {
+        expect_input_error(&args, &[snap, what, "an HDF5 file (a snapshot?)", "--restart"]);
+    }
+}
+
 /// `inflow` given a run file said only that a column was missing from "the header".
 #[test]
 fn inflow_of_a_run_file_asks_for_the_log() {

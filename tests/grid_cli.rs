@@ -601,53 +601,85 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
 /// (eq. 5 keeps Σ, so it scales too) and the small run's inflow measured at an eighth of a kpc
 /// (`inflow_radius`), its log's mass inside, inflow and recycling there are a 64th of the full
 /// run's at 1 kpc: the cells counted, and the recycled mass taken out of the inflow, follow the
-/// run file's radius.
+/// run file's radius; so are `classify`'s. The same on the polar mesh.
 #[test]
 fn the_grid_box_follows_the_model_size() {
-    let dir = fresh_scratch("grid/eighth");
-    let (full, small) = (dir.join("full"), dir.join("small"));
-    let common = ["--cells", "48", "--set", "t_end=0.35", "--set", "output.every=0.35", "--set", "recycling.alpha=3"];
-    let full_text = grid_run_of_s2(&full, &common);
-    let scaled = [
-        ["--set", "model=../models/S-eighth.toml"],
-        ["--set", "sound_speed=1.875"],
-        ["--set", "r_disk=0.75"],
-        ["--set", "inflow_radius=0.125"],
-    ]
-    .concat();
-    let small_text = grid_run_of_s2(&small, &[&common[..], &scaled[..]].concat());
-    assert!(full_text.contains("over ±8 kpc"), "{full_text}");
-    assert!(small_text.contains("over ±1 kpc"), "{small_text}");
-    let last = |d: &Path| common::log_columns(d, &["steps", "mass_gas"]).last().unwrap().clone();
-    let (a, b) = (last(&full), last(&small));
-    assert_eq!(a[0], b[0], "steps");
-    assert!((a[1] - 64.0 * b[1]).abs() < 1e-9 * a[1], "gas mass {} against 64 × {}", a[1], b[1]);
-    let inflow = |d: &Path, r: &str| {
-        let names = ["mass_in_", "mdot_in_", "recycling_in_"].map(|c| {
-            let unit = if c == "mass_in_" { "kpc" } else { "kpc_msun_per_gyr" };
-            format!("{c}{r}{unit}")
-        });
-        common::log_columns(d, &names.iter().map(String::as_str).collect::<Vec<_>>())
-    };
-    let (rows_full, rows_small) = (inflow(&full, "1"), inflow(&small, "0.125"));
-    assert_eq!(rows_full.len(), rows_small.len());
-    // The log prints 10 digits, and a rate is a difference of masses over a short row: each
-    // number to 1e-9 of itself and of its column's largest.
-    assert!(rows_full.iter().skip(1).any(|r| r[1] != 0.0 && r[2] != 0.0), "no inflow, no recycling: {rows_full:?}");
-    for c in 0..3 {
-        let largest = rows_full.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
-        for (x, y) in rows_full.iter().zip(&rows_small) {
-            let tol = 1e-9 * (x[c].abs() + largest);
-            assert!((x[c] - 64.0 * y[c]).abs() <= tol, "column {c}: {x:?} against 64 × {y:?}");
+    for mesh in ["cartesian", "polar"] {
+        let dir = fresh_scratch(&format!("grid/eighth-{mesh}"));
+        let (full, small) = (dir.join("full"), dir.join("small"));
+        let common = [
+            "--mesh",
+            mesh,
+            "--cells",
+            "48",
+            "--set",
+            "t_end=0.35",
+            "--set",
+            "output.every=0.35",
+            "--set",
+            "recycling.alpha=3",
+        ];
+        let full_text = grid_run_of_s2(&full, &common);
+        let scaled = [
+            ["--set", "model=../models/S-eighth.toml"],
+            ["--set", "sound_speed=1.875"],
+            ["--set", "r_disk=0.75"],
+            ["--set", "inflow_radius=0.125"],
+        ]
+        .concat();
+        let small_text = grid_run_of_s2(&small, &[&common[..], &scaled[..]].concat());
+        if mesh == "cartesian" {
+            assert!(full_text.contains("over ±8 kpc"), "{full_text}");
+            assert!(small_text.contains("over ±1 kpc"), "{small_text}");
+        }
+        let last = |d: &Path| common::log_columns(d, &["steps", "mass_gas"]).last().unwrap().clone();
+        let (a, b) = (last(&full), last(&small));
+        assert_eq!(a[0], b[0], "{mesh}: steps");
+        assert!((a[1] - 64.0 * b[1]).abs() < 1e-9 * a[1], "{mesh}: gas mass {} against 64 × {}", a[1], b[1]);
+        let inflow = |d: &Path, r: &str| {
+            let names = ["mass_in_", "mdot_in_", "recycling_in_"].map(|c| {
+                let unit = if c == "mass_in_" { "kpc" } else { "kpc_msun_per_gyr" };
+                format!("{c}{r}{unit}")
+            });
+            common::log_columns(d, &names.iter().map(String::as_str).collect::<Vec<_>>())
+        };
+        let (rows_full, rows_small) = (inflow(&full, "1"), inflow(&small, "0.125"));
+        assert_eq!(rows_full.len(), rows_small.len());
+        // The log prints 10 digits, and a rate is a difference of masses over a short row: each
+        // number to 1e-9 of itself and of its column's largest.
+        let flowing = rows_full.iter().skip(1).any(|r| r[1] != 0.0 && r[2] != 0.0);
+        assert!(flowing, "{mesh}: no inflow, no recycling: {rows_full:?}");
+        for c in 0..3 {
+            let largest = rows_full.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+            for (x, y) in rows_full.iter().zip(&rows_small) {
+                let tol = 1e-9 * (x[c].abs() + largest);
+                assert!((x[c] - 64.0 * y[c]).abs() <= tol, "{mesh}: column {c}: {x:?} against 64 × {y:?}");
+            }
+        }
+        let verdict = |d: &Path| -> Value {
+            let out = barflow_ok(&["classify", d.join("snapshot_0001.hdf5").to_str().unwrap(), "--json"]);
+            serde_json::from_slice(&out.stdout).unwrap()
+        };
+        let (va, vb) = (verdict(&full), verdict(&small));
+        assert_eq!(va["mode"], vb["mode"], "{mesh}: {va}\n{vb}");
+        for k in ["x2_mass_fraction", "x1_inner_mass_fraction"] {
+            assert!((va[k].as_f64().unwrap() - vb[k].as_f64().unwrap()).abs() < 1e-9, "{mesh}: {k}: {va}\n{vb}");
+        }
+        for (k, x, y) in [("accretion_rate", &va, &vb), ("mass_inside_inflow_radius", &va, &vb)] {
+            let (x, y) = (x[k].as_f64().unwrap(), y[k].as_f64().unwrap());
+            assert!(x != 0.0 && (x - 64.0 * y).abs() < 1e-9 * x.abs(), "{mesh}: {k}: {x} against 64 × {y}");
         }
     }
-    let verdict = |d: &Path| -> Value {
-        let out = barflow_ok(&["classify", d.join("snapshot_0001.hdf5").to_str().unwrap(), "--json"]);
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-    let (va, vb) = (verdict(&full), verdict(&small));
-    assert_eq!(va["mode"], vb["mode"], "{va}\n{vb}");
-    for k in ["x2_mass_fraction", "x1_inner_mass_fraction"] {
-        assert!((va[k].as_f64().unwrap() - vb[k].as_f64().unwrap()).abs() < 1e-9, "{k}: {va}\n{vb}");
+    // A circle round no cell centre, or out to the box's edge, measures nothing: refused.
+    let dir = fresh_scratch("grid/eighth-refused");
+    for (radius, why) in [("0.1", "holds no cell centre"), ("8", "reaches the grid's edge")] {
+        let out = dir.join(radius);
+        let set = format!("inflow_radius={radius}");
+        let o =
+            barflow(&["grid", "data/runs/S-2.toml", "--out", out.to_str().unwrap(), "--cells", "48", "--set", &set]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(&format!("inflow_radius = {radius} kpc")) && err.contains(why), "{err}");
+        assert!(!out.join("log.csv").exists() && !out.join("snapshot_0000.hdf5").exists(), "{radius}: wrote a run");
     }
 }

@@ -224,8 +224,22 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     barflow_ok(&[&args[..], &["--overwrite"]].concat());
     let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"));
-    // A log cut short before the restart time cannot be continued: refused, not replaced.
+    // In place, the inflow radius that names the log's columns cannot change either, not even
+    // with --overwrite (it said the log had no row at the restart time, and --overwrite then
+    // dropped the log's rows before it): refused, naming both, the folder unchanged.
     let log = b.join("log.csv");
+    let state = |d: &Path| (std::fs::read_to_string(d.join("log.csv")).unwrap(), sim::snapshot::list_snapshots(d));
+    let before = state(&b);
+    let last = b.join("snapshot_0002.hdf5");
+    let radius = ["--set", "t_end=0.06", "--set", "inflow_radius=0.5"];
+    for extra in [&[][..], &["--overwrite"]] {
+        let o = barflow(&[&["run", "--restart", last.to_str().unwrap(), "--out", out][..], &radius, extra].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("log.csv") && err.contains("at R = 1 kpc") && err.contains("(0.5 kpc now)"), "{err}");
+        assert!(state(&b) == before, "the refused restart changed the folder");
+    }
+    // A log cut short before the restart time cannot be continued: refused, not replaced.
     let text = std::fs::read_to_string(&log).unwrap();
     let short: String = text.lines().take(5).map(|l| format!("{l}\n")).collect();
     std::fs::write(&log, &short).unwrap();

@@ -4,6 +4,9 @@
 use crate::model::ModelError;
 use std::path::Path;
 
+/// The first bytes of every HDF5 file (the superblock's format signature).
+const HDF5_SIGNATURE: &[u8] = b"\x89HDF\r\n\x1a\n";
+
 /// Reads keys from a parsed TOML file and checks them: unknown keys, sections, numbers
 /// (required or with a default), integers and booleans. Every error is a [`ModelError`] naming
 /// the file, the full (dotted) key and the value as written, so a model file and a run file
@@ -32,7 +35,14 @@ impl<'a> TomlReader<'a> {
             Err(e) => return Err(fail(format!("cannot read {what}: {e}"))),
             Ok(_) => {}
         }
-        std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read {what}: {e}")))
+        let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read {what}: {e}")))?;
+        // A snapshot given for a run or model file: say so, not that it is no UTF-8.
+        if bytes.starts_with(HDF5_SIGNATURE) {
+            return Err(fail(format!(
+                "cannot read {what}: an HDF5 file (a snapshot?), not TOML; a run continues from a snapshot with --restart"
+            )));
+        }
+        String::from_utf8(bytes).map_err(|e| fail(format!("cannot read {what}: not UTF-8 text ({e})")))
     }
 
     /// Parse TOML text into a table. A syntax error is one line, `FILE:LINE:COL: not valid TOML:

@@ -191,7 +191,7 @@ impl Bound {
     }
 
     /// `in [0.1, 1000] km/s (why)`, for the error message.
-    fn describe(&self) -> String {
+    pub fn describe(&self) -> String {
         let (l, h) = (if self.lo_open { '(' } else { '[' }, if self.hi_open { ')' } else { ']' });
         let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
         format!("in {l}{}, {}{h}{unit} ({})", short(self.lo), short(self.hi), self.why)

@@ -47,13 +47,37 @@ pub struct InflowLog {
     pub rows: Vec<LogRow>,
 }
 
-/// The inflow radius a log's header names in its `mass_in_<R>kpc` column, and that column's
-/// index.
-fn inflow_radius_column(header: &[&str]) -> Option<(f64, usize)> {
-    header.iter().enumerate().find_map(|(i, h)| {
-        let r: f64 = h.strip_prefix("mass_in_")?.strip_suffix("kpc")?.parse().ok()?;
-        (r.is_finite() && r > 0.0).then_some((r, i))
-    })
+/// A log header's inflow columns: the `mass_in_<R>kpc` column (its index), the radius R it
+/// names (kpc) and the name of its Ṁ column, `mdot_in_<R>kpc_msun_per_gyr` with R as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InflowColumns {
+    pub mass_in: usize,
+    pub radius_kpc: f64,
+    pub mdot_name: String,
+}
+
+/// The inflow columns of a log's first line, split at commas; an error, naming the columns,
+/// when there is none, more than one, or one whose R is not a radius the run file allows.
+pub fn inflow_columns_of(header: &[&str]) -> Result<InflowColumns, String> {
+    let bound = &sim::config::INFLOW_RADIUS;
+    let mut found = Vec::new();
+    for (i, h) in header.iter().enumerate() {
+        let Some(text) = h.strip_prefix("mass_in_").and_then(|t| t.strip_suffix("kpc")) else { continue };
+        match text.parse::<f64>() {
+            Ok(r) if bound.contains(r) => found.push((i, text, r)),
+            _ => return Err(format!("column `{h}`: `{text}` is not an inflow radius, a number {}", bound.describe())),
+        }
+    }
+    match found[..] {
+        [(mass_in, text, radius_kpc)] => {
+            Ok(InflowColumns { mass_in, radius_kpc, mdot_name: format!("mdot_in_{text}kpc_msun_per_gyr") })
+        }
+        [] => Err("no column `mass_in_<R>kpc` (R in kpc, e.g. mass_in_1kpc)".into()),
+        _ => {
+            let names: Vec<&str> = found.iter().map(|&(i, _, _)| header[i]).collect();
+            Err(format!("more than one inflow radius: columns {}", names.join(", ")))
+        }
+    }
 }
 
 /// The time, Ṁ and mass-inside columns of a run's `log.csv` (written by `sim::run` or the grid
@@ -77,14 +101,13 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
         })
     };
     let it = column("time_gyr")?;
-    let (radius_kpc, iin) = inflow_radius_column(&header).ok_or_else(|| {
+    let cols = inflow_columns_of(&header).map_err(|why| {
         format!(
-            "{}: no column `mass_in_<R>kpc` (e.g. mass_in_1kpc) in the first line, so not a run's log.csv (give a \
-             run's output folder or the log.csv in it)",
+            "{}: {why} in the first line, so not a run's log.csv (give a run's output folder or the log.csv in it)",
             path.display()
         )
     })?;
-    let [mass_name, mdot_name] = sim::run::inflow_columns(radius_kpc);
+    let (radius_kpc, iin, mass_name, mdot_name) = (cols.radius_kpc, cols.mass_in, header[cols.mass_in], cols.mdot_name);
     let im = column(&mdot_name)?;
     let mut rows = Vec::new();
     for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
@@ -108,8 +131,7 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
             }
             Ok(x)
         };
-        let row =
-            LogRow { t_gyr: get(it, "time_gyr")?, mdot: get(im, &mdot_name)?, mass_inside: get(iin, &mass_name)? };
+        let row = LogRow { t_gyr: get(it, "time_gyr")?, mdot: get(im, &mdot_name)?, mass_inside: get(iin, mass_name)? };
         if let Some(prev) = rows.last().filter(|prev: &&LogRow| row.t_gyr <= prev.t_gyr) {
             return Err(format!(
                 // {:?}: 1e300, not its 301 digits.

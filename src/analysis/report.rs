@@ -12,9 +12,9 @@ use serde::Serialize;
 use sim::config::{BarGrowth, RunConfig};
 use sim::snapshot::Snapshot;
 
-/// Width of the annulus the inflow is measured in, in the inflow radius's units: 0.2 kpc at
-/// the paper's 1 kpc.
-pub const INFLOW_WIDTH: f64 = 0.2;
+/// Width of the annulus the one-snapshot inflow is measured in, a fraction of the inflow
+/// radius: 0.2 kpc at the paper's 1 kpc (on a grid at least [`inflow_annulus`]'s two cells).
+pub const INFLOW_WIDTH_FRACTION: f64 = 0.2;
 /// The inner region of a model with no inner Lindblad resonance, in the model's unit of length
 /// (1 kpc for S and A): the paper's inflow radius.
 pub const INNER_RADIUS_WITHOUT_ILR: f64 = 1.0;
@@ -108,6 +108,18 @@ pub struct FlowReport {
     pub shocks: Shocks,
 }
 
+/// The width of the annulus about `radius` that the one-snapshot inflow is measured in, kpc:
+/// [`INFLOW_WIDTH_FRACTION`] of it, and on a grid's snapshot (one particle per cell) at least
+/// two cells, or it may hold no cell centre at all (a polar mesh of 48 rings over ±8 kpc has
+/// none within 0.1 kpc of 1 kpc) and give no inflow.
+pub fn inflow_annulus(snap: &Snapshot, radius: f64) -> f64 {
+    let width = INFLOW_WIDTH_FRACTION * radius;
+    match sim::grid::written_by(snap) {
+        Ok((_, spec)) => width.max(2.0 * 2.0 * spec.half_width / spec.cells as f64),
+        Err(_) => width,
+    }
+}
+
 /// Measure a snapshot and decide its mode.
 pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowReport {
     let model = &ctx.model;
@@ -175,7 +187,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         bar_growth: config.bar_growth,
         particles: snap.pos.len(),
         inflow_radius_kpc: r_inflow,
-        accretion_rate: accretion_rate(snap, r_inflow, INFLOW_WIDTH * r_inflow),
+        accretion_rate: accretion_rate(snap, r_inflow, inflow_annulus(snap, r_inflow)),
         mass_inside_inflow_radius: mass_inside(snap, r_inflow),
         occupation: occ,
         shocks,

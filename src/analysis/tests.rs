@@ -194,6 +194,40 @@ fn a_steady_inflow_has_one_accretion_rate_at_every_radius_and_width() {
     }
 }
 
+/// The inflow columns a log names are read back: the radius the run wrote them with, to the
+/// bit, over the run file's range [0.01, 1000] kpc, and as written in a hand-made header
+/// (`1e-2`, `0.50`); a header with no radius, two radii, or one that is no radius the run file
+/// allows ([0.01, 1000] kpc), is refused, naming the columns.
+#[test]
+fn a_log_names_its_inflow_radius() {
+    use super::inflow::inflow_columns_of;
+    let header = |names: &[String]| {
+        let mut h = vec!["time_gyr".to_string(), "steps".into()];
+        h.extend(names.iter().cloned());
+        h
+    };
+    let mut r = 0.01;
+    while r <= 1000.0 {
+        for radius in [r, 0.1 + 0.2, (r * std::f64::consts::PI).min(1000.0)] {
+            let [mass, mdot] = sim::run::inflow_columns(radius);
+            let h = header(&[mass, mdot.clone()]);
+            let cols = inflow_columns_of(&h.iter().map(String::as_str).collect::<Vec<_>>()).unwrap();
+            assert_eq!((cols.mass_in, cols.radius_kpc, &cols.mdot_name), (2, radius, &mdot), "{h:?}");
+        }
+        r *= 1.37;
+    }
+    let of = |names: &[&str]| inflow_columns_of(names).map(|c| (c.radius_kpc, c.mdot_name));
+    assert_eq!(of(&["mass_in_1e-2kpc"]), Ok((0.01, "mdot_in_1e-2kpc_msun_per_gyr".into())));
+    assert_eq!(of(&["mass_in_0.50kpc"]), Ok((0.5, "mdot_in_0.50kpc_msun_per_gyr".into())));
+    assert!(of(&["mass_gas"]).unwrap_err().contains("no column `mass_in_<R>kpc`"));
+    for bad in ["x", "0", "-1", "inf", "NaN", "1e9", "1e-9"] {
+        let e = of(&["mass_gas", &format!("mass_in_{bad}kpc")]).unwrap_err();
+        assert!(e.contains(&format!("column `mass_in_{bad}kpc`: `{bad}` is not an inflow radius")), "{e}");
+    }
+    let two = of(&["mass_in_1kpc", "mass_in_0.5kpc"]).unwrap_err();
+    assert!(two.contains("more than one") && two.contains("mass_in_1kpc, mass_in_0.5kpc"), "{two}");
+}
+
 #[test]
 fn log_inflow_is_the_time_weighted_mean_of_the_rows() {
     use super::inflow::{inflow_windows, mean_inflow, InflowLog, LogRow};

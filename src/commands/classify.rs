@@ -163,14 +163,38 @@ pub fn row(r: &FlowReport, last: &str, width: usize) -> String {
     )
 }
 
+/// A table's column of a quantity measured at each row's inflow radius: its title, `what`
+/// followed by the radius when all rows share one, `what` and "R_in" when they do not, and the
+/// rows' cells, `value` formatted and, if the radii differ, each row's radius after it.
+pub fn inflow_column(what: &str, rows: &[(f64, Option<f64>)]) -> (String, Vec<String>) {
+    let short = sim::config::short;
+    let one = rows.windows(2).all(|w| w[0].0 == w[1].0);
+    let title = match rows.first() {
+        Some(&(r, _)) if one => format!("{what}{} kpc)", short(r)),
+        _ => format!("{what}R_in)"),
+    };
+    let cells = rows
+        .iter()
+        .map(|&(r, v)| match (v, one) {
+            (None, _) => "-".to_string(),
+            (Some(v), true) => format!("{v:.3e}"),
+            (Some(v), false) => format!("{v:.3e} ({} kpc)", short(r)),
+        })
+        .collect();
+    (title, cells)
+}
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
     crate::outln!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
-    let inside = format!("M(<{} kpc)", sim::config::short(r0.inflow_radius_kpc));
-    crate::outln!("({COLUMNS}; {inside} in M☉)");
-    crate::outln!("{}", column_titles(&inside, 12));
-    for (_, r) in reps {
-        crate::outln!("{}", row(r, &format!("{:.3e}", r.mass_inside_inflow_radius), 12));
+    let rows: Vec<(f64, Option<f64>)> =
+        reps.iter().map(|(_, r)| (r.inflow_radius_kpc, Some(r.mass_inside_inflow_radius))).collect();
+    let (inside, cells) = inflow_column("M(<", &rows);
+    let width = cells.iter().chain([&inside]).map(|c| c.chars().count()).max().unwrap_or(0).max(12);
+    crate::outln!("({COLUMNS}; {inside} in M☉, R_in the inflow radius)");
+    crate::outln!("{}", column_titles(&inside, width));
+    for ((_, r), cell) in reps.iter().zip(&cells) {
+        crate::outln!("{}", row(r, cell, width));
     }
 }
 
@@ -219,4 +243,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::outln!("  the shocks start on the major axis at {x:.2} kpc");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::inflow_column;
+
+    #[test]
+    fn an_inflow_column_names_its_radius_once_or_per_row() {
+        let (title, cells) = inflow_column("M(<", &[(1.0, Some(2.5e6)), (1.0, None)]);
+        assert_eq!((title.as_str(), cells), ("M(<1 kpc)", vec!["2.500e6".to_string(), "-".into()]));
+        // Rows at different radii (runs of a folder or a table measured apart) say each its own.
+        let (title, cells) = inflow_column("Ṁ(", &[(1.0, Some(2.5e6)), (0.125, Some(3.0e4))]);
+        assert_eq!(
+            (title.as_str(), cells),
+            ("Ṁ(R_in)", vec!["2.500e6 (1 kpc)".to_string(), "3.000e4 (0.125 kpc)".into()])
+        );
+    }
 }

@@ -227,9 +227,9 @@ fn slits(
         Slit::new(a, b)
             .ok_or_else(|| anyhow::anyhow!("{run}: no slit from {a:?} to {b:?} kpc (a shock position not finite)"))
     };
-    let slit1 = slit_at([x1, y_shock - 1.0], [x1, y_shock + 1.0])?;
     let frame = if inertial { "inertial velocities" } else { "bar frame" };
     if figs[0] != 0 {
+        let slit1 = slit_at([x1, y_shock - 1.0], [x1, y_shock + 1.0])?;
         let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let f1 = out.join(format!("fig{}.png", figs[0]));
         slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock, x = {x1:.2} kpc ({frame})"), &f1)?;

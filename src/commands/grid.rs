@@ -14,7 +14,7 @@ use crate::analysis::smoothing::Smoother;
 use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
-use sim::config::RunConfig;
+use sim::config::{short, RunConfig};
 use sim::grid::polar::PolarGrid;
 use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, Mesh, INNER_FLOOR, MAX_CFL, MIN_CFL, MIN_HALF_WIDTH};
 use sim::snapshot::{snapshot_path, write_snapshot, Snapshot};
@@ -173,6 +173,7 @@ fn continue_grid<G: GridSolver>(
     out: &Path,
     mut each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
+    check_inflow_radius(&grid)?;
     let every = config.output.every;
     // A start from a snapshot lies on the output grid (`check_time_and_growth`), as t_end does.
     let first = config.output_number(grid.time() * GYR_PER_TIME_UNIT);
@@ -194,6 +195,21 @@ fn continue_grid<G: GridSolver>(
         last = Some(r);
     }
     last.ok_or_else(|| input_error(format!("no output time between the start and t_end = {} Gyr", config.t_end)))
+}
+
+/// The grid measures the inflow on the cells whose centres lie inside the run file's
+/// `inflow_radius`: a circle round no cell centre would log no gas and no inflow, and one
+/// reaching past the grid's edge the flow through the box. Both are refused, naming the radius.
+fn check_inflow_radius(grid: &impl GridSolver) -> anyhow::Result<()> {
+    let (r, edge) = (grid.inflow_radius(), grid.outer_radius());
+    let why = if grid.mass_inside(r) == 0.0 {
+        "holds no cell centre of this grid: make it larger, or the cells smaller"
+    } else if r >= edge {
+        "reaches the grid's edge: make it smaller, or the box larger"
+    } else {
+        return Ok(());
+    };
+    Err(input_error(format!("inflow_radius = {} kpc {why} (the grid reaches to {} kpc)", short(r), short(edge))))
 }
 
 /// The grid of `spec` at the time of SPH snapshot `snap` (read from `label`): inside `within`

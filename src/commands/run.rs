@@ -5,6 +5,7 @@
 
 use super::{run_folder, sim_error};
 use crate::error::input_error;
+use sim::config::short;
 use sim::run::{Progress, Simulation};
 use sim::snapshot::list_snapshots;
 use std::io::IsTerminal;
@@ -162,6 +163,18 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
                 sim.config.output.every
             )));
         }
+        // Nor the inflow radius its log's columns are named by (with --overwrite too: the
+        // folder's earlier snapshots and rows would be at another radius than the new ones).
+        let now = sim.config.inflow_radius();
+        if let Some(logged) = logged_inflow_radius(&out.join("log.csv")).filter(|&r| r != now) {
+            return Err(input_error(format!(
+                "{}: a restart in its own folder continues its log, whose inflow columns are at R = {} kpc, so \
+                 inflow_radius cannot change ({} kpc now); restart into another --out",
+                out.join("log.csv").display(),
+                short(logged),
+                short(now)
+            )));
+        }
         list_snapshots(out).into_iter().filter(|p| number(p).is_some_and(|k| k > index)).collect()
     } else {
         run_folder::run_files(out)
@@ -208,4 +221,13 @@ fn print_parameters(sim: &Simulation) {
         sim.n_all(),
         sim::hydro::n0(sim.config.zeta)
     );
+}
+
+/// The inflow radius a log's first line names (kpc), if it is a run's log.
+fn logged_inflow_radius(log: &Path) -> Option<f64> {
+    use std::io::BufRead;
+    let mut first = String::new();
+    std::io::BufReader::new(std::fs::File::open(log).ok()?).read_line(&mut first).ok()?;
+    let header: Vec<&str> = first.trim_end().split(',').collect();
+    crate::analysis::inflow::inflow_columns_of(&header).ok().map(|c| c.radius_kpc)
 }

@@ -241,14 +241,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 pub fn print_table(table: &[Row]) {
-    let r_in = sim::config::short(table.first().map_or(sim::config::INFLOW_RADIUS_KPC, |r| r.report.inflow_radius_kpc));
-    let mdot = format!("Ṁ({r_in}kpc)");
+    let rows: Vec<(f64, Option<f64>)> =
+        table.iter().map(|r| (r.report.inflow_radius_kpc, r.mean_accretion_rate)).collect();
+    let (mdot, cells) = super::classify::inflow_column("Ṁ(", &rows);
+    let w = cells.iter().chain([&mdot]).map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     crate::outln!(
-        "({}; {mdot}: mean inflow through {r_in} kpc over the run's second half, M☉/Gyr)",
+        "({}; {mdot}: mean inflow through the run's inflow radius R_in over its second half, M☉/Gyr)",
         super::classify::COLUMNS
     );
     crate::outln!(
-        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>10}",
+        "{:<5} {:>5} {:>6} {:>4} {:>5}  {:<10} {:<21} {:>5} {:>5} {:>6} {:>6} {:>6} {:>w$}",
         "run",
         "c_s",
         "recyc",
@@ -263,11 +265,11 @@ pub fn print_table(table: &[Row]) {
         "start",
         mdot
     );
-    for r in table {
+    for (r, cell) in table.iter().zip(&cells) {
         let p = &r.report;
         let mode = super::classify::mode_label(p);
         crate::outln!(
-            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>10}",
+            "{:<5} {:>5.1} {:>6} {:>4.1} {:>5.2}  {:<10} {:<21} {:>5.2} {:>5.2} {:>5.0}° {:>6} {:>6} {:>w$}",
             r.run,
             p.sound_speed,
             if p.recycling { "yes" } else { "no" },
@@ -281,7 +283,7 @@ pub fn print_table(table: &[Row]) {
             kpc_or_dash(p.shock_offset_kpc),
             kpc_or_dash(p.shocks.major_axis_start_kpc),
             // The log's mean or nothing: the one-snapshot estimate is a different quantity.
-            r.mean_accretion_rate.map_or("-".to_string(), |m| format!("{m:.3e}"))
+            cell
         );
     }
 }

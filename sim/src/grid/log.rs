@@ -4,10 +4,10 @@
 //! within one grid step) and one at every snapshot time.
 //!
 //! The inflow through the inflow radius (the run file's `inflow_radius`, 1 kpc unless set) is
-//! measured on the cells whose centres lie inside it: the scheme
-//! is conservative, so what their mass gains between two rows, less what recycling (eq. 5) added
-//! to them, crossed the boundary of that region. (The density floor, 1e-8 of the largest initial
-//! Σ, is not counted; the gas at 1 kpc is many orders above it.)
+//! measured on the cells whose centres lie inside it: the scheme is conservative, so what their
+//! mass gains between two rows, less what recycling (eq. 5) added to them, crossed the boundary
+//! of that region. (The density floor, 1e-8 of the largest initial Σ, is not counted; the gas
+//! at 1 kpc in the paper's runs is many orders above it.)
 
 use super::GridSolver;
 use crate::config::RunConfig;

@@ -30,8 +30,9 @@
 //! **Snapshots** (in `grid/snapshot.rs`): the grid's `/Parameters`, and the runs that start
 //! from a snapshot, a grid's continued or an SPH run carried on.
 //!
-//! **Log** (in `grid/log.rs`): `log.csv` with the gas mass inside 1 kpc and the inflow through
-//! it, the columns `barflow inflow` reads from an SPH run's log.
+//! **Log** (in `grid/log.rs`): `log.csv` with the gas mass inside the inflow radius (1 kpc
+//! unless the run file sets `inflow_radius`) and the inflow through it, the columns `barflow
+//! inflow` reads from an SPH run's log.
 //!
 //! Units are the simulator's: kpc, km/s, M☉/kpc², time in kpc/(km/s).
 
@@ -223,6 +224,9 @@ pub trait GridSolver {
     fn mass_inside(&self, radius: f64) -> f64;
     /// Radius of the logged inflow, kpc.
     fn inflow_radius(&self) -> f64;
+    /// Radius of the largest circle about the centre that lies on the interior cells, kpc
+    /// (the box's half-width; the outer edge of the rings).
+    fn outer_radius(&self) -> f64;
     /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
     /// the inflow radius since this grid was made, M☉; the log takes it out of the change of
     /// the mass inside to leave the inflow.
@@ -527,6 +531,10 @@ impl GridSolver for Grid {
 
     fn inflow_radius(&self) -> f64 {
         self.inflow_radius
+    }
+
+    fn outer_radius(&self) -> f64 {
+        self.half_width
     }
 
     fn recycled_inside(&self) -> f64 {
