@@ -1,4 +1,4 @@
-//! Smoothing, slits and inflow against analytic fields on constructed particle sets.
+//! Smoothing, slits, inflow and the central disc against analytic fields on constructed particle sets.
 
 use super::fields::GridField;
 use super::inflow::accretion_rate;
@@ -410,4 +410,41 @@ fn the_four_one_radius_is_the_innermost_four_one_crossing() {
     assert!(outer > r41 + 0.3, "4/1 crossings {r41} to {outer} kpc");
     ctx.families.families.retain(|f| f.name != FamilyName::FourOne);
     assert_eq!(ctx.four_one_radius(), uhr);
+}
+
+/// A model without an ILR has no inner region from its resonances: its central gas is that
+/// inside 1 kpc times the model's unit of length. Model A-no-ILR an eighth the size, with gas
+/// laid out an eighth the size, must find the full-size model's central disc: the same angle,
+/// elongation and verdict. The gas is dense along the bar inside 1 kpc and across it beyond,
+/// so a region left at 1 kpc for the small galaxy (all of its gas) finds another disc.
+#[test]
+fn a_model_without_an_ilr_an_eighth_the_size_has_the_scaled_central_disc() {
+    use super::report::{analyse, ModelContext};
+    let full_model =
+        orbits::Model::from_file(format!("{}/data/models/A-no-ILR.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut full = lattice(0.05, 3.0, |x, y| [-30.0 * y, 30.0 * x]);
+    for (p, sigma) in full.pos.iter().zip(full.density.iter_mut()) {
+        let (r, along) = (p[0].hypot(p[1]), if p[0].hypot(p[1]) < 1.0 { p[1] } else { p[0] });
+        if r < 3.0 {
+            *sigma *= 1.0 + 5.0 * (-(along / 0.2).powi(2)).exp();
+        }
+    }
+    let mut small = full.clone();
+    for i in 0..small.pos.len() {
+        small.pos[i] = small.pos[i].map(|x| x / 8.0);
+        small.vel[i] = small.vel[i].map(|v| v / 8.0);
+        small.mass[i] /= 64.0;
+        small.h[i] /= 8.0;
+    }
+    let config = sim::config::RunConfig::default();
+    let report = |snap: &Snapshot, model: &orbits::Model| analyse(snap, &config, &ModelContext::new(model));
+    let (a, b) = (report(&full, &full_model), report(&small, &full_model.scaled(0.125, 1.0)));
+    assert!(a.inner_disk_orientation_deg < 5.0 && a.inner_disk_elongation > 0.2, "{a:?}");
+    assert_eq!((a.mode, a.unsettled_because), (b.mode, b.unsettled_because));
+    for (what, x, y) in [
+        ("angle", a.inner_disk_orientation_deg, b.inner_disk_orientation_deg),
+        ("elongation", a.inner_disk_elongation, b.inner_disk_elongation),
+    ] {
+        assert!((x - y).abs() < 1e-9, "{what}: {x} against {y}");
+    }
 }
