@@ -151,7 +151,7 @@ fn table1_rows_hold_the_papers_mode_the_verdict_and_the_logs_inflow() {
         let (t_end, m_end) = *rows.last().unwrap();
         let (t_half, m_half) = *rows.iter().rev().find(|r| r.0 <= 0.5 * t_end).unwrap();
         let want = (m_end - m_half) / (t_end - t_half);
-        let got = row["mean_accretion_rate"].as_f64().unwrap();
+        let got = row["mean_accretion_rate_msun_per_gyr"].as_f64().unwrap();
         assert!((got - want).abs() < 1e-6 * m_end, "{run}: table Ṁ {got:e} against the log's ΔM/Δt {want:e}");
     }
 }
@@ -171,10 +171,10 @@ fn inflow_conserves_mass(dir: &Path) {
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
     for p in w.windows(2) {
         let dt = f(&p[1], "t_to_gyr") - f(&p[0], "t_to_gyr");
-        let dm = f(&p[1], "mass_inside_inflow_radius") - f(&p[0], "mass_inside_inflow_radius");
+        let dm = f(&p[1], "mass_inside_inflow_radius_msun") - f(&p[0], "mass_inside_inflow_radius_msun");
         let flux = f(&p[1], "mdot_msun_per_gyr") * dt;
         assert!(
-            (flux - dm).abs() < 1e-6 * f(&p[1], "mass_inside_inflow_radius"),
+            (flux - dm).abs() < 1e-6 * f(&p[1], "mass_inside_inflow_radius_msun"),
             "window {:?}: Ṁ dt = {flux:.6e}, ΔM = {dm:.6e}",
             p[1]
         );
@@ -182,7 +182,7 @@ fn inflow_conserves_mass(dir: &Path) {
     let m0 = common::log_columns(dir, &["mass_in_1kpc"])[0][0];
     assert_eq!(f(&w[0], "t_from_gyr"), 0.0, "{w:?}");
     let inflow: f64 = w.iter().map(|v| f(v, "mdot_msun_per_gyr") * (f(v, "t_to_gyr") - f(v, "t_from_gyr"))).sum();
-    let dm = f(&w[w.len() - 1], "mass_inside_inflow_radius") - m0;
+    let dm = f(&w[w.len() - 1], "mass_inside_inflow_radius_msun") - m0;
     assert!((inflow - dm).abs() < 1e-6 * m0, "∫Ṁ dt = {inflow:.6e}, ΔM = {dm:.6e} since t = 0");
     // The first 0.1 Gyr, while the bar grows and the gas first falls in, carry net inflow.
     assert!(f(&w[0], "mdot_msun_per_gyr") > 0.0, "{w:?}");
@@ -322,7 +322,7 @@ fn the_restart_experiment_of_fig6() {
     assert!(f(&recycled, "x2_mass_fraction") > f(&recycled, "x1_inner_mass_fraction"), "{recycled}");
     assert_eq!(kept["mode"], "on-axis", "{kept}");
     assert!(f(&kept, "x1_inner_mass_fraction") > f(&kept, "x2_mass_fraction"), "{kept}");
-    let inside = |v: &Value| f(v, "mass_inside_inflow_radius");
+    let inside = |v: &Value| f(v, "mass_inside_inflow_radius_msun");
     assert!(inside(&recycled) < 0.25 * inside(&kept), "recycled {recycled}\nkept {kept}");
 }
 
@@ -385,8 +385,8 @@ fn the_gas_inside_the_outer_ilr_seeds_the_x2_disc() {
         (full.join().unwrap(), annulus.join().unwrap())
     });
     let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
-    assert!(f(&full0, "mass_inside_inflow_radius") > 0.0, "{full0}");
-    assert_eq!(f(&annulus0, "mass_inside_inflow_radius"), 0.0, "{annulus0}");
+    assert!(f(&full0, "mass_inside_inflow_radius_msun") > 0.0, "{full0}");
+    assert_eq!(f(&annulus0, "mass_inside_inflow_radius_msun"), 0.0, "{annulus0}");
     assert_eq!(full["mode"], "off-axis", "{full}");
     assert!(f(&full, "x2_mass_fraction") > f(&full, "x1_inner_mass_fraction"), "{full}");
     assert!(f(&full, "inner_disk_orientation_deg") > 45.0, "{full}");
@@ -482,7 +482,7 @@ fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
     let same_64th = |what: &str, x: f64, y: f64, tol: f64| {
         assert!(x != 0.0 && (x - 64.0 * y).abs() <= tol * x.abs(), "{what}: {x} against 64 × {y}");
     };
-    for k in ["accretion_rate", "mass_inside_inflow_radius"] {
+    for k in ["accretion_rate_msun_per_gyr", "mass_inside_inflow_radius_msun"] {
         same_64th(k, f(&a, k), f(&b, k), 1e-12);
     }
     let logged = |d: &Path, r: &str| {

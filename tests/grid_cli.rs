@@ -37,8 +37,10 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     for (w, snap) in windows.iter().zip(&snaps[1..]) {
         let out = barflow_ok(&["classify", snap.to_str().unwrap(), "--json"]);
         let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-        let (logged, counted) =
-            (w["mass_inside_inflow_radius"].as_f64().unwrap(), v["mass_inside_inflow_radius"].as_f64().unwrap());
+        let (logged, counted) = (
+            w["mass_inside_inflow_radius_msun"].as_f64().unwrap(),
+            v["mass_inside_inflow_radius_msun"].as_f64().unwrap(),
+        );
         assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
         assert!(w["mdot_msun_per_gyr"].as_f64().unwrap().is_finite());
     }
@@ -63,7 +65,7 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
         })
         .count();
     let expect = 1e6 * cells_inside as f64 * dx * dx;
-    let got = v0["mass_inside_inflow_radius"].as_f64().unwrap();
+    let got = v0["mass_inside_inflow_radius_msun"].as_f64().unwrap();
     assert!((got - expect).abs() < 1e-9 * expect, "{got} vs {expect}");
     // The snapshot itself, as the module doc says: one particle per cell centre, mass Σ0 dx²,
     // density Σ0 and h = ζ dx (ζ = 1.2 in S-2), on circular orbits: v_R = 0.
@@ -126,14 +128,14 @@ fn a_polar_grid_run_writes_snapshots_that_classify_reads() {
     let v0 = classify(0);
     assert_eq!(v0["particles"].as_u64(), Some(s0.pos.len() as u64));
     let expect = 1e6 * std::f64::consts::PI * (1.0 - 0.0625);
-    let got = v0["mass_inside_inflow_radius"].as_f64().unwrap();
+    let got = v0["mass_inside_inflow_radius_msun"].as_f64().unwrap();
     assert!((got / expect - 1.0).abs() < 1e-9, "mass inside 1 kpc at t = 0: {got} vs {expect}");
     let out = barflow_ok(&["inflow", d, "--window", "0.05", "--json"]);
     let windows: Value = serde_json::from_slice(&out.stdout).unwrap();
     for (k, w) in windows.as_array().unwrap().iter().enumerate() {
         let (logged, counted) = (
-            w["mass_inside_inflow_radius"].as_f64().unwrap(),
-            classify(k + 1)["mass_inside_inflow_radius"].as_f64().unwrap(),
+            w["mass_inside_inflow_radius_msun"].as_f64().unwrap(),
+            classify(k + 1)["mass_inside_inflow_radius_msun"].as_f64().unwrap(),
         );
         assert!((logged / counted - 1.0).abs() < 1e-6, "at {}: log {logged}, snapshot {counted}", w["t_to_gyr"]);
     }
@@ -665,7 +667,7 @@ fn the_grid_box_follows_the_model_size() {
         for k in ["x2_mass_fraction", "x1_inner_mass_fraction"] {
             assert!((va[k].as_f64().unwrap() - vb[k].as_f64().unwrap()).abs() < 1e-9, "{mesh}: {k}: {va}\n{vb}");
         }
-        for (k, x, y) in [("accretion_rate", &va, &vb), ("mass_inside_inflow_radius", &va, &vb)] {
+        for (k, x, y) in [("accretion_rate_msun_per_gyr", &va, &vb), ("mass_inside_inflow_radius_msun", &va, &vb)] {
             let (x, y) = (x[k].as_f64().unwrap(), y[k].as_f64().unwrap());
             assert!(x != 0.0 && (x - 64.0 * y).abs() < 1e-9 * x.abs(), "{mesh}: {k}: {x} against 64 × {y}");
         }

@@ -157,7 +157,7 @@ pub struct InflowWindow {
     /// Net inflow over the window divided by its length, M☉/Gyr.
     pub mdot_msun_per_gyr: f64,
     /// Gas mass inside the inflow radius at the window's end, M☉.
-    pub mass_inside_inflow_radius: f64,
+    pub mass_inside_inflow_radius_msun: f64,
 }
 
 /// The time-weighted mean of Ṁ over the rows with t_from < t ≤ t_to (each row's Ṁ holds since
@@ -183,7 +183,7 @@ pub fn mean_inflow(log: &InflowLog, t_from: f64, t_to: f64) -> Option<InflowWind
         t_to_gyr: last.t_gyr,
         inflow_radius_kpc: log.radius_kpc,
         mdot_msun_per_gyr: mass / time,
-        mass_inside_inflow_radius: last.mass_inside,
+        mass_inside_inflow_radius_msun: last.mass_inside,
     })
 }
 

@@ -101,9 +101,9 @@ pub struct FlowReport {
     /// 1 kpc unless set (the run log's too).
     pub inflow_radius_kpc: f64,
     /// Inward mass flux through the inflow radius, M☉/Gyr.
-    pub accretion_rate: f64,
+    pub accretion_rate_msun_per_gyr: f64,
     /// Gas mass inside the inflow radius, M☉.
-    pub mass_inside_inflow_radius: f64,
+    pub mass_inside_inflow_radius_msun: f64,
     pub occupation: Option<Occupation>,
     pub shocks: Shocks,
 }
@@ -187,8 +187,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         bar_growth: config.bar_growth,
         particles: snap.pos.len(),
         inflow_radius_kpc: r_inflow,
-        accretion_rate: accretion_rate(snap, r_inflow, inflow_annulus(snap, r_inflow)),
-        mass_inside_inflow_radius: mass_inside(snap, r_inflow),
+        accretion_rate_msun_per_gyr: accretion_rate(snap, r_inflow, inflow_annulus(snap, r_inflow)),
+        mass_inside_inflow_radius_msun: mass_inside(snap, r_inflow),
         occupation: occ,
         shocks,
     }

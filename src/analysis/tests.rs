@@ -237,7 +237,7 @@ fn log_inflow_is_the_time_weighted_mean_of_the_rows() {
     let rows = InflowLog { radius_kpc: 0.5, rows };
     let w = mean_inflow(&rows, 0.0, 0.3).unwrap();
     assert!((w.mdot_msun_per_gyr - (10.0 * 0.1 + 40.0 * 0.2) / 0.3).abs() < 1e-12, "{w:?}");
-    assert_eq!((w.t_to_gyr, w.mass_inside_inflow_radius, w.inflow_radius_kpc), (0.3, 10.0, 0.5));
+    assert_eq!((w.t_to_gyr, w.mass_inside_inflow_radius_msun, w.inflow_radius_kpc), (0.3, 10.0, 0.5));
     let all = inflow_windows(&rows, 0.2);
     assert_eq!(all.len(), 2, "{all:?}");
     // Windows (0, 0.2] and (0.2, 0.4]: the row at 0.3 belongs to the first window that holds its end.

@@ -188,7 +188,7 @@ fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
     crate::outln!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
     let rows: Vec<(f64, Option<f64>)> =
-        reps.iter().map(|(_, r)| (r.inflow_radius_kpc, Some(r.mass_inside_inflow_radius))).collect();
+        reps.iter().map(|(_, r)| (r.inflow_radius_kpc, Some(r.mass_inside_inflow_radius_msun))).collect();
     let (inside, cells) = inflow_column("M(<", &rows);
     let width = cells.iter().chain([&inside]).map(|c| c.chars().count()).max().unwrap_or(0).max(12);
     crate::outln!("({COLUMNS}; {inside} in M☉, R_in the inflow radius)");
@@ -236,8 +236,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let r = sim::config::short(rep.inflow_radius_kpc);
     crate::outln!(
         "  accretion through {r} kpc: {:.3e} M☉/Gyr; gas inside {r} kpc: {:.3e} M☉",
-        rep.accretion_rate,
-        rep.mass_inside_inflow_radius
+        rep.accretion_rate_msun_per_gyr,
+        rep.mass_inside_inflow_radius_msun
     );
     if let Some(x) = rep.shocks.major_axis_start_kpc {
         crate::outln!("  the shocks start on the major axis at {x:.2} kpc");

@@ -79,7 +79,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             w.t_from_gyr,
             w.t_to_gyr,
             w.mdot_msun_per_gyr,
-            w.mass_inside_inflow_radius
+            w.mass_inside_inflow_radius_msun
         );
     }
     Ok(())

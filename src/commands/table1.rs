@@ -66,7 +66,7 @@ pub struct Row {
     /// Mass accretion rate through the inflow radius (`report.inflow_radius_kpc`, the paper's
     /// 1 kpc unless set), M☉/Gyr, averaged over the second half of the
     /// run from its log (the single-snapshot estimate in `report` is noisier).
-    pub mean_accretion_rate: Option<f64>,
+    pub mean_accretion_rate_msun_per_gyr: Option<f64>,
     #[serde(flatten)]
     pub report: FlowReport,
 }
@@ -213,7 +213,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::with_match(&model, orbit_match));
         let report = analyse(&snap, &config, ctx);
         let mode = name_of(report.mode);
-        let mean_accretion_rate = snap_path.parent().and_then(mean_accretion_from_log);
+        let mean_accretion_rate_msun_per_gyr = snap_path.parent().and_then(mean_accretion_from_log);
         table.push(Row {
             agrees: mode == paper_mode,
             run,
@@ -221,7 +221,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             wall_seconds,
             snapshot: snap_path,
             grid: args.grid.used(),
-            mean_accretion_rate,
+            mean_accretion_rate_msun_per_gyr,
             report,
         });
     }
@@ -242,7 +242,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 pub fn print_table(table: &[Row]) {
     let rows: Vec<(f64, Option<f64>)> =
-        table.iter().map(|r| (r.report.inflow_radius_kpc, r.mean_accretion_rate)).collect();
+        table.iter().map(|r| (r.report.inflow_radius_kpc, r.mean_accretion_rate_msun_per_gyr)).collect();
     let (mdot, cells) = super::classify::inflow_column("Ṁ(", &rows);
     let w = cells.iter().chain([&mdot]).map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     crate::outln!(
