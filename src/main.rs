@@ -28,7 +28,7 @@ enum Command {
     Run(commands::run::Args),
     /// Call a snapshot's flow off-axis, on-axis or unsettled, with the evidence.
     Classify(commands::classify::Args),
-    /// Mass accretion rate through R = 1 kpc (or the run's `inflow_radius`) over time windows of a run (from its log).
+    /// Mass accretion rate through the run's inflow radius (1 kpc unless set) over time windows of a run (from its log).
     Inflow(commands::inflow::Args),
     /// The nuclear disc's angular-momentum budget: mass, m=2 shape and the bar's torque on it.
     Nuclear(commands::nuclear::Args),

@@ -393,7 +393,7 @@ fn a_snapshot_for_a_run_or_model_file_is_called_one() {
         (vec!["run", snap, "--out", out.to_str().unwrap()], "cannot read run file"),
         (vec!["resonances", snap], "cannot read model file"),
     ] {
-        expect_input_error(&args, &[snap, what, "an HDF5 file (a snapshot?)", "--restart"]);
+        expect_input_error(&args, &[snap, what, "an HDF5 file (a snapshot?), not TOML"]);
     }
 }
 

@@ -478,12 +478,13 @@ fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
         assert!((x - 8.0 * y).abs() < 1e-9 * x, "{what}: {x} kpc against 8 × {y}");
     }
     assert_eq!((f(&a, "inflow_radius_kpc"), f(&b, "inflow_radius_kpc")), (1.0, 0.125));
-    // Exact but for the sums' rounding from the snapshot; to the log's 10 digits from the log.
+    // From the snapshots exactly (the run scales bit for bit, and so do the sums); from the log
+    // to its 10 printed digits.
     let same_64th = |what: &str, x: f64, y: f64, tol: f64| {
         assert!(x != 0.0 && (x - 64.0 * y).abs() <= tol * x.abs(), "{what}: {x} against 64 × {y}");
     };
     for k in ["accretion_rate_msun_per_gyr", "mass_inside_inflow_radius_msun"] {
-        same_64th(k, f(&a, k), f(&b, k), 1e-12);
+        same_64th(k, f(&a, k), f(&b, k), 0.0);
     }
     let logged = |d: &Path, r: &str| {
         common::log_columns(d, &[&format!("mass_in_{r}kpc"), &format!("mdot_in_{r}kpc_msun_per_gyr")])

@@ -667,21 +667,58 @@ fn the_grid_box_follows_the_model_size() {
         for k in ["x2_mass_fraction", "x1_inner_mass_fraction"] {
             assert!((va[k].as_f64().unwrap() - vb[k].as_f64().unwrap()).abs() < 1e-9, "{mesh}: {k}: {va}\n{vb}");
         }
-        for (k, x, y) in [("accretion_rate_msun_per_gyr", &va, &vb), ("mass_inside_inflow_radius_msun", &va, &vb)] {
-            let (x, y) = (x[k].as_f64().unwrap(), y[k].as_f64().unwrap());
+        for k in ["accretion_rate_msun_per_gyr", "mass_inside_inflow_radius_msun"] {
+            let (x, y) = (va[k].as_f64().unwrap(), vb[k].as_f64().unwrap());
             assert!(x != 0.0 && (x - 64.0 * y).abs() < 1e-9 * x.abs(), "{mesh}: {k}: {x} against 64 × {y}");
         }
     }
-    // A circle round no cell centre, or out to the box's edge, measures nothing: refused.
+    // A circle within a cell of the centre (the polar mesh: within its wall and first ring), or
+    // out to the box's edge, measures nothing: refused before anything is written or removed,
+    // even with --overwrite over a run (which it removed first), and by table1 --grid before
+    // any run.
     let dir = fresh_scratch("grid/eighth-refused");
-    for (radius, why) in [("0.1", "holds no cell centre"), ("8", "reaches the grid's edge")] {
-        let out = dir.join(radius);
+    let kept = dir.join("kept");
+    grid_run_of_s2(&kept, &["--cells", "48", "--set", "t_end=0.05", "--set", "output.every=0.05"]);
+    let state = |d: &Path| (std::fs::read(d.join("log.csv")).unwrap(), sim::snapshot::list_snapshots(d));
+    let before = state(&kept);
+    for (mesh, radius, why) in [
+        ("cartesian", "0.3", "of the centre"),
+        ("polar", "0.5", "of the centre"),
+        ("cartesian", "8", "reaches the grid's edge"),
+    ] {
         let set = format!("inflow_radius={radius}");
-        let o =
-            barflow(&["grid", "data/runs/S-2.toml", "--out", out.to_str().unwrap(), "--cells", "48", "--set", &set]);
+        let o = barflow(&[
+            "grid",
+            "data/runs/S-2.toml",
+            "--mesh",
+            mesh,
+            "--out",
+            kept.to_str().unwrap(),
+            "--overwrite",
+            "--cells",
+            "48",
+            "--set",
+            &set,
+        ]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains(&format!("inflow_radius = {radius} kpc")) && err.contains(why), "{err}");
-        assert!(!out.join("log.csv").exists() && !out.join("snapshot_0000.hdf5").exists(), "{radius}: wrote a run");
+        assert!(err.contains(&format!("inflow_radius = {radius} kpc")) && err.contains(why), "{mesh}: {err}");
+        assert!(state(&kept) == before, "{mesh}, {radius} kpc: the refused run changed the folder");
     }
+    let table = dir.join("table1");
+    let o = barflow(&[
+        "table1",
+        "--grid",
+        "48",
+        "--only",
+        "S-2",
+        "--set",
+        "inflow_radius=0.3",
+        "--out",
+        table.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("S-2.toml") && err.contains("inflow_radius = 0.3 kpc"), "{err}");
+    assert!(!table.join("S-2").exists(), "table1 made a run folder");
 }

@@ -5,7 +5,7 @@ use crate::model::ModelError;
 use std::path::Path;
 
 /// The first bytes of every HDF5 file (the superblock's format signature).
-const HDF5_SIGNATURE: &[u8] = b"\x89HDF\r\n\x1a\n";
+pub const HDF5_SIGNATURE: &[u8] = b"\x89HDF\r\n\x1a\n";
 
 /// Reads keys from a parsed TOML file and checks them: unknown keys, sections, numbers
 /// (required or with a default), integers and booleans. Every error is a [`ModelError`] naming
@@ -35,13 +35,16 @@ impl<'a> TomlReader<'a> {
             Err(e) => return Err(fail(format!("cannot read {what}: {e}"))),
             Ok(_) => {}
         }
-        let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read {what}: {e}")))?;
-        // A snapshot given for a run or model file: say so, not that it is no UTF-8.
-        if bytes.starts_with(HDF5_SIGNATURE) {
-            return Err(fail(format!(
-                "cannot read {what}: an HDF5 file (a snapshot?), not TOML; a run continues from a snapshot with --restart"
-            )));
+        // A snapshot given for a run or model file: say so, not that it is no UTF-8 (from its
+        // first bytes, not the whole of a 50 MB file).
+        let mut head = [0u8; 8];
+        let n = std::fs::File::open(path)
+            .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
+            .map_err(|e| fail(format!("cannot read {what}: {e}")))?;
+        if head[..n] == *HDF5_SIGNATURE {
+            return Err(fail(format!("cannot read {what}: an HDF5 file (a snapshot?), not TOML")));
         }
+        let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read {what}: {e}")))?;
         String::from_utf8(bytes).map_err(|e| fail(format!("cannot read {what}: not UTF-8 text ({e})")))
     }
 

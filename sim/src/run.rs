@@ -45,7 +45,7 @@ pub(crate) mod restart;
 mod slots;
 
 use active::density_of;
-pub use log::inflow_columns;
+pub use log::{inflow_columns, inflow_columns_named};
 pub use restart::{model_and_config, require_before_t_end};
 
 /// Why a run stopped.

@@ -70,7 +70,8 @@ pub fn inflow_columns_of(header: &[&str]) -> Result<InflowColumns, String> {
     }
     match found[..] {
         [(mass_in, text, radius_kpc)] => {
-            Ok(InflowColumns { mass_in, radius_kpc, mdot_name: format!("mdot_in_{text}kpc_msun_per_gyr") })
+            let [_, mdot_name, _] = sim::run::inflow_columns_named(text);
+            Ok(InflowColumns { mass_in, radius_kpc, mdot_name })
         }
         [] => Err("no column `mass_in_<R>kpc` (R in kpc, e.g. mass_in_1kpc)".into()),
         _ => {
@@ -162,9 +163,8 @@ pub struct InflowWindow {
 
 /// The time-weighted mean of Ṁ over the rows with t_from < t ≤ t_to (each row's Ṁ holds since
 /// the previous row), i.e. the net mass that crossed the inflow radius in the window per unit
-/// time. The
-/// window reported runs from the row before the first of them to the last, the time it covers
-/// (t_from itself where the rows fall on it).
+/// time. The window reported runs from the row before the first of them to the last, the time
+/// it covers (t_from itself where the rows fall on it).
 pub fn mean_inflow(log: &InflowLog, t_from: f64, t_to: f64) -> Option<InflowWindow> {
     let (mut mass, mut time, mut first, mut last) = (0.0, 0.0, None, None);
     for w in log.rows.windows(2) {

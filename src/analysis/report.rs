@@ -16,7 +16,7 @@ use sim::snapshot::Snapshot;
 /// radius: 0.2 kpc at the paper's 1 kpc (on a grid at least [`inflow_annulus`]'s two cells).
 pub const INFLOW_WIDTH_FRACTION: f64 = 0.2;
 /// The inner region of a model with no inner Lindblad resonance, in the model's unit of length
-/// (1 kpc for S and A): the paper's inflow radius.
+/// (1 kpc for A-no-ILR): the paper's inflow radius.
 pub const INNER_RADIUS_WITHOUT_ILR: f64 = 1.0;
 /// How gas is matched to the closed orbits: samples per orbit, and which candidate is taken.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -110,8 +110,8 @@ pub struct FlowReport {
 
 /// The width of the annulus about `radius` that the one-snapshot inflow is measured in, kpc:
 /// [`INFLOW_WIDTH_FRACTION`] of it, and on a grid's snapshot (one particle per cell) at least
-/// two cells, or it may hold no cell centre at all (a polar mesh of 48 rings over ±8 kpc has
-/// none within 0.1 kpc of 1 kpc) and give no inflow.
+/// two cells, or it may hold no cell centre at all (the polar mesh of `--cells 48` over ±8 kpc,
+/// rings of 1/3 kpc, has none within 0.1 kpc of 1 kpc) and give no inflow.
 pub fn inflow_annulus(snap: &Snapshot, radius: f64) -> f64 {
     let width = INFLOW_WIDTH_FRACTION * radius;
     match sim::grid::written_by(snap) {

@@ -208,8 +208,8 @@ fn a_log_names_its_inflow_radius() {
     };
     let mut r = 0.01;
     while r <= 1000.0 {
-        for radius in [r, 0.1 + 0.2, (r * std::f64::consts::PI).min(1000.0)] {
-            let [mass, mdot] = sim::run::inflow_columns(radius);
+        for radius in [r, (r * std::f64::consts::PI).min(1000.0), 0.1 + 0.2] {
+            let [mass, mdot, _] = sim::run::inflow_columns(radius);
             let h = header(&[mass, mdot.clone()]);
             let cols = inflow_columns_of(&h.iter().map(String::as_str).collect::<Vec<_>>()).unwrap();
             assert_eq!((cols.mass_in, cols.radius_kpc, &cols.mdot_name), (2, radius, &mdot), "{h:?}");

@@ -191,7 +191,8 @@ fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
         reps.iter().map(|(_, r)| (r.inflow_radius_kpc, Some(r.mass_inside_inflow_radius_msun))).collect();
     let (inside, cells) = inflow_column("M(<", &rows);
     let width = cells.iter().chain([&inside]).map(|c| c.chars().count()).max().unwrap_or(0).max(12);
-    crate::outln!("({COLUMNS}; {inside} in M☉, R_in the inflow radius)");
+    let r_in = if inside.contains("R_in") { ", R_in each snapshot's inflow radius" } else { "" };
+    crate::outln!("({COLUMNS}; {inside} in M☉{r_in})");
     crate::outln!("{}", column_titles(&inside, width));
     for ((_, r), cell) in reps.iter().zip(&cells) {
         crate::outln!("{}", row(r, cell, width));

@@ -216,6 +216,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         RunConfig::from_toml_str(&base_text, &label, &set).map_err(|e| input_error(e.to_string()))
     };
     let probe = config_at(args.lo)?;
+    if let Some((mesh, spec)) = &grid {
+        super::grid::check_inflow_radius(*mesh, spec, probe.inflow_radius())?;
+    }
     let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
     if model.bar.is_some() && probe.t_end < settled_at {
         crate::errln!(

@@ -156,6 +156,7 @@ pub fn run_grid(
     out: &Path,
     each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
+    check_inflow_radius(mesh, spec, config.inflow_radius())?;
     match mesh {
         Mesh::Cartesian => continue_grid(sim::grid::for_run(config, model, spec), config, model, ctx, out, each),
         Mesh::Polar => continue_grid(sim::grid::polar::for_run(config, model, spec), config, model, ctx, out, each),
@@ -173,7 +174,6 @@ fn continue_grid<G: GridSolver>(
     out: &Path,
     mut each: impl FnMut(&FlowReport),
 ) -> anyhow::Result<FlowReport> {
-    check_inflow_radius(&grid)?;
     let every = config.output.every;
     // A start from a snapshot lies on the output grid (`check_time_and_growth`), as t_end does.
     let first = config.output_number(grid.time() * GYR_PER_TIME_UNIT);
@@ -198,18 +198,28 @@ fn continue_grid<G: GridSolver>(
 }
 
 /// The grid measures the inflow on the cells whose centres lie inside the run file's
-/// `inflow_radius`: a circle round no cell centre would log no gas and no inflow, and one
-/// reaching past the grid's edge the flow through the box. Both are refused, naming the radius.
-fn check_inflow_radius(grid: &impl GridSolver) -> anyhow::Result<()> {
-    let (r, edge) = (grid.inflow_radius(), grid.outer_radius());
-    let why = if grid.mass_inside(r) == 0.0 {
-        "holds no cell centre of this grid: make it larger, or the cells smaller"
-    } else if r >= edge {
-        "reaches the grid's edge: make it smaller, or the box larger"
+/// `inflow_radius`, and `classify` in an annulus at least two cells wide about it: a circle
+/// within a cell of the centre would log no gas or take the centre into the annulus, and one
+/// reaching the grid's edge would measure the flow through the box. Both are refused, naming
+/// the radius, from the grid's layout alone, so before any folder is touched.
+pub fn check_inflow_radius(mesh: Mesh, spec: &GridSpec, radius: f64) -> anyhow::Result<()> {
+    // The cell's width; the polar mesh's rings start at one ring's width, around its wall.
+    let cell = 2.0 * spec.half_width / spec.cells as f64;
+    let inner = match mesh {
+        Mesh::Cartesian => cell,
+        Mesh::Polar => 2.0 * cell,
+    };
+    let why = if radius < inner {
+        format!(
+            "lies within {} kpc of the centre, a cell or the wall of this grid: make it larger, or the cells smaller",
+            short(inner)
+        )
+    } else if radius >= spec.half_width {
+        format!("reaches the grid's edge at {} kpc: make it smaller, or the box larger", short(spec.half_width))
     } else {
         return Ok(());
     };
-    Err(input_error(format!("inflow_radius = {} kpc {why} (the grid reaches to {} kpc)", short(r), short(edge))))
+    Err(input_error(format!("inflow_radius = {} kpc {why}", short(radius))))
 }
 
 /// The grid of `spec` at the time of SPH snapshot `snap` (read from `label`): inside `within`
@@ -290,6 +300,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if args.mesh == Mesh::Polar {
                 let grid = sim::grid::polar::for_run(&config, &model, &spec);
                 let header = polar_header(&grid, &config, &model);
+                check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius())?;
                 return start_run(grid, &header, &config, &model, &args);
             }
             (sim::grid::for_run(&config, &model, &spec), config, model)
@@ -314,7 +325,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     let header = cartesian_header(&grid, &config, &model);
+    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius())?;
     start_run(grid, &header, &config, &model, &args)
+}
+
+/// A Cartesian grid's cells and box, as a spec (the rest at its defaults).
+fn cartesian_layout(grid: &Grid) -> GridSpec {
+    GridSpec { cells: grid.n, half_width: grid.half_width, ..GridSpec::default() }
 }
 
 /// `barflow grid --restart SNAPSHOT`, on the snapshot's own mesh, into another --out; it needs
@@ -338,11 +355,13 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
     if sim::grid::written_by(&snap).is_ok_and(|(mesh, _)| mesh == Mesh::Polar) {
         let (grid, config, model) = sim::grid::polar::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
         check(&config)?;
+        check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius())?;
         let header = polar_header(&grid, &config, &model);
         return start_run(grid, &header, &config, &model, args);
     }
     let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
     check(&config)?;
+    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius())?;
     let header = cartesian_header(&grid, &config, &model);
     start_run(grid, &header, &config, &model, args)
 }

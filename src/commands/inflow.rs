@@ -1,6 +1,8 @@
 //! `barflow inflow RUN [--window 0.3] [--json]`: the mass accretion rate through the run's
-//! inflow radius (the paper's R = 1 kpc unless its run file sets `inflow_radius`) over time windows of a run, SPH or grid, from its log (Section 2.4). The rate of a run falls as its inflow
-//! settles, so which window is compared with the paper's numbers matters (see the README).
+//! inflow radius (the paper's R = 1 kpc unless its run file sets `inflow_radius`) over time
+//! windows of a run, SPH or grid, from its log (Section 2.4). The rate of a run falls as its
+//! inflow settles, so which window is compared with the paper's numbers matters (see the
+//! README).
 
 use super::print_json;
 use crate::analysis::inflow::{inflow_windows, read_log};

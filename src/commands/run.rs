@@ -223,9 +223,13 @@ fn print_parameters(sim: &Simulation) {
     );
 }
 
-/// The inflow radius a log's first line names (kpc), if it is a run's log.
+/// The inflow radius a log's first line names (kpc), if it is a regular file (a FIFO would
+/// block the open) and a run's log.
 fn logged_inflow_radius(log: &Path) -> Option<f64> {
     use std::io::BufRead;
+    if !log.is_file() {
+        return None;
+    }
     let mut first = String::new();
     std::io::BufReader::new(std::fs::File::open(log).ok()?).read_line(&mut first).ok()?;
     let header: Vec<&str> = first.trim_end().split(',').collect();

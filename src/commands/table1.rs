@@ -64,8 +64,8 @@ pub struct Row {
     /// The grid of `--grid`; None for SPH runs.
     pub grid: Option<super::grid_choice::GridUsed>,
     /// Mass accretion rate through the inflow radius (`report.inflow_radius_kpc`, the paper's
-    /// 1 kpc unless set), M☉/Gyr, averaged over the second half of the
-    /// run from its log (the single-snapshot estimate in `report` is noisier).
+    /// 1 kpc unless set), M☉/Gyr, averaged over the second half of the run from its log (the
+    /// single-snapshot estimate in `report` is noisier).
     pub mean_accretion_rate_msun_per_gyr: Option<f64>,
     #[serde(flatten)]
     pub report: FlowReport,
@@ -106,12 +106,22 @@ fn run_in(config: RunConfig, model: Model, label: &str, out: &Path) -> anyhow::R
     Ok((last, t0.elapsed().as_secs_f64()))
 }
 
-/// Ṁ at the inflow radius from the run's log, averaged over the second half of the run; None,
-/// said on stderr, when the log cannot be read (the table then shows "-" for it).
-pub fn mean_accretion_from_log(run_dir: &Path) -> Option<f64> {
+/// Ṁ at the inflow radius `radius_kpc` (the snapshot's) from the run's log, averaged over the
+/// second half of the run; None, said on stderr, when the log cannot be read or is at another
+/// radius (the table then shows "-" for it).
+pub fn mean_accretion_from_log(run_dir: &Path, radius_kpc: f64) -> Option<f64> {
     let log = crate::analysis::inflow::read_log(&run_dir.join("log.csv"))
         .map_err(|e| crate::errln!("  (no mean accretion rate: {e})"))
         .ok()?;
+    if log.radius_kpc != radius_kpc {
+        crate::errln!(
+            "  (no mean accretion rate: {}'s log is at {} kpc, its snapshot's inflow_radius {} kpc)",
+            run_dir.display(),
+            sim::config::short(log.radius_kpc),
+            sim::config::short(radius_kpc)
+        );
+        return None;
+    }
     let t_end = log.rows.last()?.t_gyr;
     crate::analysis::inflow::mean_inflow(&log, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
@@ -145,6 +155,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             return Err(input_error(format!("{}: run file missing", f.display())));
         }
         let (config, model) = super::load_run(&f, &args.set)?;
+        if let Some((mesh, spec)) = &grid {
+            super::grid::check_inflow_radius(*mesh, spec, config.inflow_radius())
+                .map_err(|e| input_error(format!("{}: {e}", f.display())))?;
+        }
         // So is its folder: one that holds another run (or a run on another grid) stops the
         // table before anything runs or any folder is cleared.
         let dir = out.join(r);
@@ -213,7 +227,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let ctx = contexts.entry(key).or_insert_with(|| ModelContext::with_match(&model, orbit_match));
         let report = analyse(&snap, &config, ctx);
         let mode = name_of(report.mode);
-        let mean_accretion_rate_msun_per_gyr = snap_path.parent().and_then(mean_accretion_from_log);
+        let mean_accretion_rate_msun_per_gyr =
+            snap_path.parent().and_then(|d| mean_accretion_from_log(d, report.inflow_radius_kpc));
         table.push(Row {
             agrees: mode == paper_mode,
             run,
@@ -246,7 +261,7 @@ pub fn print_table(table: &[Row]) {
     let (mdot, cells) = super::classify::inflow_column("Ṁ(", &rows);
     let w = cells.iter().chain([&mdot]).map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     crate::outln!(
-        "({}; {mdot}: mean inflow through the run's inflow radius R_in over its second half, M☉/Gyr)",
+        "({}; {mdot}: mean inflow through the run's inflow radius over its second half, M☉/Gyr)",
         super::classify::COLUMNS
     );
     crate::outln!(

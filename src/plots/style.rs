@@ -3,6 +3,7 @@
 //! and output-path checks every output file (figure, JSON, CSV) goes through.
 
 use crate::error::input_error;
+use orbits::toml_reader::HDF5_SIGNATURE;
 use orbits::FamilyName;
 use plotters::backend::{BitMapBackend, DrawingBackend};
 use plotters::chart::{ChartContext, SeriesLabelPosition};
@@ -232,8 +233,7 @@ pub fn check_output_file(option: &str, path: &Path, endings: &[&str]) -> anyhow:
     }
 }
 
-/// The first bytes of an HDF5 file, and of a run's log.csv.
-const HDF5_SIGNATURE: &[u8] = b"\x89HDF\r\n\x1a\n";
+/// The first bytes of a run's log.csv (an HDF5 file's are [`HDF5_SIGNATURE`]).
 const LOG_HEADER: &[u8] = b"time_gyr,";
 
 /// An existing file an output may replace: see [`check_output_file`].

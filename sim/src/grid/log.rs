@@ -36,8 +36,7 @@ impl GridLog {
     /// added inside it since then (M☉/Gyr), and the wall time (s). The inflow columns are named
     /// as the SPH log's, by the radius ([`crate::run::inflow_columns`]).
     pub fn header(inflow_radius: f64) -> String {
-        let [mass_in, mdot_in] = crate::run::inflow_columns(inflow_radius);
-        let recycling = mdot_in.replacen("mdot_in", "recycling_in", 1);
+        let [mass_in, mdot_in, recycling] = crate::run::inflow_columns(inflow_radius);
         format!("time_gyr,steps,mass_gas,{mass_in},{mdot_in},{recycling},wall_s")
     }
 

@@ -224,9 +224,6 @@ pub trait GridSolver {
     fn mass_inside(&self, radius: f64) -> f64;
     /// Radius of the logged inflow, kpc.
     fn inflow_radius(&self) -> f64;
-    /// Radius of the largest circle about the centre that lies on the interior cells, kpc
-    /// (the box's half-width; the outer edge of the rings).
-    fn outer_radius(&self) -> f64;
     /// Mass that recycling has added (negative: removed) to the cells whose centres lie inside
     /// the inflow radius since this grid was made, M☉; the log takes it out of the change of
     /// the mass inside to leave the inflow.
@@ -531,10 +528,6 @@ impl GridSolver for Grid {
 
     fn inflow_radius(&self) -> f64 {
         self.inflow_radius
-    }
-
-    fn outer_radius(&self) -> f64 {
-        self.half_width
     }
 
     fn recycled_inside(&self) -> f64 {

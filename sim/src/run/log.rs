@@ -7,17 +7,22 @@ use crate::config::short;
 use std::fs::File;
 use std::path::Path;
 
-/// The inflow radius as the log's columns name it: `mass_in_1kpc` at the paper's 1 kpc,
-/// `mass_in_0.125kpc` at 0.125 kpc (so a log says its radius, and `barflow inflow` reads it).
-pub fn inflow_columns(radius_kpc: f64) -> [String; 2] {
-    let r = short(radius_kpc);
-    [format!("mass_in_{r}kpc"), format!("mdot_in_{r}kpc_msun_per_gyr")]
+/// The log's inflow columns at `radius_kpc`: the mass inside, the net inflow and (the grid's)
+/// the mass recycling added inside, named by the radius, `mass_in_1kpc` at the paper's 1 kpc and
+/// `mass_in_0.125kpc` at 0.125 kpc, so a log says its radius and `barflow inflow` reads it.
+pub fn inflow_columns(radius_kpc: f64) -> [String; 3] {
+    inflow_columns_named(&short(radius_kpc))
+}
+
+/// The inflow columns for a radius written `r` (kpc), as a log's header may hold it.
+pub fn inflow_columns_named(r: &str) -> [String; 3] {
+    [format!("mass_in_{r}kpc"), format!("mdot_in_{r}kpc_msun_per_gyr"), format!("recycling_in_{r}kpc_msun_per_gyr")]
 }
 
 impl Simulation {
     /// Log columns at the current (synchronous) time.
     pub fn log_header(&self) -> String {
-        let [mass_in, mdot_in] = inflow_columns(self.config.inflow_radius());
+        let [mass_in, mdot_in, _] = inflow_columns(self.config.inflow_radius());
         format!(
             "time_gyr,steps,updates,active,min_dt_gyr,e_kin,e_pot,e_jacobi,l_z,mass_gas,{mass_in},{mdot_in},\
              h_min,h_max,sink_mass,wall_s"

@@ -331,17 +331,14 @@ impl GridSolver for PolarGrid {
         self.inflow_radius
     }
 
-    fn outer_radius(&self) -> f64 {
-        self.r_out
-    }
-
     fn recycled_inside(&self) -> f64 {
         self.recycled_inside
     }
 
     /// The mass in the interior rings whose centres lie inside `radius`: the rings end on whole
     /// multiples of dr, so for a radius that is one (1 kpc on the usual meshes) this is the
-    /// mass inside the circle itself, and otherwise inside the ring edge below it.
+    /// mass inside the circle itself, and otherwise inside the ring edge nearest it (within
+    /// dr/2).
     fn mass_inside(&self, radius: f64) -> f64 {
         let inside = self.interior_rings().iter().filter(|ring| ring.r < radius);
         inside
