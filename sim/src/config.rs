@@ -515,18 +515,6 @@ impl RunConfig {
             ("r_inner", self.r_inner < self.r_disk, below.clone()),
             ("sink_radius", self.sink_radius < self.r_disk, below),
             ("h_min", self.h_min <= h_max, format!("must be at most r_disk / {H_MIN_DIVISOR} = {} kpc", short(h_max))),
-            // The sink takes the gas before it crosses a circle inside it, so the log's inflow
-            // there would be nothing.
-            (
-                "inflow_radius",
-                self.sink_radius == 0.0 || self.inflow_radius() > self.sink_radius,
-                format!(
-                    "{} kpc{} must be above sink_radius = {} kpc: the sink takes the gas before it crosses",
-                    short(self.inflow_radius()),
-                    if self.inflow_radius.is_none() { " (the default)" } else { "" },
-                    short(self.sink_radius)
-                ),
-            ),
         ];
         for (key, ok, why) in checks {
             if !ok {
@@ -834,11 +822,6 @@ mod tests {
         }
         assert!(refused("h_min=0.61", "h_min").message.contains("r_disk / 10 = 0.6 kpc"));
         assert!(refused("sink_radius=6", "sink_radius").message.contains("r_disk = 6 kpc"));
-        // A sink round the inflow circle: refused, naming the inflow radius.
-        let sink = set(&["sink_radius=1.5"]).expect_err("a sink round the inflow radius");
-        assert_eq!(sink.key.as_deref(), Some("inflow_radius"), "{sink}");
-        assert!(sink.message.contains("1 kpc (the default) must be above sink_radius = 1.5 kpc"), "{sink}");
-        assert!(set(&["sink_radius=1.5", "inflow_radius=2"]).is_ok());
         assert!(refused("sound_speed=1e300", "sound_speed").message.contains("[0.1, 1000] km/s"));
         // The ends of each range are accepted.
         let o = [
