@@ -375,3 +375,19 @@ fn table1_refuses_before_it_clears_any_folder() {
     assert!(std::fs::read(&snap).unwrap() == written, "the reused run was run again");
     std::fs::remove_dir_all(out).ok();
 }
+
+/// A central sink that reaches the inflow radius takes the gas before it crosses, so the log's
+/// inflow there means little: the run says so on stderr, and runs; with the radius outside the
+/// sink it says nothing.
+#[test]
+fn a_sink_round_the_inflow_radius_is_noted() {
+    for (extra, noted) in
+        [(&["--set", "sink_radius=1"][..], true), (&["--set", "sink_radius=1", "--set", "inflow_radius=1.5"], false)]
+    {
+        let out = tmp(&format!("sink-note-{noted}"));
+        let o = run_small(&out, extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert_eq!(err.contains("note: sink_radius = 1 kpc reaches the inflow radius"), noted, "{extra:?}: {err}");
+    }
+}
