@@ -133,7 +133,49 @@ pub(super) fn continue_curve(
     let mut points: Vec<CurvePoint> = bwd.into_iter().rev().collect();
     points.push(first);
     points.extend(fwd);
+    let plane: Vec<[f64; 2]> = points.iter().map(|c| c.p).collect();
+    if let Some(k) = first_retraced(&plane) {
+        points.truncate(k);
+        return Some(Curve { points, start: end_b, end: RETRACES.into(), closed: false });
+    }
     Some(Curve { points, start: end_b, end: end_f, closed: false })
+}
+
+/// Why a curve ends where it comes back onto its own trace.
+const RETRACES: &str = "meets its own trace again (a branch point; beyond it the march retraces the curve)";
+
+/// The first point of a traced curve (in the scaled launch plane) from which the curve runs on
+/// an earlier part of itself, each point within [`covers`]' 1e-2 of the trace more than ten
+/// times that back along it, for at least ten times that in arclength: where the march, through
+/// a branch point, has come back onto the curve it traced and follows it again. A-no-ILR's x1
+/// curve did: out from the centre, round the 4/1 orbits near the 4:1 resonance, and back down
+/// the same x1 orbits (to 1e-3) to the centre, so that every x1 orbit was traced twice. A curve
+/// that only crosses its trace (Model S's x1–4/1 curve does, within 1e-4, at two points) or
+/// runs beside it is not cut. None for a curve that never comes back onto itself.
+fn first_retraced(p: &[[f64; 2]]) -> Option<usize> {
+    const TOL: f64 = 1e-2;
+    const RUN: f64 = 10.0 * TOL;
+    let dist = |a: [f64; 2], b: [f64; 2], q: [f64; 2]| {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let t = if l2 > 0.0 { (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (a[0] + t * d[0] - q[0]).hypot(a[1] + t * d[1] - q[1])
+    };
+    let mut s = vec![0.0];
+    for w in p.windows(2) {
+        s.push(s[s.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
+    }
+    let on_earlier_trace = |k: usize| {
+        // Segments i → i+1 ending more than RUN of arclength before point k.
+        let earlier = s.partition_point(|&si| si < s[k] - RUN);
+        (0..earlier.saturating_sub(1)).any(|i| dist(p[i], p[i + 1], p[k]) < TOL)
+    };
+    let on: Vec<bool> = (0..p.len()).map(on_earlier_trace).collect();
+    (1..p.len()).find(|&k| {
+        // The run of points on the trace from k must reach RUN of arclength.
+        let end = (k..p.len()).find(|&j| !on[j]).unwrap_or(p.len());
+        end > k && s[end - 1] - s[k] >= RUN
+    })
 }
 
 fn point_of(fr: &Frame, sol: &Solution, opts: &SearchOptions) -> CurvePoint {
@@ -316,6 +358,56 @@ fn march(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A curve that comes back onto its own trace is cut at the first point back on it; one
+    /// that bends, loops wide or passes beside itself is not.
+    #[test]
+    fn a_curve_is_cut_where_it_comes_back_onto_its_own_trace() {
+        let line = |from: [f64; 2], to: [f64; 2], n: usize| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|k| k as f64 / n as f64)
+                .map(|t| [from[0] + t * (to[0] - from[0]), from[1] + t * (to[1] - from[1])])
+                .collect()
+        };
+        // Out along y = 0 to x = 1, a small bubble above the line, and back down it: cut at
+        // the first point back on the line, the bubble's last (8e-3 above it, within 1e-2).
+        let mut p = line([0.0, 0.0], [1.0, 0.0], 50);
+        let bubble: Vec<[f64; 2]> = (0..20)
+            .map(|k| std::f64::consts::PI * k as f64 / 20.0)
+            .map(|a| [0.95 + 0.05 * a.cos(), 0.05 * a.sin()])
+            .collect();
+        p.extend(&bubble);
+        let back_from = p.len();
+        p.extend(line([0.9, 0.0], [0.0, 0.0], 45));
+        assert_eq!(first_retraced(&p), Some(back_from - 1));
+        // The same, coming back 0.02 beside the line: not on it.
+        let mut q = line([0.0, 0.0], [1.0, 0.0], 50);
+        q.extend(line([1.0, 0.02], [0.0, 0.02], 50));
+        assert_eq!(first_retraced(&q), None);
+        // A quarter circle, and a wide loop that ends near, but not on, its start: no cut.
+        let arc: Vec<[f64; 2]> = (0..100).map(|k| 1.57 * k as f64 / 99.0).map(|a| [a.cos(), a.sin()]).collect();
+        assert_eq!(first_retraced(&arc), None);
+        let wide: Vec<[f64; 2]> = (0..100).map(|k| 6.0 * k as f64 / 99.0).map(|a| [a.cos(), a.sin()]).collect();
+        assert_eq!(first_retraced(&wide), None);
+        // Densely sampled points along one straight segment are never "earlier" than 10 TOL.
+        assert_eq!(first_retraced(&line([0.0, 0.0], [0.05, 0.0], 100)), None);
+        // Crossing its own trace at right angles (a figure of eight), even with the steps
+        // shortened to 1e-3 there: no cut.
+        let mut eight = line([-1.0, 0.0], [-0.02, 0.0], 49);
+        eight.extend(line([-0.02, 0.0], [0.02, 0.0], 40));
+        eight.extend(line([0.02, 0.0], [1.0, 0.0], 49));
+        eight.extend([[1.0, 0.5], [0.0, 1.0]]);
+        eight.extend(line([0.0, 1.0], [0.0, 0.02], 49));
+        eight.extend(line([0.0, 0.02], [0.0, -0.02], 40));
+        eight.extend(line([0.0, -0.02], [0.0, -1.0], 49));
+        assert_eq!(first_retraced(&eight), None);
+        // Coming back along it for less than 10 TOL, then leaving: no cut either.
+        let mut brief = line([0.0, 0.0], [1.0, 0.0], 100);
+        brief.extend([[1.0, 0.3], [0.6, 0.3]]);
+        brief.extend(line([0.6, 0.0], [0.52, 0.0], 8));
+        brief.extend([[0.5, -0.3], [0.0, -0.3]]);
+        assert_eq!(first_retraced(&brief), None);
+    }
 
     /// The march's loop test on curves laid out by hand, marched both ways from a start at the
     /// origin: a loop (a circle through the start) closes when it comes round, in either

@@ -8,8 +8,9 @@
 //!    ẏ_c(y₀, u₀) = 0 is followed both ways by pseudo-arclength continuation (Keller 1977) in
 //!    the scaled plane (y₀/L, u₀/V). Folds in E_J, such as the saddle-node where x2 and x3 are
 //!    born, are passed without special treatment. The step halves when Newton fails and grows
-//!    when it converges fast, with E_J steps capped, so no segment is skipped. Each end of a
-//!    curve records why it ended.
+//!    when it converges fast, with E_J steps capped, so no segment is skipped. A march stops
+//!    where it comes back onto its own trace through a branch point, so that no orbit is traced
+//!    twice. Each end of a curve records why it ended.
 //! 3. **Resampling.** Each curve is resampled at ≥ `min_points` points evenly in arclength
 //!    (in parallel, with rayon), and every orbit gets its stability.
 //! 4. **Labelling** by orbit properties only, never by E_J ranges. Curves are cut into arcs at
@@ -737,10 +738,15 @@ mod tests {
 
     #[test]
     fn a_curve_that_passes_its_seed_the_other_way_is_no_loop() {
-        // An x1 curve runs from its seed out to L1 and back in to the centre past the seed. The
-        // loop test by the step's end alone took S's with twice its bar density for a closed
-        // loop (its march cut short, "closes on itself"), and by the step's passage alone so
-        // it took A-no-ILR's; both now also ask that the march head the way it set out.
+        // An x1 curve ran from its seed out to L1 and, through a branch point near the 4:1
+        // resonance, back in along itself to the centre past the seed. The loop test by the
+        // step's end alone took S's with twice its bar density for a closed loop (its march cut
+        // short, "closes on itself"), and by the step's passage alone so it took A-no-ILR's;
+        // both now also ask that the march head the way it set out. And the march stops where
+        // it comes back onto its own trace: below the resonance each energy has one x1 orbit
+        // (the prograde loop of the near-harmonic centre), so one x1 branch passes through it,
+        // where the curve traced twice gave two, their orbits 1e-4 apart (A-no-ILR: x1 had 245
+        // members, now 228).
         let s = model("S");
         let bar = s.bar.as_ref().map(|b| crate::potential::FerrersBar::new(2.0 * b.rho0, b.a, b.b));
         for m in [Model { bar, name: "S, bar density × 2".into(), ..s.clone() }, model("A-no-ILR")] {
@@ -755,6 +761,12 @@ mod tests {
                 .collect();
             assert!(ends.is_empty(), "{}: {ends:?}", m.name);
             assert!(f.get(FamilyName::X1).is_some());
+            for q in [0.1, 0.25, 0.5] {
+                let ej = f.ej_centre + q * (f.ej_l1 - f.ej_centre);
+                let x1 = f.get(FamilyName::X1).unwrap();
+                let spanning = x1.branches.iter().filter(|b| (b.ej_range().0..=b.ej_range().1).contains(&ej)).count();
+                assert_eq!(spanning, 1, "{}: x1 branches through E_J = {ej:.0}", m.name);
+            }
         }
     }
 
