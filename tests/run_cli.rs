@@ -391,3 +391,39 @@ fn a_sink_round_the_inflow_radius_is_noted() {
         assert_eq!(err.contains("note: sink_radius = 1 kpc reaches the inflow radius"), noted, "{extra:?}: {err}");
     }
 }
+
+/// The default inflow circle, the paper's 1 kpc, lies beyond the corotation (0.74 kpc) of Model S
+/// an eighth the size, and so does one of 0.8 kpc: `run` says so on stderr, and runs, as `grid`
+/// does at 0.8 kpc (its box, ±1 kpc here, refuses 1 kpc); at an eighth of a kpc, well inside
+/// corotation, neither says anything, nor does Model S itself (corotation 5.9 kpc) at 1 kpc.
+#[test]
+fn an_inflow_circle_beyond_corotation_is_noted() {
+    let note = "lies at or beyond model S-eighth's corotation, 0.737 kpc";
+    let eighth = ["--set", "model=../models/S-eighth.toml", "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
+    for (radius, noted) in [(None, true), (Some("0.8"), true), (Some("0.125"), false)] {
+        let set = radius.map(|r| format!("inflow_radius={r}"));
+        let mut extra = eighth.to_vec();
+        if let Some(s) = &set {
+            extra.extend_from_slice(&["--set", s]);
+        }
+        let out = tmp(&format!("corotation-note-{radius:?}"));
+        let o = run_small(&out, &extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert_eq!(err.contains(note), noted, "run {radius:?}: {err}");
+        if radius.is_none() {
+            continue;
+        }
+        let mut args =
+            vec!["grid", "data/runs/S-2.toml", "--cells", "32", "--out", out.to_str().unwrap(), "--overwrite"];
+        args.extend_from_slice(&["--set", "t_end=0.01", "--set", "output.every=0.01"]);
+        args.extend_from_slice(&extra);
+        let o = barflow(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert_eq!(err.contains(note), noted, "grid {radius:?}: {err}");
+    }
+    let o = run_small(&tmp("corotation-note-S"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("corotation"), "{err}");
+}

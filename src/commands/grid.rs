@@ -416,6 +416,9 @@ fn start_run<G: GridSolver>(
     // The header before the old run goes: an unwritable stdout ends the process first.
     crate::outln!("{header}");
     run_folder::remove(&stale)?;
+    for note in super::inflow_radius_notes(config, model, None) {
+        crate::errln!("{note}");
+    }
     let started = Instant::now();
     let ctx = ModelContext::new(model);
     crate::outln!("({})", super::classify::COLUMNS);

@@ -38,6 +38,44 @@ pub fn with_overrides(set: &[String]) -> String {
     }
 }
 
+/// Notes for stderr on where a run measures its inflow (`inflow_radius`), before it starts: a
+/// sink that reaches the circle takes the gas before it crosses, so the log's inflow there
+/// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
+/// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.8 kpc
+/// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
+/// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
+/// (None on a grid, which has no sink).
+pub fn inflow_radius_notes(
+    config: &sim::config::RunConfig,
+    model: &orbits::Model,
+    sink_radius: Option<f64>,
+) -> Vec<String> {
+    use sim::config::short;
+    let r_in = config.inflow_radius();
+    let mut notes = Vec::new();
+    if let Some(sink) = sink_radius.filter(|&s| s >= r_in) {
+        notes.push(format!(
+            "note: sink_radius = {} kpc reaches the inflow radius, {} kpc: the log's inflow through it counts \
+             little or nothing (the sink's mass is the log's sink_mass); set inflow_radius above the sink",
+            short(sink),
+            short(r_in)
+        ));
+    }
+    if model.bar.is_some() {
+        if let Some(cr) = orbits::resonances::Resonances::of(model).corotation.filter(|&cr| r_in >= cr) {
+            notes.push(format!(
+                "note: inflow_radius = {} kpc lies at or beyond model {}'s corotation, {:.3} kpc: the inflow through it \
+                 is not the bar's feeding of the centre; set inflow_radius inside corotation (the paper's 1 kpc is a \
+                 sixth of Model S's)",
+                short(r_in),
+                model.name,
+                cr
+            ));
+        }
+    }
+    notes
+}
+
 /// A run file with `--set` overrides, and its model; errors name the file and key.
 pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(sim::config::RunConfig, orbits::Model)> {
     use crate::error::input_error;

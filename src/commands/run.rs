@@ -60,15 +60,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Simulation::with_model(config, model).map_err(|e| sim_error(e, &file.display().to_string()))?
     };
     let stale = make_room(&args, &sim)?;
-    let (sink, r_in) = (sim.config.sink_radius, sim.config.inflow_radius());
-    if sink >= r_in {
-        // The sink takes the gas before it crosses: the log's inflow there is no flow.
-        crate::errln!(
-            "note: sink_radius = {} kpc reaches the inflow radius, {} kpc: the log's inflow through it counts \
-             little or nothing (the sink's mass is the log's sink_mass); set inflow_radius above the sink",
-            short(sink),
-            short(r_in)
-        );
+    for note in super::inflow_radius_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
+        crate::errln!("{note}");
     }
     // Printed before the old run's files go, so that an unwritable stdout (which ends the
     // process) costs none of them.
