@@ -19,6 +19,7 @@
 
 use crate::frame::{Frame, State};
 use crate::roots::brent;
+use crate::units::GYR_PER_TIME_UNIT;
 use thiserror::Error;
 
 /// Default relative and absolute tolerance of the stepper.
@@ -27,13 +28,14 @@ pub const DEFAULT_TOL: f64 = 1e-12;
 /// Why an integration stopped early.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntegrationError {
-    #[error("step size underflow at t = {t}")]
+    // t is in the internal unit, kpc/(km/s); the messages give it in Gyr.
+    #[error("step size underflow at t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
     StepUnderflow { t: f64 },
-    #[error("more than {max} steps (t = {t})")]
+    #[error("more than {max} steps (t = {:.6} Gyr)", .t * GYR_PER_TIME_UNIT)]
     TooManySteps { t: f64, max: usize },
-    #[error("no accepted section crossing before t = {t}")]
+    #[error("no accepted section crossing before t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
     NoCrossing { t: f64 },
-    #[error("the orbit left R < {r_max} kpc at t = {t}")]
+    #[error("the orbit left R < {r_max} kpc at t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
     Escaped { t: f64, r_max: f64 },
 }
 
@@ -580,6 +582,15 @@ pub fn integrate(frame: &Frame, z0: &State, t_end: f64, tol: f64) -> Result<(Sta
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Times in errors are Gyr, as in every output: one internal unit, kpc/(km/s), is 0.97779.
+    #[test]
+    fn an_integration_error_gives_its_time_in_gyr() {
+        let e = IntegrationError::NoCrossing { t: 1.0 }.to_string();
+        assert!(e.ends_with("t = 0.977792 Gyr"), "{e}");
+        let e = IntegrationError::Escaped { t: 2.0, r_max: 60.0 }.to_string();
+        assert!(e.contains("R < 60 kpc") && e.ends_with("t = 1.955584 Gyr"), "{e}");
+    }
     use crate::model::Model;
 
     fn model(name: &str) -> Model {
