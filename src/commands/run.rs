@@ -205,7 +205,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 fn print_parameters(sim: &Simulation) {
-    crate::outln!("# parameters in effect (the model path relative to the current folder)");
+    crate::outln!("# parameters in effect (`model` as given where the run began; each snapshot carries the model itself)");
     crate::out!("{}", sim.config.to_toml_string());
     let m = &sim.model;
     crate::outln!(

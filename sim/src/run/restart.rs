@@ -57,7 +57,16 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
     for (key, value) in FIXED_ON_RESTART {
         let was = value(old);
         if value(new) != was {
-            return Err(SimError::Input(format!("{key} cannot change on a restart (the snapshot's value is {was})")));
+            // The model is the snapshot's own text (/Parameters/model_toml), never read again
+            // from a file: a path naming the same file is no change, but reads as one.
+            let why = if key == "model" {
+                "; a restart runs on in the model the snapshot carries, so leave `model` out"
+            } else {
+                ""
+            };
+            return Err(SimError::Input(format!(
+                "{key} cannot change on a restart (the snapshot's value is {was}){why}"
+            )));
         }
     }
     Ok(())
@@ -310,7 +319,7 @@ impl Simulation {
         let (_, old) = model_and_config(snap, &[])?;
         if format!("{:?}", config.model) != format!("{:?}", old.model) {
             return Err(SimError::Input(format!(
-                "model cannot change: the snapshot carries its own (the snapshot's value is {:?})",
+                "model cannot change: the snapshot carries its own (the snapshot's value is {:?}), so leave `model` out",
                 old.model
             )));
         }
@@ -670,7 +679,12 @@ mod tests {
         ];
         for (o, key, was) in cases {
             let e = restart_err(&snap, &[o]);
-            assert_eq!(e, format!("{key} cannot change on a restart (the snapshot's value is {was})"), "{o}");
+            let why = if key == "model" {
+                "; a restart runs on in the model the snapshot carries, so leave `model` out"
+            } else {
+                ""
+            };
+            assert_eq!(e, format!("{key} cannot change on a restart (the snapshot's value is {was}){why}"), "{o}");
         }
         // The snapshot's own values are no change.
         let same = [format!("model={MODEL:?}"), "particles=400".into(), "r_disk=6".into(), "sigma0=1.0".into()];
