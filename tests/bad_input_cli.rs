@@ -397,6 +397,22 @@ fn a_snapshot_for_a_run_or_model_file_is_called_one() {
     }
 }
 
+/// A model file given for a run file, and a run file for a model file, is called one (the first
+/// said only that `bar` was an unknown key), naming the file and a key that tells it.
+#[test]
+fn a_model_file_for_a_run_file_and_back_is_called_one() {
+    let out = fresh_scratch("model-as-run-file").join("run");
+    expect_input_error(
+        &["run", "data/models/S.toml", "--out", out.to_str().unwrap()],
+        &["data/models/S.toml", "key `pattern_speed` = 32.0", "this looks like a model file, not a run file"],
+    );
+    expect_input_error(
+        &["resonances", "data/runs/S-2.toml"],
+        &["data/runs/S-2.toml", "key `model`", "this looks like a run file, not a model file"],
+    );
+    assert!(!out.exists(), "a refused run wrote its folder");
+}
+
 /// `inflow` given a run file said only that a column was missing from "the header".
 #[test]
 fn inflow_of_a_run_file_asks_for_the_log() {

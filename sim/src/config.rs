@@ -422,6 +422,11 @@ impl RunConfig {
     fn from_table(t: &toml::Table, file: &str) -> Result<Self, ConfigError> {
         let r = TomlReader::new(file);
         let d = RunConfig::default();
+        // A model file (its pattern speed, no `model`) given where a run file belongs.
+        if let (Some(v), None) = (t.get("pattern_speed"), t.get("model")) {
+            let why = "this looks like a model file, not a run file: give a run file whose `model` names it (as data/runs/*.toml do)";
+            return Err(r.err("pattern_speed", Some(v), why));
+        }
         r.check_keys(t, "", TOP_KEYS)?;
         let model = match t.get("model") {
             Some(toml::Value::String(s)) => s.clone(),
