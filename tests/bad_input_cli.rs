@@ -397,6 +397,18 @@ fn a_snapshot_for_a_run_or_model_file_is_called_one() {
     }
 }
 
+/// A negative number for an option reaches the option's own check (clap took "-1" for an
+/// unknown flag: "unexpected argument '-1' found").
+#[test]
+fn a_negative_option_value_gets_the_options_own_message() {
+    let snap = snapshot().to_str().unwrap();
+    let run = snapshot().parent().unwrap().to_str().unwrap().to_string();
+    expect_input_error(&["inflow", &run, "--window", "-1"], &["--window -1", "must be a positive number of Gyr"]);
+    expect_input_error(&["critical", "data/models/S.toml", "--lo", "-5"], &["--lo -5", "[0.1, 1000] km/s"]);
+    expect_input_error(&["nuclear", snap, "--rings", "-1,0,1"], &["--rings", "radius -1", "at least 0"]);
+    expect_input_error(&["families", "data/models/S.toml", "--points", "-3"], &["'-3'", "--points"]);
+}
+
 /// A model file given for a run file, and a run file for a model file, is called one (the first
 /// said only that `bar` was an unknown key), naming the file and a key that tells it.
 #[test]

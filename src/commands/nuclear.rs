@@ -15,7 +15,7 @@ pub struct Args {
     /// A snapshot (snapshot_NNNN.hdf5), or a run's output folder (every snapshot in it).
     pub snapshot: PathBuf,
     /// Ring edges in kpc, increasing; the budget covers the gas inside the last one.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.5,0.8,1.1,1.5")]
+    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.5,0.8,1.1,1.5", allow_hyphen_values = true)]
     pub rings: Vec<f64>,
     /// Print JSON instead of a table.
     #[arg(long)]

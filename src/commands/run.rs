@@ -205,7 +205,9 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 fn print_parameters(sim: &Simulation) {
-    crate::outln!("# parameters in effect (`model` as given where the run began; each snapshot carries the model itself)");
+    crate::outln!(
+        "# parameters in effect (`model` as given where the run began; each snapshot carries the model itself)"
+    );
     crate::out!("{}", sim.config.to_toml_string());
     let m = &sim.model;
     crate::outln!(
