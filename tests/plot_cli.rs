@@ -109,6 +109,14 @@ fn a_slit_along_the_major_axis_sees_circular_orbits_in_both_frames() {
     }
     let smoothed = bar["smoothed"].as_array().unwrap();
     assert!(smoothed.iter().all(|p| (f(&p[1]) - 1.0).abs() < 0.03), "smoothed Σ = Σ0 along the slit");
+    // A slit beyond the 6 kpc disc holds no particle, and the command says so (it drew an
+    // empty figure in silence); one through the gas does not.
+    let empty = dir.join("empty.png");
+    for (from, to, noted) in [("20,-1.5", "20,1.5", true), ("1,0", "5,0", false)] {
+        let o = barflow_ok(&["plot", "slit", snap, "--from", from, "--to", to, "--out", empty.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.contains("note: no particle lies within 1 h of the slit"), noted, "{from} to {to}: {err}");
+    }
 }
 
 #[test]

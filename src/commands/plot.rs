@@ -150,6 +150,10 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
                 profile.particles.len(),
                 config.sound_speed
             );
+            if profile.particles.is_empty() {
+                // Still drawn (the smoothed Σ may reach it), but say why its points are missing.
+                crate::errln!("note: no particle lies within {width} h of the slit: it runs through empty space; move it, or widen it with --width");
+            }
             let frame = if inertial { "inertial velocities" } else { "bar frame" };
             let title = format!(
                 "{}  c_s = {} km/s  t = {:.3} Gyr: slit ({from}) to ({to}) kpc, {frame}",

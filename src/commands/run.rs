@@ -103,7 +103,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = summary.map_err(|e| sim_error(e, ""))?;
     crate::outln!(
         "done: t = {:.4} Gyr, {} steps, {:.3e} particle updates ({:.1} neighbours each) in {:.1} s ({:.3e} updates/s); \
-         {} snapshots, log {}",
+         {} snapshot{}, log {}",
         sim.time_gyr(),
         summary.steps,
         summary.updates as f64,
@@ -111,6 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         summary.wall_seconds,
         summary.updates as f64 / summary.wall_seconds.max(1e-9),
         summary.snapshots.len(),
+        if summary.snapshots.len() == 1 { "" } else { "s" },
         summary.log.display()
     );
     if summary.sink_mass > 0.0 {
