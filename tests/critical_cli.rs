@@ -82,6 +82,19 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     );
     assert_eq!(w["paper"], v["paper"]);
     assert!(v["paper"].as_str().unwrap().contains("Athanassoula"), "{v}");
+    // A bracket whose top is unsettled, not on-axis, says so: on-axis at 20 km/s, none; the
+    // narrower bisection's top (15 km/s, split in these small runs) has one exactly when its
+    // step is unsettled.
+    assert!(!line.contains("note:"), "{line}");
+    let narrow_text: Vec<&str> = narrow[..narrow.len() - 1].iter().map(String::as_str).collect();
+    let text = String::from_utf8_lossy(&barflow_ok(&narrow_text).stdout).to_string();
+    let top = new.iter().find(|s| s["sound_speed"].as_f64() == Some(hi2)).unwrap();
+    let unsettled = top["report"]["mode"] == "unsettled";
+    let note = format!(
+        "note: at {hi2:.2} km/s the flow is unsettled ({}",
+        top["report"]["unsettled_because"].as_str().unwrap_or("")
+    );
+    assert_eq!(text.contains(&note), unsettled, "{text}\n{top}");
 }
 
 /// Without an ILR there are no x2 orbits and no off-axis flow to find: both ends are on-axis,

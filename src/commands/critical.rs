@@ -339,10 +339,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.hi
         ),
     }
+    if let Some(why) = unsettled_above(&result) {
+        crate::outln!(
+            "  note: at {hi:.2} km/s the flow is unsettled ({why}), not on-axis: this bracket divides off-axis \
+             from not off-axis, and the on-axis mode, if the model reaches it, lies higher"
+        );
+    }
     if let Some(p) = &result.paper {
         crate::outln!("  ({p})");
     }
     Ok(())
+}
+
+/// Why the step at the top of a bracketed transition is unsettled, if it is: bisection divides
+/// off-axis from the rest, so its c_s,crit is then no switch to the on-axis mode.
+fn unsettled_above(result: &Critical) -> Option<String> {
+    result.critical_sound_speed?;
+    let top = result.steps.iter().find(|s| s.sound_speed == result.bracket[1])?;
+    top.report.unsettled_because.map(name_of)
 }
 
 #[cfg(test)]
