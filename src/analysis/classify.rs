@@ -99,7 +99,9 @@ pub struct Verdict {
 }
 
 /// Bar periods after full strength before a flow is judged: gas needs about one rotation of
-/// the bar to reach the centre and settle (Section 2.2: quasi-stationary after a few rotations).
+/// the bar to reach the centre and settle. A lower bound: the paper reports its flows "nearly
+/// stationary" at the times of Table 1 (Section 2.2), 2.6 periods after full strength in Model
+/// S and 1.8 in A-1, and has an on-axis flow switch "after a few more rotations" (Section 4.3).
 pub const SETTLING_PERIODS: f64 = 1.0;
 /// Fewest inner particles for the occupation and orientation to mean anything.
 pub const MIN_INNER_PARTICLES: usize = 50;
@@ -110,8 +112,15 @@ pub const MIN_INNER_PARTICLES: usize = 50;
 pub const MIN_INNER_MASS_SHARE: f64 = 0.02;
 
 /// Farther from the major axis than this many smoothing lengths, a shock is resolved as off the
-/// axis; within it SPH cannot tell it from an on-axis shock.
+/// axis; within it SPH cannot tell it from an on-axis shock. The line is the resolution's, not
+/// the flow's: it shrinks as h does, so at high resolution a shock just off the axis votes
+/// off-axis (S-4 at 160000 particles: 0.06 kpc, 2.8 h), and there the occupation and the
+/// orientation decide, as they do whenever the three disagree.
 pub const SHOCK_OFFSET_H: f64 = 2.0;
+
+fn unsettled(why: Unsettled, reasons: Vec<String>) -> Verdict {
+    Verdict { mode: Mode::Unsettled, confidence: Confidence::None, unsettled_because: Some(why), reasons }
+}
 
 /// Decide the mode by majority of three votes, each a physical dividing line:
 /// - occupation: more of the inner gas is on x2 (off-axis) than on x1 (on-axis) orbits;
@@ -124,10 +133,6 @@ pub const SHOCK_OFFSET_H: f64 = 2.0;
 ///
 /// "Clear" needs every vote to agree, a two-thirds majority in the occupation and an elongated
 /// disc at least 15° from 45°; a 2–1 majority is "marginal"; no majority is "unsettled".
-fn unsettled(why: Unsettled, reasons: Vec<String>) -> Verdict {
-    Verdict { mode: Mode::Unsettled, confidence: Confidence::None, unsettled_because: Some(why), reasons }
-}
-
 pub fn decide(e: &Evidence) -> Verdict {
     let mut reasons = Vec::new();
     if !e.has_bar {

@@ -8,7 +8,10 @@ use sim::snapshot::Snapshot;
 
 /// Inward mass flux through the circle R = `radius`, M☉/Gyr, from the particles in the annulus
 /// |R_i − radius| < width/2: Ṁ = −(1/width) Σ m_i v_R,i. This is the flux of the smoothed
-/// field −∮ Σ v_R R dφ averaged over the annulus; positive means inflow.
+/// field −∮ Σ v_R R dφ averaged over the annulus; positive means inflow. One snapshot's value
+/// is a small net of a large gross flux (in and out along the bar's streamlines, v_R of tens of
+/// km/s: about 2e8 M☉/Gyr each way at 1 kpc in S, against a net of 1e7), so it swings by more
+/// than the net between snapshots; quote a log's window means ([`mean_inflow`]).
 pub fn accretion_rate(snap: &Snapshot, radius: f64, width: f64) -> f64 {
     let mut flux = 0.0;
     for i in 0..snap.pos.len() {

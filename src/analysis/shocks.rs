@@ -14,7 +14,13 @@
 //! orbits (the inner 4:1 resonance if the model has no 4/1 family): the cusped-orbit shock is
 //! the shocked gas between the outer ILR and R_41, the 4/1 spiral shock the shocked gas between
 //! R_41 and corotation. Each is summarised by its mass and its distance from the axis (median
-//! |y| of its gas), which `classify` weighs.
+//! |y| of its gas), which `classify` weighs; shocked gas at fewer than [`MIN_SHOCK_POSITIONS`]
+//! distinct places is no locus.
+//!
+//! In an on-axis flow (S-5) there is no 4/1 shock: the shocked gas on the axis is Section 4.2's
+//! broken shock near the long axis, and [`major_axis_start`] is then its outer end, a different
+//! structure from the off-axis flows' meeting point (which is what the paper's 3.7 kpc in S-2
+//! and 4.3 kpc in A-1 are).
 
 use serde::Serialize;
 use sim::snapshot::Snapshot;
@@ -53,8 +59,11 @@ pub struct Shocks {
 /// given particle number (h ∝ r_disk/√N).
 pub const AXIS_BAND: f64 = 0.3;
 
-/// Fewest distinct shocked positions on the axis for [`major_axis_start`] to be measured.
-pub const MIN_AXIS_PARTICLES: usize = 6;
+/// Fewest distinct shocked positions (a particle and its point-symmetric partner are one) for
+/// [`major_axis_start`] to be measured, or a locus to be found: fewer are stray flags, not a
+/// shock (in a weak flow a handful of them, scattered at any angle, sat a median 0.7 R from the
+/// axis and would have cast the shock's vote).
+pub const MIN_SHOCK_POSITIONS: usize = 6;
 
 /// Where the shocks start on the major axis: the 95th percentile of the folded x of the shocked
 /// particles within `band` (kpc; [`AXIS_BAND`] units of length) of the axis with `r_in ≤ R < r_cr`, taken over distinct
@@ -62,7 +71,7 @@ pub const MIN_AXIS_PARTICLES: usize = 6;
 /// outermost, so that one stray shocked particle does not set it. Where the 4/1 shock leaves
 /// the axis at an angle θ, its gas stays in the band for band / tan θ beyond the meeting
 /// point, which bounds the measure's outward bias. None with fewer than
-/// [`MIN_AXIS_PARTICLES`] distinct positions.
+/// [`MIN_SHOCK_POSITIONS`] distinct positions.
 pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64, band: f64) -> Option<f64> {
     let mut pts: Vec<[f64; 2]> = snap
         .pos
@@ -74,7 +83,7 @@ pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64,
     pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     pts.dedup();
     let n = pts.len();
-    if n < MIN_AXIS_PARTICLES {
+    if n < MIN_SHOCK_POSITIONS {
         return None;
     }
     let k = ((0.95 * n as f64).ceil() as usize).min(n - 1) - 1;
@@ -111,7 +120,10 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, radii: ShockRadii) ->
                 mass += snap.mass[i];
             }
         }
-        if offs.is_empty() {
+        let mut folded: Vec<[f64; 2]> = xs.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect();
+        folded.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+        folded.dedup();
+        if folded.len() < MIN_SHOCK_POSITIONS {
             return None;
         }
         let median = |v: &mut Vec<f64>| {
@@ -180,6 +192,29 @@ mod tests {
             // kpc long here (the spiral leaves the axis at 45° or more): a wider band would move
             // every start quoted against the paper's 3.7 and 4.3 kpc outward.
             assert!(start <= hi && start < x_start + 0.31, "meeting point {x_start}: measured {start}, band to {hi}");
+        }
+    }
+
+    /// Shocked gas at fewer than MIN_SHOCK_POSITIONS distinct places (each with its
+    /// point-symmetric partner, which folds onto it) is no locus; at that many it is one.
+    #[test]
+    fn a_few_stray_shocked_particles_are_no_locus() {
+        let radii = ShockRadii { ilr: 1.0, four_one: 3.5, corotation: 5.9, length_unit: 1.0 };
+        for n in [MIN_SHOCK_POSITIONS - 1, MIN_SHOCK_POSITIONS] {
+            let mut snap = Snapshot::default();
+            for k in 0..n {
+                // Scattered inside the bar at any angle, as noise flags are.
+                let (r, a) = (1.5 + 0.3 * k as f64, 0.9 * k as f64);
+                let p = [r * a.cos(), r * a.sin()];
+                snap.pos.extend([p, [-p[0], -p[1]]]);
+            }
+            let m = snap.pos.len();
+            snap.h = vec![0.1; m];
+            snap.mass = vec![1.0; m];
+            let shocks = find_shocks(&snap, &vec![-200.0; m], 10.0, radii);
+            let found = shocks.cusped.map(|c| c.particles);
+            let want = (n >= MIN_SHOCK_POSITIONS).then_some(2 * n);
+            assert_eq!(found, want, "{n} positions");
         }
     }
 

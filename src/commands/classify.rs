@@ -236,9 +236,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let r = sim::config::short(rep.inflow_radius_kpc);
     crate::outln!(
-        "  accretion through {r} kpc: {:.3e} M☉/Gyr; gas inside {r} kpc: {:.3e} M☉",
-        rep.accretion_rate_msun_per_gyr,
-        rep.mass_inside_inflow_radius_msun
+        "  gas inside {r} kpc: {:.3e} M☉; inflow through it in this snapshot alone {:.3e} M☉/Gyr (noisy: `barflow inflow RUN` gives the log's over time)",
+        rep.mass_inside_inflow_radius_msun,
+        rep.accretion_rate_msun_per_gyr
     );
     if let Some(x) = rep.shocks.major_axis_start_kpc {
         crate::outln!("  the shocks start on the major axis at {x:.2} kpc");
