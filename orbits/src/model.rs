@@ -318,6 +318,13 @@ impl Model {
         s
     }
 
+    /// Whether the model has a bar: a `[bar]` that is not round. A round one (b = a, the sphere
+    /// of the Ferrers n = 1 form) is axisymmetric, with no bar axis, no bar families and no
+    /// isolated Lagrange points, and counts as none.
+    pub fn has_bar(&self) -> bool {
+        self.bar.as_ref().is_some_and(|b| b.b < b.a)
+    }
+
     /// The same model without its bar (Ω_p kept): the axisymmetric background.
     pub fn without_bar(&self) -> Model {
         Model { bar: None, ..self.clone() }

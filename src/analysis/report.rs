@@ -149,7 +149,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
     let (x2, x1) = occ.as_ref().map_or((0.0, 0.0), |o| (o.fraction(FamilyName::X2), o.fraction(FamilyName::X1)));
     let tau_on = config.tau_on_gyr(model);
     let evidence = Evidence {
-        has_bar: model.bar.is_some(),
+        has_bar: model.has_bar(),
         t_gyr: snap.time_gyr,
         bar_full_at_gyr: tau_on,
         bar_period_gyr: model.bar_period_gyr(),

@@ -448,3 +448,29 @@ fn a_model_without_an_ilr_an_eighth_the_size_has_the_scaled_central_disc() {
         assert!((x - y).abs() < 1e-9, "{what}: {x} against {y}");
     }
 }
+
+/// A round bar (b = a, the Ferrers sphere) makes the potential axisymmetric: its flow is
+/// neither mode, `no-bar` as without a `[bar]` (it was called a `split` of the votes), and
+/// `resonances` says why. The same gas in Model S is judged.
+#[test]
+fn a_round_bar_is_no_bar() {
+    use super::classify::{Mode, Unsettled};
+    use super::report::{analyse, ModelContext};
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/models/S.toml")).unwrap();
+    let s = orbits::Model::from_toml_str(&text, "S", "S").unwrap();
+    let round = orbits::Model::from_toml_str(&text.replace("b = 2.0 ", "b = 5.0 "), "S-round", "S-round").unwrap();
+    assert!(s.has_bar() && !round.has_bar() && round.bar.is_some());
+    let config = sim::config::RunConfig { point_symmetry: false, ..sim::config::RunConfig::default() };
+    let mut gas = lattice(0.06, 3.0, |x, y| {
+        let r = x.hypot(y).max(1e-9);
+        let vphi = 150.0 * (r / 0.5).min(1.0) - s.pattern_speed * r;
+        [-vphi * y / r, vphi * x / r]
+    });
+    gas.time_gyr = 0.6;
+    let r = analyse(&gas, &config, &ModelContext::new(&round));
+    assert_eq!((r.mode, r.unsettled_because), (Mode::Unsettled, Some(Unsettled::NoBar)), "{:?}", r.reasons);
+    assert_ne!(analyse(&gas, &config, &ModelContext::new(&s)).unsettled_because, Some(Unsettled::NoBar));
+    let res = orbits::resonances::Resonances::of(&round);
+    let notes = crate::commands::resonances::notes(&round, &res, orbits::lagrange::LagrangePoints::of(&round).as_ref());
+    assert!(notes.iter().any(|n| n.starts_with("the bar is round (b = a = 5 kpc")), "{notes:?}");
+}

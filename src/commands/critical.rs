@@ -220,7 +220,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         super::grid::check_inflow_radius(*mesh, spec, probe.inflow_radius())?;
     }
     let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
-    if model.bar.is_some() && probe.t_end < settled_at {
+    if model.has_bar() && probe.t_end < settled_at {
         crate::errln!(
             "warning: t_end = {} Gyr is before the flow settles ({settled_at:.3} Gyr: the bar's growth and a bar \
              period), so every step will be unsettled",

@@ -61,7 +61,7 @@ pub fn inflow_radius_notes(
             short(r_in)
         ));
     }
-    if model.bar.is_some() {
+    if model.has_bar() {
         if let Some(cr) = orbits::resonances::Resonances::of(model).corotation.filter(|&cr| r_in >= cr) {
             notes.push(format!(
                 "note: inflow_radius = {} kpc lies at or beyond model {}'s corotation, {:.3} kpc: the inflow through it \

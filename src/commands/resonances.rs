@@ -24,12 +24,13 @@ pub fn report(m: &Model) -> Value {
 /// longer than corotation, no Lagrange points found (and why, when there is no corotation).
 pub fn notes(m: &Model, res: &Resonances, lp: Option<&LagrangePoints>) -> Vec<String> {
     let mut notes = Vec::new();
+    let axisymmetric = "the potential is axisymmetric, so L1, L2, L4 and L5 are not isolated points but the whole \
+                        corotation circle, and no closed orbit belongs to a bar's family (x1, x2, x3, x4, 4/1)";
     match &m.bar {
-        None => notes.push(
-            "no bar: the potential is axisymmetric, so L1, L2, L4 and L5 are not isolated points but the whole \
-             corotation circle, and no closed orbit belongs to a bar's family (x1, x2, x3, x4, 4/1)"
-                .to_string(),
-        ),
+        None => notes.push(format!("no bar: {axisymmetric}")),
+        Some(bar) if !m.has_bar() => {
+            notes.push(format!("the bar is round (b = a = {} kpc, a Ferrers sphere), so no bar: {axisymmetric}", bar.a))
+        }
         Some(bar) => {
             if let Some(cr) = res.corotation.filter(|&cr| cr < bar.a) {
                 notes.push(format!(

@@ -198,7 +198,7 @@ impl Families {
         // would be named x1 or x2 by rounding alone. Without L1 (no corotation, or none inside
         // the Lagrange-point search's 1e-3–200 kpc) the search has no top: none either (the
         // `families` command's notes say why).
-        let Some(lp) = lp.filter(|_| model.bar.as_ref().is_some_and(|b| b.b < b.a)) else {
+        let Some(lp) = lp.filter(|_| model.has_bar()) else {
             return Families { model: model.clone(), ej_centre, ej_l1, families: Vec::new(), unnamed: Vec::new() };
         };
         let y_top = lp.points[3].y;
