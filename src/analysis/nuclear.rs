@@ -16,8 +16,9 @@ use sim::external::External;
 use sim::snapshot::Snapshot;
 use std::f64::consts::PI;
 
-/// The rings `barflow nuclear` reports by default, kpc: inside Model S's inner ILR (0.18 kpc),
-/// the x2 disc (to about 0.8 kpc), and the ends of the shocks that feed it (to 1.5 kpc).
+/// The rings `barflow nuclear` reports by default, in the model's unit of length (kpc for S and
+/// A): inside Model S's inner ILR (0.18 kpc), the x2 disc (to about 0.8 kpc), and the ends of
+/// the shocks that feed it (to 1.5 kpc).
 pub const DEFAULT_EDGES: [f64; 6] = [0.0, 0.2, 0.5, 0.8, 1.1, 1.5];
 
 /// One annulus r_in ≤ R < r_out.

@@ -5,7 +5,7 @@
 
 use super::classify::load;
 use super::print_json;
-use crate::analysis::nuclear::{check_edges, nuclear_budget, NuclearBudget};
+use crate::analysis::nuclear::{check_edges, nuclear_budget, NuclearBudget, DEFAULT_EDGES};
 use crate::error::input_error;
 use sim::external::External;
 use std::path::PathBuf;
@@ -14,16 +14,20 @@ use std::path::PathBuf;
 pub struct Args {
     /// A snapshot (snapshot_NNNN.hdf5), or a run's output folder (every snapshot in it).
     pub snapshot: PathBuf,
-    /// Ring edges in kpc, increasing; the budget covers the gas inside the last one.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.2,0.5,0.8,1.1,1.5", allow_hyphen_values = true)]
-    pub rings: Vec<f64>,
+    /// Ring edges in kpc, increasing; the budget covers the gas inside the last one. Default
+    /// 0,0.2,0.5,0.8,1.1,1.5 times the model's unit of length (1 kpc for Models S and A; an
+    /// eighth of a kpc for S an eighth the size).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub rings: Option<Vec<f64>>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    check_edges(&args.rings).map_err(|e| input_error(format!("--rings: {e}")))?;
+    if let Some(rings) = &args.rings {
+        check_edges(rings).map_err(|e| input_error(format!("--rings: {e}")))?;
+    }
     let paths = if args.snapshot.is_dir() {
         super::run_folder::snapshots_in(&args.snapshot)?
     } else {
@@ -41,13 +45,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         grid |= sim::grid::is_grid_snapshot(&snap);
         let key = format!("{}{:?}{}", snap.model_toml, config.tau_on_gyr(&model), config.bar_growth.name());
         let ext = super::run_folder::cached(&mut ext, key, || External::for_run(&model, &config));
-        budgets.push(nuclear_budget(&snap, ext, &args.rings));
+        let rings = args.rings.clone().unwrap_or_else(|| default_rings(&model));
+        budgets.push(nuclear_budget(&snap, ext, &rings));
     }
     if args.json {
         return if args.snapshot.is_dir() { print_json(&budgets) } else { print_json(&budgets[0]) };
     }
     print_table(&args.snapshot, &budgets, !grid);
     Ok(())
+}
+
+/// [`DEFAULT_EDGES`] in the model's unit of length (`orbits::integrate::search_units`), so that
+/// a galaxy of another size gets its own nuclear rings; 1 kpc, and so the edges as they are,
+/// for S, A and A-no-ILR.
+pub fn default_rings(model: &orbits::Model) -> Vec<f64> {
+    let unit = orbits::integrate::search_units(model).0;
+    DEFAULT_EDGES.iter().map(|e| e * unit).collect()
 }
 
 /// The budgets as a table; `noisy`: particles, whose few-particle rings are flagged.
@@ -105,13 +118,20 @@ mod tests {
         args: Args,
     }
 
-    /// The default --rings, written as a user would type them, are the library's edges; and the
-    /// form the help shows parses.
+    /// The default rings are the library's edges in the model's unit of length: as they are in
+    /// S, an eighth of them in S an eighth the size; the form the help shows parses.
     #[test]
-    fn default_rings_are_the_librarys() {
+    fn default_rings_follow_the_models_size() {
         let cli = Cli::try_parse_from(["nuclear", "snap.hdf5"]).unwrap();
-        assert_eq!(cli.args.rings, crate::analysis::nuclear::DEFAULT_EDGES);
+        assert_eq!(cli.args.rings, None);
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/data/models");
+        let s = orbits::Model::from_file(format!("{dir}/S.toml")).unwrap();
+        let eighth = orbits::Model::from_file(format!("{dir}/S-eighth.toml")).unwrap();
+        assert_eq!(default_rings(&s), DEFAULT_EDGES);
+        assert_eq!(default_rings(&eighth), DEFAULT_EDGES.map(|e| e / 8.0));
         let cli = Cli::try_parse_from(["nuclear", "snap.hdf5", "--rings", "0,0.05,0.1"]).unwrap();
-        assert_eq!(cli.args.rings, [0.0, 0.05, 0.1]);
+        assert_eq!(cli.args.rings.as_deref(), Some(&[0.0, 0.05, 0.1][..]));
+        let help = <Cli as clap::CommandFactory>::command().render_long_help().to_string();
+        assert!(help.contains("0,0.2,0.5,0.8,1.1,1.5 times the model's unit of length"), "{help}");
     }
 }
