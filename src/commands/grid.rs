@@ -383,6 +383,12 @@ fn cartesian_header(grid: &Grid, config: &RunConfig, model: &Model) -> String {
 
 fn polar_header(grid: &PolarGrid, config: &RunConfig, model: &Model) -> String {
     let interior = grid.interior_rings();
+    let circle = grid.inflow_circle().map_or(String::new(), |c| {
+        format!(
+            "\n# the inflow through {} kpc is measured through the ring edge at {c:.4} kpc",
+            short(config.inflow_radius())
+        )
+    });
     format!(
         "# polar grid: {} rings of {:.4} kpc from {:.4} to {} kpc, {} to {} sectors ({} cells), CFL {}, {} limiter{}; model {}, c_s = {} km/s, t_end = {} Gyr",
         interior.len(),
@@ -398,7 +404,7 @@ fn polar_header(grid: &PolarGrid, config: &RunConfig, model: &Model) -> String {
         model.name,
         config.sound_speed,
         config.t_end
-    )
+    ) + &circle
 }
 
 /// Print `header` and run `grid` into --out, a line per snapshot.

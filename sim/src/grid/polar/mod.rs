@@ -240,6 +240,14 @@ impl PolarGrid {
         self
     }
 
+    /// The circle the log's inflow is measured through, kpc: the outer edge of the last ring
+    /// whose centre lies inside the inflow radius, so within half a ring of it (the mass inside
+    /// is whole rings'). None when no ring centre lies inside.
+    pub fn inflow_circle(&self) -> Option<f64> {
+        let inside = self.interior_rings().iter().filter(|ring| ring.r < self.inflow_radius);
+        inside.map(|ring| ring.r + 0.5 * self.dr).reduce(f64::max)
+    }
+
     /// Turn on the recycling of eq. (5), as [`super::Grid::with_recycling`].
     pub fn with_recycling(mut self, alpha: f64, sigma0: f64) -> Self {
         self.recycling = Some((alpha, sigma0));

@@ -398,3 +398,22 @@ fn the_log_measures_a_constructed_inflow_through_1_kpc_on_the_polar_mesh() {
         t_prev = t;
     }
 }
+
+/// The circle the polar log measures through is the ring edge it names: uniform Σ0 holds
+/// Σ0 π (c² − dr²) inside it (the mesh starts at its central wall, r = dr), for radii on an edge
+/// and between edges, and c lies within half a ring of the radius asked for.
+#[test]
+fn the_inflow_circle_is_the_ring_edge_the_mass_inside_ends_at() {
+    let empty = Model { name: "empty".into(), pattern_speed: 0.0, bulge: None, disk: None, bar: None };
+    let sigma0 = 1e6;
+    let spec = GridSpec { cells: 40, half_width: 3.0, ..GridSpec::default() };
+    for radius in [0.9, 1.0, 1.07, 1.2] {
+        let ext = External::new(&empty, 0.0, BarGrowth::NonAxisymmetric);
+        let g = PolarGrid::with_initial(ext, &spec, 1.0, |_, _| (sigma0, [0.0, 0.0])).with_inflow_radius(radius);
+        let c = g.inflow_circle().expect("rings inside");
+        assert!((c - radius).abs() <= 0.5 * g.dr + 1e-12, "{radius}: circle {c}, ring width {}", g.dr);
+        let want = sigma0 * PI * (c * c - g.dr * g.dr);
+        let got = g.mass_inside(radius);
+        assert!((got / want - 1.0).abs() < 1e-9, "{radius}: mass inside {got:e} against Σ0 π (c² − dr²) {want:e}");
+    }
+}
