@@ -408,6 +408,8 @@ fn without_a_bar_a_flow_is_neither_mode() {
     let runs = run("no-bar/run", "data/runs/S-2.toml", &[&set, "particles=2000", "t_end=0.4"]);
     let v = classify(&runs.join("snapshot_0008.hdf5"));
     assert_eq!((v["mode"].as_str(), v["unsettled_because"].as_str()), (Some("unsettled"), Some("no-bar")), "{v}");
+    // No families, so no occupation to report (it said 0 and 0), as without an ILR.
+    assert!(v["occupation"].is_null(), "{v}");
     let f: Value =
         serde_json::from_slice(&barflow_ok(&["families", model.to_str().unwrap(), "--json"]).stdout).unwrap();
     assert_eq!(f["families"].as_array().map(Vec::len), Some(0), "{f}");

@@ -135,7 +135,8 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         length_unit: ctx.length_unit,
     };
     let shocks = find_shocks(snap, &div, config.sound_speed, radii);
-    let occ = r_in.map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));
+    // Without a bar there are no orbit families to count gas on (as without an ILR).
+    let occ = r_in.filter(|_| model.has_bar()).map(|r| occupation(snap, &ctx.classifier, r, ctx.orbit_match));
     // The central disc: the gas inside the inner region, each particle weighted by m_i Σ_i so
     // that the dense disc, not the diffuse gas around it, sets the orientation.
     let r_disc = r_in.unwrap_or(INNER_RADIUS_WITHOUT_ILR * ctx.length_unit);
