@@ -41,7 +41,7 @@ pub fn with_overrides(set: &[String]) -> String {
 /// Notes for stderr on where a run measures its inflow (`inflow_radius`), before it starts: a
 /// sink that reaches the circle takes the gas before it crosses, so the log's inflow there
 /// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
-/// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.8 kpc
+/// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.9 kpc
 /// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
 /// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
 /// (None on a grid, which has no sink).

@@ -39,18 +39,22 @@ fn ej_of(fr: &Frame, p: [f64; 2], opts: &SearchOptions) -> f64 {
     fr.model.jacobi_energy(0.0, y0, u0, 0.0)
 }
 
-/// Is the seed already on this curve (its launch within 1e-2 of the curve in the scaled plane
-/// (y₀/L, u₀/V): 10 pc or 1 km/s in S)?
+/// Within this distance of a traced curve in the scaled launch plane (y₀/L, u₀/V), a point is
+/// on it: 10 pc or 1 km/s in S.
+const ON_CURVE: f64 = 1e-2;
+
+/// Distance from `q` to the segment from `a` to `b`.
+fn segment_distance(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 { (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let r = [a[0] + t * d[0] - q[0], a[1] + t * d[1] - q[1]];
+    (r[0] * r[0] + r[1] * r[1]).sqrt()
+}
+
+/// Is the seed already on this curve (its launch within [`ON_CURVE`] of it)?
 pub(super) fn covers(c: &Curve, s: &CurvePoint) -> bool {
-    c.points.windows(2).any(|w| {
-        let (a, b) = (&w[0], &w[1]);
-        let d = [b.p[0] - a.p[0], b.p[1] - a.p[1]];
-        let l2 = d[0] * d[0] + d[1] * d[1];
-        let t =
-            if l2 > 0.0 { (((s.p[0] - a.p[0]) * d[0] + (s.p[1] - a.p[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        let q = [a.p[0] + t * d[0] - s.p[0], a.p[1] + t * d[1] - s.p[1]];
-        (q[0] * q[0] + q[1] * q[1]).sqrt() < 1e-2
-    })
+    c.points.windows(2).any(|w| segment_distance(w[0].p, w[1].p, s.p) < ON_CURVE)
 }
 
 /// Do most probe points of `b` lie on `a`?
@@ -60,10 +64,14 @@ pub(super) fn same_curve(a: &Curve, b: &Curve) -> bool {
 }
 
 pub(super) fn arclength(c: &Curve) -> Vec<f64> {
+    arclength_along(&c.points.iter().map(|c| c.p).collect::<Vec<_>>())
+}
+
+/// Arclength at each point of a polyline, from 0 at its first.
+fn arclength_along(p: &[[f64; 2]]) -> Vec<f64> {
     let mut s = vec![0.0];
-    for w in c.points.windows(2) {
-        let d = ((w[1].p[0] - w[0].p[0]).powi(2) + (w[1].p[1] - w[0].p[1]).powi(2)).sqrt();
-        s.push(s.last().unwrap() + d);
+    for w in p.windows(2) {
+        s.push(s[s.len() - 1] + ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt());
     }
     s
 }
@@ -121,60 +129,71 @@ pub(super) fn continue_curve(
     );
     // A closed curve (such as the x2/x3 loop) is traced whole by either march: keep one.
     // Start it at its lowest E_J, the saddle-node where such a pair is born, and close it there.
-    if end_f == CLOSES {
-        let mut points = vec![first];
-        points.extend(fwd);
-        let lowest = (0..points.len()).min_by(|&i, &j| points[i].ej.total_cmp(&points[j].ej)).unwrap_or(0);
-        points.rotate_left(lowest);
-        points.push(points[0].clone());
-        let why = "fold at an E_J minimum (saddle-node)";
-        return Some(Curve { points, start: why.into(), end: why.into(), closed: true });
+    for (march, end) in [(&fwd, &end_f), (&bwd, &end_b)] {
+        if end == CLOSES {
+            let mut points = vec![first];
+            points.extend(march.iter().cloned());
+            let lowest = (0..points.len()).min_by(|&i, &j| points[i].ej.total_cmp(&points[j].ej)).unwrap_or(0);
+            points.rotate_left(lowest);
+            points.push(points[0].clone());
+            let why = "fold at an E_J minimum (saddle-node)";
+            return Some(Curve { points, start: why.into(), end: why.into(), closed: true });
+        }
     }
+    let (fwd, end_f) = cut_where_retraced(&first, fwd, end_f);
+    let (bwd, end_b) = cut_where_retraced(&first, bwd, end_b);
     let mut points: Vec<CurvePoint> = bwd.into_iter().rev().collect();
     points.push(first);
     points.extend(fwd);
-    let plane: Vec<[f64; 2]> = points.iter().map(|c| c.p).collect();
-    if let Some(k) = first_retraced(&plane) {
-        points.truncate(k);
-        return Some(Curve { points, start: end_b, end: RETRACES.into(), closed: false });
-    }
     Some(Curve { points, start: end_b, end: end_f, closed: false })
 }
 
 /// Why a curve ends where it comes back onto its own trace.
 const RETRACES: &str = "meets its own trace again (a branch point; beyond it the march retraces the curve)";
 
-/// The first point of a traced curve (in the scaled launch plane) from which the curve runs on
-/// an earlier part of itself, each point within [`covers`]' 1e-2 of the trace more than ten
-/// times that back along it, for at least ten times that in arclength: where the march, through
-/// a branch point, has come back onto the curve it traced and follows it again. A-no-ILR's x1
-/// curve did: out from the centre, round the 4/1 orbits near the 4:1 resonance, and back down
-/// the same x1 orbits (to 1e-3) to the centre, so that every x1 orbit was traced twice. A curve
-/// that only crosses its trace (Model S's x1–4/1 curve does, within 1e-4, at two points) or
-/// runs beside it is not cut. None for a curve that never comes back onto itself.
-fn first_retraced(p: &[[f64; 2]]) -> Option<usize> {
-    const TOL: f64 = 1e-2;
-    const RUN: f64 = 10.0 * TOL;
-    let dist = |a: [f64; 2], b: [f64; 2], q: [f64; 2]| {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let l2 = d[0] * d[0] + d[1] * d[1];
-        let t = if l2 > 0.0 { (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
-        (a[0] + t * d[0] - q[0]).hypot(a[1] + t * d[1] - q[1])
-    };
-    let mut s = vec![0.0];
-    for w in p.windows(2) {
-        s.push(s[s.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
+/// A march from `first` cut where it comes back onto its own trace ([`first_retraced`]), and
+/// why it now ends.
+fn cut_where_retraced(first: &CurvePoint, mut march: Vec<CurvePoint>, end: String) -> (Vec<CurvePoint>, String) {
+    let plane: Vec<[f64; 2]> = std::iter::once(first.p).chain(march.iter().map(|c| c.p)).collect();
+    match first_retraced(&plane) {
+        // Point k of the plane is the march's point k − 1: keep those before it.
+        Some(k) => {
+            march.truncate(k - 1);
+            (march, RETRACES.into())
+        }
+        None => (march, end),
     }
+}
+
+/// Within this distance of its earlier trace a march retraces it: the returning points lie on
+/// the same orbits, off the earlier trace's chords by their sagitta only (to 1.3e-3 in
+/// A-no-ILR), where a crossing at θ stays this near for 2·RETRACE_TOL / sin θ only.
+const RETRACE_TOL: f64 = 3e-3;
+
+/// Arclength a march must run on its earlier trace to be retracing it: a crossing at more than
+/// 3.4° leaves the trace sooner.
+const RETRACE_RUN: f64 = 0.1;
+
+/// The first point of a march (from its start, in the scaled launch plane) from which it runs
+/// on an earlier part of itself, each point within [`RETRACE_TOL`] of the trace more than
+/// [`RETRACE_RUN`] back along it, for at least [`RETRACE_RUN`] of arclength: where the march,
+/// through a branch point, has come back onto the curve it traced and follows it again.
+/// A-no-ILR's x1 curve did: out from the centre, round the 4/1 orbits near the 4:1 resonance,
+/// and back down the same x1 orbits to the centre, so that every x1 orbit was traced twice. A
+/// march that only crosses its trace (Model S's x1–4/1 curve does, within 1e-4, at two points)
+/// or runs beside it is not cut. None for a march that never comes back onto itself.
+fn first_retraced(p: &[[f64; 2]]) -> Option<usize> {
+    let s = arclength_along(p);
     let on_earlier_trace = |k: usize| {
-        // Segments i → i+1 ending more than RUN of arclength before point k.
-        let earlier = s.partition_point(|&si| si < s[k] - RUN);
-        (0..earlier.saturating_sub(1)).any(|i| dist(p[i], p[i + 1], p[k]) < TOL)
+        // Segments i → i+1 ending more than RETRACE_RUN of arclength before point k.
+        let earlier = s.partition_point(|&si| si < s[k] - RETRACE_RUN);
+        (0..earlier.saturating_sub(1)).any(|i| segment_distance(p[i], p[i + 1], p[k]) < RETRACE_TOL)
     };
     let on: Vec<bool> = (0..p.len()).map(on_earlier_trace).collect();
     (1..p.len()).find(|&k| {
-        // The run of points on the trace from k must reach RUN of arclength.
+        // The run of points on the trace from k must reach RETRACE_RUN of arclength.
         let end = (k..p.len()).find(|&j| !on[j]).unwrap_or(p.len());
-        end > k && s[end - 1] - s[k] >= RUN
+        end > k && s[end - 1] - s[k] >= RETRACE_RUN
     })
 }
 
@@ -192,11 +211,7 @@ fn tangent(g: [f64; 2]) -> [f64; 2] {
 /// comes back past its start at some phase of its step; the step's end alone can miss it by up
 /// to ds/2 and go round again.
 fn passes_start(a: &[f64; 2], b: &[f64; 2], start: &[f64; 2], ds: f64) -> bool {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 { (((start[0] - a[0]) * d[0] + (start[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 1.0 };
-    let q = [a[0] + t * d[0] - start[0], a[1] + t * d[1] - start[1]];
-    (q[0] * q[0] + q[1] * q[1]).sqrt() < 0.5 * ds
+    segment_distance(*a, *b, *start) < 0.5 * ds
 }
 
 /// Is the march's step number `steps`, from `a` to `b` with the tangent `tb` at `b`, its return
@@ -359,10 +374,11 @@ fn march(
 mod tests {
     use super::*;
 
-    /// A curve that comes back onto its own trace is cut at the first point back on it; one
-    /// that bends, loops wide or passes beside itself is not.
+    /// A march that comes back onto its own trace is cut at the first point back on it; one
+    /// that bends, loops wide, crosses itself, even at a shallow angle, or turns back beside
+    /// itself is not.
     #[test]
-    fn a_curve_is_cut_where_it_comes_back_onto_its_own_trace() {
+    fn a_march_is_cut_where_it_comes_back_onto_its_own_trace() {
         let line = |from: [f64; 2], to: [f64; 2], n: usize| -> Vec<[f64; 2]> {
             (0..n)
                 .map(|k| k as f64 / n as f64)
@@ -370,7 +386,7 @@ mod tests {
                 .collect()
         };
         // Out along y = 0 to x = 1, a small bubble above the line, and back down it: cut at
-        // the first point back on the line, the bubble's last (8e-3 above it, within 1e-2).
+        // the first point back on the line, where the bubble returns to it.
         let mut p = line([0.0, 0.0], [1.0, 0.0], 50);
         let bubble: Vec<[f64; 2]> = (0..20)
             .map(|k| std::f64::consts::PI * k as f64 / 20.0)
@@ -379,29 +395,35 @@ mod tests {
         p.extend(&bubble);
         let back_from = p.len();
         p.extend(line([0.9, 0.0], [0.0, 0.0], 45));
-        assert_eq!(first_retraced(&p), Some(back_from - 1));
-        // The same, coming back 0.02 beside the line: not on it.
+        assert_eq!(first_retraced(&p), Some(back_from));
+        // The same back down the line 1e-3 off it (the sagitta of a coarse earlier trace): cut.
+        let mut near = p[..back_from].to_vec();
+        near.extend(line([0.9, 1e-3], [0.0, 1e-3], 45));
+        assert_eq!(first_retraced(&near), Some(back_from));
+        // Coming back 5e-3 beside the line, a hairpin of two distinct curves: not on it.
         let mut q = line([0.0, 0.0], [1.0, 0.0], 50);
-        q.extend(line([1.0, 0.02], [0.0, 0.02], 50));
+        q.extend(line([1.0, 5e-3], [0.0, 5e-3], 50));
         assert_eq!(first_retraced(&q), None);
         // A quarter circle, and a wide loop that ends near, but not on, its start: no cut.
         let arc: Vec<[f64; 2]> = (0..100).map(|k| 1.57 * k as f64 / 99.0).map(|a| [a.cos(), a.sin()]).collect();
         assert_eq!(first_retraced(&arc), None);
         let wide: Vec<[f64; 2]> = (0..100).map(|k| 6.0 * k as f64 / 99.0).map(|a| [a.cos(), a.sin()]).collect();
         assert_eq!(first_retraced(&wide), None);
-        // Densely sampled points along one straight segment are never "earlier" than 10 TOL.
+        // Densely sampled points along one straight segment are never "earlier" than RETRACE_RUN.
         assert_eq!(first_retraced(&line([0.0, 0.0], [0.05, 0.0], 100)), None);
-        // Crossing its own trace at right angles (a figure of eight), even with the steps
-        // shortened to 1e-3 there: no cut.
-        let mut eight = line([-1.0, 0.0], [-0.02, 0.0], 49);
-        eight.extend(line([-0.02, 0.0], [0.02, 0.0], 40));
-        eight.extend(line([0.02, 0.0], [1.0, 0.0], 49));
-        eight.extend([[1.0, 0.5], [0.0, 1.0]]);
-        eight.extend(line([0.0, 1.0], [0.0, 0.02], 49));
-        eight.extend(line([0.0, 0.02], [0.0, -0.02], 40));
-        eight.extend(line([0.0, -0.02], [0.0, -1.0], 49));
-        assert_eq!(first_retraced(&eight), None);
-        // Coming back along it for less than 10 TOL, then leaving: no cut either.
+        // Crossing its own trace at right angles and at 10°, with the steps shortened to 1e-3
+        // at the crossing: no cut.
+        for deg in [90.0f64, 10.0] {
+            let (c, s) = (deg.to_radians().cos(), deg.to_radians().sin());
+            let mut cross = line([-1.0, 0.0], [1.0, 0.0], 100);
+            cross.extend([[1.0, 1.0], [-c, 1.0]]);
+            // Back through the origin along (c, s)·t from t = 1 to −1, finely within ±0.05.
+            cross.extend(line([c, s], [0.05 * c, 0.05 * s], 40));
+            cross.extend(line([0.05 * c, 0.05 * s], [-0.05 * c, -0.05 * s], 100));
+            cross.extend(line([-0.05 * c, -0.05 * s], [-c, -s], 40));
+            assert_eq!(first_retraced(&cross), None, "a crossing at {deg}°");
+        }
+        // Coming back along it for less than RETRACE_RUN, then leaving: no cut either.
         let mut brief = line([0.0, 0.0], [1.0, 0.0], 100);
         brief.extend([[1.0, 0.3], [0.6, 0.3]]);
         brief.extend(line([0.6, 0.0], [0.52, 0.0], 8));
