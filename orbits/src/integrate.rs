@@ -29,14 +29,25 @@ pub const DEFAULT_TOL: f64 = 1e-12;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntegrationError {
     // t is in the internal unit, kpc/(km/s); the messages give it in Gyr.
-    #[error("step size underflow at t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
+    #[error("step size underflow at t = {} Gyr", in_gyr(*.t))]
     StepUnderflow { t: f64 },
-    #[error("more than {max} steps (t = {:.6} Gyr)", .t * GYR_PER_TIME_UNIT)]
+    #[error("more than {max} steps (t = {} Gyr)", in_gyr(*.t))]
     TooManySteps { t: f64, max: usize },
-    #[error("no accepted section crossing before t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
+    #[error("no accepted section crossing before t = {} Gyr", in_gyr(*.t))]
     NoCrossing { t: f64 },
-    #[error("the orbit left R < {r_max} kpc at t = {:.6} Gyr", .t * GYR_PER_TIME_UNIT)]
+    #[error("the orbit left R < {r_max} kpc at t = {} Gyr", in_gyr(*.t))]
     Escaped { t: f64, r_max: f64 },
+}
+
+/// An internal time as Gyr to 6 significant digits (a step underflow in the first steps is at
+/// t ~ 1e-9, which fixed decimals would print as 0).
+fn in_gyr(t: f64) -> String {
+    let g = t * GYR_PER_TIME_UNIT;
+    if g == 0.0 || (1e-3..1e6).contains(&g.abs()) {
+        format!("{}", (g * 1e6).round() / 1e6)
+    } else {
+        format!("{g:.5e}")
+    }
 }
 
 // DOP853 coefficients (Hairer's dop853.f via ode_solvers 0.6): stages 2..12, weights,
@@ -590,6 +601,10 @@ mod tests {
         assert!(e.ends_with("t = 0.977792 Gyr"), "{e}");
         let e = IntegrationError::Escaped { t: 2.0, r_max: 60.0 }.to_string();
         assert!(e.contains("R < 60 kpc") && e.ends_with("t = 1.955584 Gyr"), "{e}");
+        // An underflow in the first steps is not at t = 0.
+        let e = IntegrationError::StepUnderflow { t: 1e-9 }.to_string();
+        assert!(e.ends_with("t = 9.77792e-10 Gyr"), "{e}");
+        assert!(IntegrationError::StepUnderflow { t: 0.0 }.to_string().ends_with("t = 0 Gyr"));
     }
     use crate::model::Model;
 

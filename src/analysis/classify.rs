@@ -256,7 +256,13 @@ fn shock_vote(e: &Evidence) -> (Option<Mode>, String) {
             );
             (Some(v), why)
         }
-        _ => (None, "no shocked gas inside the bar: the shock position does not vote".into()),
+        _ => (
+            None,
+            format!(
+                "no shock inside the bar (no shocked gas there, or at fewer than {} distinct places): the shock position does not vote",
+                crate::analysis::shocks::MIN_SHOCK_POSITIONS
+            ),
+        ),
     }
 }
 

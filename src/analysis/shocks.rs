@@ -73,21 +73,30 @@ pub const MIN_SHOCK_POSITIONS: usize = 6;
 /// point, which bounds the measure's outward bias. None with fewer than
 /// [`MIN_SHOCK_POSITIONS`] distinct positions.
 pub fn major_axis_start(snap: &Snapshot, shocked: &[bool], r_in: f64, r_cr: f64, band: f64) -> Option<f64> {
-    let mut pts: Vec<[f64; 2]> = snap
-        .pos
-        .iter()
-        .zip(shocked)
-        .filter(|&(&[x, y], &s)| s && y.abs() < band && (r_in..r_cr).contains(&x.hypot(y)))
-        .map(|(&[x, y], _)| if x < 0.0 { [-x, -y] } else { [x, y] })
-        .collect();
-    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    pts.dedup();
+    let pts = distinct_folded(
+        snap.pos
+            .iter()
+            .zip(shocked)
+            .filter(|&(&[x, y], &s)| s && y.abs() < band && (r_in..r_cr).contains(&x.hypot(y)))
+            .map(|(&p, _)| p),
+    );
     let n = pts.len();
     if n < MIN_SHOCK_POSITIONS {
         return None;
     }
     let k = ((0.95 * n as f64).ceil() as usize).min(n - 1) - 1;
     Some(pts[k][0])
+}
+
+/// Positions folded onto x > 0 (or x = 0, y ≥ 0) by point symmetry, sorted by x, each once: a
+/// particle and its point-symmetric partner are one position.
+fn distinct_folded(points: impl Iterator<Item = [f64; 2]>) -> Vec<[f64; 2]> {
+    let fold = |[x, y]: [f64; 2]| if x < 0.0 || (x == 0.0 && y < 0.0) { [-x, -y] } else { [x, y] };
+    // −0.0 and 0.0 are one coordinate: + 0.0 makes both +0.0.
+    let mut pts: Vec<[f64; 2]> = points.map(fold).map(|[x, y]| [x + 0.0, y + 0.0]).collect();
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    pts
 }
 
 /// The radii of the run's model that bound the shock loci, kpc, and its unit of length.
@@ -120,10 +129,7 @@ pub fn find_shocks(snap: &Snapshot, div: &[f64], c_s: f64, radii: ShockRadii) ->
                 mass += snap.mass[i];
             }
         }
-        let mut folded: Vec<[f64; 2]> = xs.iter().zip(&ys).map(|(&x, &y)| [x, y]).collect();
-        folded.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-        folded.dedup();
-        if folded.len() < MIN_SHOCK_POSITIONS {
+        if distinct_folded(xs.iter().zip(&ys).map(|(&x, &y)| [x, y])).len() < MIN_SHOCK_POSITIONS {
             return None;
         }
         let median = |v: &mut Vec<f64>| {
@@ -193,6 +199,14 @@ mod tests {
             // every start quoted against the paper's 3.7 and 4.3 kpc outward.
             assert!(start <= hi && start < x_start + 0.31, "meeting point {x_start}: measured {start}, band to {hi}");
         }
+    }
+
+    /// A particle and its point-symmetric partner are one position, on the minor axis too
+    /// (x = 0 and x = −0), and distinct particles are not.
+    #[test]
+    fn partners_fold_onto_one_position() {
+        let pts = [[0.0, 1.0], [-0.0, -1.0], [2.0, 0.5], [-2.0, -0.5], [2.0, -0.5], [0.0, -1.5]];
+        assert_eq!(distinct_folded(pts.into_iter()), vec![[0.0, 1.0], [0.0, 1.5], [2.0, -0.5], [2.0, 0.5]]);
     }
 
     /// Shocked gas at fewer than MIN_SHOCK_POSITIONS distinct places (each with its

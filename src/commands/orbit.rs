@@ -146,7 +146,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 model.name
             )))
             }
-            Err(None) if model.bar.as_ref().is_none_or(|b| b.b >= b.a) => {
+            Err(None) if !model.has_bar() => {
                 return Err(input_error(format!(
                 "model {} has no bar (or a round one, b = a), hence no {name} family: its closed orbits are circles \
                      and resonant orbits of any orientation",

@@ -59,11 +59,7 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
         if value(new) != was {
             // The model is the snapshot's own text (/Parameters/model_toml), never read again
             // from a file: a path naming the same file is no change, but reads as one.
-            let why = if key == "model" {
-                "; a restart runs on in the model the snapshot carries, so leave `model` out"
-            } else {
-                ""
-            };
+            let why = if key == "model" { MODEL_IS_THE_SNAPSHOTS } else { "" };
             return Err(SimError::Input(format!(
                 "{key} cannot change on a restart (the snapshot's value is {was}){why}"
             )));
@@ -71,6 +67,12 @@ pub(crate) fn check_fixed_keys(old: &RunConfig, new: &RunConfig) -> Result<(), S
     }
     Ok(())
 }
+
+/// Why `model` cannot be named on a restart: the model is the snapshot's own text
+/// (/Parameters/model_toml), never read again from a file, so a path naming the same file is
+/// no change, but reads as one.
+pub(crate) const MODEL_IS_THE_SNAPSHOTS: &str =
+    "; a restart runs on in the model the snapshot carries, so leave `model` out";
 
 /// A run that starts from a snapshot at `t_gyr` must have time left: t_end after it (to
 /// rounding). The library allows t = t_end (a restart that only writes its snapshot again);
@@ -317,9 +319,9 @@ impl Simulation {
         all.extend(overrides.iter().cloned());
         let (model, config) = model_and_config(snap, &all)?;
         let (_, old) = model_and_config(snap, &[])?;
-        if format!("{:?}", config.model) != format!("{:?}", old.model) {
+        if config.model != old.model {
             return Err(SimError::Input(format!(
-                "model cannot change: the snapshot carries its own (the snapshot's value is {:?}), so leave `model` out",
+                "model cannot change on a start from a grid snapshot (the snapshot's value is {:?}){MODEL_IS_THE_SNAPSHOTS}",
                 old.model
             )));
         }
@@ -679,11 +681,7 @@ mod tests {
         ];
         for (o, key, was) in cases {
             let e = restart_err(&snap, &[o]);
-            let why = if key == "model" {
-                "; a restart runs on in the model the snapshot carries, so leave `model` out"
-            } else {
-                ""
-            };
+            let why = if key == "model" { MODEL_IS_THE_SNAPSHOTS } else { "" };
             assert_eq!(e, format!("{key} cannot change on a restart (the snapshot's value is {was}){why}"), "{o}");
         }
         // The snapshot's own values are no change.

@@ -244,8 +244,12 @@ impl PolarGrid {
     /// whose centre lies inside the inflow radius, so within half a ring of it (the mass inside
     /// is whole rings'). None when no ring centre lies inside.
     pub fn inflow_circle(&self) -> Option<f64> {
-        let inside = self.interior_rings().iter().filter(|ring| ring.r < self.inflow_radius);
-        inside.map(|ring| ring.r + 0.5 * self.dr).reduce(f64::max)
+        self.rings_inside(self.inflow_radius).map(|ring| ring.r + 0.5 * self.dr).reduce(f64::max)
+    }
+
+    /// The interior rings whose centres lie inside `radius`: what the log counts as inside it.
+    fn rings_inside(&self, radius: f64) -> impl Iterator<Item = &Ring> {
+        self.interior_rings().iter().filter(move |ring| ring.r < radius)
     }
 
     /// Turn on the recycling of eq. (5), as [`super::Grid::with_recycling`].
@@ -289,7 +293,8 @@ impl PolarGrid {
             .into_par_iter()
             .map(|cells| cells.iter_mut().map(|q| super::recycle_cell(q, sigma0, tau)).sum::<f64>())
             .collect();
-        let inside = self.interior_rings().iter().zip(&gained).filter(|(ring, _)| ring.r < self.inflow_radius);
+        // The rings inside are the first ones, and `gained` holds every interior ring in order.
+        let inside = self.rings_inside(self.inflow_radius).zip(&gained);
         self.recycled_inside += inside.map(|(ring, g)| g * self.area(ring)).sum::<f64>();
     }
 
@@ -348,8 +353,7 @@ impl GridSolver for PolarGrid {
     /// mass inside the circle itself, and otherwise inside the ring edge nearest it (within
     /// dr/2).
     fn mass_inside(&self, radius: f64) -> f64 {
-        let inside = self.interior_rings().iter().filter(|ring| ring.r < radius);
-        inside
+        self.rings_inside(radius)
             .map(|ring| {
                 self.u[ring.start..ring.start + ring.sectors].iter().map(|q| q[0]).sum::<f64>() * self.area(ring)
             })
