@@ -398,7 +398,8 @@ fn a_snapshot_for_a_run_or_model_file_is_called_one() {
 }
 
 /// A negative number for an option reaches the option's own check (clap took "-1" for an
-/// unknown flag: "unexpected argument '-1' found").
+/// unknown flag: "unexpected argument '-1' found"); a whole-number option gets clap's message
+/// naming it and the value; a flag is still no value.
 #[test]
 fn a_negative_option_value_gets_the_options_own_message() {
     let snap = snapshot().to_str().unwrap();
@@ -407,6 +408,7 @@ fn a_negative_option_value_gets_the_options_own_message() {
     expect_input_error(&["critical", "data/models/S.toml", "--lo", "-5"], &["--lo -5", "[0.1, 1000] km/s"]);
     expect_input_error(&["nuclear", snap, "--rings", "-1,0,1"], &["--rings", "radius -1", "at least 0"]);
     expect_input_error(&["families", "data/models/S.toml", "--points", "-3"], &["'-3'", "--points"]);
+    expect_input_error(&["inflow", &run, "--window", "--json"], &["a value is required for '--window"]);
 }
 
 /// A model file given for a run file, and a run file for a model file, is called one (the first

@@ -90,6 +90,7 @@ fn bisection_keeps_off_axis_below_and_on_axis_above() {
     let text = String::from_utf8_lossy(&barflow_ok(&narrow_text).stdout).to_string();
     let top = new.iter().find(|s| s["sound_speed"].as_f64() == Some(hi2)).unwrap();
     let unsettled = top["report"]["mode"] == "unsettled";
+    assert!(unsettled, "the note's case needs the 15 km/s step unsettled, as measured: {top}");
     let note = format!(
         "note: at {hi2:.2} km/s the flow is unsettled ({}",
         top["report"]["unsettled_because"].as_str().unwrap_or("")

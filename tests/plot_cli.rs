@@ -115,7 +115,11 @@ fn a_slit_along_the_major_axis_sees_circular_orbits_in_both_frames() {
     for (from, to, noted) in [("20,-1.5", "20,1.5", true), ("1,0", "5,0", false)] {
         let o = barflow_ok(&["plot", "slit", snap, "--from", from, "--to", to, "--out", empty.to_str().unwrap()]);
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.contains("note: no particle lies within 1 h of the slit"), noted, "{from} to {to}: {err}");
+        assert_eq!(
+            err.contains("note: no particle (on a grid, no cell) lies within 1 h of the slit"),
+            noted,
+            "{from} to {to}: {err}"
+        );
     }
 }
 

@@ -27,7 +27,7 @@ pub struct Args {
 pub struct MatchArgs {
     /// Samples per closed orbit in the occupation match (16 to 65536). The velocity match is
     /// converged at the default; the position match's shares move with it.
-    #[arg(long, default_value_t = OrbitMatch::default().orbit_samples, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = OrbitMatch::default().orbit_samples, allow_negative_numbers = true)]
     pub orbit_samples: usize,
     /// Which orbit sample near a particle it is matched to: `velocity` (the one moving most like
     /// the gas; converged in --orbit-samples; the default) or `position` (the nearest, the

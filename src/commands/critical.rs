@@ -30,13 +30,13 @@ pub struct Args {
     /// Model file (TOML).
     pub model: PathBuf,
     /// Lower end of the c_s bracket, km/s (expected off-axis).
-    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub lo: f64,
     /// Upper end, km/s (expected on-axis).
-    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub hi: f64,
     /// Stop when the bracket is this narrow, km/s.
-    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub tol: f64,
     /// Run file whose parameters every step uses (its model and sound_speed are replaced);
     /// default: Table 1's standard run (20000 particles, point symmetry, ζ = 1.2, 0.6 Gyr, no recycling).

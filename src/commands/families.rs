@@ -20,7 +20,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Orbits per traced curve (at least).
-    #[arg(long, default_value_t = 220, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 220, allow_negative_numbers = true)]
     pub points: usize,
 }
 

@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Cells along each side (16 to 4096).
-    #[arg(long, default_value_t = 256, conflicts_with = "restart", allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 256, conflicts_with = "restart", allow_negative_numbers = true)]
     pub cells: usize,
     /// Half-width of the square grid, kpc (0.1 to 1000; default 8 kpc times the model's unit of
     /// length, so 8 kpc for Models S and A: see `default_half_width`).

@@ -14,11 +14,11 @@ use std::path::Path;
 pub struct GridChoice {
     /// Run with the grid code on CELLS × CELLS cells (see `barflow grid`) instead of SPH; the
     /// run files' SPH keys (particles, viscosity, time-step factors) then have no effect.
-    #[arg(long, value_name = "CELLS", allow_hyphen_values = true)]
+    #[arg(long, value_name = "CELLS", allow_negative_numbers = true)]
     pub grid: Option<usize>,
     /// With --grid: half-width of the grid, kpc (0.1 to 1000; default 8 kpc times the model's
     /// unit of length, as `barflow grid`'s: 8 kpc for Models S and A, and so for `table1`).
-    #[arg(long, value_name = "KPC", requires = "grid", allow_hyphen_values = true)]
+    #[arg(long, value_name = "KPC", requires = "grid", allow_negative_numbers = true)]
     pub grid_half_width: Option<f64>,
     /// With --grid: the slope limiter, `mc`, `vanleer` or `minmod` (see `barflow grid`).
     #[arg(long, default_value = "mc", value_parser = super::grid::parse_limiter, requires = "grid")]

@@ -14,7 +14,7 @@ pub struct Args {
     /// A run's output folder (with log.csv) or the log file itself.
     pub run: PathBuf,
     /// Window length, Gyr.
-    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     pub window: f64,
     /// Print JSON instead of a table.
     #[arg(long)]

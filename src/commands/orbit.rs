@@ -48,7 +48,7 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true)]
     pub ej: Option<f64>,
     /// Samples along the orbit (1 to 1e6).
-    #[arg(long, default_value_t = 200, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
     pub samples: usize,
     /// Integrator tolerance (relative and absolute), in [1e-15, 1).
     #[arg(long, default_value_t = DEFAULT_TOL, allow_hyphen_values = true)]

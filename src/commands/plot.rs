@@ -152,7 +152,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             );
             if profile.particles.is_empty() {
                 // Still drawn (the smoothed Σ may reach it), but say why its points are missing.
-                crate::errln!("note: no particle lies within {width} h of the slit: it runs through empty space; move it, or widen it with --width");
+                crate::errln!("note: no particle (on a grid, no cell) lies within {width} h of the slit: it misses the gas; move it, or widen it with --width");
             }
             let frame = if inertial { "inertial velocities" } else { "bar frame" };
             let title = format!(
