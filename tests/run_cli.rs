@@ -313,8 +313,21 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     succeeded(table1(&[]));
     let snap = out.join("S-2").join("snapshot_0001.hdf5");
     let written = std::fs::metadata(&snap).unwrap().modified().unwrap();
+    let saved = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("table1.json")).unwrap()).unwrap()
+    };
+    let ran_for = saved()[0]["wall_seconds"].as_f64().unwrap();
+    assert!(ran_for > 0.0);
     succeeded(table1(&[]));
     assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the finished run was run again");
+    // table1.json keeps what it held: the reused row the wall time of the run that made it (this
+    // call's is 0), and a table of another run adds its row beside it, in Table 1's order.
+    assert_eq!(saved()[0]["wall_seconds"].as_f64(), Some(ran_for));
+    let mut s1 = vec!["table1", "--only", "S-1", "--out", out.to_str().unwrap(), "--json"];
+    s1.extend_from_slice(&["--set", "particles=2000", "--set", "t_end=0.05"]);
+    succeeded(barflow(&s1));
+    let runs: Vec<_> = saved().as_array().unwrap().iter().map(|r| r["run"].as_str().unwrap().to_string()).collect();
+    assert_eq!(runs, ["S-1", "S-2"]);
     // The orbit match is analysis only: the same run reused, classified by velocity, and said.
     let o = succeeded(table1(&["--match", "velocity", "--orbit-samples", "512"]));
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -426,4 +439,54 @@ fn an_inflow_circle_beyond_corotation_is_noted() {
     let o = run_small(&tmp("corotation-note-S"), &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && !err.contains("corotation"), "{err}");
+}
+
+/// While a run writes its folder, a second command into it is refused with exit code 2 before
+/// it reads or removes anything, even with --overwrite (two `table1` into one folder mixed
+/// their snapshots): the first run ends as it would alone, its snapshots all its own. Once it
+/// has ended, the folder is free again (the operating system drops the lock with the process).
+#[test]
+fn a_folder_being_written_is_refused_to_a_second_command() {
+    use std::process::{Command, Stdio};
+    let out = tmp("locked");
+    let first_args = ["run", "data/runs/S-2.toml", "--out", out.to_str().unwrap(), "--quiet"];
+    let long = ["--set", "particles=2000", "--set", "t_end=0.3", "--set", "output.every=0.05"];
+    let mut first = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(first_args.iter().chain(&long))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Snapshot 0 is written after the lock is taken.
+    let t0 = std::time::Instant::now();
+    while !out.join("snapshot_0000.hdf5").exists() {
+        assert!(t0.elapsed().as_secs() < 60, "the first run wrote no snapshot");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let mut refused = 0;
+    for extra in [&["--overwrite"][..], &[]] {
+        let mut args = vec!["run", "data/runs/S-5.toml", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&SMALL);
+        args.extend_from_slice(extra);
+        let o = barflow(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        if first.try_wait().unwrap().is_some() {
+            break; // the first ended before this one looked: nothing to test against
+        }
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("another barflow command is writing this folder now"), "{err}");
+        refused += 1;
+    }
+    assert!(refused > 0, "the first run ended before a second command could try its folder");
+    let status = first.wait().unwrap();
+    assert!(status.success());
+    let snaps = sim::snapshot::list_snapshots(&out);
+    assert_eq!(snaps.len(), 7, "{snaps:?}");
+    for s in &snaps {
+        let snap = sim::snapshot::read_snapshot(s).unwrap();
+        assert!(snap.run_toml.contains("sound_speed = 15.0"), "{}: not the first run's", s.display());
+    }
+    // Free again: a run with --overwrite replaces it.
+    succeeded(run_small(&out, &["--overwrite"]));
 }

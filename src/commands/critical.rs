@@ -228,6 +228,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     let ctx = ModelContext::with_match(&model, args.orbit_match.get()?);
+    // Held to the end: no other command reads, clears or writes the steps' folders meanwhile.
+    let _lock = super::run_folder::lock("--out", &out_dir)?;
     // What the steps ran with, for the report's first and last lines.
     let on_grid = args.grid.describe();
     let with = on_grid + &super::with_overrides(&args.set) + &args.orbit_match.describe();

@@ -78,8 +78,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if runs.dir.exists() && !runs.dir.is_dir() {
         return Err(input_error(format!("--runs {}: is not a folder (of the Table 1 runs)", runs.dir.display())));
     }
-    run_folder::prepare("--out", &args.out)?;
     let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
+    let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
+    // Fig. 1's models before any folder is made: a bad --models leaves nothing behind.
+    let fig1_models = if want(1) { Some([model("S")?, model("A")?]) } else { None };
+    run_folder::prepare("--out", &args.out)?;
     // Each figure's file before any run: one that cannot be written fails now, not after them.
     for k in (1..=9).filter(|&k| want(k)) {
         let mut names = vec![format!("fig{k}.png")];
@@ -90,14 +93,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             crate::plots::style::check_output_file("--out", &args.out.join(name), &["png"])?;
         }
     }
-    // The runs' folder when a figure needs a run: one that cannot be written fails now.
-    if (2..=9).any(want) {
-        run_folder::prepare("--runs", &runs.dir)?;
-    }
-    let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
-    if want(1) {
+    // The runs' folder when a figure needs a run: one that cannot be written fails now, and
+    // it is held to the end, so that no other command clears or writes the runs meanwhile.
+    let _runs_lock = if (2..=9).any(want) { Some(run_folder::lock("--runs", &runs.dir)?) } else { None };
+    if let Some(models) = &fig1_models {
         let out = args.out.join("fig1.png");
-        crate::plots::rotation_curve::draw(&[model("S")?, model("A")?], &out)?;
+        crate::plots::rotation_curve::draw(models, &out)?;
         crate::errln!("wrote {}", out.display());
     }
     if want(2) || want(3) || want(4) {

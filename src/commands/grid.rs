@@ -415,7 +415,7 @@ fn start_run<G: GridSolver>(
     model: &Model,
     args: &Args,
 ) -> anyhow::Result<()> {
-    run_folder::prepare("--out", &args.out)?;
+    let _lock = run_folder::lock("--out", &args.out)?;
     run_folder::check_log_slot(&args.out)?;
     let stale = run_folder::run_files(&args.out);
     run_folder::refuse_unless_overwrite(&args.out, &stale, "a run", args.overwrite)?;

@@ -59,7 +59,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (config, model) = super::load_run(file, &args.set)?;
         Simulation::with_model(config, model).map_err(|e| sim_error(e, &file.display().to_string()))?
     };
-    let stale = make_room(&args, &sim)?;
+    // Held until the run ends: no other command reads, clears or writes --out meanwhile.
+    let (_lock, stale) = make_room(&args, &sim)?;
     for note in super::inflow_radius_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
         crate::errln!("{note}");
     }
@@ -137,9 +138,9 @@ fn from_grid(path: &Path, set: &[String], out: &Path) -> anyhow::Result<Simulati
 /// restart in its own folder continues there (its log is kept up to the restart time) if no
 /// snapshot of the old run lies beyond the restart. Returns the old run's files that are to go
 /// (with --overwrite), which the caller removes.
-fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
+fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<(run_folder::FolderLock, Vec<PathBuf>)> {
     let out = &args.out;
-    run_folder::prepare("--out", out)?;
+    let lock = run_folder::lock("--out", out)?;
     let in_place = args.restart.as_ref().is_some_and(|s| run_folder::holds(out, s));
     let number = |p: &Path| {
         let name = p.file_name()?.to_str()?.strip_prefix("snapshot_")?.strip_suffix(".hdf5")?;
@@ -202,7 +203,7 @@ fn make_room(args: &Args, sim: &Simulation) -> anyhow::Result<Vec<PathBuf>> {
             sim.time_gyr()
         );
     }
-    Ok(stale)
+    Ok((lock, stale))
 }
 
 fn print_parameters(sim: &Simulation) {

@@ -93,7 +93,12 @@ pub fn run_to_end(
 ) -> anyhow::Result<(PathBuf, f64)> {
     match run_folder::make_ready("--runs", out, &config, &model, reuse)? {
         Some(last) => Ok((last, 0.0)),
-        None => run_in(config, model, label, out),
+        None => {
+            crate::errln!("  {label}: no finished run in {}; it runs", out.display());
+            let (last, seconds) = run_in(config, model, label, out)?;
+            crate::errln!("  {label}: done in {seconds:.0} s");
+            Ok((last, seconds))
+        }
     }
 }
 
@@ -124,6 +129,34 @@ pub fn mean_accretion_from_log(run_dir: &Path, radius_kpc: f64) -> Option<f64> {
     }
     let t_end = log.rows.last()?.t_gyr;
     crate::analysis::inflow::mean_inflow(&log, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
+}
+
+/// The table to write to `path` (table1.json): the rows just made, and from the table already
+/// there the rows of runs left out (`--only`), in Table 1's order, so that a partial table
+/// does not delete the others; a row reused from the same snapshot keeps the wall time of the
+/// run that made it, where this call's own is 0. An earlier file that cannot be read is
+/// replaced.
+fn merged_with_earlier(path: &Path, new: serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    let earlier: Vec<Value> = std::fs::read_to_string(path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+        .and_then(|v| v.as_array().cloned())
+        .unwrap_or_default();
+    let Value::Array(mut rows) = new else { return new };
+    for row in rows.iter_mut() {
+        let same = earlier.iter().find(|e| e["run"] == row["run"] && e["snapshot"] == row["snapshot"]);
+        if let Some(old) = same.filter(|_| row["wall_seconds"] == 0.0) {
+            row["wall_seconds"] = old["wall_seconds"].clone();
+        }
+    }
+    let have = |rows: &[Value], run: &Value| rows.iter().any(|r| r["run"] == *run);
+    let missing: Vec<Value> = earlier.iter().filter(|e| !have(&rows, &e["run"])).cloned().collect();
+    rows.extend(missing);
+    let order: Vec<String> = paper_rows().into_iter().map(|(r, _)| r).collect();
+    let rank = |r: &Value| r["run"].as_str().and_then(|n| order.iter().position(|o| o == n)).unwrap_or(order.len());
+    rows.sort_by_key(rank);
+    Value::Array(rows)
 }
 
 /// The folder of Table 1's runs with overrides `set` when no --out or --runs names one (on a
@@ -176,6 +209,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
+    // Held to the end, taken before anything is cleared: no other command clears or writes
+    // these runs' folders meanwhile (two tables into one folder mixed their snapshots).
+    let _lock = run_folder::lock("--out", &out)?;
     for dir in &to_clear {
         run_folder::clear(dir)?;
     }
@@ -241,7 +277,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     run_folder::prepare("--out", &out)?;
-    super::write_json_file(&out.join("table1.json"), &table)?;
+    let json = merged_with_earlier(&out.join("table1.json"), serde_json::to_value(&table)?);
+    super::write_json_file(&out.join("table1.json"), &json)?;
     if args.json {
         return super::print_json(&table);
     }
