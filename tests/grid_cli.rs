@@ -506,6 +506,9 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
         ),
         (vec!["grid", "--from-sph", later.to_str().unwrap()], "is not before t_end"),
         (vec!["grid", "--from-sph", start, "--within", "-1"], "--within -1"),
+        // No cell centre inside 0.1 kpc on 64 cells of 0.25 kpc, and no gas beyond the 6 kpc disc.
+        (vec!["grid", "--from-sph", start, "--cells", "64", "--within", "0.1"], "reaches no cell centre"),
+        (vec!["grid", "--from-sph", start, "--within", "7"], "beyond the SPH disc (r_disk = 6 kpc)"),
     ] {
         let mut args = args.clone();
         args.extend(["--out", other.to_str().unwrap()]);

@@ -241,6 +241,23 @@ fn from_sph(
     if !(within.is_finite() && within > 0.0) {
         return Err(input_error(format!("--within {within:?}: must be a positive radius in kpc")));
     }
+    // Inside the nearest cell centres the grid would take nothing from the snapshot, and it
+    // would start as its own t = 0 disc; beyond the SPH disc it would take the floor of empty
+    // space for the run's own gas there.
+    let nearest = std::f64::consts::FRAC_1_SQRT_2 * 2.0 * spec.half_width / spec.cells as f64;
+    if within <= nearest {
+        return Err(input_error(format!(
+            "--within {within}: reaches no cell centre (the nearest lie {nearest:.4} kpc from the centre), so the grid \
+             would take nothing from the snapshot; give a larger radius"
+        )));
+    }
+    if within > config.r_disk {
+        return Err(input_error(format!(
+            "--within {within}: lies beyond the SPH disc (r_disk = {} kpc), where the snapshot has no gas and the \
+             cells would start empty instead of holding the run's own disc; at most r_disk",
+            config.r_disk
+        )));
+    }
     let smoother = Smoother::new(snap);
     let floor = INNER_FLOOR * config.sigma0 * orbits::units::MSUN_PER_PC2;
     let grid = sim::grid::with_state(&config, &model, spec, snap.time_gyr, |x, start| {
