@@ -194,16 +194,22 @@ pub fn check_reused(grid: &Option<(Mesh, GridSpec)>, snap: &Snapshot, last: &Pat
     if have == *want && mesh == *want_mesh {
         return Ok(());
     }
+    let describe = |mesh: Mesh, g: &GridSpec| {
+        format!(
+            "{} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, bar at {}° to {}",
+            mesh.name(),
+            g.cells,
+            g.half_width,
+            g.cfl,
+            g.limiter.name(),
+            g.bar_angle_deg,
+            mesh.bar_reference()
+        )
+    };
     Err(input_error(format!(
-        "{} holds a grid run of another grid ({} mesh, {} cells, half-width {} kpc, CFL {}, limiter {}, \
-         bar at {}° to {}); it is kept: choose another --out, or remove it",
+        "{} holds a grid run of another grid ({}; this one: {}); it is kept: choose another --out, or remove it",
         out.display(),
-        mesh.name(),
-        have.cells,
-        have.half_width,
-        have.cfl,
-        have.limiter.name(),
-        have.bar_angle_deg,
-        mesh.bar_reference()
+        describe(mesh, &have),
+        describe(*want_mesh, want)
     )))
 }

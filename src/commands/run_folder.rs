@@ -262,7 +262,10 @@ fn compare(snapshot: &Path, config: &RunConfig, model: &Model, any_t_end: bool) 
         old.t_end = config.t_end;
     }
     if let Some(why) = first_difference(&old, config) {
-        return Held::Other(format!("a run with {why}"));
+        // A grid run's run file has one "particle" per cell: say which kind of run it is, so
+        // that a particle count told apart from a cell count reads as what it is.
+        let kind = if sim::grid::is_grid_snapshot(&snap) { "a grid run (one particle per cell)" } else { "an SPH run" };
+        return Held::Other(format!("{kind} with {why}"));
     }
     if (snap.time_gyr - config.t_end).abs() < 1e-9 {
         Held::Finished(last)
@@ -382,7 +385,9 @@ mod tests {
         sim.run(&dir, &mut |_| {}).unwrap();
         assert!(matches!(held(&dir, &config(15.0), &model), Held::Finished(_)));
         match held(&dir, &config(20.0), &model) {
-            Held::Other(why) => assert!(why.contains("sound_speed = 15.0 (this one has sound_speed = 20.0)"), "{why}"),
+            Held::Other(why) => {
+                assert!(why.contains("an SPH run with sound_speed = 15.0 (this one has sound_speed = 20.0)"), "{why}")
+            }
             h => panic!("{h:?}"),
         }
         // Restart from the middle at 20 km/s, over the old run's last snapshot.
