@@ -310,17 +310,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &GridSpec { half_width: args.half_width.unwrap_or(DEFAULT_HALF_WIDTH), ..spec },
         &GRID_OPTIONS,
     )?;
-    let (grid, config, model) = match (&args.runfile, &args.from_sph) {
+    // The radius check names where the radius came from.
+    fn named(source: &str) -> impl Fn(anyhow::Error) -> anyhow::Error + '_ {
+        move |e| input_error(format!("{source}: {e}"))
+    }
+    let (grid, config, model, source) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
             let spec = sized_for(&spec, Some(args.mesh), &model)?;
+            let source = runfile.display().to_string() + &super::with_overrides(&args.set);
             if args.mesh == Mesh::Polar {
                 let grid = sim::grid::polar::for_run(&config, &model, &spec);
                 let header = polar_header(&grid, &config, &model);
-                check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius())?;
+                check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius()).map_err(named(&source))?;
                 return start_run(grid, &header, &config, &model, &args);
             }
-            (sim::grid::for_run(&config, &model, &spec), config, model)
+            (sim::grid::for_run(&config, &model, &spec), config, model, source)
         }
         (None, Some(path)) => {
             let label = path.display().to_string();
@@ -335,14 +340,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sim::run::require_before_t_end(snap.time_gyr, config.t_end)
                 .map_err(|e| input_error(format!("{label}: {e}")))?;
             crate::outln!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
-            (grid, config, model)
+            (grid, config, model, label + &super::with_overrides(&args.set))
         }
         (None, None) => {
             return Err(input_error("give a RUNFILE, --restart SNAPSHOT or --from-sph SNAPSHOT".to_string()))
         }
     };
     let header = cartesian_header(&grid, &config, &model);
-    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius())?;
+    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&source))?;
     start_run(grid, &header, &config, &model, &args)
 }
 
