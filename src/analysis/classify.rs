@@ -145,7 +145,7 @@ pub fn decide(e: &Evidence) -> Verdict {
     let settled_at = e.bar_full_at_gyr + SETTLING_PERIODS * e.bar_period_gyr;
     if e.t_gyr < settled_at {
         reasons.push(format!(
-            "too young: t = {:.3} Gyr, but the bar is at full strength only from {:.3} Gyr and the gas needs {} more bar period(s) ({:.3} Gyr) to settle",
+            "too young: t = {:.3} Gyr, but the bar is at full strength only from {:.3} Gyr and the gas needs {} more bar period(s) after that to settle, to {:.3} Gyr",
             e.t_gyr, e.bar_full_at_gyr, SETTLING_PERIODS, settled_at
         ));
         return unsettled(Unsettled::TooYoung, reasons);

@@ -298,7 +298,7 @@ pub fn print_table(table: &[Row]) {
     let (mdot, cells) = super::classify::inflow_column("Ṁ(", &rows);
     let w = cells.iter().chain([&mdot]).map(|c| c.chars().count()).max().unwrap_or(0).max(10);
     crate::outln!(
-        "({}; {mdot}: mean inflow through the run's inflow radius over its second half, M☉/Gyr)",
+        "(c_s in km/s, t in Gyr; {}; {mdot}: mean inflow through the run's inflow radius over its second half, M☉/Gyr)",
         super::classify::COLUMNS
     );
     crate::outln!(
