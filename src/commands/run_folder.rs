@@ -57,34 +57,28 @@ pub fn prepare(option: &str, dir: &Path) -> anyhow::Result<()> {
 
 /// The lock a command holds on an output folder while it checks, clears and writes it, so that
 /// a second command into the same folder is refused before it reads or removes anything: two
-/// `table1` into one folder mixed their snapshots, and one printed the other's inflow. The
-/// operating system drops the lock when the command ends, however it ends (a killed run leaves
-/// the file, not the lock). Released when dropped.
+/// `table1` into one folder mixed their snapshots, and one printed the other's inflow. It is
+/// the operating system's lock on the folder itself (flock on its handle), so it leaves no file
+/// behind and ends with the command, however it ends. Released when dropped.
 #[derive(Debug)]
 pub struct FolderLock {
-    _file: Option<std::fs::File>,
+    _handle: Option<std::fs::File>,
 }
 
-/// The lock's file in a folder (hidden; no run file).
-pub const LOCK_FILE: &str = ".barflow-lock";
-
 /// Create `dir` for output ([`prepare`]) and take its [`FolderLock`]; an input error naming the
-/// folder if another command holds it. A file system without locks gives no lock and no error.
+/// folder if another command holds it. Where a folder cannot be opened or locked (a system or
+/// file system without such locks) there is no lock and no error.
 pub fn lock(option: &str, dir: &Path) -> anyhow::Result<FolderLock> {
     prepare(option, dir)?;
-    let path = dir.join(LOCK_FILE);
-    let Ok(file) = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path) else {
-        return Ok(FolderLock { _file: None });
-    };
-    match file.try_lock() {
-        Ok(()) => Ok(FolderLock { _file: Some(file) }),
+    let Ok(handle) = std::fs::File::open(dir) else { return Ok(FolderLock { _handle: None }) };
+    match handle.try_lock() {
+        Ok(()) => Ok(FolderLock { _handle: Some(handle) }),
         Err(std::fs::TryLockError::WouldBlock) => Err(input_error(format!(
-            "{option} {}: another barflow command is writing this folder now (it holds {}); wait for it to \
-             finish, or give another folder",
-            dir.display(),
-            path.display()
+            "{option} {}: another barflow command is writing this folder now; wait for it to finish, or give \
+             another folder",
+            dir.display()
         ))),
-        Err(std::fs::TryLockError::Error(_)) => Ok(FolderLock { _file: None }),
+        Err(std::fs::TryLockError::Error(_)) => Ok(FolderLock { _handle: None }),
     }
 }
 
