@@ -15,8 +15,9 @@ pub struct Args {
     /// A snapshot (snapshot_NNNN.hdf5), or a run's output folder (every snapshot in it).
     pub snapshot: PathBuf,
     /// Ring edges in kpc, increasing; the budget covers the gas inside the last one. Default
-    /// 0,0.2,0.5,0.8,1.1,1.5 times the model's unit of length (1 kpc for Models S and A; an
-    /// eighth of a kpc for S an eighth the size).
+    /// 0,0.2,0.5,0.8,1.1,1.5 times the model's unit of length, the power of two nearest its L1
+    /// radius over Model S's (1 kpc for Models S and A and any model within a factor √2 of
+    /// their size; an eighth of a kpc for S an eighth the size).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub rings: Option<Vec<f64>>,
     /// Print JSON instead of a table.
