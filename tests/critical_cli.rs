@@ -172,4 +172,14 @@ fn bad_options_are_refused_before_any_run() {
     let err = String::from_utf8_lossy(&res.stderr);
     assert_eq!(res.status.code(), Some(2), "{err}");
     assert!(err.contains("data/models/no-such-model.toml"), "{err}");
+    // A model without a bar (or a round one) has no transition: refused before any run (its two
+    // ends ran, both unsettled).
+    let text = std::fs::read_to_string("data/models/S.toml").unwrap();
+    let round = out.join("S-round.toml");
+    std::fs::write(&round, text.replace("b = 2.0 ", "b = 5.0 ")).unwrap();
+    let res = barflow(&["critical", round.to_str().unwrap(), "--out", d]);
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(2), "{err}");
+    assert!(err.contains("has no bar (or a round one, b = a)"), "{err}");
+    assert!(!dir.exists(), "a model without a bar: nothing written");
 }

@@ -489,4 +489,26 @@ fn a_folder_being_written_is_refused_to_a_second_command() {
     }
     // Free again: a run with --overwrite replaces it.
     succeeded(run_small(&out, &["--overwrite"]));
+    // `table1` locks each row's folder too: a `run` into one while the table runs it is refused
+    // (it wiped the table's run there, and the table printed the intruder's inflow).
+    let table = tmp("locked-table");
+    let mut t1 = Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(["table1", "--only", "S-2", "--out", table.to_str().unwrap()])
+        .args(long)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let row = table.join("S-2");
+    while !row.join("snapshot_0000.hdf5").exists() {
+        assert!(t0.elapsed().as_secs() < 120, "table1 wrote no snapshot");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = run_small(&row, &["--overwrite"]);
+    // The table still runs (its run, then the orbit families it classifies with, take seconds).
+    assert!(t1.try_wait().unwrap().is_none(), "table1 ended before the run into its row tried");
+    assert!(t1.wait().unwrap().success());
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(sim::snapshot::list_snapshots(&row).len(), 7, "the table's run is whole");
 }

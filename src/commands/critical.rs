@@ -189,6 +189,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )));
     }
     let model = load_model(&args.model)?;
+    if !model.has_bar() {
+        // Every step would be unsettled (no-bar): nothing to bracket, so no run is spent on it.
+        return Err(input_error(format!(
+            "{}: model {} has no bar (or a round one, b = a): its flow is neither mode, so there is no critical \
+             sound speed to find",
+            args.model.display(),
+            model.name
+        )));
+    }
     let mut args = args;
     args.grid.size_for(&model);
     let grid = args.grid.spec()?;

@@ -42,9 +42,11 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // Where the run starts, said once its folder is locked and ready (a refused one says nothing).
+    let mut start_note = None;
     let mut sim = if let Some(path) = &args.from_grid {
         let sim = from_grid(path, &args.set, &args.out)?;
-        crate::outln!("# started from the grid snapshot {} at t = {} Gyr", path.display(), sim.time_gyr());
+        start_note = Some(format!("# started from the grid snapshot {} at t = {} Gyr", path.display(), sim.time_gyr()));
         sim
     } else if let Some(snap_path) = &args.restart {
         let snap = sim::snapshot::read_snapshot(snap_path).map_err(|e| input_error(e.to_string()))?;
@@ -52,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
         sim::run::require_before_t_end(sim.time_gyr(), sim.t_end_gyr())
             .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
-        crate::outln!("# restart from {} at t = {} Gyr", snap_path.display(), sim.time_gyr());
+        start_note = Some(format!("# restart from {} at t = {} Gyr", snap_path.display(), sim.time_gyr()));
         sim
     } else {
         let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");
@@ -61,6 +63,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     // Held until the run ends: no other command reads, clears or writes --out meanwhile.
     let (_lock, stale) = make_room(&args, &sim)?;
+    if let Some(note) = start_note {
+        crate::outln!("{note}");
+    }
     for note in super::inflow_radius_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
         crate::errln!("{note}");
     }

@@ -152,6 +152,15 @@ fn merged_with_earlier(path: &Path, new: serde_json::Value) -> serde_json::Value
     }
     let have = |rows: &[Value], run: &Value| rows.iter().any(|r| r["run"] == *run);
     let missing: Vec<Value> = earlier.iter().filter(|e| !have(&rows, &e["run"])).cloned().collect();
+    if !missing.is_empty() {
+        // They may be of other parameters (another --set into the same --out): say they stay.
+        let names: Vec<&str> = missing.iter().filter_map(|r| r["run"].as_str()).collect();
+        crate::errln!(
+            "  ({} keeps its rows of {}, not run now; their parameters are those they were run with)",
+            path.display(),
+            names.join(", ")
+        );
+    }
     rows.extend(missing);
     let order: Vec<String> = paper_rows().into_iter().map(|(r, _)| r).collect();
     let rank = |r: &Value| r["run"].as_str().and_then(|n| order.iter().position(|o| o == n)).unwrap_or(order.len());
@@ -181,7 +190,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let rows: Vec<(String, String)> =
         all.into_iter().filter(|(r, _)| args.only.is_empty() || args.only.contains(r)).collect();
     // Every run file and model is read before any run starts, so a bad one costs no time.
-    let (mut runs, mut to_clear) = (Vec::new(), Vec::new());
+    let mut loaded_runs = Vec::new();
     for (r, mode) in &rows {
         let f = args.runs.join(format!("{r}.toml"));
         if !f.exists() {
@@ -192,9 +201,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             super::grid::check_inflow_radius(*mesh, spec, config.inflow_radius())
                 .map_err(|e| input_error(format!("{}: {e}", f.display())))?;
         }
-        // So is its folder: one that holds another run (or a run on another grid) stops the
-        // table before anything runs or any folder is cleared.
+        loaded_runs.push((r, mode, f, config, model));
+    }
+    // Then the folders, under locks held to the end (the table's and each row's, so that no
+    // other command reads, clears or writes them meanwhile: two tables into one folder mixed
+    // their snapshots, and a `run` into a row's folder wiped the table's run there).
+    let _lock = run_folder::lock("--out", &out)?;
+    let mut row_locks = Vec::new();
+    let (mut runs, mut to_clear) = (Vec::new(), Vec::new());
+    for (r, mode, f, config, model) in loaded_runs {
+        // One that holds another run (or a run on another grid) stops the table before
+        // anything runs or any folder is cleared.
         let dir = out.join(r);
+        row_locks.push(run_folder::lock("--out", &dir)?);
         let reused = match super::grid_choice::check_or_reuse("--out", &grid, &config, &model, &dir, args.reuse)? {
             Prepared::Reused(last, loaded) => Some((last, *loaded)),
             Prepared::Run { replace } => {
@@ -209,9 +228,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         runs.push((r.clone(), mode.clone(), f.display().to_string(), config, model, reused));
     }
-    // Held to the end, taken before anything is cleared: no other command clears or writes
-    // these runs' folders meanwhile (two tables into one folder mixed their snapshots).
-    let _lock = run_folder::lock("--out", &out)?;
     for dir in &to_clear {
         run_folder::clear(dir)?;
     }
