@@ -314,7 +314,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     fn named(source: &str) -> impl Fn(anyhow::Error) -> anyhow::Error + '_ {
         move |e| input_error(format!("{source}: {e}"))
     }
-    let (grid, config, model, source) = match (&args.runfile, &args.from_sph) {
+    let (grid, config, model, source, note) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
             let spec = sized_for(&spec, Some(args.mesh), &model)?;
@@ -325,7 +325,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius()).map_err(named(&source))?;
                 return start_run(grid, &header, &config, &model, &args);
             }
-            (sim::grid::for_run(&config, &model, &spec), config, model, source)
+            (sim::grid::for_run(&config, &model, &spec), config, model, source, String::new())
         }
         (None, Some(path)) => {
             let label = path.display().to_string();
@@ -339,14 +339,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let (grid, config, model) = from_sph(&snap, &label, &args.set, &spec, args.within)?;
             sim::run::require_before_t_end(snap.time_gyr, config.t_end)
                 .map_err(|e| input_error(format!("{label}: {e}")))?;
-            crate::outln!("# started from the SPH snapshot {label} at t = {} Gyr", snap.time_gyr);
-            (grid, config, model, label + &super::with_overrides(&args.set))
+            // Said with the header, once the folder is locked and ready.
+            let note = format!("# started from the SPH snapshot {label} at t = {} Gyr\n", snap.time_gyr);
+            (grid, config, model, label + &super::with_overrides(&args.set), note)
         }
         (None, None) => {
             return Err(input_error("give a RUNFILE, --restart SNAPSHOT or --from-sph SNAPSHOT".to_string()))
         }
     };
-    let header = cartesian_header(&grid, &config, &model);
+    let header = note + &cartesian_header(&grid, &config, &model);
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&source))?;
     start_run(grid, &header, &config, &model, &args)
 }
@@ -362,7 +363,8 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
     let label = path.display().to_string();
     let snap = sim::snapshot::read_snapshot(path).map_err(|e| input_error(e.to_string()))?;
     // The snapshot's time in Gyr (a grid keeps internal time units).
-    let check = |config: &RunConfig| -> anyhow::Result<()> {
+    // The checks, and the note that goes with the header once the folder is locked and ready.
+    let check = |config: &RunConfig| -> anyhow::Result<String> {
         if run_folder::holds(&args.out, path) {
             return Err(input_error(format!(
                 "--restart {label}: a grid run restarts into another --out (its folder keeps the run it continues)"
@@ -370,21 +372,20 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
         }
         sim::run::require_before_t_end(snap.time_gyr, config.t_end)
             .map_err(|e| input_error(format!("{label}: {e}")))?;
-        crate::outln!("# restart from {label} at t = {} Gyr", snap.time_gyr);
-        Ok(())
+        Ok(format!("# restart from {label} at t = {} Gyr\n", snap.time_gyr))
     };
     // A snapshot written_by cannot read gets the Cartesian restart's error.
     if sim::grid::written_by(&snap).is_ok_and(|(mesh, _)| mesh == Mesh::Polar) {
         let (grid, config, model) = sim::grid::polar::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
-        check(&config)?;
+        let note = check(&config)?;
         check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius())?;
-        let header = polar_header(&grid, &config, &model);
+        let header = note + &polar_header(&grid, &config, &model);
         return start_run(grid, &header, &config, &model, args);
     }
     let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
-    check(&config)?;
+    let note = check(&config)?;
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius())?;
-    let header = cartesian_header(&grid, &config, &model);
+    let header = note + &cartesian_header(&grid, &config, &model);
     start_run(grid, &header, &config, &model, args)
 }
 
