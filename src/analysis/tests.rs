@@ -354,6 +354,18 @@ fn a_colliding_flow_is_shocked_at_the_collision_only() {
     }
 }
 
+/// A lattice of gas out to 3 kpc at t = 0.6 Gyr in prograde circular motion (solid body inside
+/// 0.5 kpc, flat at 150 km/s outside), seen in `model`'s bar frame: neither shocked nor still.
+fn rotating_lattice(model: &orbits::Model) -> Snapshot {
+    let mut gas = lattice(0.06, 3.0, |x, y| {
+        let r = x.hypot(y).max(1e-9);
+        let vphi = 150.0 * (r / 0.5).min(1.0) - model.pattern_speed * r;
+        [-vphi * y / r, vphi * x / r]
+    });
+    gas.time_gyr = 0.6;
+    gas
+}
+
 /// A centre emptied to a grid's floor (its cells stay, each with 1e-4 Σ0) is too little gas to
 /// judge however many cells lie there, while the same lattice at Σ0 is judged: the count alone
 /// (thousands of cells) would have classified the floor gas.
@@ -365,13 +377,7 @@ fn an_emptied_centre_is_little_gas_whatever_its_cell_count() {
     let ctx = ModelContext::new(&model);
     let r_in = ctx.inner_radius().unwrap();
     let config = sim::config::RunConfig { point_symmetry: false, ..sim::config::RunConfig::default() };
-    let mut full = lattice(0.06, 3.0, |x, y| {
-        // Prograde circular motion in the bar frame, so the gas is on neither shocked nor still.
-        let r = x.hypot(y).max(1e-9);
-        let vphi = 150.0 * (r / 0.5).min(1.0) - model.pattern_speed * r;
-        [-vphi * y / r, vphi * x / r]
-    });
-    full.time_gyr = 0.6;
+    let full = rotating_lattice(&model);
     let mut emptied = full.clone();
     let mut cells = 0;
     for i in 0..emptied.pos.len() {
@@ -461,12 +467,7 @@ fn a_round_bar_is_no_bar() {
     let round = orbits::Model::from_toml_str(&text.replace("b = 2.0 ", "b = 5.0 "), "S-round", "S-round").unwrap();
     assert!(s.has_bar() && !round.has_bar() && round.bar.is_some());
     let config = sim::config::RunConfig { point_symmetry: false, ..sim::config::RunConfig::default() };
-    let mut gas = lattice(0.06, 3.0, |x, y| {
-        let r = x.hypot(y).max(1e-9);
-        let vphi = 150.0 * (r / 0.5).min(1.0) - s.pattern_speed * r;
-        [-vphi * y / r, vphi * x / r]
-    });
-    gas.time_gyr = 0.6;
+    let gas = rotating_lattice(&s);
     let r = analyse(&gas, &config, &ModelContext::new(&round));
     assert_eq!((r.mode, r.unsettled_because), (Mode::Unsettled, Some(Unsettled::NoBar)), "{:?}", r.reasons);
     assert_ne!(analyse(&gas, &config, &ModelContext::new(&s)).unsettled_because, Some(Unsettled::NoBar));
