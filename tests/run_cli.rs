@@ -412,7 +412,15 @@ fn a_sink_round_the_inflow_radius_is_noted() {
 #[test]
 fn an_inflow_circle_beyond_corotation_is_noted() {
     let note = "lies at or beyond model S-eighth's corotation, 0.737 kpc";
-    let eighth = ["--set", "model=../models/S-eighth.toml", "--set", "sound_speed=1.875", "--set", "r_disk=0.75"];
+    // The note comes before the run, so the runs are as short as runs get.
+    let eighth = [
+        ["--set", "model=../models/S-eighth.toml"],
+        ["--set", "sound_speed=1.875"],
+        ["--set", "r_disk=0.75"],
+        ["--set", "particles=200"],
+        ["--set", "t_end=0.02"],
+    ]
+    .concat();
     for (radius, noted) in [(None, true), (Some("0.8"), true), (Some("0.125"), false)] {
         let set = radius.map(|r| format!("inflow_radius={r}"));
         let mut extra = eighth.to_vec();
@@ -436,7 +444,7 @@ fn an_inflow_circle_beyond_corotation_is_noted() {
         assert_eq!(o.status.code(), Some(0), "{err}");
         assert_eq!(err.contains(note), noted, "grid {radius:?}: {err}");
     }
-    let o = run_small(&tmp("corotation-note-S"), &[]);
+    let o = run_small(&tmp("corotation-note-S"), &["--set", "particles=200", "--set", "t_end=0.02"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && !err.contains("corotation"), "{err}");
 }
