@@ -159,7 +159,10 @@ fn three_panel(snap: &Snapshot, model: &Model, families: &Families, caption: &st
         let root = root.titled(caption, (FONT, TITLE_SIZE))?;
         let cols = root.split_evenly((1, 3));
         particles::panel(&cols[0], snap, model, 6.0, "(a) particles")?;
-        velocity_field::panel(&cols[1], &field, model, 200.0, "(b) velocity field, bar frame")?;
+        // An arrow one cell long is V_REF km/s, as `plot velocity-field`'s default says.
+        const V_REF: f64 = 200.0;
+        let title = format!("(b) velocity field, bar frame ({V_REF} km/s per cell)");
+        velocity_field::panel(&cols[1], &field, model, V_REF, &title)?;
         orbit_panel::panel(&cols[2], families, &orbit_panel::GAS_FAMILIES, 6.0, "(c) closed orbits")?;
         root.present()?;
         Ok(())
