@@ -145,8 +145,9 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             let div = smoother.divergence_at_particles();
             let profile = slit.profile(&snap, &smoother, &div, config.sound_speed, width);
             let shocked = profile.particles.iter().filter(|p| p.shocked).count();
+            let what = if sim::grid::is_grid_snapshot(&snap) { "cells" } else { "particles" };
             crate::outln!(
-                "{} particles within {width} h of the slit, {shocked} compressed supersonically (-h div v > c_s = {} km/s)",
+                "{} {what} within {width} h of the slit, {shocked} compressed supersonically (-h div v > c_s = {} km/s)",
                 profile.particles.len(),
                 config.sound_speed
             );
