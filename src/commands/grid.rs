@@ -310,10 +310,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &GridSpec { half_width: args.half_width.unwrap_or(DEFAULT_HALF_WIDTH), ..spec },
         &GRID_OPTIONS,
     )?;
-    // The radius check names where the radius came from.
-    fn named(source: &str) -> impl Fn(anyhow::Error) -> anyhow::Error + '_ {
-        move |e| input_error(format!("{source}: {e}"))
-    }
     let (grid, config, model, source, note) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
@@ -352,6 +348,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     start_run(grid, &header, &config, &model, &args)
 }
 
+/// An error put after `source`, the run file or snapshot a checked value came from.
+fn named(source: &str) -> impl Fn(anyhow::Error) -> anyhow::Error + '_ {
+    move |e| input_error(format!("{source}: {e}"))
+}
+
 /// A Cartesian grid's cells and box, as a spec (the rest at its defaults).
 fn cartesian_layout(grid: &Grid) -> GridSpec {
     GridSpec { cells: grid.n, half_width: grid.half_width, ..GridSpec::default() }
@@ -378,13 +379,13 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
     if sim::grid::written_by(&snap).is_ok_and(|(mesh, _)| mesh == Mesh::Polar) {
         let (grid, config, model) = sim::grid::polar::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
         let note = check(&config)?;
-        check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius())?;
+        check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius()).map_err(named(&label))?;
         let header = note + &polar_header(&grid, &config, &model);
         return start_run(grid, &header, &config, &model, args);
     }
     let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
     let note = check(&config)?;
-    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius())?;
+    check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&label))?;
     let header = note + &cartesian_header(&grid, &config, &model);
     start_run(grid, &header, &config, &model, args)
 }
