@@ -279,7 +279,7 @@ impl Simulation {
             h: mass
                 .iter()
                 .zip(&sigma)
-                .map(|(&m, &s)| hydro::h_from_density(config.zeta, m, s).max(config.h_min))
+                .map(|(&m, &s)| config.bounded_h(hydro::h_from_density(config.zeta, m, s)))
                 .collect(),
             pos,
             vel,
@@ -303,7 +303,7 @@ impl Simulation {
             let dens = sim.density_pass(&all);
             for (k, &(i, _)) in all.iter().enumerate() {
                 let d = density_of(&dens, k);
-                sim.p.h[i] = hydro::h_from_density(sim.config.zeta, sim.p.mass[i], d.sigma).max(sim.config.h_min);
+                sim.p.h[i] = sim.config.bounded_h(hydro::h_from_density(sim.config.zeta, sim.p.mass[i], d.sigma));
             }
         }
         sim.prepare_step(true);

@@ -219,7 +219,7 @@ impl Simulation {
                                 floor,
                             );
                         }
-                        h = hydro::h_update(h, this.n0, p.n_ngb[i]).max(this.config.h_min);
+                        h = this.config.bounded_h(hydro::h_update(h, this.n0, p.n_ngb[i]));
                     }
                     let hp = &this.hp;
                     let dt_c = timestep::courant_dt(this.config.courant, h, hp.cs, hp.alpha, hp.beta, f.mu_max);

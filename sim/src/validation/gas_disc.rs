@@ -224,3 +224,30 @@ fn recycling_relaxes_a_doubled_disc_to_sigma0_as_eq5_says() {
     assert!(worst < 0.02, "Σ departs from eq. (5) by {worst}");
     assert!(worst_q < 3e-3, "Σ departs from eq. (5) with the particles' own area by {worst_q}");
 }
+
+/// A particle far outside the disc has no neighbour, so eq. (12) would double its h at every
+/// step without end; h stays at r_disk, where its kernel's reach 2h spans the whole initial
+/// disc, and the disc's own smoothing lengths are untouched by the bound.
+#[test]
+fn a_particle_far_from_the_gas_keeps_its_h_within_r_disk() {
+    let m = model("S");
+    let cfg = config(&["particles=2000", "point_symmetry=false", "t_end=0.05"]);
+    let start = Simulation::with_model(cfg.clone(), m.clone()).unwrap().snapshot();
+    let om = m.pattern_speed;
+    let mut vel: Vec<[f64; 2]> =
+        start.pos.iter().zip(&start.vel).map(|(p, v)| [v[0] - om * p[1], v[1] + om * p[0]]).collect();
+    let (mut pos, mut mass) = (start.pos.clone(), start.mass.clone());
+    let far = 4.0 * cfg.r_disk;
+    pos.push([far, 0.0]);
+    vel.push([0.0, m.circular_speed(far)]);
+    mass.push(mass[0]);
+    let mut sim = Simulation::with_state(cfg.clone(), m, pos, vel, mass).unwrap();
+    sim.advance_to(0.05).unwrap();
+    let s = sim.snapshot();
+    let stray = s.ids.iter().position(|&id| id as usize == s.pos.len()).unwrap();
+    let r = s.pos[stray][0].hypot(s.pos[stray][1]);
+    assert!(r > 3.0 * cfg.r_disk, "the stray particle stays out of the disc's reach: r = {r}");
+    assert_eq!(s.h[stray], cfg.r_disk, "the stray particle's h");
+    let disc_max = (0..s.pos.len()).filter(|&i| i != stray).map(|i| s.h[i]).fold(0.0, f64::max);
+    assert!(disc_max < 0.5 * cfg.r_disk, "the disc's largest h {disc_max}");
+}
