@@ -66,6 +66,20 @@ pub struct HalfOrbit {
     pub max_abs_y: f64,
     /// Crossings of x = 0 up to and including the returning one.
     pub crossings: usize,
+    /// The azimuth turned about the centre on the way, rad: π for a prograde half orbit, −π for a
+    /// retrograde one.
+    pub turn: f64,
+}
+
+/// The angle from `a` to `b`, in (−π, π].
+fn angle_step(a: f64, b: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let d = (b - a).rem_euclid(TAU);
+    if d > PI {
+        d - TAU
+    } else {
+        d
+    }
 }
 
 /// Integrate the variational system from (0, y₀, u₀, 0) to the returning crossing.
@@ -73,6 +87,7 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
     let z0 = with_identity(&[0.0, y0, u0, 0.0]);
     let (mut interior_max, mut first_sign, mut last_rdot) = (0usize, 0.0f64, 0.0f64);
     let (mut mx, mut my) = (0.0f64, y0.abs());
+    let (mut turn, mut azimuth) = (0.0f64, std::f64::consts::FRAC_PI_2);
     let cr = find_crossing(
         |s| frame.rhs_var(s),
         &z0,
@@ -89,8 +104,12 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
             last_rdot = rdot;
             mx = mx.max(z[0].abs());
             my = my.max(z[1].abs());
+            let phi = z[1].atan2(z[0]);
+            turn += angle_step(azimuth, phi);
+            azimuth = phi;
         },
     )?;
+    turn += angle_step(azimuth, cr.z[1].atan2(cr.z[0]));
     // The launch and return points are both apocentres when R first decreases.
     let ends = if first_sign < 0.0 { 1 } else { 0 };
     Ok(HalfOrbit {
@@ -100,6 +119,7 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
         max_abs_x: mx,
         max_abs_y: my,
         crossings: cr.count,
+        turn,
     })
 }
 
@@ -192,7 +212,8 @@ pub fn correct(
 pub struct PeriodicOrbit {
     /// Jacobi energy, (km/s)².
     pub ej: f64,
-    /// Launch on the positive minor axis: (0, y₀, u₀, 0), kpc and km/s (u₀ < 0 is prograde).
+    /// Launch on the positive minor axis: (0, y₀, u₀, 0), kpc and km/s (u₀ < 0 for a prograde
+    /// orbit, except one with a loop at the minor axis, launched from the loop's tip).
     pub y0: f64,
     pub u0: f64,
     /// Perpendicular crossing of the positive x axis: (x₀, 0, 0, v₀); v₀ > 0 for prograde orbits
@@ -212,7 +233,9 @@ pub struct PeriodicOrbit {
     /// Orbits symmetric about both axes cross the x axis perpendicularly a quarter period after
     /// the minor axis: the size of (y/L, ẋ/V) there, in the search's units L and V.
     pub double_symmetry_defect: f64,
-    /// Shape: the sense of rotation, extents and apocentres per period.
+    /// Shape: the sense of rotation (prograde: the half orbit turns by +π about the centre, the
+    /// bar's sense; not the sign of u₀, which a loop at the minor axis reverses), extents and
+    /// apocentres per period.
     pub prograde: bool,
     pub max_abs_x: f64,
     pub max_abs_y: f64,
@@ -243,7 +266,11 @@ impl PeriodicOrbit {
         moduli.sort_by(|a, b| b.total_cmp(a));
         let period = 2.0 * h.t;
         let (q, _) = integrate(frame, &[0.0, y0, u0, 0.0], 0.25 * period, opts.tol)?;
-        let (x0, vy0) = if u0 < 0.0 { (-q[0], -q[3]) } else { (q[0], q[3]) };
+        // The orbit is symmetric about both axes, so it is its own turn by 180°: where the
+        // quarter period ends on the negative x axis, its crossing of the positive one is the
+        // point turned. (By the sense at launch alone, a 4/1 orbit near corotation whose
+        // quarter period ends on the other side was recorded at x₀ < 0.)
+        let (x0, vy0) = if q[0] < 0.0 { (-q[0], -q[3]) } else { (q[0], q[3]) };
         Ok(Self {
             ej: frame.model.jacobi_energy(0.0, y0, u0, 0.0),
             y0,
@@ -257,7 +284,7 @@ impl PeriodicOrbit {
             monodromy: m,
             residual: h.end[3].abs() / u0.abs(),
             double_symmetry_defect: q[1].abs() / opts.length + q[2].abs() / opts.speed,
-            prograde: u0 < 0.0,
+            prograde: h.turn > 0.0,
             max_abs_x: h.max_abs_x.max(x0.abs()),
             max_abs_y: h.max_abs_y,
             apocentres: h.apocentres,
@@ -265,7 +292,9 @@ impl PeriodicOrbit {
         })
     }
 
-    /// The orbit of a given sense at energy `ej` nearest a launch guess `y0` on the minor axis.
+    /// The orbit at energy `ej` nearest a launch guess `y0` on the minor axis, launched with
+    /// u₀ < 0 when `prograde` (the sense of every prograde orbit but those looped at the minor
+    /// axis).
     pub fn at_energy(frame: &Frame, ej: f64, y0: f64, prograde: bool, opts: &SearchOptions) -> Result<Self, FindError> {
         let v = frame.speed_at(ej, 0.0, y0).ok_or(FindError::Forbidden)?;
         let u0 = if prograde { -v } else { v };
@@ -411,6 +440,30 @@ mod tests {
         let eig = po.monodromy.complex_eigenvalues();
         let near_one = eig.iter().filter(|l| (*l - nalgebra::Complex::new(1.0, 0.0)).norm() < 1e-3).count();
         assert_eq!(near_one, 2, "eigenvalues {eig:?}");
+    }
+
+    /// A 4/1 orbit near corotation in a long, heavy bar with a small loop at the minor axis, so
+    /// that it is launched from the loop's tip with u₀ > 0 (found by the families of this model,
+    /// which had recorded it at x₀ = −7.24 kpc between members at +7.23 and +7.26, and as
+    /// retrograde by the sign of u₀). It is prograde, turning by +π about the centre each half
+    /// period; x₀ is the positive axis's crossing, and the turned point lies on the orbit: from
+    /// (x₀, 0, 0, v₀) half a period leads to (−x₀, 0, 0, −v₀).
+    #[test]
+    fn x0_is_the_crossing_of_the_positive_x_axis() {
+        let text = "pattern_speed = 26.0\n[bulge]\nrho0 = 15.0\nr_core = 0.4\n[disk]\nmass = 1.5e11\nscale = 10.0\n\
+                    [bar]\nrho0 = 0.6\na = 6.0\nb = 1.5\n";
+        let m = Model::from_toml_str(text, "long-bar.toml", "long bar").unwrap();
+        let fr = Frame::new(&m);
+        let opts = SearchOptions::for_frame(&fr, 20.0);
+        let po = PeriodicOrbit::at_energy(&fr, -104703.53715600536, 6.5047834182791755, false, &opts).unwrap();
+        assert_eq!(po.apocentres, 4, "{po:?}");
+        assert!(po.u0 > 0.0 && po.prograde, "{po:?}");
+        assert!((po.x0 - 7.244).abs() < 1e-3, "{po:?}");
+        let start = [po.x0, 0.0, 0.0, po.vy0];
+        let (z, _) = integrate(&fr, &start, 0.5 * po.period, 1e-13).unwrap();
+        let turned = [-z[0], -z[1], -z[2], -z[3]];
+        let off = (0..4).map(|i| (turned[i] - start[i]).abs()).fold(0.0, f64::max);
+        assert!(off < 1e-6, "half a period from (x0, 0, 0, v0) = {start:?}: {z:?}");
     }
 
     #[test]
