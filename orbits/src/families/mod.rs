@@ -648,7 +648,9 @@ mod tests {
     fn a_model_scaled_by_powers_of_two_has_the_scaled_families() {
         // A model scaled from S by 2^k in size or speed is searched in S's units scaled by the
         // same powers of two, exactly: x1, x2, x3 and x4 come out scaled to rounding, member for
-        // member (launch, E_J and stability). (Searched in S's kpc and 100 km/s, an eighth of S
+        // member (launch, E_J and stability), at these scales: the potential itself scales only
+        // to rounding, and at ×4 in size and 220 points that tips x1's first branch end by one
+        // continuation step (README, "Orbits"). (Searched in S's kpc and 100 km/s, an eighth of S
         // lost the inner x1 and x4 orbits, E_J 0.5% of the range above S's, and the same S with
         // twice its speeds (four times its densities) lost x4's innermost tenth in x0.) With S's
         // lengths kept (ν = 4) the
