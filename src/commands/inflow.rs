@@ -74,10 +74,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
-    crate::outln!("{:>8} {:>8} {:>16} {:>18}", "from", "to", "Ṁ [M☉/Gyr]", format!("M(<{r} kpc) [M☉]"));
+    // The mass column is as wide as its label, which names the radius, and a space more.
+    let mass_label = format!("M(<{r} kpc) [M☉]");
+    let width = 18.max(mass_label.chars().count() + 2);
+    crate::outln!("{:>8} {:>8} {:>16} {mass_label:>width$}", "from", "to", "Ṁ [M☉/Gyr]");
     for w in &windows {
         crate::outln!(
-            "{:>8.3} {:>8.3} {:>16.3e} {:>18.3e}",
+            "{:>8.3} {:>8.3} {:>16.3e} {:>width$.3e}",
             w.t_from_gyr,
             w.t_to_gyr,
             w.mdot_msun_per_gyr,
