@@ -110,6 +110,23 @@ fn rotation_curves_are_flat_near_200_km_s() {
     }
 }
 
+/// Model S with every length an eighth (the same densities) has, at an eighth of each radius,
+/// an eighth of S's circular speed (v² = G M / R, M ∝ R³): its table runs over the same radii
+/// in its own units, an eighth of S's, so the whole curve is shown.
+#[test]
+fn the_rotation_curve_table_follows_the_models_size() {
+    let rows = |m: &str| json_of(&["model", m, "--json"])["rotation_curve"].as_array().unwrap().clone();
+    let (s, eighth) = (rows(MODELS[0]), rows("data/models/S-eighth.toml"));
+    assert_eq!(s.len(), eighth.len());
+    for (a, b) in s.iter().zip(&eighth) {
+        let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+        assert_eq!(f(a, "r"), 8.0 * f(b, "r"));
+        assert!((f(a, "v_total") - 8.0 * f(b, "v_total")).abs() < 1e-9 * f(a, "v_total"), "{a} against 8 × {b}");
+    }
+    let text = String::from_utf8(barflow_ok(&["model", "data/models/S-eighth.toml"]).stdout).unwrap();
+    assert!(text.contains("    1.500 ") && text.contains("    0.031 "), "{text}");
+}
+
 #[test]
 fn text_output_is_a_readable_table() {
     let out = barflow_ok(&["resonances", MODELS[0]]);

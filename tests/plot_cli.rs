@@ -174,3 +174,23 @@ fn an_unwritable_png_is_an_input_error_named_by_its_path() {
     assert!(err.contains("cannot write /proc/barflow-p.png: No such file or directory"), "{err}");
     assert!(!err.contains("backend error") && !err.contains("panicked"), "{err}");
 }
+
+/// The default panel follows the model's size: Model S an eighth the size (its disc too) gets
+/// a velocity-field grid an eighth of S's, the same view of the same flow.
+#[test]
+fn the_default_velocity_field_follows_the_models_size() {
+    let set = ["particles=2000", "t_end=0.05", "model=../models/S-eighth.toml", "r_disk=0.75", "sound_speed=1.875"];
+    let eighth = common::small_run("plot/eighth", &set).join("snapshot_0000.hdf5");
+    let dir = fresh_scratch("plot/eighth-field");
+    let axis = |snap: &Path, name: &str| -> Vec<f64> {
+        let (png, json) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.json")));
+        let args = ["plot", "velocity-field", snap.to_str().unwrap(), "--out", png.to_str().unwrap()];
+        barflow_ok(&[&args[..], &["--json", json.to_str().unwrap()]].concat());
+        read_json(&json)["axis"].as_array().unwrap().iter().map(f).collect()
+    };
+    let (s, small) = (axis(start_snapshot(), "s"), axis(&eighth, "eighth"));
+    assert_eq!(s.len(), small.len());
+    for (a, b) in s.iter().zip(&small) {
+        assert!((a - 8.0 * b).abs() < 1e-12, "cell centre {a} kpc in S, {b} in S/8");
+    }
+}

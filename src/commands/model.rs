@@ -18,9 +18,12 @@ pub struct Args {
 /// The bulge mass diverges logarithmically; this is the radius its quoted mass is inside.
 pub const BULGE_MASS_RADIUS: f64 = 10.0;
 
-/// Radii of the rotation-curve table, kpc: 0.25 to 12 in steps of 0.25.
-pub fn table_radii() -> impl Iterator<Item = f64> {
-    (1..=48).map(|i| 0.25 * i as f64)
+/// Radii of the rotation-curve table, kpc: 0.25 to 12 in steps of 0.25 of the model's unit of
+/// length (1 kpc in S and A; `orbits::integrate::search_units`), so that a galaxy of another
+/// size gets its whole rotation curve.
+pub fn table_radii(m: &Model) -> impl Iterator<Item = f64> {
+    let unit = orbits::integrate::search_units(m).0;
+    (1..=48).map(move |i| 0.25 * i as f64 * unit)
 }
 
 /// One row of the circular-speed table: R, v_total, v_bulge, v_disk, v_bar (km/s).
@@ -49,7 +52,7 @@ pub fn summary(m: &Model) -> Value {
                    "mass": b.mass(), "quadrupole_moment_msun_kpc2": b.quadrupole_moment()}),
         );
     }
-    let rows: Vec<Value> = table_radii()
+    let rows: Vec<Value> = table_radii(m)
         .map(|r| {
             let [r, vt, vb, vd, vbar] = rotation_row(m, r);
             json!({"r": r, "v_total": vt, "v_bulge": vb, "v_disk": vd, "v_bar": vbar})
@@ -91,9 +94,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     crate::outln!("\n  R [kpc]  v_total  v_bulge   v_disk    v_bar   [km/s, m=0 force]");
-    for r in table_radii() {
+    // Two decimals of R in S's kilo-parsecs, one more for each factor ten the model is smaller.
+    let digits = 2 + (-orbits::integrate::search_units(&m).0.log10()).ceil().max(0.0) as usize;
+    for r in table_radii(&m) {
         let row = rotation_row(&m, r);
-        crate::outln!("{:9.2} {:8.2} {:8.2} {:8.2} {:8.2}", row[0], row[1], row[2], row[3], row[4]);
+        crate::outln!("{:9.digits$} {:8.2} {:8.2} {:8.2} {:8.2}", row[0], row[1], row[2], row[3], row[4]);
     }
     Ok(())
 }

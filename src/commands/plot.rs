@@ -30,9 +30,10 @@ pub enum PlotCommand {
     Particles {
         /// Snapshot (snapshot_NNNN.hdf5).
         snapshot: PathBuf,
-        /// Half-width of the panel, kpc (at most 1e4).
-        #[arg(long, default_value_t = 6.0, allow_hyphen_values = true)]
-        extent: f64,
+        /// Half-width of the panel, kpc (at most 1e4) [default: 6 times the model's unit of
+        /// length, 6 kpc in S and A].
+        #[arg(long, allow_hyphen_values = true)]
+        extent: Option<f64>,
         /// Output PNG.
         #[arg(long, default_value = "particles.png")]
         out: PathBuf,
@@ -42,15 +43,17 @@ pub enum PlotCommand {
     VelocityField {
         /// Snapshot (snapshot_NNNN.hdf5).
         snapshot: PathBuf,
-        /// Half-width of the grid, kpc (at most 1e4).
-        #[arg(long, default_value_t = 6.0, allow_hyphen_values = true)]
-        extent: f64,
+        /// Half-width of the grid, kpc (at most 1e4) [default: 6 times the model's unit of
+        /// length, 6 kpc in S and A].
+        #[arg(long, allow_hyphen_values = true)]
+        extent: Option<f64>,
         /// Grid cells along each axis (2 to 400).
         #[arg(long, default_value_t = 30)]
         cells: usize,
-        /// Speed drawn as an arrow one cell long, km/s.
-        #[arg(long, default_value_t = 200.0, allow_hyphen_values = true)]
-        v_ref: f64,
+        /// Speed drawn as an arrow one cell long, km/s [default: 2 times the model's unit of
+        /// speed, 200 km/s in S and A].
+        #[arg(long, allow_hyphen_values = true)]
+        v_ref: Option<f64>,
         /// Output PNG.
         #[arg(long, default_value = "velocity_field.png")]
         out: PathBuf,
@@ -98,24 +101,27 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             Ok(())
         }
         PlotCommand::Particles { snapshot, extent, out } => {
-            check_extent(extent)?;
+            extent.map(check_extent).transpose()?;
             check_image_file(&out)?;
             let (snap, model, config) = super::classify::load(&snapshot)?;
+            let extent = extent.unwrap_or_else(|| default_extent(&model));
             let caption = format!("{}  c_s = {} km/s  t = {:.3} Gyr", model.name, config.sound_speed, snap.time_gyr);
             crate::plots::particles::draw(&snap, &model, extent, &caption, &out)?;
             crate::errln!("wrote {}", out.display());
             Ok(())
         }
         PlotCommand::VelocityField { snapshot, extent, cells, v_ref, out, json } => {
-            check_extent(extent)?;
+            extent.map(check_extent).transpose()?;
             if !(2..=400).contains(&cells) {
                 return Err(input_error(format!("--cells {cells}: must be 2 to 400")));
             }
-            if !(v_ref > 0.0 && v_ref.is_finite()) {
+            if let Some(v_ref) = v_ref.filter(|v| !(*v > 0.0 && v.is_finite())) {
                 return Err(input_error(format!("--v-ref {v_ref:?}: must be a speed in km/s, > 0")));
             }
             check_outputs(&out, json.as_deref())?;
             let (snap, model, config) = super::classify::load(&snapshot)?;
+            let extent = extent.unwrap_or_else(|| default_extent(&model));
+            let v_ref = v_ref.unwrap_or_else(|| 2.0 * orbits::integrate::search_units(&model).1);
             let field = GridField::compute(&Smoother::new(&snap), extent, cells);
             let caption = format!(
                 "{}  c_s = {} km/s  t = {:.3} Gyr: velocity field, bar frame ({v_ref} km/s per cell)",
@@ -218,6 +224,13 @@ fn write_json(path: Option<&Path>, value: &impl serde::Serialize) -> anyhow::Res
     super::write_json_file(path, value)?;
     crate::errln!("wrote {}", path.display());
     Ok(())
+}
+
+/// The panels' default half-width: 6 of the model's units of length (the power of two nearest
+/// its L1 radius over S's 6 kpc, `orbits::integrate::search_units`), the paper's 6 kpc in S and
+/// A, and the same view of a galaxy of another size.
+fn default_extent(model: &orbits::Model) -> f64 {
+    6.0 * orbits::integrate::search_units(model).0
 }
 
 /// `--extent` must be a positive, finite half-width: plotters panics on NaN, hangs on inf and

@@ -10,14 +10,18 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::Path;
 
-const R_MAX: f64 = 12.0;
+/// The radius the curves are drawn to, in the largest of the models' units of length (the
+/// paper's 12 kpc for S and A; `orbits::integrate::search_units`).
+const R_MAX_UNITS: f64 = 12.0;
 
 pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
-    let radii: Vec<f64> = (1..=240).map(|i| R_MAX * i as f64 / 240.0).collect();
+    let unit = models.iter().map(|m| orbits::integrate::search_units(m).0).fold(0.0, f64::max);
+    let r_max = R_MAX_UNITS * unit;
+    let radii: Vec<f64> = (1..=240).map(|i| r_max * i as f64 / 240.0).collect();
     // Headroom above the curves for the legend (upper right), in steps of 50 km/s: 300 for S, A.
     let v_peak = models.iter().flat_map(|m| radii.iter().map(|&r| m.circular_speed(r))).fold(0.0, f64::max);
     let v_max = (1.3 * v_peak / 50.0).ceil().max(1.0) * 50.0;
-    let (x_ticks, y_ticks) = (tick_formatter(0.0..R_MAX), tick_formatter(0.0..v_max));
+    let (x_ticks, y_ticks) = (tick_formatter(0.0..r_max), tick_formatter(0.0..v_max));
     write_png_atomic(out, (1000, 720), |path, size| {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         root.fill(&WHITE)?;
@@ -27,7 +31,7 @@ pub fn draw(models: &[Model], out: &Path) -> anyhow::Result<()> {
             .margin(20)
             .x_label_area_size(55)
             .y_label_area_size(70)
-            .build_cartesian_2d(0.0..R_MAX, 0.0..v_max)?;
+            .build_cartesian_2d(0.0..r_max, 0.0..v_max)?;
         chart
             .configure_mesh()
             .x_desc("R [kpc]")
