@@ -520,3 +520,22 @@ fn a_folder_being_written_is_refused_to_a_second_command() {
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(sim::snapshot::list_snapshots(&row).len(), 7, "the table's run is whole");
 }
+
+/// A run that ends before its gas can settle (the bar's growth and a bar period: 0.01 + 0.192
+/// Gyr in Model S here) says so before it runs, as `classify` then finds: a run to 0.2 Gyr has
+/// its last snapshot too young; one to 0.22 Gyr says nothing, and its last is not too young.
+#[test]
+fn a_run_too_short_to_settle_is_noted() {
+    let note = "ends before the flow can settle, at 0.202 Gyr";
+    for (t_end, last, noted) in [("0.2", "snapshot_0010.hdf5", true), ("0.22", "snapshot_0011.hdf5", false)] {
+        let out = tmp(&format!("settling-note-{t_end}"));
+        let o = run_small(&out, &["--set", "particles=200", "--set", &format!("t_end={t_end}")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert_eq!(err.contains(note), noted, "t_end = {t_end}: {err}");
+        let v: serde_json::Value =
+            serde_json::from_slice(&barflow_ok(&["classify", out.join(last).to_str().unwrap(), "--json"]).stdout)
+                .unwrap();
+        assert_eq!(v["unsettled_because"] == "too-young", noted, "t_end = {t_end}: {v}");
+    }
+}

@@ -118,6 +118,12 @@ pub const MIN_INNER_MASS_SHARE: f64 = 0.02;
 /// orientation decide, as they do whenever the three disagree.
 pub const SHOCK_OFFSET_H: f64 = 2.0;
 
+/// When a run's gas can first be called settled, Gyr: [`SETTLING_PERIODS`] bar periods after
+/// the bar reaches full strength; before it every snapshot is unsettled (too young).
+pub fn settled_from_gyr(bar_full_at_gyr: f64, bar_period_gyr: f64) -> f64 {
+    bar_full_at_gyr + SETTLING_PERIODS * bar_period_gyr
+}
+
 fn unsettled(why: Unsettled, reasons: Vec<String>) -> Verdict {
     Verdict { mode: Mode::Unsettled, confidence: Confidence::None, unsettled_because: Some(why), reasons }
 }
@@ -142,7 +148,7 @@ pub fn decide(e: &Evidence) -> Verdict {
         );
         return unsettled(Unsettled::NoBar, reasons);
     }
-    let settled_at = e.bar_full_at_gyr + SETTLING_PERIODS * e.bar_period_gyr;
+    let settled_at = settled_from_gyr(e.bar_full_at_gyr, e.bar_period_gyr);
     if e.t_gyr < settled_at {
         reasons.push(format!(
             "too young: t = {:.3} Gyr, but the bar is at full strength only from {:.3} Gyr and the gas needs {} more bar period(s) after that to settle, to {:.3} Gyr",

@@ -228,13 +228,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some((mesh, spec)) = &grid {
         super::grid::check_inflow_radius(*mesh, spec, probe.inflow_radius())?;
     }
-    let settled_at = probe.tau_on_gyr(&model) + crate::analysis::classify::SETTLING_PERIODS * model.bar_period_gyr();
-    if model.has_bar() && probe.t_end < settled_at {
-        crate::errln!(
-            "warning: t_end = {} Gyr is before the flow settles ({settled_at:.3} Gyr: the bar's growth and a bar \
-             period), so every step will be unsettled",
-            probe.t_end
-        );
+    if let Some(note) = super::settling_note(&probe, &model) {
+        crate::errln!("{note}, every step");
     }
     let ctx = ModelContext::with_match(&model, args.orbit_match.get()?);
     // Held to the end: no other command reads, clears or writes the steps' folders meanwhile.

@@ -449,6 +449,9 @@ fn start_run<G: GridSolver>(
     for note in super::inflow_radius_notes(config, model, None) {
         crate::errln!("{note}");
     }
+    if let Some(note) = super::settling_note(config, model) {
+        crate::errln!("{note}");
+    }
     let started = Instant::now();
     let ctx = ModelContext::new(model);
     crate::outln!("({})", super::classify::COLUMNS);

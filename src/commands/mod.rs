@@ -45,6 +45,19 @@ pub fn with_overrides(set: &[String]) -> String {
 /// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
 /// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
 /// (None on a grid, which has no sink).
+/// A note when the run ends before its gas can be called settled (the bar's growth and a bar
+/// period): `classify` then calls every snapshot unsettled (too young).
+pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> Option<String> {
+    let settled_at = crate::analysis::classify::settled_from_gyr(config.tau_on_gyr(model), model.bar_period_gyr());
+    (model.has_bar() && config.t_end < settled_at).then(|| {
+        format!(
+            "note: t_end = {} Gyr ends before the flow can settle, at {settled_at:.3} Gyr (the bar's growth and a bar \
+             period): `classify` will call its snapshots unsettled (too young)",
+            sim::config::short(config.t_end)
+        )
+    })
+}
+
 pub fn inflow_radius_notes(
     config: &sim::config::RunConfig,
     model: &orbits::Model,

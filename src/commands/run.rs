@@ -69,6 +69,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for note in super::inflow_radius_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
         crate::errln!("{note}");
     }
+    if let Some(note) = super::settling_note(&sim.config, &sim.model) {
+        crate::errln!("{note}");
+    }
     // Printed before the old run's files go, so that an unwritable stdout (which ends the
     // process) costs none of them.
     print_parameters(&sim);
