@@ -90,6 +90,15 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
         }
     }
 
+    // `plot particles` draws a grid's cells as squares shaded by Σ (evenly spaced dots would
+    // show no density): at t = 0, Σ0 everywhere, the panel is one even grey, the shade of the
+    // cells' median Σ (level 153 of 255), over most of the image.
+    let png = dir.join("cells.png");
+    barflow_ok(&["plot", "particles", snaps[0].to_str().unwrap(), "--out", png.to_str().unwrap()]);
+    let img = image::open(&png).unwrap().to_rgb8();
+    let grey = img.pixels().filter(|p| p.0 == [153, 153, 153]).count() as f64 / (img.width() * img.height()) as f64;
+    assert!(grey > 0.6, "{grey:.2} of the image in the median Σ's grey");
+
     // A grid snapshot holds no SPH state: restarting SPH from it is refused, naming it.
     let out = barflow(&["run", "--restart", snaps[2].to_str().unwrap(), "--out", dir.join("r").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -1,5 +1,6 @@
-//! Particle plots in the bar frame (the paper's Figs. 2a, 5, 6, 7, 8a): one dot per particle,
-//! the bar outline as an ellipse, the bar along x. barflow's bar rotates counterclockwise; the
+//! Particle plots in the bar frame (the paper's Figs. 2a, 5, 6, 7, 8a): one dot per particle
+//! (a grid snapshot's cells as squares shaded by Σ), the bar outline as an ellipse, the bar
+//! along x. barflow's bar rotates counterclockwise; the
 //! paper's rotates clockwise, so its panels are ours mirrored in y.
 
 use super::bar_frame;
@@ -22,10 +23,40 @@ where
     DB::ErrorType: 'static,
 {
     let mut chart = bar_frame::chart(area, extent, caption)?;
-    let pts = snap.pos.iter().filter(|p| p[0].abs() < extent && p[1].abs() < extent);
-    chart.draw_series(pts.map(|p| Pixel::new((p[0], p[1]), BLACK))).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let inside = |p: &[f64; 2]| p[0].abs() < extent && p[1].abs() < extent;
+    let err = |e| anyhow::anyhow!("{e}");
+    if sim::grid::is_grid_snapshot(snap) {
+        // A grid's cells are evenly spaced, so their dots would show no density: each cell is
+        // a square of its own area (m/Σ) shaded by Σ instead.
+        chart.draw_series(cell_squares(snap, &inside, extent)).map_err(err)?;
+    } else {
+        let pts = snap.pos.iter().filter(|p| inside(p));
+        chart.draw_series(pts.map(|p| Pixel::new((p[0], p[1]), BLACK))).map_err(err)?;
+    }
     bar_frame::bar_outline(&mut chart, model)?;
     Ok(())
+}
+
+/// Grey squares for a grid snapshot's cells inside the panel: white at a tenth of the cells'
+/// median Σ or less, black at 30 times it or more, evenly in log Σ between. A square is at
+/// least two pixels wide (a pixel is about 2·extent/800 on a panel), so that cells finer than the pixels
+/// leave no gaps between them.
+fn cell_squares<'a>(
+    snap: &'a Snapshot,
+    inside: &'a impl Fn(&[f64; 2]) -> bool,
+    extent: f64,
+) -> impl Iterator<Item = Rectangle<(f64, f64)>> + 'a {
+    let half_pixel = extent / 400.0;
+    let mut sigmas: Vec<f64> = (0..snap.pos.len()).filter(|&i| inside(&snap.pos[i])).map(|i| snap.density[i]).collect();
+    sigmas.sort_by(f64::total_cmp);
+    let median = sigmas.get(sigmas.len() / 2).copied().unwrap_or(1.0);
+    (0..snap.pos.len()).filter(move |&i| inside(&snap.pos[i]) && snap.density[i] > 0.0).map(move |i| {
+        let [x, y] = snap.pos[i];
+        let half = (0.5 * (snap.mass[i] / snap.density[i]).sqrt()).max(half_pixel);
+        let darkness = ((snap.density[i] / median).log10() + 1.0) / 2.5;
+        let level = (255.0 * (1.0 - darkness.clamp(0.0, 1.0))).round() as u8;
+        Rectangle::new([(x - half, y - half), (x + half, y + half)], RGBColor(level, level, level).filled())
+    })
 }
 
 /// One particle panel as its own PNG.
