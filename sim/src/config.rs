@@ -503,23 +503,8 @@ impl RunConfig {
             output,
         };
         cfg.check_inside_disc(&r, t)?;
-        cfg.check_neighbour_number(&r, t)?;
         cfg.check_output_grid(&r, t, ot)?;
         Ok(cfg)
-    }
-
-    /// Eq. (12) drives every h towards N0 = 4πζ² neighbours; with no more particles than that no
-    /// h reaches N0, and each h would grow at every step (to 1e280 kpc at 10 particles).
-    fn check_neighbour_number(&self, r: &TomlReader, t: &toml::Table) -> Result<(), ConfigError> {
-        let n0 = crate::hydro::n0(self.zeta);
-        if (self.particles as f64) <= n0 {
-            let why = format!(
-                "must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), or no particle can have N0 neighbours",
-                short(self.zeta)
-            );
-            return Err(r.err("particles", t.get("particles"), &why));
-        }
-        Ok(())
     }
 
     /// The bounds every smoothing length is kept within: `h_min` below, and r_disk above, where
@@ -758,18 +743,6 @@ mod tests {
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["ic_seed=-1".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("ic_seed"));
         assert!(e.to_string().contains("-1"), "{e}");
-    }
-
-    /// Eq. (12) needs more particles than its neighbour number N0 = 4πζ² (18.1 at ζ = 1.2, 3.1
-    /// at ζ = 0.5): 18 are refused at ζ = 1.2, 20 are not, and 4 pass at ζ = 0.5.
-    #[test]
-    fn fewer_particles_than_n0_are_refused() {
-        let e = set(&["particles=18"]).unwrap_err();
-        assert_eq!(e.key.as_deref(), Some("particles"));
-        assert!(e.to_string().contains("N0 = 4 pi zeta^2 = 18.1"), "{e}");
-        assert!(set(&["particles=20"]).is_ok());
-        assert!(set(&["particles=4", "zeta=0.5"]).is_ok());
-        assert!(set(&["particles=20", "zeta=1.3"]).is_err(), "N0 = 21.2 at zeta = 1.3");
     }
 
     fn set(o: &[&str]) -> Result<RunConfig, ConfigError> {

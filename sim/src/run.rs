@@ -176,6 +176,18 @@ impl Simulation {
     /// potential at t = 0 (Section 2.2): bulge + disc + the bar's m = 0 part, or bulge + disc
     /// alone if the whole bar is grown ([`BarGrowth::Whole`]) over a τ_on > 0.
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
+        // Eq. (12) drives every h towards N0 = 4πζ² neighbours; with no more particles than
+        // that no h reaches N0. (Checked here, where the particles are made, not in the run
+        // file: a grid's run file and a snapshot's own have no use for the count.)
+        let n0 = hydro::n0(config.zeta);
+        if config.particles as f64 <= n0 {
+            return Err(SimError::Input(format!(
+                "particles = {}: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), \
+                 or no particle can have N0 neighbours",
+                config.particles,
+                crate::config::short(config.zeta)
+            )));
+        }
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
         let lat = ic::ring_lattice(
             config.particles,

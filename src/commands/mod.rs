@@ -38,13 +38,6 @@ pub fn with_overrides(set: &[String]) -> String {
     }
 }
 
-/// Notes for stderr on where a run measures its inflow (`inflow_radius`), before it starts: a
-/// sink that reaches the circle takes the gas before it crosses, so the log's inflow there
-/// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
-/// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.9 kpc
-/// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
-/// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
-/// (None on a grid, which has no sink).
 /// A note when the run ends before its gas can be called settled (the bar's growth and a bar
 /// period): `classify` then calls every snapshot unsettled (too young).
 pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> Option<String> {
@@ -58,6 +51,13 @@ pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> 
     })
 }
 
+/// Notes for stderr on where a run measures its inflow (`inflow_radius`), before it starts: a
+/// sink that reaches the circle takes the gas before it crosses, so the log's inflow there
+/// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
+/// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.9 kpc
+/// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
+/// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
+/// (None on a grid, which has no sink).
 pub fn inflow_radius_notes(
     config: &sim::config::RunConfig,
     model: &orbits::Model,

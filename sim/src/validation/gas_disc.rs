@@ -251,3 +251,22 @@ fn a_particle_far_from_the_gas_keeps_its_h_within_r_disk() {
     let disc_max = (0..s.pos.len()).filter(|&i| i != stray).map(|i| s.h[i]).fold(0.0, f64::max);
     assert!(disc_max < 0.5 * cfg.r_disk, "the disc's largest h {disc_max}");
 }
+
+/// Eq. (12) needs more particles than its neighbour number N0 = 4πζ² (18.1 at ζ = 1.2, 21.2 at
+/// 1.3, 3.1 at 0.5): 18 are refused at ζ = 1.2 with the key, the value and N0 named; 20 are
+/// not, nor 4 at ζ = 0.5; 20 are at ζ = 1.3.
+#[test]
+fn fewer_particles_than_n0_are_refused() {
+    let start =
+        |set: &[&str]| Simulation::with_model(config(&[&["point_symmetry=false"][..], set].concat()), model("S"));
+    let e = start(&["particles=18"]).err().expect("refused");
+    assert!(
+        e.is_input()
+            && e.to_string()
+                .contains("particles = 18: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = 18.1"),
+        "{e}"
+    );
+    assert!(start(&["particles=20"]).is_ok());
+    assert!(start(&["particles=4", "zeta=0.5"]).is_ok());
+    assert!(start(&["particles=20", "zeta=1.3"]).is_err());
+}
