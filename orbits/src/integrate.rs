@@ -420,13 +420,37 @@ pub const S_UNITS: (f64, f64) = (1.0, 100.0);
 /// model whose L1 the Lagrange-point search does not find (its windows are 1e-3–200 kpc)
 /// keeps 1 kpc and 100 km/s. A parameter scan across a ratio of √2·2^k changes the units by a
 /// factor 2 there, and the traced families by up to a continuation step at their ends.
+///
+/// A model without a bar has no L1, only a corotation circle that Ω_p alone places (S without
+/// its bar at Ω_p = 0.5 km/s/kpc would get 64 kpc): its unit of length is the power of two
+/// nearest its disc's scale over S's 14.1 kpc (without a disc, its bulge's core over S's 0.33
+/// kpc), its unit of speed that of its circular speed 6 such units out over S's 192 km/s.
 pub fn search_units(model: &crate::model::Model) -> (f64, f64) {
+    let ((r_ref, v_ref), (l_s, v_s)) = (SEARCH_REFERENCE, S_UNITS);
+    if !model.has_bar() {
+        let size = match (&model.disk, &model.bulge) {
+            (Some(d), _) => d.scale / S_DISC_SCALE,
+            (None, Some(b)) => b.r_core / S_BULGE_CORE,
+            (None, None) => return S_UNITS,
+        };
+        let length = l_s * nearest_power_of_two(size);
+        return (length, v_s * nearest_power_of_two(model.circular_speed(r_ref * length) / v_ref));
+    }
     let Some(lp) = crate::lagrange::LagrangePoints::of(model) else { return S_UNITS };
     let r_l1 = lp.points[0].x.hypot(lp.points[0].y);
-    let nearest_power_of_two =
-        |ratio: f64| if ratio.is_finite() && ratio > 0.0 { ratio.log2().round().exp2() } else { 1.0 };
-    let ((r_ref, v_ref), (l_s, v_s)) = (SEARCH_REFERENCE, S_UNITS);
     (l_s * nearest_power_of_two(r_l1 / r_ref), v_s * nearest_power_of_two(model.pattern_speed.abs() * r_l1 / v_ref))
+}
+
+/// Model S's disc scale and bulge core, kpc: the sizes a model without a bar is measured by.
+const S_DISC_SCALE: f64 = 14.1;
+const S_BULGE_CORE: f64 = 0.33;
+
+fn nearest_power_of_two(ratio: f64) -> f64 {
+    if ratio.is_finite() && ratio > 0.0 {
+        ratio.log2().round().exp2()
+    } else {
+        1.0
+    }
 }
 
 /// Locate exactly, by Hénon's trick, the crossing of z_c = 0 that lies inside the step from
@@ -610,6 +634,23 @@ mod tests {
 
     fn model(name: &str) -> Model {
         Model::from_file(format!("{}/../data/models/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    }
+
+    /// The units follow the model's L1 with a bar and its disc without one: S and S without
+    /// its bar get S's, whatever the bar-less model's Ω_p (its corotation circle, at 0.5
+    /// km/s/kpc, lies 64 times farther out); S an eighth the size, with or without its bar, an
+    /// eighth of S's length and speed.
+    #[test]
+    fn the_units_follow_the_model_not_the_pattern_speed_without_a_bar() {
+        let s = model("S");
+        let eighth = model("S-eighth");
+        assert_eq!(search_units(&s), S_UNITS);
+        let bare = |m: &Model, omega: f64| Model { bar: None, pattern_speed: omega, ..m.clone() };
+        for omega in [32.0, 0.5, 500.0] {
+            assert_eq!(search_units(&bare(&s, omega)), S_UNITS, "S without its bar at {omega}");
+            assert_eq!(search_units(&bare(&eighth, omega)), (0.125, 12.5), "S/8 without its bar at {omega}");
+        }
+        assert_eq!(search_units(&eighth), (0.125, 12.5));
     }
 
     #[test]

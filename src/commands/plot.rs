@@ -30,8 +30,8 @@ pub enum PlotCommand {
     Particles {
         /// Snapshot (snapshot_NNNN.hdf5).
         snapshot: PathBuf,
-        /// Half-width of the panel, kpc (at most 1e4) [default: 6 times the model's unit of
-        /// length, 6 kpc in S and A].
+        /// Half-width of the panel, kpc (at most 1e4) [default: the run's r_disk, the gas
+        /// disc's radius at the start, 6 kpc in S and A].
         #[arg(long, allow_hyphen_values = true)]
         extent: Option<f64>,
         /// Output PNG.
@@ -43,8 +43,8 @@ pub enum PlotCommand {
     VelocityField {
         /// Snapshot (snapshot_NNNN.hdf5).
         snapshot: PathBuf,
-        /// Half-width of the grid, kpc (at most 1e4) [default: 6 times the model's unit of
-        /// length, 6 kpc in S and A].
+        /// Half-width of the grid, kpc (at most 1e4) [default: the run's r_disk, the gas disc's
+        /// radius at the start, 6 kpc in S and A].
         #[arg(long, allow_hyphen_values = true)]
         extent: Option<f64>,
         /// Grid cells along each axis (2 to 400).
@@ -104,7 +104,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             extent.map(check_extent).transpose()?;
             check_image_file(&out)?;
             let (snap, model, config) = super::classify::load(&snapshot)?;
-            let extent = extent.unwrap_or_else(|| default_extent(&model));
+            let extent = extent.unwrap_or(config.r_disk);
             let caption = format!("{}  c_s = {} km/s  t = {:.3} Gyr", model.name, config.sound_speed, snap.time_gyr);
             crate::plots::particles::draw(&snap, &model, extent, &caption, &out)?;
             crate::errln!("wrote {}", out.display());
@@ -120,7 +120,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             }
             check_outputs(&out, json.as_deref())?;
             let (snap, model, config) = super::classify::load(&snapshot)?;
-            let extent = extent.unwrap_or_else(|| default_extent(&model));
+            let extent = extent.unwrap_or(config.r_disk);
             let v_ref = v_ref.unwrap_or_else(|| 2.0 * orbits::integrate::search_units(&model).1);
             let field = GridField::compute(&Smoother::new(&snap), extent, cells);
             let caption = format!(
@@ -224,13 +224,6 @@ fn write_json(path: Option<&Path>, value: &impl serde::Serialize) -> anyhow::Res
     super::write_json_file(path, value)?;
     crate::errln!("wrote {}", path.display());
     Ok(())
-}
-
-/// The panels' default half-width: 6 of the model's units of length (the power of two nearest
-/// its L1 radius over S's 6 kpc, `orbits::integrate::search_units`), the paper's 6 kpc in S and
-/// A, and the same view of a galaxy of another size.
-fn default_extent(model: &orbits::Model) -> f64 {
-    6.0 * orbits::integrate::search_units(model).0
 }
 
 /// `--extent` must be a positive, finite half-width: plotters panics on NaN, hangs on inf and

@@ -21,14 +21,15 @@ pub fn draw(f: &Families, out: &Path) -> anyhow::Result<()> {
 
 /// Half the panel's width, kpc: 1.2 bar lengths (the paper's Figs. 2c and 8c show Model S to 6
 /// kpc), widened to hold every orbit drawn, with a twentieth to spare (the x1 orbits of a long
-/// bar, and the 4/1 orbits of a slow one, reach out to corotation).
+/// bar, and the 4/1 orbits of a slow one, reach out to corotation); with no bar, and so no
+/// orbits, 6 of the model's units of length.
 fn extent(f: &Families) -> f64 {
-    let bar = f.model.bar.as_ref().map_or(0.0, |b| 1.2 * b.a);
+    let Some(bar) = f.model.bar.as_ref() else { return 6.0 * orbits::integrate::search_units(&f.model).0 };
     let reach = FamilyName::ALL
         .iter()
         .filter_map(|&n| f.get(n))
-        .flat_map(|fam| fam.orbits())
+        .flat_map(|fam| orbit_panel::drawn_members(fam).0)
         .map(|o| o.max_abs_x.max(o.max_abs_y))
         .fold(0.0, f64::max);
-    bar.max(1.05 * reach)
+    (1.2 * bar.a).max(1.05 * reach)
 }

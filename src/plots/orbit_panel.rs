@@ -15,6 +15,17 @@ const PER_FAMILY: usize = 6;
 pub const GAS_FAMILIES: [FamilyName; 3] = [FamilyName::X1, FamilyName::X2, FamilyName::FourOne];
 
 /// Draw `which` families of `families` on `area`.
+/// The members a panel draws: the stable ones where the family has any (x3 has none: it is
+/// drawn whole, labelled so); and whether they are the unstable ones.
+pub fn drawn_members(fam: &orbits::Family) -> (Vec<&orbits::PeriodicOrbit>, bool) {
+    let stable: Vec<_> = fam.orbits().filter(|o| o.stable).collect();
+    if stable.is_empty() {
+        (fam.orbits().collect(), true)
+    } else {
+        (stable, false)
+    }
+}
+
 pub fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     families: &Families,
@@ -31,10 +42,7 @@ where
     let frame = Frame::new(model);
     for &name in which {
         let Some(fam) = families.get(name) else { continue };
-        // Stable members where the family has any (x3 has none: it is drawn whole, labelled so).
-        let stable: Vec<_> = fam.orbits().filter(|o| o.stable).collect();
-        let unstable = stable.is_empty();
-        let members: Vec<_> = if unstable { fam.orbits().collect() } else { stable };
+        let (members, unstable) = drawn_members(fam);
         if members.is_empty() {
             continue;
         }
