@@ -90,15 +90,6 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
         }
     }
 
-    // `plot particles` draws a grid's cells as squares shaded by Σ (evenly spaced dots would
-    // show no density): at t = 0, Σ0 everywhere, the panel is one even grey, the shade of the
-    // cells' median Σ (level 153 of 255), over most of the image.
-    let png = dir.join("cells.png");
-    barflow_ok(&["plot", "particles", snaps[0].to_str().unwrap(), "--out", png.to_str().unwrap()]);
-    let img = image::open(&png).unwrap().to_rgb8();
-    let grey = img.pixels().filter(|p| p.0 == [153, 153, 153]).count() as f64 / (img.width() * img.height()) as f64;
-    assert!(grey > 0.6, "{grey:.2} of the image in the median Σ's grey");
-
     // A grid snapshot holds no SPH state: restarting SPH from it is refused, naming it.
     let out = barflow(&["run", "--restart", snaps[2].to_str().unwrap(), "--out", dir.join("r").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&out.stderr);
@@ -733,4 +724,37 @@ fn the_grid_box_follows_the_model_size() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("S-2.toml") && err.contains("inflow_radius = 0.3 kpc"), "{err}");
     assert!(!table.join("S-2").exists(), "table1 made a run folder");
+}
+
+/// `plot particles` draws a grid's cells as squares shaded by Σ against the run's Σ0 (evenly
+/// spaced dots would show no density). At t = 0, Σ0 everywhere, the panel is one even grey
+/// (level 153 of 255) on either mesh and with the cells turned 45° against the bar: no gaps
+/// between the polar sectors or the turned cells. A disc started outside 2 kpc (`r_inner`)
+/// leaves that grey off the hole, 4π/144 of the ±6 kpc panel, to within the cells' width.
+#[test]
+fn plot_particles_shades_a_grids_cells_by_sigma() {
+    let dir = fresh_scratch("grid/plot-cells");
+    let grey = |name: &str, extra: &[&str]| -> f64 {
+        let out = dir.join(name);
+        let set =
+            ["--cells", "64", "--set", "t_end=0.01", "--set", "output.every=0.01", "--out", out.to_str().unwrap()];
+        barflow_ok(&[&["grid", "data/runs/S-2.toml"][..], &set, extra].concat());
+        let png = dir.join(format!("{name}.png"));
+        let snap = out.join("snapshot_0000.hdf5");
+        barflow_ok(&["plot", "particles", snap.to_str().unwrap(), "--out", png.to_str().unwrap()]);
+        let img = image::open(&png).unwrap().to_rgb8();
+        img.pixels().filter(|p| p.0 == [153, 153, 153]).count() as f64 / (img.width() * img.height()) as f64
+    };
+    let uniform = grey("cartesian", &[]);
+    assert!(uniform > 0.6, "{uniform:.3} of the image in Σ0's grey");
+    for (name, extra) in [("polar", &["--mesh", "polar"][..]), ("turned", &["--bar-angle", "45"][..])] {
+        let g = grey(name, extra);
+        assert!((g / uniform - 1.0).abs() < 0.01, "{name}: {g:.4} of the image in Σ0's grey, {uniform:.4} on the grid");
+    }
+    let hole = 1.0 - grey("annulus", &["--set", "r_inner=2"]) / uniform;
+    let expected = 4.0 * std::f64::consts::PI / 144.0;
+    assert!(
+        (hole - expected).abs() < 0.15 * expected,
+        "the hole takes {hole:.4} of the panel, π 2²/12² = {expected:.4}"
+    );
 }

@@ -27,8 +27,9 @@ where
     let err = |e| anyhow::anyhow!("{e}");
     if sim::grid::is_grid_snapshot(snap) {
         // A grid's cells are evenly spaced, so their dots would show no density: each cell is
-        // a square of its own area (m/Σ) shaded by Σ instead.
-        chart.draw_series(cell_squares(snap, &inside, extent)).map_err(err)?;
+        // a square shaded by its Σ against the run's Σ0 instead.
+        let sigma0 = sim::run::model_and_config(snap, &[])?.1.sigma0 * orbits::units::MSUN_PER_PC2;
+        chart.draw_series(cell_squares(snap, extent, sigma0)).map_err(err)?;
     } else {
         let pts = snap.pos.iter().filter(|p| inside(p));
         chart.draw_series(pts.map(|p| Pixel::new((p[0], p[1]), BLACK))).map_err(err)?;
@@ -37,23 +38,20 @@ where
     Ok(())
 }
 
-/// Grey squares for a grid snapshot's cells inside the panel: white at a tenth of the cells'
-/// median Σ or less, black at 30 times it or more, evenly in log Σ between. A square is at
-/// least two pixels wide (a pixel is about 2·extent/800 on a panel), so that cells finer than the pixels
-/// leave no gaps between them.
-fn cell_squares<'a>(
-    snap: &'a Snapshot,
-    inside: &'a impl Fn(&[f64; 2]) -> bool,
-    extent: f64,
-) -> impl Iterator<Item = Rectangle<(f64, f64)>> + 'a {
+/// Grey squares for a grid snapshot's cells inside the panel: white at a tenth of the run's
+/// Σ0 or less, black at 30 times it or more, evenly in log Σ between (Σ0 itself is 60% grey).
+/// A square's side is 1.5 times the cell's (the side of its area, m/Σ), so that the polar
+/// mesh's sectors (up to √2 longer than wide) and cells turned against the bar (`--bar-angle`)
+/// leave no gaps, and at least two pixels (a pixel is about 2·extent/800 on a panel).
+/// Cells whose square reaches into the panel are drawn (the chart clips them at its edge).
+fn cell_squares(snap: &Snapshot, extent: f64, sigma0: f64) -> impl Iterator<Item = Rectangle<(f64, f64)>> + '_ {
     let half_pixel = extent / 400.0;
-    let mut sigmas: Vec<f64> = (0..snap.pos.len()).filter(|&i| inside(&snap.pos[i])).map(|i| snap.density[i]).collect();
-    sigmas.sort_by(f64::total_cmp);
-    let median = sigmas.get(sigmas.len() / 2).copied().unwrap_or(1.0);
-    (0..snap.pos.len()).filter(move |&i| inside(&snap.pos[i]) && snap.density[i] > 0.0).map(move |i| {
+    let half_of = move |i: usize| (0.75 * (snap.mass[i] / snap.density[i]).sqrt()).max(half_pixel);
+    let reaches = move |i: usize| snap.pos[i].iter().all(|c| c.abs() < extent + half_of(i));
+    (0..snap.pos.len()).filter(move |&i| snap.density[i] > 0.0 && reaches(i)).map(move |i| {
         let [x, y] = snap.pos[i];
-        let half = (0.5 * (snap.mass[i] / snap.density[i]).sqrt()).max(half_pixel);
-        let darkness = ((snap.density[i] / median).log10() + 1.0) / 2.5;
+        let half = half_of(i);
+        let darkness = ((snap.density[i] / sigma0).log10() + 1.0) / 2.5;
         let level = (255.0 * (1.0 - darkness.clamp(0.0, 1.0))).round() as u8;
         Rectangle::new([(x - half, y - half), (x + half, y + half)], RGBColor(level, level, level).filled())
     })
