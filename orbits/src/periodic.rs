@@ -67,7 +67,8 @@ pub struct HalfOrbit {
     /// Crossings of x = 0 up to and including the returning one.
     pub crossings: usize,
     /// The azimuth turned about the centre on the way, rad: π for a prograde half orbit, −π for a
-    /// retrograde one.
+    /// retrograde one (summed over the integrator's steps, each taken to turn by less than π:
+    /// they are a small part of the orbit, at the search's fixed tolerance).
     pub turn: f64,
 }
 
