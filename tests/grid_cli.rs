@@ -583,6 +583,10 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
         (vec!["--restart", from], "continue it with `barflow grid --restart`"),
         (vec!["--from-grid", from], "not before t_end"),
         (vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "model=../models/A.toml"], "model cannot change"),
+        // The cells hold the grid run's disc: an SPH run drawn from them that recorded another
+        // was described falsely (classify said "gas started outside 2 kpc").
+        (vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "r_inner=2"], "r_inner cannot change"),
+        (vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "sigma0=5"], "sigma0 cannot change"),
         (
             vec!["--from-grid", from, "--set", "t_end=0.04", "--set", "output.every=0.04"],
             "not a multiple of output.every",

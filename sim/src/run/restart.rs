@@ -304,8 +304,9 @@ impl Simulation {
     /// drawn from its cells inside r_disk ([`crate::ic::particles_from_cells`], seeded by
     /// ic_seed), each with its cell's velocity and first h from its Σ. The run file is the
     /// snapshot's with 20000 particles and point symmetry (the Table 1 runs'), then `overrides`.
-    /// Refused as a restart would be: the model and the bar's growth while it grows cannot
-    /// change, and the snapshot's time must lie before t_end on the output grid.
+    /// Refused as a restart would be: the model, the initial disc's r_inner and Σ0, and the
+    /// bar's growth while it grows cannot change, and the snapshot's time must lie before t_end
+    /// on the output grid.
     pub fn from_grid_snapshot(snap: &Snapshot, overrides: &[String]) -> Result<Self, SimError> {
         let spec = crate::grid::spec_of(snap)?;
         let (n, half_width, angle) = (spec.cells, spec.half_width, spec.bar_angle_deg);
@@ -324,6 +325,16 @@ impl Simulation {
                 "model cannot change on a start from a grid snapshot (the snapshot's value is {:?}){MODEL_IS_THE_SNAPSHOTS}",
                 old.model
             )));
+        }
+        // The particles are drawn from the cells, so the disc the gas started as is the grid
+        // run's (r_disk only chooses which cells to draw from).
+        for (key, was, now) in [("r_inner", old.r_inner, config.r_inner), ("sigma0", old.sigma0, config.sigma0)] {
+            if now != was {
+                return Err(SimError::Input(format!(
+                    "{key} cannot change on a start from a grid snapshot (the snapshot's value is {was:?}): the \
+                     particles are drawn from its cells, whose gas started as that disc"
+                )));
+            }
         }
         check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
         let t = snap.time_gyr;
