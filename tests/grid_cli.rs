@@ -762,3 +762,21 @@ fn plot_particles_shades_a_grids_cells_by_sigma() {
         "the hole takes {hole:.4} of the panel, π 2²/12² = {expected:.4}"
     );
 }
+
+/// A box that ends inside corotation (5.9 kpc in Model S) is run, with a note that its edge holds
+/// the undisturbed disc the bar's flow inside is then fed by; S's own ±8 kpc box has none.
+#[test]
+fn a_box_inside_corotation_is_noted() {
+    let dir = fresh_scratch("grid/small-box");
+    let note = "ends inside model S's corotation, 5.896 kpc";
+    for (half_width, noted) in [("4", true), ("8", false)] {
+        let out = dir.join(half_width);
+        let args = ["grid", "data/runs/S-2.toml", "--cells", "16", "--half-width", half_width, "--out"];
+        let o = barflow(
+            &[&args[..], &[out.to_str().unwrap(), "--set", "t_end=0.01", "--set", "output.every=0.01"]].concat(),
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert_eq!(err.contains(note), noted, "±{half_width} kpc: {err}");
+    }
+}

@@ -208,6 +208,12 @@ pub fn short(x: f64) -> String {
     s.strip_suffix(".0").map_or(s.clone(), str::to_owned)
 }
 
+/// A time in Gyr as [`short`] gives it, to the year: a grid counts internal time units, so its
+/// snapshot at 0.3 Gyr holds 0.30000000000000004.
+pub fn short_gyr(t_gyr: f64) -> String {
+    short((t_gyr * 1e9).round() / 1e9)
+}
+
 /// Shortest output.every and dt_max, Gyr (1000 yr). The smallest step is dt_max / 2^MAX_BIN
 /// (see timestep.rs), 2e-16 Gyr at this floor; with every time at most [`MAX_GYR`],
 /// output.every / dt_max ≤ 1e8 stays below 2^MAX_HALVINGS (so the run file's dt_max is always

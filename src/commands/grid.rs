@@ -14,6 +14,7 @@ use crate::analysis::smoothing::Smoother;
 use crate::error::input_error;
 use orbits::units::GYR_PER_TIME_UNIT;
 use orbits::Model;
+use sim::config::short_gyr;
 use sim::config::{short, RunConfig};
 use sim::grid::polar::PolarGrid;
 use sim::grid::{Grid, GridLog, GridSolver, GridSpec, Limiter, Mesh, INNER_FLOOR, MAX_CFL, MIN_CFL, MIN_HALF_WIDTH};
@@ -108,6 +109,22 @@ pub const DEFAULT_HALF_WIDTH: f64 = 8.0;
 /// scaled (the gas fills the box).
 pub fn default_half_width(model: &Model) -> f64 {
     DEFAULT_HALF_WIDTH * orbits::integrate::search_units(model).0
+}
+
+/// A note when the box ends inside the model's corotation: its edge cells hold the undisturbed
+/// disc there, so the bar's flow, whose shocks and inflow come from out to corotation, is fed
+/// and bounded by gas the bar never moved (not refused: a box round the centre alone is a
+/// valid experiment, and the boxes of S and A, ±8 kpc, reach past their 5.9 kpc).
+pub fn box_note(half_width: f64, model: &Model) -> Option<String> {
+    let corotation = orbits::Resonances::of(model).corotation.filter(|_| model.has_bar())?;
+    (half_width < corotation).then(|| {
+        format!(
+            "note: the box, ±{} kpc, ends inside model {}'s corotation, {corotation:.3} kpc: its edge holds the \
+             undisturbed disc there, which then feeds the bar's flow inside; set --half-width beyond corotation",
+            sim::config::short(half_width),
+            model.name
+        )
+    })
 }
 
 /// Refuse a grid the code cannot run, naming each option as the command calls it.
@@ -319,7 +336,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 let grid = sim::grid::polar::for_run(&config, &model, &spec);
                 let header = polar_header(&grid, &config, &model);
                 check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius()).map_err(named(&source))?;
-                return start_run(grid, &header, &config, &model, &args);
+                let half_width = grid.spec.half_width;
+                return start_run(grid, &header, &config, &model, half_width, &args);
             }
             (sim::grid::for_run(&config, &model, &spec), config, model, source, String::new())
         }
@@ -336,7 +354,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             sim::run::require_before_t_end(snap.time_gyr, config.t_end)
                 .map_err(|e| input_error(format!("{label}: {e}")))?;
             // Said with the header, once the folder is locked and ready.
-            let note = format!("# started from the SPH snapshot {label} at t = {} Gyr\n", snap.time_gyr);
+            let note = format!("# started from the SPH snapshot {label} at t = {} Gyr\n", short_gyr(snap.time_gyr));
             (grid, config, model, label + &super::with_overrides(&args.set), note)
         }
         (None, None) => {
@@ -345,7 +363,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let header = note + &cartesian_header(&grid, &config, &model);
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&source))?;
-    start_run(grid, &header, &config, &model, &args)
+    let half_width = grid.half_width;
+    start_run(grid, &header, &config, &model, half_width, &args)
 }
 
 /// An error put after `source`, the run file or snapshot a checked value came from.
@@ -373,7 +392,7 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
         }
         sim::run::require_before_t_end(snap.time_gyr, config.t_end)
             .map_err(|e| input_error(format!("{label}: {e}")))?;
-        Ok(format!("# restart from {label} at t = {} Gyr\n", snap.time_gyr))
+        Ok(format!("# restart from {label} at t = {} Gyr\n", short_gyr(snap.time_gyr)))
     };
     // A snapshot written_by cannot read gets the Cartesian restart's error.
     if sim::grid::written_by(&snap).is_ok_and(|(mesh, _)| mesh == Mesh::Polar) {
@@ -381,13 +400,15 @@ fn restart(path: &Path, args: &Args) -> anyhow::Result<()> {
         let note = check(&config)?;
         check_inflow_radius(Mesh::Polar, &grid.spec, config.inflow_radius()).map_err(named(&label))?;
         let header = note + &polar_header(&grid, &config, &model);
-        return start_run(grid, &header, &config, &model, args);
+        let half_width = grid.spec.half_width;
+        return start_run(grid, &header, &config, &model, half_width, args);
     }
     let (grid, config, model) = sim::grid::restart(&snap, &args.set).map_err(|e| sim_error(e, &label))?;
     let note = check(&config)?;
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&label))?;
     let header = note + &cartesian_header(&grid, &config, &model);
-    start_run(grid, &header, &config, &model, args)
+    let half_width = grid.half_width;
+    start_run(grid, &header, &config, &model, half_width, args)
 }
 
 fn cartesian_header(grid: &Grid, config: &RunConfig, model: &Model) -> String {
@@ -437,6 +458,7 @@ fn start_run<G: GridSolver>(
     header: &str,
     config: &RunConfig,
     model: &Model,
+    half_width: f64,
     args: &Args,
 ) -> anyhow::Result<()> {
     let _lock = run_folder::lock("--out", &args.out)?;
@@ -447,6 +469,9 @@ fn start_run<G: GridSolver>(
     crate::outln!("{header}");
     run_folder::remove(&stale)?;
     for note in super::inflow_radius_notes(config, model, None) {
+        crate::errln!("{note}");
+    }
+    if let Some(note) = box_note(half_width, model) {
         crate::errln!("{note}");
     }
     if let Some(note) = super::settling_note(config, model) {

@@ -5,7 +5,7 @@
 
 use super::{run_folder, sim_error};
 use crate::error::input_error;
-use sim::config::short;
+use sim::config::{short, short_gyr};
 use sim::run::{Progress, Simulation};
 use sim::snapshot::list_snapshots;
 use std::io::IsTerminal;
@@ -46,7 +46,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut start_note = None;
     let mut sim = if let Some(path) = &args.from_grid {
         let sim = from_grid(path, &args.set, &args.out)?;
-        start_note = Some(format!("# started from the grid snapshot {} at t = {} Gyr", path.display(), sim.time_gyr()));
+        start_note = Some(format!(
+            "# started from the grid snapshot {} at t = {} Gyr",
+            path.display(),
+            short_gyr(sim.time_gyr())
+        ));
         sim
     } else if let Some(snap_path) = &args.restart {
         let snap = sim::snapshot::read_snapshot(snap_path).map_err(|e| input_error(e.to_string()))?;
@@ -54,7 +58,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
         sim::run::require_before_t_end(sim.time_gyr(), sim.t_end_gyr())
             .map_err(|e| input_error(format!("{}: {e}", snap_path.display())))?;
-        start_note = Some(format!("# restart from {} at t = {} Gyr", snap_path.display(), sim.time_gyr()));
+        start_note = Some(format!("# restart from {} at t = {} Gyr", snap_path.display(), short_gyr(sim.time_gyr())));
         sim
     } else {
         let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");

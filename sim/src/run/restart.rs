@@ -3,6 +3,7 @@
 //! velocities, accelerations, h, Σ, step lengths) from which a restart continues bit for bit.
 
 use super::{SimError, Simulation};
+use crate::config::short_gyr;
 use crate::config::RunConfig;
 use crate::external::External;
 use crate::particles::Particles;
@@ -117,7 +118,10 @@ pub(crate) fn check_time_and_growth(
     if t_gyr < tau_on.max(new_tau_on) {
         let growing = |key: &str, was: String| {
             SimError::Input(format!(
-                "{key} cannot change on a restart while the bar grows under either value (t = {t_gyr} Gyr, tau_on = {tau_on} Gyr in the snapshot, {new_tau_on} Gyr asked; the snapshot's value is {was})"
+                "{key} cannot change on a restart while the bar grows under either value (t = {} Gyr, tau_on = {} Gyr in the snapshot, {} Gyr asked; the snapshot's value is {was})",
+                short_gyr(t_gyr),
+                short_gyr(tau_on),
+                short_gyr(new_tau_on)
             ))
         };
         if old.bar_growth != new.bar_growth {
