@@ -224,6 +224,10 @@ fn a_run_folder_keeps_one_run_and_a_restart_continues_it_in_place() {
     barflow_ok(&[&args[..], &["--overwrite"]].concat());
     let s = sim::snapshot::read_snapshot(&b.join("snapshot_0002.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"));
+    // `classify` of the folder says where its c_s changes (it gave the first snapshot's alone).
+    let table = String::from_utf8_lossy(&barflow_ok(&["classify", out]).stdout).to_string();
+    let header = table.lines().next().unwrap();
+    assert!(header.contains("c_s = 15 km/s (20 km/s from snapshot_0002.hdf5)"), "{header}");
     // In place, the inflow radius that names the log's columns cannot change either, not even
     // with --overwrite (it said the log had no row at the restart time, and --overwrite then
     // dropped the log's rows before it): refused, naming both, the folder unchanged.

@@ -184,9 +184,34 @@ pub fn inflow_column(what: &str, rows: &[(f64, Option<f64>)]) -> (String, Vec<St
     (title, cells)
 }
 
+/// Where the sound speed changes along a run folder (a restart with another c_s into it), as
+/// " (25 km/s from snapshot_0005.hdf5)"; empty for one c_s throughout.
+fn sound_speed_changes(reps: &[(PathBuf, FlowReport)]) -> String {
+    let changes: Vec<String> = reps
+        .windows(2)
+        .filter(|w| w[1].1.sound_speed != w[0].1.sound_speed)
+        .map(|w| {
+            let name = w[1].0.file_name().map_or(w[1].0.display().to_string(), |n| n.to_string_lossy().into_owned());
+            format!("{} km/s from {name}", w[1].1.sound_speed)
+        })
+        .collect();
+    if changes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", changes.join(", "))
+    }
+}
+
 fn print_run(dir: &Path, reps: &[(PathBuf, FlowReport)]) {
     let r0 = &reps[0].1;
-    crate::outln!("{}: model {}, c_s = {} km/s{}", dir.display(), r0.model, r0.sound_speed, start_note(r0));
+    crate::outln!(
+        "{}: model {}, c_s = {} km/s{}{}",
+        dir.display(),
+        r0.model,
+        r0.sound_speed,
+        sound_speed_changes(reps),
+        start_note(r0)
+    );
     let rows: Vec<(f64, Option<f64>)> =
         reps.iter().map(|(_, r)| (r.inflow_radius_kpc, Some(r.mass_inside_inflow_radius_msun))).collect();
     let (inside, cells) = inflow_column("M(<", &rows);
