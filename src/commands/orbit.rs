@@ -142,9 +142,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             }
             Err(Some((lo, hi))) => {
                 return Err(input_error(format!(
-                "family {name} of model {} has no member at E_J = {ej:?}: it spans E_J = {lo:.1} to {hi:.1} (km/s)^2",
-                model.name
-            )))
+                    "family {name} of model {} has no member at E_J = {ej:?}: it spans E_J = {} (km/s)^2",
+                    model.name,
+                    span_outside(lo, hi, ej)
+                )))
             }
             Err(None) if !model.has_bar() => {
                 return Err(input_error(format!(
@@ -203,9 +204,31 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// "lo to hi" with one decimal, or as many more as it takes for `ej`, just outside the span,
+/// to read as outside it (−136847.3 was said to lie outside a span that printed as ending at
+/// −136847.3).
+fn span_outside(lo: f64, hi: f64, ej: f64) -> String {
+    let printed = |d: usize| (format!("{lo:.d$}"), format!("{hi:.d$}"));
+    let outside = |(l, h): &(String, String)| {
+        let (l, h): (f64, f64) = (l.parse().unwrap_or(lo), h.parse().unwrap_or(hi));
+        ej < l || ej > h
+    };
+    let (l, h) = (1..=9).map(printed).find(outside).unwrap_or_else(|| (format!("{lo:?}"), format!("{hi:?}")));
+    format!("{l} to {h}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One decimal where it tells an E_J outside the span apart, more where rounding hid it.
+    #[test]
+    fn the_span_is_printed_so_that_an_energy_outside_reads_outside() {
+        assert_eq!(span_outside(-215377.44, -136847.347, -100000.0), "-215377.4 to -136847.3");
+        assert_eq!(span_outside(-215377.44, -136847.347, -136847.3), "-215377.44 to -136847.35");
+        assert_eq!(span_outside(-215377.44, -136847.3438, -136847.3437), "-215377.440 to -136847.344");
+        assert_eq!(span_outside(-2.0, -1.0, -2.00000000001), "-2.0 to -1.0");
+    }
 
     #[test]
     fn a_step_budget_error_says_what_to_change() {
