@@ -1,7 +1,8 @@
 //! The grid code on a polar mesh, which has no preferred direction in the disc's plane: rings
 //! of one width dr about the centre, each cut into n_φ equal sectors. On the Cartesian grid the
 //! x2 disc of a flow near the switch between the modes depends on how the bar lies on the cells
-//! (README, "An independent check: the same runs on a grid", on the bar at 45° to the cells); here it cannot, to the mesh's azimuthal resolution.
+//! (README, "An independent check: the same runs on a grid", on the bar at 45° to the cells);
+//! here it cannot, to the mesh's azimuthal resolution.
 //!
 //! **Mesh.** `GridSpec`'s cells and half-width L give dr = 2L/cells, the Cartesian cell's
 //! width, and the outer edge R = L. The rings run from r = dr (a reflecting wall round a
