@@ -269,6 +269,11 @@ fn a_grid_run_continues_from_its_snapshot() {
             "not a grid snapshot",
         ),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "r_inner=1"], "r_inner"),
+        // SPH's particle count names nothing on a grid (it said "particles cannot change").
+        (
+            vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "particles=100"],
+            "particles has no meaning on a grid restart",
+        ),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--limiter", "minmod"], "--limiter"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "bar_growth=whole"], "bar_growth"),

@@ -135,6 +135,18 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
 pub(super) fn restart_run(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
+    // SPH's particle keys name nothing on a grid: said so, rather than "cannot change".
+    let unused: [(&str, bool); 4] = [
+        ("particles", config.particles != old.particles),
+        ("point_symmetry", config.point_symmetry != old.point_symmetry),
+        ("ic_seed", config.ic_seed != old.ic_seed),
+        ("r_disk", config.r_disk != old.r_disk),
+    ];
+    if let Some((key, _)) = unused.iter().find(|(_, changed)| *changed) {
+        return Err(SimError::Input(format!(
+            "{key} has no meaning on a grid restart (its cells are its particles, and its disc fills the box): leave it out"
+        )));
+    }
     crate::run::restart::check_fixed_keys(&old, &config)?;
     crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
     // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
