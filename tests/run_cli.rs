@@ -543,3 +543,16 @@ fn a_run_too_short_to_settle_is_noted() {
         assert_eq!(v["unsettled_because"] == "too-young", noted, "t_end = {t_end}: {v}");
     }
 }
+
+/// A key given twice in `--set` takes the last value, and the run says so (it took it silently).
+#[test]
+fn a_key_set_twice_takes_the_last_value_and_says_so() {
+    let out = tmp("set-twice");
+    let set = ["--set", "particles=200", "--set", "sound_speed=10", "--set", "sound_speed=20"];
+    let o = run_small(&out, &set);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("--set sound_speed given 2 times (10, 20): the last, 20, is taken"), "{err}");
+    let s = sim::snapshot::read_snapshot(&out.join("snapshot_0001.hdf5")).unwrap();
+    assert!(s.run_toml.contains("sound_speed = 20.0"), "{}", s.run_toml);
+}

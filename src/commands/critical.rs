@@ -169,6 +169,9 @@ fn default_out(model: &str, base: Option<&std::path::Path>, set: &[String]) -> P
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for note in super::repeated_set_notes(&args.set) {
+        crate::errln!("{note}");
+    }
     let cs = sim::config::SOUND_SPEED;
     if !(cs.contains(args.lo) && cs.contains(args.hi) && ends_apart(args.lo, args.hi)) {
         return Err(input_error(format!(

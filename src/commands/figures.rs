@@ -64,6 +64,9 @@ fn caption(run: &str, snap: &Snapshot, config: &RunConfig) -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for note in super::repeated_set_notes(&args.set) {
+        crate::errln!("{note}");
+    }
     if let Some(k) = args.only.iter().find(|k| !(1..=9).contains(*k)) {
         return Err(input_error(format!("--only {k}: the paper's figures are 1 to 9")));
     }

@@ -305,6 +305,9 @@ fn sized_for(spec: &GridSpec, mesh: Option<Mesh>, model: &Model) -> anyhow::Resu
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for note in super::repeated_set_notes(&args.set) {
+        crate::errln!("{note}");
+    }
     let spec = GridSpec {
         cells: args.cells,
         half_width: args.half_width.unwrap_or(f64::NAN),

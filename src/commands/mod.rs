@@ -38,6 +38,29 @@ pub fn with_overrides(set: &[String]) -> String {
     }
 }
 
+/// A note for each key given more than once in `--set`: the last value is taken, as a run
+/// file's later line would not be (TOML refuses a key twice), so say which.
+pub fn repeated_set_notes(set: &[String]) -> Vec<String> {
+    let key = |o: &String| o.split('=').next().unwrap_or("").trim().to_string();
+    let mut notes = Vec::new();
+    for (i, o) in set.iter().enumerate() {
+        let k = key(o);
+        let later = set[i + 1..].iter().any(|p| key(p) == k);
+        let earlier = set[..i].iter().any(|p| key(p) == k);
+        if earlier && !later {
+            let values: Vec<&str> =
+                set.iter().filter(|p| key(p) == k).map(|p| p.split_once('=').map_or("", |(_, v)| v.trim())).collect();
+            notes.push(format!(
+                "note: --set {k} given {} times ({}): the last, {}, is taken",
+                values.len(),
+                values.join(", "),
+                values[values.len() - 1]
+            ));
+        }
+    }
+    notes
+}
+
 /// A note when the run ends before its gas can be called settled (the bar's growth and a bar
 /// period): `classify` then calls every snapshot unsettled (too young).
 pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> Option<String> {

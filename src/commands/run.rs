@@ -42,6 +42,9 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for note in super::repeated_set_notes(&args.set) {
+        crate::errln!("{note}");
+    }
     // Where the run starts, said once its folder is locked and ready (a refused one says nothing).
     let mut start_note = None;
     let mut sim = if let Some(path) = &args.from_grid {

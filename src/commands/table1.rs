@@ -176,6 +176,9 @@ pub fn default_folder(set: &[String], grid: Option<String>) -> PathBuf {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    for note in super::repeated_set_notes(&args.set) {
+        crate::errln!("{note}");
+    }
     let grid = args.grid.spec()?;
     let orbit_match = args.orbit_match.get()?;
     let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set, args.grid.folder_tag()));
