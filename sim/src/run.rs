@@ -165,6 +165,23 @@ fn check_bar_sampling(tl: &TimeLine, model: &Model) -> Result<(), SimError> {
     Ok(())
 }
 
+/// Eq. (12) drives every h towards N0 = 4πζ² neighbours; with no more particles than that no
+/// h reaches N0. Checked where an SPH run makes or takes its particles (a new run, a restart
+/// with another ζ, a start from a grid), not in the run file: a grid's run file and a
+/// snapshot's own have no use for the count.
+pub(crate) fn check_neighbour_number(config: &RunConfig) -> Result<(), SimError> {
+    let n0 = hydro::n0(config.zeta);
+    if config.particles as f64 <= n0 {
+        return Err(SimError::Input(format!(
+            "particles = {}: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), \
+             or no particle can have N0 neighbours",
+            config.particles,
+            crate::config::short(config.zeta)
+        )));
+    }
+    Ok(())
+}
+
 impl Simulation {
     /// A new run from its configuration; the model is read from `config.model`.
     pub fn new(config: RunConfig) -> Result<Self, SimError> {
@@ -176,18 +193,7 @@ impl Simulation {
     /// potential at t = 0 (Section 2.2): bulge + disc + the bar's m = 0 part, or bulge + disc
     /// alone if the whole bar is grown ([`BarGrowth::Whole`]) over a τ_on > 0.
     pub fn with_model(config: RunConfig, model: Model) -> Result<Self, SimError> {
-        // Eq. (12) drives every h towards N0 = 4πζ² neighbours; with no more particles than
-        // that no h reaches N0. (Checked here, where the particles are made, not in the run
-        // file: a grid's run file and a snapshot's own have no use for the count.)
-        let n0 = hydro::n0(config.zeta);
-        if config.particles as f64 <= n0 {
-            return Err(SimError::Input(format!(
-                "particles = {}: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), \
-                 or no particle can have N0 neighbours",
-                config.particles,
-                crate::config::short(config.zeta)
-            )));
-        }
+        check_neighbour_number(&config)?;
         let sigma0 = config.sigma0 * MSUN_PER_PC2;
         let lat = ic::ring_lattice(
             config.particles,

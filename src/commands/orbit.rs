@@ -130,7 +130,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let name = FamilyName::parse(fname)
             .ok_or_else(|| input_error(format!("--family {fname}: unknown family (x1, x2, x3, x4, 4/1)")))?;
         let ej = a.ej.ok_or_else(|| input_error("--family needs --ej (Jacobi energy, (km/s)^2)"))?;
-        let fams = Families::trace(&model, &FamilyOptions { min_points: 60, ..FamilyOptions::default() });
+        // As `families` traces them, so that the two agree on each family's span (at 60 points
+        // x2 ended at E_J -136847 here and at -136827 there).
+        let fams = Families::trace(&model, &FamilyOptions::default());
         let orbits = match fams.at_energy(name, ej) {
             Ok(o) => o,
             Err(Some((lo, hi))) if (lo..=hi).contains(&ej) => {

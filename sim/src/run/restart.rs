@@ -340,6 +340,7 @@ impl Simulation {
                 )));
             }
         }
+        super::check_neighbour_number(&config)?;
         check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
         let t = snap.time_gyr;
         require_before_t_end(t, config.t_end)?;
@@ -382,6 +383,7 @@ impl Simulation {
         let (model, config) = model_and_config(snap, overrides)?;
         let (_, old) = model_and_config(snap, &[])?;
         check_fixed_keys(&old, &config)?;
+        super::check_neighbour_number(&config)?;
         // `particles` stays the initial number the run file gave (a sink may have taken some
         // since), so that the run's snapshots keep describing the same run.
         check_particle_count(snap.pos.len(), &old)?;

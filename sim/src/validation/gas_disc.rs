@@ -254,7 +254,7 @@ fn a_particle_far_from_the_gas_keeps_its_h_within_r_disk() {
 
 /// Eq. (12) needs more particles than its neighbour number N0 = 4πζ² (18.1 at ζ = 1.2, 21.2 at
 /// 1.3, 3.1 at 0.5): 18 are refused at ζ = 1.2 with the key, the value and N0 named; 20 are
-/// not, nor 4 at ζ = 0.5; 20 are at ζ = 1.3.
+/// not, nor 4 at ζ = 0.5; 20 are at ζ = 1.3, and on a restart at ζ = 1.8 (N0 = 40.7).
 #[test]
 fn fewer_particles_than_n0_are_refused() {
     let start =
@@ -269,4 +269,9 @@ fn fewer_particles_than_n0_are_refused() {
     assert!(start(&["particles=20"]).is_ok());
     assert!(start(&["particles=4", "zeta=0.5"]).is_ok());
     assert!(start(&["particles=20", "zeta=1.3"]).is_err());
+    // A restart that raises ζ past what the run's particles can hold is refused as a start is.
+    let snap = start(&["particles=20"]).unwrap().snapshot();
+    assert!(Simulation::from_snapshot(&snap, &["zeta=1.2".into()]).is_ok());
+    let e = Simulation::from_snapshot(&snap, &["zeta=1.8".into()]).err().expect("refused");
+    assert!(e.is_input() && e.to_string().contains("N0 = 4 pi zeta^2 = 40.7"), "{e}");
 }
