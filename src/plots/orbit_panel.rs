@@ -64,6 +64,9 @@ where
         }
     }
     bar_frame::bar_outline(&mut chart, model)?;
-    draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
+    // No family drawn (a model without a bar): no legend, rather than an empty box.
+    if which.iter().any(|&n| families.get(n).is_some_and(|f| !drawn_members(f).0.is_empty())) {
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
+    }
     Ok(())
 }
