@@ -40,12 +40,14 @@ where
     let model = &families.model;
     let mut chart = bar_frame::chart(area, extent, caption)?;
     let frame = Frame::new(model);
+    let mut drawn_any = false;
     for &name in which {
         let Some(fam) = families.get(name) else { continue };
         let (members, unstable) = drawn_members(fam);
         if members.is_empty() {
             continue;
         }
+        drawn_any = true;
         let color = family_colour(name);
         let label = if unstable { format!("{name} (unstable)") } else { name.to_string() };
         let step = (members.len() / PER_FAMILY).max(1);
@@ -65,7 +67,7 @@ where
     }
     bar_frame::bar_outline(&mut chart, model)?;
     // No family drawn (a model without a bar): no legend, rather than an empty box.
-    if which.iter().any(|&n| families.get(n).is_some_and(|f| !drawn_members(f).0.is_empty())) {
+    if drawn_any {
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(err)?;
     }
     Ok(())
