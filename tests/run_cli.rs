@@ -556,3 +556,15 @@ fn a_key_set_twice_takes_the_last_value_and_says_so() {
     let s = sim::snapshot::read_snapshot(&out.join("snapshot_0001.hdf5")).unwrap();
     assert!(s.run_toml.contains("sound_speed = 20.0"), "{}", s.run_toml);
 }
+
+/// `table1` reads every run file before any run, and refuses too few particles for eq. (12)'s
+/// N0 there too: nothing is made (it had made and locked the rows' folders and started them).
+#[test]
+fn table1_refuses_too_few_particles_before_any_run() {
+    let out = tmp("table1-few");
+    let o = barflow(&["table1", "--only", "S-2", "--out", out.to_str().unwrap(), "--set", "particles=10"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("S-2.toml: particles = 10: must be more than eq. (12)'s neighbour number"), "{err}");
+    assert!(!out.exists(), "nothing written: {err}");
+}

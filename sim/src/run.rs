@@ -167,9 +167,10 @@ fn check_bar_sampling(tl: &TimeLine, model: &Model) -> Result<(), SimError> {
 
 /// Eq. (12) drives every h towards N0 = 4πζ² neighbours; with no more particles than that no
 /// h reaches N0. Checked where an SPH run makes or takes its particles (a new run, a restart
-/// with another ζ, a start from a grid), not in the run file: a grid's run file and a
-/// snapshot's own have no use for the count.
-pub(crate) fn check_neighbour_number(config: &RunConfig) -> Result<(), SimError> {
+/// with another ζ, a start from a grid), and by `table1` and `critical` before any of their
+/// SPH runs, not in the run file: a grid's run file and a snapshot's own have no use for the
+/// count.
+pub fn check_neighbour_number(config: &RunConfig) -> Result<(), SimError> {
     let n0 = hydro::n0(config.zeta);
     if config.particles as f64 <= n0 {
         return Err(SimError::Input(format!(

@@ -230,6 +230,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let probe = config_at(args.lo)?;
     if let Some((mesh, spec)) = &grid {
         super::grid::check_inflow_radius(*mesh, spec, probe.inflow_radius())?;
+    } else {
+        // Every step has the same particles and ζ: refused once, before any run.
+        sim::run::check_neighbour_number(&probe).map_err(|e| sim_error(e, &label))?;
     }
     if let Some(note) = super::settling_note(&probe, &model) {
         crate::errln!("{note}, every step");
