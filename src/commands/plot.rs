@@ -30,8 +30,8 @@ pub enum PlotCommand {
     Particles {
         /// Snapshot (snapshot_NNNN.hdf5).
         snapshot: PathBuf,
-        /// Half-width of the panel, kpc (at most 1e4) [default: the run's r_disk, the gas
-        /// disc's radius at the start, 6 kpc in S and A].
+        /// Half-width of the panel, kpc (at most 1e4) [default: the run's r_disk, the SPH gas
+        /// disc's radius at the start, 6 kpc in S and A; a grid's gas fills its box beyond].
         #[arg(long, allow_hyphen_values = true)]
         extent: Option<f64>,
         /// Output PNG.
