@@ -471,13 +471,7 @@ fn start_run<G: GridSolver>(
     // The header before the old run goes: an unwritable stdout ends the process first.
     crate::outln!("{header}");
     run_folder::remove(&stale)?;
-    for note in super::inflow_radius_notes(config, model, None) {
-        crate::errln!("{note}");
-    }
-    if let Some(note) = box_note(half_width, model) {
-        crate::errln!("{note}");
-    }
-    if let Some(note) = super::settling_note(config, model) {
+    for note in super::start_notes(config, model, None).into_iter().chain(box_note(half_width, model)) {
         crate::errln!("{note}");
     }
     let started = Instant::now();

@@ -74,6 +74,14 @@ pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> 
     })
 }
 
+/// The notes a run or grid run prints on stderr before it starts: where it measures its inflow
+/// ([`inflow_radius_notes`]) and whether it ends before its gas can settle ([`settling_note`]).
+pub fn start_notes(config: &sim::config::RunConfig, model: &orbits::Model, sink_radius: Option<f64>) -> Vec<String> {
+    let mut notes = inflow_radius_notes(config, model, sink_radius);
+    notes.extend(settling_note(config, model));
+    notes
+}
+
 /// Notes for stderr on where a run measures its inflow (`inflow_radius`), before it starts: a
 /// sink that reaches the circle takes the gas before it crosses, so the log's inflow there
 /// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
@@ -81,7 +89,7 @@ pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> 
 /// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
 /// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
 /// (None on a grid, which has no sink).
-pub fn inflow_radius_notes(
+fn inflow_radius_notes(
     config: &sim::config::RunConfig,
     model: &orbits::Model,
     sink_radius: Option<f64>,

@@ -73,10 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(note) = start_note {
         crate::outln!("{note}");
     }
-    for note in super::inflow_radius_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
-        crate::errln!("{note}");
-    }
-    if let Some(note) = super::settling_note(&sim.config, &sim.model) {
+    for note in super::start_notes(&sim.config, &sim.model, Some(sim.config.sink_radius)) {
         crate::errln!("{note}");
     }
     // Printed before the old run's files go, so that an unwritable stdout (which ends the
