@@ -28,8 +28,10 @@ pub struct Evidence {
     pub bar_period_gyr: f64,
     /// Radius of the inner region (the outermost ILR), kpc; None without an ILR.
     pub inner_radius_kpc: Option<f64>,
-    /// Number of particles in the inner region.
+    /// Number of particles in the inner region (cells on a grid's snapshot).
     pub inner_particles: usize,
+    /// Whether the gas is a grid's cells, not SPH particles: only the wording follows it.
+    pub on_grid: bool,
     /// The gas mass in the inner region, and what the initial disc of Σ0 held there (Σ0 π r²),
     /// M☉: a grid's cells are there however little gas they hold, so the count alone cannot tell
     /// an empty centre.
@@ -174,8 +176,9 @@ pub fn decide(e: &Evidence) -> Verdict {
     };
     if e.inner_particles < MIN_INNER_PARTICLES {
         reasons.push(format!(
-            "only {} particles {region}: too few to judge (need {MIN_INNER_PARTICLES})",
-            e.inner_particles
+            "only {} {} {region}: too few to judge (need {MIN_INNER_PARTICLES})",
+            e.inner_particles,
+            if e.on_grid { "cells" } else { "particles" }
         ));
         return unsettled(Unsettled::LittleGas, reasons);
     }
@@ -333,6 +336,7 @@ mod tests {
             bar_period_gyr: 0.192,
             inner_radius_kpc: Some(2.0),
             inner_particles: 3000,
+            on_grid: false,
             inner_mass_msun: 1e7,
             inner_start_mass_msun: 1.26e7,
             x2_mass_fraction: 0.8,
@@ -512,10 +516,12 @@ mod tests {
         ] {
             assert_eq!((decide(&e).mode, decide(&e).confidence), (Mode::OnAxis, Confidence::Marginal), "{e:?}");
         }
-        // Too few particles says so.
+        // Too few particles says so, and names a grid's gas as cells.
         let few = decide(&Evidence { inner_particles: 10, ..along.clone() });
         assert_eq!(few.mode, Mode::Unsettled);
-        assert!(few.reasons.iter().any(|r| r.contains("too few")), "{few:?}");
+        assert!(few.reasons.iter().any(|r| r.contains("only 10 particles") && r.contains("too few")), "{few:?}");
+        let few_cells = decide(&Evidence { inner_particles: 10, on_grid: true, ..along.clone() });
+        assert!(few_cells.reasons.iter().any(|r| r.contains("only 10 cells")), "{few_cells:?}");
         assert_eq!(decide(&Evidence { inner_disk_orientation_deg: 80.0, ..no_ilr }).mode, Mode::Unsettled);
     }
 }

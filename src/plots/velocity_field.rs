@@ -39,11 +39,62 @@ where
             let hl = 0.3 * len;
             let h1 = (tip.0 - hl * (ang - 0.45).cos(), tip.1 - hl * (ang - 0.45).sin());
             let h2 = (tip.0 - hl * (ang + 0.45).cos(), tip.1 - hl * (ang + 0.45).sin());
-            arrows.push(PathElement::new(vec![(x, y), tip], BLACK.stroke_width(1)));
-            arrows.push(PathElement::new(vec![h1, tip, h2], BLACK.stroke_width(1)));
+            // An arrow longer than the panel (a small `v_ref`) is cut at its edge, headless, not
+            // drawn over the axes and labels.
+            let inside = tip.0.abs() <= e && tip.1.abs() <= e;
+            let strokes = if inside { vec![((x, y), tip), (h1, tip), (tip, h2)] } else { vec![((x, y), tip)] };
+            for (a, b) in strokes {
+                if let Some((a, b)) = clip_to_square(a, b, e) {
+                    arrows.push(PathElement::new(vec![a, b], BLACK.stroke_width(1)));
+                }
+            }
         }
     }
     chart.draw_series(arrows).map_err(err)?;
     bar_frame::bar_outline(&mut chart, model)?;
     Ok(())
+}
+
+/// The part of the segment a–b inside the square |x|, |y| ≤ e (Liang–Barsky), or None.
+fn clip_to_square(a: (f64, f64), b: (f64, f64), e: f64) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    // Each edge as p t ≤ q along the segment a + t (b − a).
+    for (p, q) in [(-dx, a.0 + e), (dx, e - a.0), (-dy, a.1 + e), (dy, e - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else {
+            t1 = t1.min(q / p);
+        }
+    }
+    (t0 <= t1).then(|| ((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip_to_square;
+
+    #[test]
+    fn segments_are_cut_at_the_panel_edge_and_kept_inside_it() {
+        // Inside: unchanged. Crossing the right edge: ends on it, along the same line.
+        assert_eq!(clip_to_square((0.0, 0.0), (0.5, 0.5), 1.0), Some(((0.0, 0.0), (0.5, 0.5))));
+        let ((x0, y0), (x1, y1)) = clip_to_square((0.0, 0.0), (4.0, 2.0), 1.0).unwrap();
+        assert_eq!((x0, y0), (0.0, 0.0));
+        assert!((x1 - 1.0).abs() < 1e-15 && (y1 - 0.5).abs() < 1e-15, "{x1} {y1}");
+        // Through the whole square from corner to corner beyond it: the diagonal.
+        let ((x0, y0), (x1, y1)) = clip_to_square((-3.0, -3.0), (3.0, 3.0), 1.0).unwrap();
+        assert!(
+            (x0 + 1.0).abs() < 1e-15
+                && (y0 + 1.0).abs() < 1e-15
+                && (x1 - 1.0).abs() < 1e-15
+                && (y1 - 1.0).abs() < 1e-15
+        );
+        // Wholly outside, and parallel to an edge outside it: nothing.
+        assert_eq!(clip_to_square((2.0, -3.0), (3.0, 3.0), 1.0), None);
+        assert_eq!(clip_to_square((-3.0, 2.0), (3.0, 2.0), 1.0), None);
+    }
 }
