@@ -274,6 +274,11 @@ fn a_grid_run_continues_from_its_snapshot() {
             vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "particles=100"],
             "particles has no meaning on a grid restart",
         ),
+        // Nor does SPH's viscosity or time-step factor: refused, not ignored.
+        (
+            vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "viscosity.alpha=2"],
+            "viscosity.alpha has no meaning on a grid restart",
+        ),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--cells", "64"], "--cells"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--limiter", "minmod"], "--limiter"),
         (vec!["grid", "--restart", from, "--out", other.to_str().unwrap(), "--set", "bar_growth=whole"], "bar_growth"),
@@ -514,6 +519,8 @@ fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
         // No cell centre inside 0.1 kpc on 64 cells of 0.25 kpc, and no gas beyond the 6 kpc disc.
         (vec!["grid", "--from-sph", start, "--cells", "64", "--within", "0.1"], "reaches no cell centre"),
         (vec!["grid", "--from-sph", start, "--within", "7"], "beyond the SPH disc (r_disk = 6 kpc)"),
+        // SPH's own keys change nothing on the grid it carries on with: said, not ignored.
+        (vec!["grid", "--from-sph", start, "--set", "viscosity.alpha=2"], "viscosity.alpha has no meaning on a grid"),
     ] {
         let mut args = args.clone();
         args.extend(["--out", other.to_str().unwrap()]);
@@ -770,18 +777,26 @@ fn plot_particles_shades_a_grids_cells_by_sigma() {
 
 /// A box that ends inside corotation (5.9 kpc in Model S) is run, with a note that its edge holds
 /// the undisturbed disc the bar's flow inside is then fed by; S's own ±8 kpc box has none.
+/// Also: SPH keys given with --set to a run from a run file are noted as unread (its run file's
+/// are there for SPH, so only a --set names them), once each, and other keys are not.
 #[test]
 fn a_box_inside_corotation_is_noted() {
     let dir = fresh_scratch("grid/small-box");
     let note = "ends inside model S's corotation, 5.896 kpc";
+    let unread = "note: --set courant, viscosity.alpha: SPH keys, which a grid does not read";
     for (half_width, noted) in [("4", true), ("8", false)] {
         let out = dir.join(half_width);
         let args = ["grid", "data/runs/S-2.toml", "--cells", "16", "--half-width", half_width, "--out"];
+        let sph_keys: &[&str] =
+            if noted { &["--set", "courant=0.2", "--set", "viscosity.alpha=2", "--set", "courant=0.3"] } else { &[] };
         let o = barflow(
-            &[&args[..], &[out.to_str().unwrap(), "--set", "t_end=0.01", "--set", "output.every=0.01"]].concat(),
+            &[&args[..], &[out.to_str().unwrap(), "--set", "t_end=0.01", "--set", "output.every=0.01"], sph_keys]
+                .concat(),
         );
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(0), "{err}");
         assert_eq!(err.contains(note), noted, "±{half_width} kpc: {err}");
+        assert_eq!(err.contains(unread), noted, "±{half_width} kpc: {err}");
+        assert_eq!(err.contains("SPH keys"), noted, "±{half_width} kpc: {err}");
     }
 }

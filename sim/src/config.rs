@@ -325,6 +325,47 @@ const TOP_KEYS: &[&str] = &[
     "recycling",
     "output",
 ];
+/// The run-file keys only SPH reads: the grid (`sim::grid`) has no particles, kernel, artificial
+/// viscosity (`viscosity.*`), sink or particle time steps, and its disc fills the box. A grid
+/// run notes them when `--set` gives them and refuses a change of them on a restart.
+pub const SPH_ONLY_KEYS: &[&str] = &[
+    "particles",
+    "point_symmetry",
+    "ic_seed",
+    "r_disk",
+    "r_cut",
+    "courant",
+    "accel_factor",
+    "orbit_factor",
+    "max_bin_diff",
+    "h_min",
+    "sink_radius",
+    "pressure",
+    "viscosity",
+];
+
+/// Why [`SPH_ONLY_KEYS`] mean nothing on a grid, for its notes and refusals.
+pub const SPH_ONLY_WHY: &str =
+    "a grid has no particles, kernel, artificial viscosity, sink or particle time steps, and its disc fills the box";
+
+/// Whether `key` (`viscosity.alpha`, `particles`, …) is one of [`SPH_ONLY_KEYS`] or in its table.
+pub fn is_sph_only_key(key: &str) -> bool {
+    SPH_ONLY_KEYS.iter().any(|k| key == *k || key.strip_prefix(k).is_some_and(|rest| rest.starts_with('.')))
+}
+
+/// The SPH-only keys whose values differ between two run files, in run-file order.
+pub fn changed_sph_only_keys(old: &RunConfig, new: &RunConfig) -> Vec<String> {
+    let (a, b) = (old.flat_parameters(), new.flat_parameters());
+    let value = |list: &[(String, ParamValue)], key: &str| list.iter().find(|(k, _)| k == key).map(|(_, v)| v.clone());
+    let mut changed: Vec<String> = Vec::new();
+    for (k, _) in a.iter().chain(&b) {
+        if is_sph_only_key(k) && !changed.contains(k) && value(&a, k) != value(&b, k) {
+            changed.push(k.clone());
+        }
+    }
+    changed
+}
+
 const VISC_KEYS: &[&str] = &["alpha", "beta", "eta", "balsara"];
 const RECYC_KEYS: &[&str] = &["enabled", "alpha", "mass_floor"];
 const OUTPUT_KEYS: &[&str] = &["every"];
@@ -676,6 +717,23 @@ mod tests {
     use super::*;
 
     const BASE: &str = "model = \"../models/S.toml\"\nsound_speed = 15.0\n[output]\nevery = 0.05\n";
+
+    #[test]
+    fn sph_only_keys_are_named_with_their_tables_and_only_their_changes_count() {
+        assert!(is_sph_only_key("viscosity.alpha") && is_sph_only_key("particles") && is_sph_only_key("r_cut"));
+        assert!(
+            !is_sph_only_key("viscosityx") && !is_sph_only_key("sound_speed") && !is_sph_only_key("recycling.alpha")
+        );
+        let base = RunConfig::from_toml_str(BASE, "x.toml", &[]).unwrap();
+        let set = |o: &[&str]| {
+            let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+            RunConfig::from_toml_str(BASE, "x.toml", &o).unwrap()
+        };
+        assert!(changed_sph_only_keys(&base, &set(&["sound_speed=10", "particles=20000"])).is_empty());
+        let mut changed = changed_sph_only_keys(&base, &set(&["viscosity.beta=1", "r_cut=3"]));
+        changed.sort();
+        assert_eq!(changed, ["r_cut", "viscosity.beta"]);
+    }
 
     #[test]
     fn defaults_and_round_trip() {

@@ -26,7 +26,8 @@ use std::time::Instant;
 pub struct Args {
     /// Run file (TOML), e.g. data/runs/S-4.toml: model, sound speed, τ_on, bar growth, Σ0,
     /// r_inner, recycling, t_end and output.every are used, and dt_max sets the log's rows; the
-    /// other SPH keys (particles, viscosity, time-step factors) have no meaning here.
+    /// other SPH keys (particles, viscosity, time-step factors) have no meaning here: a --set of
+    /// one is noted, and refused on --restart and --from-sph.
     #[arg(required_unless_present_any = ["restart", "from_sph"], conflicts_with_all = ["restart", "from_sph"])]
     pub runfile: Option<PathBuf>,
     /// Continue a grid run from one of its snapshots, into another --out (its mesh, grid size,
@@ -333,6 +334,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (grid, config, model, source, note) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
+            if let Some(note) = unused_set_note(&args.set) {
+                crate::errln!("{note}");
+            }
             let spec = sized_for(&spec, Some(args.mesh), &model)?;
             let source = runfile.display().to_string() + &super::with_overrides(&args.set);
             if args.mesh == Mesh::Polar {
@@ -368,6 +372,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&source))?;
     let half_width = grid.half_width;
     start_run(grid, &header, &config, &model, half_width, &args)
+}
+
+/// A note naming the `--set` keys a grid run does not read (`sim::config::SPH_ONLY_KEYS`): a
+/// restart refuses their change, a run from a run file, whose SPH keys are there for SPH, says so.
+fn unused_set_note(set: &[String]) -> Option<String> {
+    let mut keys: Vec<&str> = Vec::new();
+    for key in set.iter().map(|o| o.split('=').next().unwrap_or("").trim()) {
+        if sim::config::is_sph_only_key(key) && !keys.contains(&key) {
+            keys.push(key);
+        }
+    }
+    (!keys.is_empty()).then(|| {
+        format!("note: --set {}: SPH keys, which a grid does not read ({})", keys.join(", "), sim::config::SPH_ONLY_WHY)
+    })
 }
 
 /// An error put after `source`, the run file or snapshot a checked value came from.

@@ -5,7 +5,7 @@
 use super::{
     cell_centre, for_run, slower_than_light, Grid, GridSpec, Limiter, Mesh, GHOSTS, MAX_CFL, MIN_CFL, MIN_HALF_WIDTH,
 };
-use crate::config::RunConfig;
+use crate::config::{changed_sph_only_keys, RunConfig, SPH_ONLY_WHY};
 use crate::external::External;
 use crate::run::{model_and_config, SimError};
 use crate::snapshot::{ParamValue, Snapshot};
@@ -135,18 +135,8 @@ pub fn restart(snap: &Snapshot, overrides: &[String]) -> Result<(Grid, RunConfig
 pub(super) fn restart_run(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunConfig), SimError> {
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
-    // SPH's particle keys name nothing on a grid: said so, rather than "cannot change".
-    let unused: [(&str, bool); 4] = [
-        ("particles", config.particles != old.particles),
-        ("point_symmetry", config.point_symmetry != old.point_symmetry),
-        ("ic_seed", config.ic_seed != old.ic_seed),
-        ("r_disk", config.r_disk != old.r_disk),
-    ];
-    if let Some((key, _)) = unused.iter().find(|(_, changed)| *changed) {
-        return Err(SimError::Input(format!(
-            "{key} has no meaning on a grid restart (its cells are its particles, and its disc fills the box): leave it out"
-        )));
-    }
+    // SPH's keys name nothing on a grid: said so, rather than "cannot change".
+    refuse_sph_only_changes(&old, &config, "restart", &[])?;
     crate::run::restart::check_fixed_keys(&old, &config)?;
     crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
     // The edge cells keep the start's orbits, which bar_growth sets, after the growth too.
@@ -157,6 +147,21 @@ pub(super) fn restart_run(snap: &Snapshot, overrides: &[String]) -> Result<(Mode
         )));
     }
     Ok((model, config))
+}
+
+/// Refuse a change of SPH-only keys (`sim::config::SPH_ONLY_KEYS`, but `except`) when a grid
+/// carries a run on (a `what`): it would change nothing, so it is said, not ignored.
+fn refuse_sph_only_changes(old: &RunConfig, new: &RunConfig, what: &str, except: &[&str]) -> Result<(), SimError> {
+    let changed: Vec<String> =
+        changed_sph_only_keys(old, new).into_iter().filter(|k| !except.contains(&k.as_str())).collect();
+    if changed.is_empty() {
+        return Ok(());
+    }
+    let (verb, pronoun) = if changed.len() == 1 { ("has", "it") } else { ("have", "them") };
+    Err(SimError::Input(format!(
+        "{} {verb} no meaning on a grid {what} ({SPH_ONLY_WHY}): leave {pronoun} out",
+        changed.join(", ")
+    )))
 }
 
 /// A snapshot row a restart takes: Σ > 0 and finite, and a speed below light's (a finite 1e300
@@ -183,6 +188,8 @@ pub fn sph_start(snap: &Snapshot, overrides: &[String]) -> Result<(Model, RunCon
     }
     let (model, config) = model_and_config(snap, overrides)?;
     let (_, old) = model_and_config(snap, &[])?;
+    // r_disk is the SPH disc's edge here (--within's default), fixed with the other disc keys.
+    refuse_sph_only_changes(&old, &config, "run", &["r_disk"])?;
     // The disc outside the SPH state, and the ghosts, are the SPH run's own start.
     crate::run::restart::check_fixed_keys(&old, &config)?;
     crate::run::restart::check_time_and_growth(snap.time_gyr, &old, &config, &model)?;
