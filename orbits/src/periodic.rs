@@ -67,8 +67,7 @@ pub struct HalfOrbit {
     /// Crossings of x = 0 up to and including the returning one.
     pub crossings: usize,
     /// The azimuth turned about the centre on the way, rad: π for a prograde half orbit, −π for a
-    /// retrograde one (summed over the integrator's steps, each taken to turn by less than π:
-    /// they are a small part of the orbit, at the search's fixed tolerance).
+    /// retrograde one (summed over the integrator's steps by [`step_turn`]).
     pub turn: f64,
 }
 
@@ -83,12 +82,27 @@ fn angle_step(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The azimuth turned about the centre in one integrator step from state `a` to state `b`, rad.
+/// The angle between the two positions alone is known only modulo 2π, so a step that turns by
+/// more than π (one passing close by the centre) would read as a turn the other way. Where the
+/// positions give more than π/2 against the sense of an angular momentum x ẏ − y ẋ that keeps one
+/// sign across the step, the turn is taken the other way round: steps of up to 3π/2 read right.
+pub fn step_turn(a: &[f64], b: &[f64]) -> f64 {
+    let d = angle_step(a[1].atan2(a[0]), b[1].atan2(b[0]));
+    let (la, lb) = (a[0] * a[3] - a[1] * a[2], b[0] * b[3] - b[1] * b[2]);
+    if d.abs() > std::f64::consts::FRAC_PI_2 && la * lb > 0.0 && d * la < 0.0 {
+        d + std::f64::consts::TAU * la.signum()
+    } else {
+        d
+    }
+}
+
 /// Integrate the variational system from (0, y₀, u₀, 0) to the returning crossing.
 pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Result<HalfOrbit, IntegrationError> {
     let z0 = with_identity(&[0.0, y0, u0, 0.0]);
     let (mut interior_max, mut first_sign, mut last_rdot) = (0usize, 0.0f64, 0.0f64);
     let (mut mx, mut my) = (0.0f64, y0.abs());
-    let (mut turn, mut azimuth) = (0.0f64, std::f64::consts::FRAC_PI_2);
+    let (mut turn, mut last) = (0.0f64, [0.0, y0, u0, 0.0]);
     let cr = find_crossing(
         |s| frame.rhs_var(s),
         &z0,
@@ -105,12 +119,11 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
             last_rdot = rdot;
             mx = mx.max(z[0].abs());
             my = my.max(z[1].abs());
-            let phi = z[1].atan2(z[0]);
-            turn += angle_step(azimuth, phi);
-            azimuth = phi;
+            turn += step_turn(&last, &z[..4]);
+            last = [z[0], z[1], z[2], z[3]];
         },
     )?;
-    turn += angle_step(azimuth, cr.z[1].atan2(cr.z[0]));
+    turn += step_turn(&last, &cr.z.as_slice()[..4]);
     // The launch and return points are both apocentres when R first decreases.
     let ends = if first_sign < 0.0 { 1 } else { 0 };
     Ok(HalfOrbit {
@@ -441,6 +454,26 @@ mod tests {
         let eig = po.monodromy.complex_eigenvalues();
         let near_one = eig.iter().filter(|l| (*l - nalgebra::Complex::new(1.0, 0.0)).norm() < 1e-3).count();
         assert_eq!(near_one, 2, "eigenvalues {eig:?}");
+    }
+
+    /// A step's turn about the centre on circles and a straight line: below π as the positions
+    /// give it, beyond π (a step past the centre) with the angular momentum's sense, and where
+    /// the angular momentum changes sign across the step (a turning point of φ) as the positions give it.
+    #[test]
+    fn a_step_turns_with_its_angular_momentum_past_pi() {
+        use std::f64::consts::PI;
+        // On the unit circle at unit speed, counter-clockwise (L = +1) or clockwise (L = −1).
+        let on_circle = |phi: f64, sense: f64| [phi.cos(), phi.sin(), -sense * phi.sin(), sense * phi.cos()];
+        for (turn, sense) in [(0.3, 1.0), (2.0, 1.0), (3.5, 1.0), (4.6, 1.0), (0.3, -1.0), (3.5, -1.0), (4.6, -1.0)] {
+            let got = step_turn(&on_circle(0.4, sense), &on_circle(0.4 + sense * turn, sense));
+            assert!((got - sense * turn).abs() < 1e-12, "turn {turn}, sense {sense}: {got}");
+        }
+        // A straight line y = 0.01 passing the centre from x = −1 to x = 1 turns clockwise by ≈ π.
+        let got = step_turn(&[-1.0, 0.01, 1.0, 0.0], &[1.0, 0.01, 1.0, 0.0]);
+        assert!((got + PI - 0.02).abs() < 1e-4, "{got}");
+        // L changes sign across the step: the positions' angle, −π to π, stands.
+        let got = step_turn(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 0.1, 0.0, 1.0]);
+        assert!((got - angle_step(0.0, 0.1f64.atan2(-1.0))).abs() < 1e-15, "{got}");
     }
 
     /// A 4/1 orbit near corotation in a long, heavy bar with a small loop at the minor axis, so
