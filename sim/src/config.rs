@@ -419,6 +419,19 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
                 message: "expected `key` or `section.key`".into(),
             });
         }
+        // A whole section would replace the run file's other keys of it, silently.
+        if let toml::Value::Table(given) = &value {
+            let each: Vec<String> = given.iter().map(|(k, v)| format!("--set {key}.{k}={v}")).collect();
+            return Err(ConfigError {
+                file: "--set".into(),
+                key: Some(key.into()),
+                value: Some(value.to_string()),
+                message: format!(
+                    "a table would replace every key of `{key}` the run file sets; give each key its own --set ({})",
+                    if each.is_empty() { format!("--set {key}.KEY=VALUE") } else { each.join(" ") }
+                ),
+            });
+        }
         if parts.len() == 1 {
             table.insert(key.to_string(), value);
         } else {
@@ -951,5 +964,19 @@ mod tests {
         }
         let e = set(&["sound_speed=3\nzeta=0"]).unwrap_err();
         assert!(e.to_string().contains(r#""3\nzeta=0""#), "{e}");
+    }
+
+    #[test]
+    fn set_of_a_whole_section_is_refused_not_replacing_its_other_keys() {
+        // `viscosity={beta=1}` had dropped the run file's viscosity.alpha for its default, silently.
+        let toml = format!("{BASE}[viscosity]\nalpha = 0.5\n");
+        let set_on = |o: &str| RunConfig::from_toml_str(&toml, "x.toml", &[o.to_string()]);
+        for o in ["viscosity={beta=1}", "viscosity={}", "recycling = { alpha = 3 }"] {
+            let text = set_on(o).expect_err(o).to_string();
+            assert!(text.contains("give each key its own --set"), "{text}");
+        }
+        assert!(set_on("viscosity={beta=1}").unwrap_err().to_string().contains("--set viscosity.beta=1"));
+        let c = set_on("viscosity.beta=1").unwrap();
+        assert_eq!((c.viscosity.alpha, c.viscosity.beta), (0.5, 1.0));
     }
 }
