@@ -109,6 +109,10 @@ fn blame(r: &TomlReader, table: &toml::Table, c: Component, key: &str, msg: &str
 
 /// The longest length a model file may give (a core radius, disc scale or bar axis), kpc.
 const MAX_LENGTH_KPC: f64 = 1e6;
+/// The longest bar period a model may have, Gyr: seven Hubble times (a slower pattern never
+/// turns in a galaxy's life, and one bar period of it, which the commands integrate over, would
+/// take the integrators past any step budget).
+pub const MAX_BAR_PERIOD_GYR: f64 = 100.0;
 
 const TOP_KEYS: &[&str] = &["name", "pattern_speed", "bulge", "disk", "bar"];
 const BULGE_KEYS: &[&str] = &["rho0", "r_core"];
@@ -200,6 +204,18 @@ impl Model {
     fn check_in_range(&self, r: &TomlReader, table: &toml::Table) -> Result<(), ModelError> {
         if !self.pattern_speed.powi(2).is_finite() {
             return Err(r.err("pattern_speed", table.get("pattern_speed"), "is too large: Ω_p² overflows"));
+        }
+        let slowest = 2.0 * PI * GYR_PER_TIME_UNIT / MAX_BAR_PERIOD_GYR;
+        if self.pattern_speed < slowest {
+            let msg = format!(
+                "is too small: the pattern would turn once in {:.3e} Gyr; at least {slowest:.4} km/s/kpc (a bar period of at most {MAX_BAR_PERIOD_GYR} Gyr)",
+                self.bar_period_gyr()
+            );
+            return Err(r.err("pattern_speed", table.get("pattern_speed"), &msg));
+        }
+        if self.components().next().is_none() {
+            let e = r.err("", None, "the model has no mass: give at least one of [bulge], [disk] and [bar]");
+            return Err(ModelError { key: None, ..e });
         }
         // A length beyond any galaxy would be a probe radius below, and there make another
         // component's potential overflow, which would then take the blame.
@@ -532,6 +548,9 @@ mod tests {
             ("pattern_speed = 32.0", "pattern_speed = 1e300", ("pattern_speed", "1e300")),
             ("pattern_speed = 32.0", "pattern_speed = 1e160", ("pattern_speed", "1e160")),
             ("pattern_speed = 32.0", "pattern_speed = 1e5", ("pattern_speed", "100000.0")),
+            // Too slow to turn in seven Hubble times (bar period 100 Gyr at 0.0614 km/s/kpc).
+            ("pattern_speed = 32.0", "pattern_speed = 1e-300", ("pattern_speed", "1e-300")),
+            ("pattern_speed = 32.0", "pattern_speed = 0.06", ("pattern_speed", "0.06")),
             ("rho0 = 23.6", "rho0 = 1e290", ("bulge.rho0", "1e290")),
             ("mass = 2.3e11", "mass = 1e30", ("disk.mass", "1e30")),
             ("r_core = 0.33", "r_core = 1e-200", ("bulge.r_core", "1e-200")),
@@ -542,6 +561,12 @@ mod tests {
             assert_eq!((key.as_str(), value.as_str()), want, "{to}: {msg}");
             assert!(!msg.contains('\n'), "{msg}");
         }
+    }
+
+    #[test]
+    fn a_model_without_mass_is_refused() {
+        let e = error_of("name = \"empty\"\npattern_speed = 32.0\n");
+        assert!(e.key.is_none() && e.message.contains("has no mass"), "{e}");
     }
 
     #[test]
