@@ -29,13 +29,16 @@ pub const MIN_TOL: f64 = 1e-15;
 pub struct Args {
     /// Model file (TOML).
     pub model: PathBuf,
-    /// Start position and velocity in the bar frame (kpc, km/s).
+    /// Start x in the bar frame, kpc (with --y, --vx, --vy and --t: the orbit from that point).
     #[arg(long, allow_hyphen_values = true)]
     pub x: Option<f64>,
+    /// Start y, kpc (with --x, --vx, --vy).
     #[arg(long, allow_hyphen_values = true)]
     pub y: Option<f64>,
+    /// Start velocity along x in the bar frame, km/s.
     #[arg(long, allow_hyphen_values = true)]
     pub vx: Option<f64>,
+    /// Start velocity along y in the bar frame, km/s.
     #[arg(long, allow_hyphen_values = true)]
     pub vy: Option<f64>,
     /// Integration time, Gyr (at most 100).
@@ -47,7 +50,8 @@ pub struct Args {
     /// Jacobi energy of the closed orbit, (km/s)².
     #[arg(long, allow_hyphen_values = true)]
     pub ej: Option<f64>,
-    /// Samples along the orbit (1 to 1e6).
+    /// Sample intervals along the orbit (1 to 1e6): N + 1 rows, from the start to the end of
+    /// --t (or of one period of the closed orbit, where the start comes round again).
     #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
     pub samples: usize,
     /// Integrator tolerance (relative and absolute), in [1e-15, 1).
@@ -193,7 +197,21 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }))?;
     } else if a.out.is_none() {
         if let Some(info) = &extra {
-            crate::outln!("closed {} orbit: {}", info["family"].as_str().unwrap_or(""), info);
+            let f = |k: &str| info[k].as_f64().unwrap_or(f64::NAN);
+            crate::outln!(
+                "closed {} orbit at E_J = {:.1} (km/s)^2: x0 = {:.4} kpc, vy0 = {:.2} km/s; y0 = {:.4} kpc, u0 = {:.2} km/s; \
+                 period {:.5} Gyr; stability index {:.4} ({}); {} member(s) of the family at this E_J",
+                info["family"].as_str().unwrap_or(""),
+                f("ej"),
+                f("x0"),
+                f("vy0"),
+                f("y0"),
+                f("u0"),
+                f("period"),
+                f("stability"),
+                if info["stable"].as_bool() == Some(true) { "stable" } else { "unstable" },
+                info["members_at_this_ej"]
+            );
         }
         crate::outln!("{:>12} {:>12} {:>12} {:>12} {:>12}", "t [Gyr]", "x [kpc]", "y [kpc]", "vx [km/s]", "vy [km/s]");
         for (t, z) in &samples {
