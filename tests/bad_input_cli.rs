@@ -359,10 +359,20 @@ fn a_short_log_row_is_named_as_short() {
     for (rows, want) in [
         (row("0.1", "nan"), "line 2: `mdot_in_1kpc_msun_per_gyr` = \"nan\" is not finite"),
         (row("1e300", "0") + &row("0.2", "0"), "line 3: time 0.2 Gyr does not follow the row before (1e300 Gyr)"),
+        // A row lost from a log of even steps: its Ṁ had been spread over the next row's step.
+        (
+            row("0.1", "0") + &row("0.2", "0") + &row("0.3", "0") + &row("0.5", "0") + &row("0.6", "0"),
+            "line 5: time 0.5 Gyr comes 2.00 of the log's steps",
+        ),
     ] {
         std::fs::write(&log, format!("{header}\n{rows}")).unwrap();
         expect_input_error(&["inflow", log_str], &[log_str, want]);
     }
+    // A step that changes for good (a restart in place with another dt_max) is no missing row.
+    let rows: String = ["0.1", "0.2", "0.3", "0.4", "0.5", "0.7", "0.9"].iter().map(|t| row(t, "1e6")).collect();
+    std::fs::write(&log, format!("{header}\n{rows}")).unwrap();
+    let out = barflow(&["inflow", log_str]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 /// A run file whose model file is missing named the model's path twice; now the run file, its

@@ -113,7 +113,7 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
     })?;
     let (radius_kpc, iin, mass_name, mdot_name) = (cols.radius_kpc, cols.mass_in, header[cols.mass_in], cols.mdot_name);
     let im = column(&mdot_name)?;
-    let mut rows = Vec::new();
+    let (mut rows, mut line_numbers) = (Vec::new(), Vec::new());
     for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split(',').collect();
         let get = |i: usize, name: &str| -> Result<f64, String> {
@@ -147,6 +147,33 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
             ));
         }
         rows.push(row);
+        line_numbers.push(k + 2);
+    }
+    // Each row's Ṁ holds since the row before, so a row lost from the log would spread the next
+    // row's over both steps. An SPH log (the one with the `updates` column of its particle
+    // steps) writes a row every dt_max: a step of more than 1.5 of the median between two of
+    // the median is a missing row (a restart that changed dt_max changes the step for good, and
+    // a grid's rows follow its CFL steps, unevenly, so neither is judged).
+    if header.contains(&"updates") {
+        let steps: Vec<f64> = rows.windows(2).map(|w| w[1].t_gyr - w[0].t_gyr).collect();
+        let mut sorted = steps.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let usual = |k: Option<&f64>| k.is_none_or(|dt| (dt / median - 1.0).abs() < 1e-4);
+        let gap = (0..steps.len()).find(|&k| {
+            steps[k] > 1.5 * median && usual(k.checked_sub(1).map(|j| &steps[j])) && usual(steps.get(k + 1))
+        });
+        if let Some(k) = gap {
+            return Err(format!(
+                "{}: line {}: time {:?} Gyr comes {:.2} of the log's steps ({:?} Gyr) after the row before: a row \
+                 is missing, and its Ṁ would be spread over the next one's",
+                path.display(),
+                line_numbers[k + 1],
+                rows[k + 1].t_gyr,
+                steps[k] / median,
+                median
+            ));
+        }
     }
     Ok(InflowLog { radius_kpc, rows })
 }
