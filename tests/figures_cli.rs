@@ -83,4 +83,15 @@ fn figure_numbers_outside_1_to_9_are_refused() {
         assert!(err.contains(what), "{err}");
         assert!(!out.exists(), "nothing written for {bad:?}");
     }
+    // Fig. 1 alone needs no run file: outside the repository, with the models named, it is drawn
+    // (it failed for want of data/runs/S-1.toml), and is the one drawn inside it.
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/models");
+    let res = std::process::Command::new(env!("CARGO_BIN_EXE_barflow"))
+        .args(["figures", "--only", "1", "--models", models.to_str().unwrap(), "--out", "elsewhere"])
+        .current_dir(&root)
+        .output()
+        .unwrap();
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    barflow_ok(&["figures", "--only", "1", "--out", out.to_str().unwrap()]);
+    assert!(std::fs::read(root.join("elsewhere/fig1.png")).unwrap() == std::fs::read(out.join("fig1.png")).unwrap());
 }

@@ -26,9 +26,10 @@ pub struct Args {
     /// `barflow table1` with the same --set overrides: out/table1[-KEY=VALUE...].
     #[arg(long)]
     pub runs: Option<PathBuf>,
-    /// Folder holding the run files.
-    #[arg(long, default_value = "data/runs")]
-    pub runfiles: PathBuf,
+    /// Folder holding the run files [default: data/runs]; read when a figure needs a run, or
+    /// when this or --set is given (so a bad one is refused with Fig. 1 alone too).
+    #[arg(long)]
+    pub runfiles: Option<PathBuf>,
     /// Folder holding the model files.
     #[arg(long, default_value = "data/models")]
     pub models: PathBuf,
@@ -40,6 +41,12 @@ pub struct Args {
     pub only: Vec<u32>,
 }
 
+impl Args {
+    fn runfile(&self, run: &str) -> PathBuf {
+        self.runfiles.as_deref().unwrap_or(Path::new("data/runs")).join(format!("{run}.toml"))
+    }
+}
+
 struct Runs<'a> {
     args: &'a Args,
     /// Where the Table 1 runs are, or go.
@@ -49,7 +56,7 @@ struct Runs<'a> {
 impl Runs<'_> {
     /// The final snapshot of a Table 1 run, running it first if needed.
     fn final_snapshot(&self, run: &str) -> anyhow::Result<(Snapshot, Model, RunConfig)> {
-        let file = self.args.runfiles.join(format!("{run}.toml"));
+        let file = self.args.runfile(run);
         if !file.exists() {
             return Err(input_error(format!("{}: run file missing", file.display())));
         }
@@ -70,10 +77,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(k) = args.only.iter().find(|k| !(1..=9).contains(*k)) {
         return Err(input_error(format!("--only {k}: the paper's figures are 1 to 9")));
     }
-    // Every run file with the overrides, before any figure: a bad --set or --runfiles is refused
-    // even when the figures asked for need no run.
-    for (run, _) in super::table1::paper_rows() {
-        load_run(&args.runfiles.join(format!("{run}.toml")), &args.set)?;
+    let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
+    // Every run file with the overrides, before any figure, when a figure needs a run or the
+    // run files are named: a bad --set or --runfiles is refused even for Fig. 1 alone, and Fig. 1
+    // alone needs no run file otherwise (it failed outside the repository for want of one).
+    if (2..=9).any(want) || args.runfiles.is_some() || !args.set.is_empty() {
+        for (run, _) in super::table1::paper_rows() {
+            load_run(&args.runfile(&run), &args.set)?;
+        }
     }
     let runs =
         Runs { args: &args, dir: args.runs.clone().unwrap_or_else(|| super::table1::default_folder(&args.set, None)) };
@@ -81,7 +92,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if runs.dir.exists() && !runs.dir.is_dir() {
         return Err(input_error(format!("--runs {}: is not a folder (of the Table 1 runs)", runs.dir.display())));
     }
-    let want = |k: u32| args.only.is_empty() || args.only.contains(&k);
     let model = |name: &str| crate::error::load_model(&args.models.join(format!("{name}.toml")));
     // Fig. 1's models before any folder is made: a bad --models leaves nothing behind.
     let fig1_models = if want(1) { Some([model("S")?, model("A")?]) } else { None };
@@ -259,7 +269,7 @@ fn slits(
 /// Model A (its caption's bar period, 0.174 Gyr, is A's): `base` A-3. The same experiment in
 /// Model S starts from S-5.
 fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow::Result<()> {
-    let base = args.runfiles.join(format!("{base}.toml"));
+    let base = args.runfile(base);
     let mut set = args.set.clone();
     set.push("recycling.enabled=false".into());
     let (config, model) = load_run(&base, &set)?;
