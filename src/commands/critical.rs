@@ -21,7 +21,7 @@ use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::error::{input_error, load_model};
 use orbits::Model;
 use serde::Serialize;
-use sim::config::RunConfig;
+use sim::config::{short, RunConfig};
 use sim::run::Simulation;
 use std::path::PathBuf;
 
@@ -177,7 +177,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Err(input_error(format!(
             "--lo {} --hi {}: need --lo < --hi by at least {MIN_TOL} km/s, both in [{}, {}] km/s (the run file's \
              sound_speed range)",
-            args.lo, args.hi, cs.lo, cs.hi
+            short(args.lo),
+            short(args.hi),
+            short(cs.lo),
+            short(cs.hi)
         )));
     }
     if !(args.tol.is_finite() && args.tol >= MIN_TOL) {

@@ -70,7 +70,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if length < args.window * (1.0 - 1e-9) {
             crate::outln!(
                 "(the last window is {length:.3} Gyr, shorter than --window {}: the log ends there)",
-                args.window
+                sim::config::short(args.window)
             );
         }
     }

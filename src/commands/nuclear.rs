@@ -7,6 +7,7 @@ use super::classify::load;
 use super::print_json;
 use crate::analysis::nuclear::{check_edges, nuclear_budget, NuclearBudget, DEFAULT_EDGES};
 use crate::error::input_error;
+use sim::config::short;
 use sim::external::External;
 use std::path::PathBuf;
 
@@ -70,12 +71,12 @@ fn print_table(source: &std::path::Path, budgets: &[NuclearBudget], noisy: bool)
     crate::outln!(
         "{}: gas inside {} kpc; ⟨L⟩ inertial, kpc km/s; τ/J the bar's torque over the gas's angular momentum, per Gyr",
         source.display(),
-        b0.radius_kpc
+        short(b0.radius_kpc)
     );
     crate::outln!("each ring: m=2 amplitude @ position angle from the bar in the sense of rotation (0 along it, 90 across; 0-90 leading)");
     let mut head = format!("{:>7} {:>10} {:>7} {:>7}", "t [Gyr]", "M [M☉]", "⟨L⟩", "τ/J");
     for r in &b0.rings {
-        head += &format!("  {:>13}", format!("{}–{}", r.r_in_kpc, r.r_out_kpc));
+        head += &format!("  {:>13}", format!("{}–{}", short(r.r_in_kpc), short(r.r_out_kpc)));
     }
     crate::outln!("{head}");
     let or_dash = |v: Option<f64>, digits: usize| v.map_or("-".to_string(), |x| format!("{x:.digits$}"));
@@ -90,7 +91,8 @@ fn print_table(source: &std::path::Path, budgets: &[NuclearBudget], noisy: bool)
         for r in &b.rings {
             let few = if noisy && r.particles < FEW_PARTICLES { "†" } else { "" };
             let shape = match (r.m2_amplitude, r.m2_phase_deg) {
-                (Some(a), Some(p)) => format!("{a:.2} @ {p:.0}°{few}"),
+                // Rounded first, and + 0.0 turns −0 into 0 (it printed "-0°").
+                (Some(a), Some(p)) => format!("{a:.2} @ {:.0}°{few}", p.round() + 0.0),
                 (Some(a), None) => format!("{a:.2}{few}"),
                 _ => "-".to_string(),
             };

@@ -153,13 +153,14 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             let shocked = profile.particles.iter().filter(|p| p.shocked).count();
             let what = if sim::grid::is_grid_snapshot(&snap) { "cells" } else { "particles" };
             crate::outln!(
-                "{} {what} within {width} h of the slit, {shocked} compressed supersonically (-h div v > c_s = {} km/s)",
+                "{} {what} within {} h of the slit, {shocked} compressed supersonically (-h div v > c_s = {} km/s)",
                 profile.particles.len(),
+                sim::config::short(width),
                 config.sound_speed
             );
             if profile.particles.is_empty() {
                 // Still drawn (the smoothed Σ may reach it), but say why its points are missing.
-                crate::errln!("note: no particle (on a grid, no cell) lies within {width} h of the slit: it misses the gas; move it, or widen it with --width");
+                crate::errln!("note: no particle (on a grid, no cell) lies within {} h of the slit: it misses the gas; move it, or widen it with --width", sim::config::short(width));
             }
             let frame = if inertial { "inertial velocities" } else { "bar frame" };
             let title = format!(
