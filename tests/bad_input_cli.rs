@@ -382,7 +382,11 @@ fn a_missing_model_is_named_once_with_the_run_files_key() {
     let out = fresh_scratch("bad-input/no-model");
     let args = ["run", "data/runs/S-2.toml", "--set", "model=nope.toml", "--out", out.to_str().unwrap()];
     let res = barflow(&args);
-    assert_input_error(&args, &res, &["data/runs/S-2.toml: key `model`: ", "nope.toml: cannot read model file"]);
+    assert_input_error(
+        &args,
+        &res,
+        &["data/runs/S-2.toml (with --set): key `model`: ", "nope.toml: cannot read model file"],
+    );
     assert_eq!(String::from_utf8_lossy(&res.stderr).matches("nope.toml").count(), 1);
     assert!(std::fs::read_dir(&out).unwrap().next().is_none(), "nothing written");
 }
@@ -585,8 +589,8 @@ fn a_fifo_given_as_a_snapshot_or_log_is_refused_not_waited_on() {
 }
 
 /// A pattern so slow that the bar's default turn-on, half its period, lies past any run
-/// (pattern_speed = 1e-300: τ_on = 3e300 Gyr) ran a flow without a bar; an explicit tau_on that
-/// long was refused all along.
+/// (pattern_speed = 1e-300: τ_on = 3e300 Gyr) ran a flow without a bar; then it was refused for
+/// its τ_on, and now the model itself is, for a bar period beyond 100 Gyr.
 #[test]
 fn a_bar_that_would_never_turn_on_is_refused() {
     let dir = fresh_scratch("bad-input/static-bar");
@@ -599,5 +603,5 @@ fn a_bar_that_would_never_turn_on_is_refused() {
     let set = format!("model={}", model.display());
     let out = dir.join("run");
     let args = ["run", "data/runs/S-2.toml", "--set", &set, "--set", "particles=500", "--out", out.to_str().unwrap()];
-    expect_input_error(&args, &["data/runs/S-2.toml", "tau_on", "1e-300", "set tau_on"]);
+    expect_input_error(&args, &["data/runs/S-2.toml", "pattern_speed", "1e-300", "a bar period of at most 100 Gyr"]);
 }

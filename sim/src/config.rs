@@ -489,6 +489,9 @@ impl RunConfig {
         }
         r.check_keys(t, "", TOP_KEYS)?;
         let model = match t.get("model") {
+            Some(v @ toml::Value::String(s)) if s.trim().is_empty() => {
+                return Err(r.err("model", Some(v), "is empty: give the galaxy model file"))
+            }
             Some(toml::Value::String(s)) => s.clone(),
             Some(v) => return Err(r.err("model", Some(v), "must be a string (a model file path)")),
             None => return Err(r.err("model", None, "missing: the galaxy model file")),
@@ -811,6 +814,9 @@ mod tests {
         assert!(e.to_string().contains("\"abc\""), "{e}");
         let e = RunConfig::from_toml_str("sound_speed = 3\n", "x.toml", &[]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("model"));
+        // `--set model=` named the run file's folder as the model file ("not a regular file").
+        let e = RunConfig::from_toml_str(BASE, "x.toml", &["model=".into()]).unwrap_err();
+        assert!(e.key.as_deref() == Some("model") && e.to_string().contains("is empty"), "{e}");
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["bar_growth=mass".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("bar_growth"));
         assert!(e.to_string().contains("mass") && e.to_string().contains("whole"), "{e}");

@@ -19,7 +19,7 @@ pub struct Args {
     /// Write families.json, characteristic.png and orbits.png into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Orbits per traced curve (at least).
+    /// Orbits per traced curve (at least; 2 to 5000).
     #[arg(long, default_value_t = 220, allow_negative_numbers = true)]
     pub points: usize,
 }

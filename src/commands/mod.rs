@@ -135,7 +135,8 @@ pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(si
             }
             _ => String::new(),
         };
-        input_error(format!("{}: key `model`: {e}{hint}", runfile.display()))
+        let with_set = if set.is_empty() { "" } else { " (with --set)" };
+        input_error(format!("{}{with_set}: key `model`: {e}{hint}", runfile.display()))
     })?;
     Ok((config, model))
 }
