@@ -145,6 +145,12 @@ fn fig1_is_written_as_a_png() {
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
     assert!(bytes.len() > 20_000, "a figure with curves and text, not a blank canvas");
+    // Two models of one name read alike in the legend: noted, and only then.
+    let err = |o: std::process::Output| String::from_utf8_lossy(&o.stderr).to_string();
+    let twice = err(barflow_ok(&["plot", "rotation-curve", MODELS[0], MODELS[0], "--out", out.to_str().unwrap()]));
+    assert!(twice.contains("are both named \"S\""), "{twice}");
+    let distinct = err(barflow_ok(&["plot", "rotation-curve", MODELS[0], MODELS[1], "--out", out.to_str().unwrap()]));
+    assert!(!distinct.contains("both named"), "{distinct}");
 }
 
 const S_TEXT: &str = include_str!("../data/models/S.toml");

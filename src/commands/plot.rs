@@ -96,6 +96,17 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
         PlotCommand::RotationCurve { models, out } => {
             check_image_file(&out)?;
             let ms = models.iter().map(|p| load_model(p)).collect::<anyhow::Result<Vec<_>>>()?;
+            // The legend names the curves by the models' names.
+            for (j, m) in ms.iter().enumerate() {
+                if let Some(i) = ms[..j].iter().position(|o| o.name == m.name) {
+                    crate::errln!(
+                        "note: {} and {} are both named {:?}: their curves' legend entries read alike",
+                        models[i].display(),
+                        models[j].display(),
+                        m.name
+                    );
+                }
+            }
             crate::plots::rotation_curve::draw(&ms, &out)?;
             crate::errln!("wrote {}", out.display());
             Ok(())
