@@ -449,12 +449,13 @@ fn table1_with_grid_runs_each_row_on_the_grid() {
     assert_eq!(a.pos.len(), b.pos.len());
     let worst = a.density.iter().zip(&b.density).map(|(x, y)| (x / y - 1.0).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-12, "Σ differs by {worst}");
-    // --reuse classifies the same runs: the same rows, with no run time.
+    // --reuse classifies the same runs: the same rows, with the run times their logs hold.
     all.push("--reuse");
     let again: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
     for (row, re) in rows.iter().zip(again.as_array().unwrap()) {
         assert_eq!((&row["mode"], &row["x2_mass_fraction"]), (&re["mode"], &re["x2_mass_fraction"]));
-        assert_eq!(re["wall_seconds"], 0.0);
+        let (ran, logged) = (row["wall_seconds"].as_f64().unwrap(), re["wall_seconds"].as_f64().unwrap());
+        assert!(logged > 0.0 && logged <= ran + 1e-3, "{}: {logged} s logged (to 1 ms), {ran} s run", row["run"]);
     }
     // The Cartesian grid's table does not take the polar runs for its own, and keeps them.
     let cartesian: Vec<&str> = all.iter().copied().filter(|a| *a != "--grid-mesh" && *a != "polar").collect();

@@ -324,9 +324,12 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     assert!(ran_for > 0.0);
     succeeded(table1(&[]));
     assert_eq!(std::fs::metadata(&snap).unwrap().modified().unwrap(), written, "the finished run was run again");
-    // table1.json keeps what it held: the reused row the wall time of the run that made it (this
-    // call's is 0), and a table of another run adds its row beside it, in Table 1's order.
-    assert_eq!(saved()[0]["wall_seconds"].as_f64(), Some(ran_for));
+    // The reused row has the wall time of the run that made it, its log's last wall_s (within
+    // the run's time as table1 measured it, which adds the start), and a table of another run
+    // adds its row beside it, in Table 1's order.
+    let logged = common::log_columns(&out.join("S-2"), &["wall_s"]).last().unwrap()[0];
+    assert_eq!(saved()[0]["wall_seconds"].as_f64(), Some(logged));
+    assert!(logged > 0.0 && logged <= ran_for + 1e-3, "{logged} s logged (to 1 ms), {ran_for} s run");
     let mut s1 = vec!["table1", "--only", "S-1", "--out", out.to_str().unwrap(), "--json"];
     s1.extend_from_slice(&["--set", "particles=2000", "--set", "t_end=0.05"]);
     succeeded(barflow(&s1));

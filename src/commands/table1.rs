@@ -131,11 +131,17 @@ pub fn mean_accretion_from_log(run_dir: &Path, radius_kpc: f64) -> Option<f64> {
     crate::analysis::inflow::mean_inflow(&log, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
+/// The wall time a finished run took, s: the last `wall_s` of the log in its folder `dir` (SPH
+/// and grid logs alike), so that a reused row reports the run that made it.
+fn logged_wall_seconds(dir: &Path) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("log.csv")).ok()?;
+    let column = text.lines().next()?.split(',').position(|h| h == "wall_s")?;
+    text.lines().rev().find(|l| !l.trim().is_empty())?.split(',').nth(column)?.trim().parse().ok()
+}
+
 /// The table to write to `path` (table1.json): the rows just made, and from the table already
 /// there the rows of runs left out (`--only`), in Table 1's order, so that a partial table
-/// does not delete the others; a row reused from the same snapshot keeps the wall time of the
-/// run that made it, where this call's own is 0. An earlier file that cannot be read is
-/// replaced.
+/// does not delete the others. An earlier file that cannot be read is replaced.
 fn merged_with_earlier(path: &Path, new: serde_json::Value) -> serde_json::Value {
     use serde_json::Value;
     let earlier: Vec<Value> = std::fs::read_to_string(path)
@@ -144,12 +150,6 @@ fn merged_with_earlier(path: &Path, new: serde_json::Value) -> serde_json::Value
         .and_then(|v| v.as_array().cloned())
         .unwrap_or_default();
     let Value::Array(mut rows) = new else { return new };
-    for row in rows.iter_mut() {
-        let same = earlier.iter().find(|e| e["run"] == row["run"] && e["snapshot"] == row["snapshot"]);
-        if let Some(old) = same.filter(|_| row["wall_seconds"] == 0.0) {
-            row["wall_seconds"] = old["wall_seconds"].clone();
-        }
-    }
     let have = |rows: &[Value], run: &Value| rows.iter().any(|r| r["run"] == *run);
     let missing: Vec<Value> = earlier.iter().filter(|e| !have(&rows, &e["run"])).cloned().collect();
     if !missing.is_empty() {
@@ -255,7 +255,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let dir = out.join(&run);
             if let Some((snapshot, loaded)) = reused {
                 crate::errln!("  {run}: reused {}", snapshot.display());
-                return Ok(Finished { run, paper_mode, snapshot, loaded: Some(loaded), wall_seconds: 0.0 });
+                let wall_seconds = snapshot.parent().and_then(logged_wall_seconds).unwrap_or(0.0);
+                return Ok(Finished { run, paper_mode, snapshot, loaded: Some(loaded), wall_seconds });
             }
             let (snapshot, wall_seconds) = match &grid {
                 None => run_in(config, model, &label, &dir)?,
