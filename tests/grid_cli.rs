@@ -422,11 +422,15 @@ fn critical_with_grid_bisects_on_grid_runs() {
 fn table1_with_grid_runs_each_row_on_the_grid() {
     let dir = fresh_scratch("grid/table1");
     let d = dir.to_str().unwrap();
-    let short = ["--set", "t_end=0.05"];
+    // courant, an SPH key, is noted as unread by the grid (it was taken silently).
+    let short = ["--set", "t_end=0.05", "--set", "courant=0.3"];
     let mut all = vec!["table1", "--grid", "32", "--grid-mesh", "polar", "--only", "S-2", "--only", "A-3"];
     all.extend(short);
     all.extend(["--out", d, "--json"]);
-    let rows: Value = serde_json::from_slice(&barflow_ok(&all).stdout).unwrap();
+    let first = barflow_ok(&all);
+    let err = String::from_utf8_lossy(&first.stderr);
+    assert!(err.contains("--set courant: SPH keys, which a grid does not read"), "{err}");
+    let rows: Value = serde_json::from_slice(&first.stdout).unwrap();
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 2, "{rows:?}");
     for row in rows {

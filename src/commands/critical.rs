@@ -207,6 +207,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut args = args;
     args.grid.size_for(&model);
     let grid = args.grid.spec()?;
+    if let Some(note) = grid.as_ref().and_then(|_| super::grid_unread_set_note(&args.set)) {
+        crate::errln!("{note}");
+    }
     let model_path = std::fs::canonicalize(&args.model)?.display().to_string();
     let base_text = match &args.base {
         Some(p) => {

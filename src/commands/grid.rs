@@ -334,7 +334,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (grid, config, model, source, note) = match (&args.runfile, &args.from_sph) {
         (Some(runfile), _) => {
             let (config, model) = load_run(runfile, &args.set)?;
-            if let Some(note) = unused_set_note(&args.set) {
+            if let Some(note) = super::grid_unread_set_note(&args.set) {
                 crate::errln!("{note}");
             }
             let spec = sized_for(&spec, Some(args.mesh), &model)?;
@@ -372,20 +372,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     check_inflow_radius(Mesh::Cartesian, &cartesian_layout(&grid), config.inflow_radius()).map_err(named(&source))?;
     let half_width = grid.half_width;
     start_run(grid, &header, &config, &model, half_width, &args)
-}
-
-/// A note naming the `--set` keys a grid run does not read (`sim::config::SPH_ONLY_KEYS`): a
-/// restart refuses their change, a run from a run file, whose SPH keys are there for SPH, says so.
-fn unused_set_note(set: &[String]) -> Option<String> {
-    let mut keys: Vec<&str> = Vec::new();
-    for key in set.iter().map(|o| o.split('=').next().unwrap_or("").trim()) {
-        if sim::config::is_sph_only_key(key) && !keys.contains(&key) {
-            keys.push(key);
-        }
-    }
-    (!keys.is_empty()).then(|| {
-        format!("note: --set {}: SPH keys, which a grid does not read ({})", keys.join(", "), sim::config::SPH_ONLY_WHY)
-    })
 }
 
 /// An error put after `source`, the run file or snapshot a checked value came from.

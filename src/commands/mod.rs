@@ -61,6 +61,20 @@ pub fn repeated_set_notes(set: &[String]) -> Vec<String> {
     notes
 }
 
+/// A note naming the `--set` keys a grid run does not read (`sim::config::SPH_ONLY_KEYS`), for
+/// `grid` from a run file and `table1`/`critical` with `--grid` (a grid restart refuses them).
+pub fn grid_unread_set_note(set: &[String]) -> Option<String> {
+    let mut keys: Vec<&str> = Vec::new();
+    for key in set.iter().map(|o| o.split('=').next().unwrap_or("").trim()) {
+        if sim::config::is_sph_only_key(key) && !keys.contains(&key) {
+            keys.push(key);
+        }
+    }
+    (!keys.is_empty()).then(|| {
+        format!("note: --set {}: SPH keys, which a grid does not read ({})", keys.join(", "), sim::config::SPH_ONLY_WHY)
+    })
+}
+
 /// A note when the run ends before its gas can be called settled (the bar's growth and a bar
 /// period): `classify` then calls every snapshot unsettled (too young).
 pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> Option<String> {

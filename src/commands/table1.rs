@@ -180,6 +180,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::errln!("{note}");
     }
     let grid = args.grid.spec()?;
+    if let Some(note) = grid.as_ref().and_then(|_| super::grid_unread_set_note(&args.set)) {
+        crate::errln!("{note}");
+    }
     let orbit_match = args.orbit_match.get()?;
     let out = args.out.clone().unwrap_or_else(|| default_folder(&args.set, args.grid.folder_tag()));
     if out.exists() && !out.is_dir() {
