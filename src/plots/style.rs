@@ -219,6 +219,15 @@ pub fn check_output_file(option: &str, path: &Path, endings: &[&str]) -> anyhow:
     if path.file_name().is_none() {
         return Err(input_error(format!("{option} {shown}: has no file name")));
     }
+    // An HDF5 name on a CSV or JSON would pass for a snapshot: `classify DIR` then stops at it.
+    let ending = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if ending.as_deref().is_some_and(|e| ["hdf5", "h5"].contains(&e) && !endings.contains(&e)) {
+        return Err(input_error(format!(
+            "{option} {shown}: an HDF5 name for a .{} file, which would pass for a snapshot; give a .{} name",
+            endings[0],
+            endings.join(" or .")
+        )));
+    }
     match path.parent().filter(|p| !p.as_os_str().is_empty()) {
         Some(dir) if dir.exists() && !dir.is_dir() => {
             Err(input_error(format!("{option} {shown}: {} is not a directory", dir.display())))
@@ -437,6 +446,12 @@ mod tests {
         assert!(msg(check_output_file("--out", &old, png)).contains("HDF5"));
         std::fs::write(&old, "time_gyr,steps\n0,0\n").unwrap();
         assert!(msg(check_output_file("--out", &old, png)).contains("a run's log"));
+        // A new CSV or JSON under a snapshot's name would pass for one; refused, and none made.
+        for name in ["snapshot_0009.hdf5", "x.H5"] {
+            let m = msg(check_output_file("--out", &d.join(name), &["csv"]));
+            assert!(m.contains("would pass for a snapshot") && m.contains("give a .csv name"), "{m}");
+            assert!(!d.join(name).exists());
+        }
         let _ = std::fs::remove_dir_all(&d);
     }
 }
