@@ -207,9 +207,11 @@ impl Model {
         }
         let slowest = 2.0 * PI * GYR_PER_TIME_UNIT / MAX_BAR_PERIOD_GYR;
         if self.pattern_speed < slowest {
+            // The bound rounded up, so that the value printed passes (0.0614 does not).
             let msg = format!(
-                "is too small: the pattern would turn once in {:.3e} Gyr; at least {slowest:.4} km/s/kpc (a bar period of at most {MAX_BAR_PERIOD_GYR} Gyr)",
-                self.bar_period_gyr()
+                "is too small: the pattern would turn once in {:.3e} Gyr; at least {} km/s/kpc (a bar period of at most {MAX_BAR_PERIOD_GYR} Gyr)",
+                self.bar_period_gyr(),
+                (slowest * 1e5).ceil() / 1e5
             );
             return Err(r.err("pattern_speed", table.get("pattern_speed"), &msg));
         }
@@ -548,9 +550,9 @@ mod tests {
             ("pattern_speed = 32.0", "pattern_speed = 1e300", ("pattern_speed", "1e300")),
             ("pattern_speed = 32.0", "pattern_speed = 1e160", ("pattern_speed", "1e160")),
             ("pattern_speed = 32.0", "pattern_speed = 1e5", ("pattern_speed", "100000.0")),
-            // Too slow to turn in seven Hubble times (bar period 100 Gyr at 0.0614 km/s/kpc).
+            // Too slow to turn in seven Hubble times (bar period 100 Gyr at 0.061437 km/s/kpc).
             ("pattern_speed = 32.0", "pattern_speed = 1e-300", ("pattern_speed", "1e-300")),
-            ("pattern_speed = 32.0", "pattern_speed = 0.06", ("pattern_speed", "0.06")),
+            ("pattern_speed = 32.0", "pattern_speed = 0.0614", ("pattern_speed", "0.0614")),
             ("rho0 = 23.6", "rho0 = 1e290", ("bulge.rho0", "1e290")),
             ("mass = 2.3e11", "mass = 1e30", ("disk.mass", "1e30")),
             ("r_core = 0.33", "r_core = 1e-200", ("bulge.r_core", "1e-200")),
@@ -561,6 +563,13 @@ mod tests {
             assert_eq!((key.as_str(), value.as_str()), want, "{to}: {msg}");
             assert!(!msg.contains('\n'), "{msg}");
         }
+    }
+
+    #[test]
+    fn the_slowest_pattern_printed_passes() {
+        let (_, _, msg) = blamed("pattern_speed = 32.0", "pattern_speed = 0.0614");
+        assert!(msg.contains("at least 0.06144 km/s/kpc"), "{msg}");
+        Model::from_toml_str(&S.replace("pattern_speed = 32.0", "pattern_speed = 0.06144"), "s.toml", "S").unwrap();
     }
 
     #[test]
