@@ -419,7 +419,16 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
                 message: "expected `key` or `section.key`".into(),
             });
         }
-        // A whole section would replace the run file's other keys of it, silently.
+        // A whole section would replace the run file's other keys of it, silently; a key of a
+        // section holds a value, never a table.
+        if let (toml::Value::Table(_), 2) = (&value, parts.len()) {
+            return Err(ConfigError {
+                file: "--set".into(),
+                key: Some(key.into()),
+                value: Some(value.to_string()),
+                message: "must be a value (a number, string or true/false), not a table".into(),
+            });
+        }
         if let toml::Value::Table(given) = &value {
             let each: Vec<String> = given.iter().map(|(k, v)| format!("--set {key}.{k}={v}")).collect();
             return Err(ConfigError {
@@ -982,6 +991,8 @@ mod tests {
             assert!(text.contains("give each key its own --set"), "{text}");
         }
         assert!(set_on("viscosity={beta=1}").unwrap_err().to_string().contains("--set viscosity.beta=1"));
+        // A section's key holds a value: no `--set viscosity.alpha.a=1` to suggest.
+        assert!(set_on("viscosity.alpha={a=1}").unwrap_err().to_string().contains("must be a value"));
         let c = set_on("viscosity.beta=1").unwrap();
         assert_eq!((c.viscosity.alpha, c.viscosity.beta), (0.5, 1.0));
     }

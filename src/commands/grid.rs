@@ -25,8 +25,8 @@ use std::time::Instant;
 #[derive(clap::Args)]
 pub struct Args {
     /// Run file (TOML), e.g. data/runs/S-4.toml: model, sound speed, τ_on, bar growth, Σ0,
-    /// r_inner, recycling, t_end and output.every are used, and dt_max sets the log's rows; the
-    /// other SPH keys (particles, viscosity, time-step factors) have no meaning here: a --set of
+    /// r_inner, recycling, inflow_radius, t_end and output.every are used, dt_max sets the log's
+    /// rows and zeta the snapshots' h = ζ × cell (for the smoothing `classify` does); the other SPH keys (particles, viscosity, time-step factors) have no meaning here: a --set of
     /// one is noted, and refused on --restart and --from-sph.
     #[arg(required_unless_present_any = ["restart", "from_sph"], conflicts_with_all = ["restart", "from_sph"])]
     pub runfile: Option<PathBuf>,

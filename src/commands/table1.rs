@@ -250,7 +250,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let t0 = Instant::now();
     let with = args.grid.describe() + &super::with_overrides(&args.set) + &args.orbit_match.describe();
-    crate::errln!("table1: {} runs in parallel into {}{with}", rows.len(), out.display());
+    let how_many = if rows.len() == 1 { "1 run".to_string() } else { format!("{} runs in parallel", rows.len()) };
+    crate::errln!("table1: {how_many} into {}{with}", out.display());
     // A reused run's last snapshot, read once above, goes on to be classified.
     let results: Vec<anyhow::Result<Finished>> = runs
         .into_par_iter()
