@@ -82,19 +82,31 @@ fn angle_step(a: f64, b: f64) -> f64 {
     }
 }
 
-/// The azimuth turned about the centre in one integrator step from state `a` to state `b`, rad.
-/// The angle between the two positions alone is known only modulo 2π, so a step that turns by
-/// more than π (one passing close by the centre) would read as a turn the other way. Where the
-/// positions give more than π/2 against the sense of an angular momentum x ẏ − y ẋ that keeps one
-/// sign across the step, the turn is taken the other way round: steps of up to 3π/2 read right.
-pub fn step_turn(a: &[f64], b: &[f64]) -> f64 {
-    let d = angle_step(a[1].atan2(a[0]), b[1].atan2(b[0]));
-    let (la, lb) = (a[0] * a[3] - a[1] * a[2], b[0] * b[3] - b[1] * b[2]);
-    if d.abs() > std::f64::consts::FRAC_PI_2 && la * lb > 0.0 && d * la < 0.0 {
-        d + std::f64::consts::TAU * la.signum()
-    } else {
-        d
+/// The azimuth turned about the centre in one integrator step of length `dt` from state `a`
+/// (x, y, ẋ, ẏ) to state `b`, rad. The two positions alone give it only modulo 2π, so a step
+/// that turns by more than π (one passing close by the centre) would read as a turn the other
+/// way. Where they are more than π/2 apart the step is followed along the cubic Hermite curve
+/// through its end states, halved until each piece turns by less than π/2. (Neither end's angular
+/// momentum tells the sense: in the bar frame a prograde pass by the centre has x ẏ − y ẋ < 0
+/// at both ends, −Ω_p R² outweighing the small inertial one.)
+pub fn step_turn(a: &[f64], b: &[f64], dt: f64) -> f64 {
+    let at = |s: f64| {
+        // Hermite basis on [0, 1]: positions at the ends, velocities × dt as the slopes.
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, 3.0 * s2 - 2.0 * s3, s3 - s2);
+        let c = |k: usize| h00 * a[k] + h10 * dt * a[k + 2] + h01 * b[k] + h11 * dt * b[k + 2];
+        c(1).atan2(c(0))
+    };
+    fn along(at: &dyn Fn(f64) -> f64, (s0, phi0): (f64, f64), (s1, phi1): (f64, f64), depth: u32) -> f64 {
+        let d = angle_step(phi0, phi1);
+        if d.abs() <= std::f64::consts::FRAC_PI_2 || depth == 0 {
+            return d;
+        }
+        let mid = 0.5 * (s0 + s1);
+        let phi_mid = at(mid);
+        along(at, (s0, phi0), (mid, phi_mid), depth - 1) + along(at, (mid, phi_mid), (s1, phi1), depth - 1)
     }
+    along(&at, (0.0, a[1].atan2(a[0])), (1.0, b[1].atan2(b[0])), 40)
 }
 
 /// Integrate the variational system from (0, y₀, u₀, 0) to the returning crossing.
@@ -102,14 +114,14 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
     let z0 = with_identity(&[0.0, y0, u0, 0.0]);
     let (mut interior_max, mut first_sign, mut last_rdot) = (0usize, 0.0f64, 0.0f64);
     let (mut mx, mut my) = (0.0f64, y0.abs());
-    let (mut turn, mut last) = (0.0f64, [0.0, y0, u0, 0.0]);
+    let (mut turn, mut last, mut t_last) = (0.0f64, [0.0, y0, u0, 0.0], 0.0f64);
     let cr = find_crossing(
         |s| frame.rhs_var(s),
         &z0,
         Section::MinorAxis,
         opts,
         |c| c.z[1] < 0.0 && (c.z[2] > 0.0) != (u0 > 0.0),
-        |_, z| {
+        |t, z| {
             let rdot = z[0] * z[2] + z[1] * z[3];
             if first_sign == 0.0 {
                 first_sign = rdot.signum();
@@ -119,11 +131,11 @@ pub fn half_orbit(frame: &Frame, y0: f64, u0: f64, opts: &SearchOptions) -> Resu
             last_rdot = rdot;
             mx = mx.max(z[0].abs());
             my = my.max(z[1].abs());
-            turn += step_turn(&last, &z[..4]);
-            last = [z[0], z[1], z[2], z[3]];
+            turn += step_turn(&last, &z[..4], t - t_last);
+            (last, t_last) = ([z[0], z[1], z[2], z[3]], t);
         },
     )?;
-    turn += step_turn(&last, &cr.z.as_slice()[..4]);
+    turn += step_turn(&last, &cr.z.as_slice()[..4], cr.t - t_last);
     // The launch and return points are both apocentres when R first decreases.
     let ends = if first_sign < 0.0 { 1 } else { 0 };
     Ok(HalfOrbit {
@@ -456,24 +468,35 @@ mod tests {
         assert_eq!(near_one, 2, "eigenvalues {eig:?}");
     }
 
-    /// A step's turn about the centre on circles and a straight line: below π as the positions
-    /// give it, beyond π (a step past the centre) with the angular momentum's sense, and where
-    /// the angular momentum changes sign across the step (a turning point of φ) as the positions give it.
+    /// A step's turn about the centre on circles and straight lines, past π where a step passes
+    /// the centre: of either sense on the circle, and prograde on a line that passes the centre
+    /// prograde in an inertial frame, seen from one rotating faster (its end states have
+    /// x ẏ − y ẋ < 0: a sign-based guard had turned it the wrong way).
     #[test]
-    fn a_step_turns_with_its_angular_momentum_past_pi() {
+    fn a_step_past_the_centre_turns_the_way_it_goes() {
         use std::f64::consts::PI;
-        // On the unit circle at unit speed, counter-clockwise (L = +1) or clockwise (L = −1).
+        // On the unit circle at unit speed, counter-clockwise or clockwise: one step of `turn`.
         let on_circle = |phi: f64, sense: f64| [phi.cos(), phi.sin(), -sense * phi.sin(), sense * phi.cos()];
-        for (turn, sense) in [(0.3, 1.0), (2.0, 1.0), (3.5, 1.0), (4.6, 1.0), (0.3, -1.0), (3.5, -1.0), (4.6, -1.0)] {
-            let got = step_turn(&on_circle(0.4, sense), &on_circle(0.4 + sense * turn, sense));
+        for (turn, sense) in [(0.3, 1.0), (2.0, 1.0), (3.5, 1.0), (0.3, -1.0), (2.0, -1.0), (3.5, -1.0)] {
+            let got = step_turn(&on_circle(0.4, sense), &on_circle(0.4 + sense * turn, sense), turn);
             assert!((got - sense * turn).abs() < 1e-12, "turn {turn}, sense {sense}: {got}");
         }
-        // A straight line y = 0.01 passing the centre from x = −1 to x = 1 turns clockwise by ≈ π.
-        let got = step_turn(&[-1.0, 0.01, 1.0, 0.0], &[1.0, 0.01, 1.0, 0.0]);
+        // A straight line y = 0.01 passing above the centre from x = −1 to x = 1 turns clockwise.
+        let got = step_turn(&[-1.0, 0.01, 1.0, 0.0], &[1.0, 0.01, 1.0, 0.0], 2.0);
         assert!((got + PI - 0.02).abs() < 1e-4, "{got}");
-        // L changes sign across the step: the positions' angle, −π to π, stands.
-        let got = step_turn(&[1.0, 0.0, 0.0, 1.0], &[-1.0, 0.1, 0.0, 1.0]);
-        assert!((got - angle_step(0.0, 0.1f64.atan2(-1.0))).abs() < 1e-15, "{got}");
+        // The inertial line y = −0.0005 kpc at 200 km/s from x = −0.05 to 0.05 kpc turns by
+        // π − 0.02 about the centre; in a frame turning at Ω = 50 km/s/kpc, by Ω t = 0.025 less.
+        let (omega, t_end) = (50.0, 0.1 / 200.0);
+        let in_frame = |t: f64| {
+            // Positions turned back by Ω t; velocities too, less Ω × r.
+            let (x, y, (sin, cos)) = (-0.05 + 200.0 * t, -0.0005, (omega * t).sin_cos());
+            let (xr, yr) = (x * cos + y * sin, -x * sin + y * cos);
+            [xr, yr, 200.0 * cos + omega * yr, -200.0 * sin - omega * xr]
+        };
+        let (a, b) = (in_frame(0.0), in_frame(t_end));
+        assert!(a[0] * a[3] - a[1] * a[2] < 0.0 && b[0] * b[3] - b[1] * b[2] < 0.0, "L < 0 at both ends");
+        let got = step_turn(&a, &b, t_end);
+        assert!((got - (PI - 0.02 - omega * t_end)).abs() < 1e-3, "{got}");
     }
 
     /// A 4/1 orbit near corotation in a long, heavy bar with a small loop at the minor axis, so
