@@ -207,11 +207,10 @@ impl Model {
         }
         let slowest = 2.0 * PI * GYR_PER_TIME_UNIT / MAX_BAR_PERIOD_GYR;
         if self.pattern_speed < slowest {
-            // The bound rounded up, so that the value printed passes (0.0614 does not).
             let msg = format!(
                 "is too small: the pattern would turn once in {:.3e} Gyr; at least {} km/s/kpc (a bar period of at most {MAX_BAR_PERIOD_GYR} Gyr)",
                 self.bar_period_gyr(),
-                (slowest * 1e5).ceil() / 1e5
+                crate::toml_reader::bound_to_read(slowest, true)
             );
             return Err(r.err("pattern_speed", table.get("pattern_speed"), &msg));
         }
@@ -568,8 +567,8 @@ mod tests {
     #[test]
     fn the_slowest_pattern_printed_passes() {
         let (_, _, msg) = blamed("pattern_speed = 32.0", "pattern_speed = 0.0614");
-        assert!(msg.contains("at least 0.06144 km/s/kpc"), "{msg}");
-        Model::from_toml_str(&S.replace("pattern_speed = 32.0", "pattern_speed = 0.06144"), "s.toml", "S").unwrap();
+        assert!(msg.contains("at least 0.0615 km/s/kpc"), "{msg}");
+        Model::from_toml_str(&S.replace("pattern_speed = 32.0", "pattern_speed = 0.0615"), "s.toml", "S").unwrap();
     }
 
     #[test]

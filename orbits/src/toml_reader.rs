@@ -200,9 +200,40 @@ pub fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
 }
 
+/// A bound `x` > 0 for a message, to three significant digits, rounded towards the side that
+/// passes (`up` for a least value, down for a greatest), as the decimal it reads: the value
+/// printed then passes the check it names (0.0614 had been printed for a least 0.061437, and
+/// 0.009590000000000001 for a greatest 0.0095907).
+pub fn bound_to_read(x: f64, up: bool) -> String {
+    let decimals = 2 - x.log10().floor() as i32;
+    let scale = 10f64.powi(decimals);
+    let n = if up { (x * scale).ceil() } else { (x * scale).floor() };
+    if decimals > 0 {
+        format!("{:.*}", decimals as usize, n / scale)
+    } else {
+        format!("{:.0}", n / scale)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bound_reads_as_a_value_that_passes() {
+        for (x, up, want) in [
+            (0.061437, true, "0.0615"),
+            (0.0095907, false, "0.00959"),
+            (0.00384, false, "0.00384"),
+            (1234.5, false, "1230"),
+            (6.14e-4, false, "0.000614"),
+        ] {
+            let s = bound_to_read(x, up);
+            assert_eq!(s, want, "{x}");
+            let v: f64 = s.parse().unwrap();
+            assert!(if up { v >= x } else { v <= x }, "{s} against {x}");
+        }
+    }
 
     fn table(text: &str) -> toml::Table {
         TomlReader::new("t.toml").parse(text).unwrap()

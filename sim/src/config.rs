@@ -419,9 +419,10 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
                 message: "expected `key` or `section.key`".into(),
             });
         }
-        // A whole section would replace the run file's other keys of it, silently; a key of a
-        // section holds a value, never a table.
-        if let (toml::Value::Table(_), 2) = (&value, parts.len()) {
+        // A whole section would replace the run file's other keys of it, silently; any other key
+        // holds a value, never a table.
+        let section = parts.len() == 1 && matches!(key, "viscosity" | "recycling" | "output");
+        if matches!(value, toml::Value::Table(_)) && !section {
             return Err(ConfigError {
                 file: "--set".into(),
                 key: Some(key.into()),
@@ -991,8 +992,11 @@ mod tests {
             assert!(text.contains("give each key its own --set"), "{text}");
         }
         assert!(set_on("viscosity={beta=1}").unwrap_err().to_string().contains("--set viscosity.beta=1"));
-        // A section's key holds a value: no `--set viscosity.alpha.a=1` to suggest.
-        assert!(set_on("viscosity.alpha={a=1}").unwrap_err().to_string().contains("must be a value"));
+        // A section's key, or a key outside one, holds a value: no `--set viscosity.alpha.a=1` or
+        // `--set sound_speed.a=1` to suggest.
+        for o in ["viscosity.alpha={a=1}", "sound_speed={a=1}"] {
+            assert!(set_on(o).unwrap_err().to_string().contains("must be a value"), "{o}");
+        }
         let c = set_on("viscosity.beta=1").unwrap();
         assert_eq!((c.viscosity.alpha, c.viscosity.beta), (0.5, 1.0));
     }

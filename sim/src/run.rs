@@ -157,9 +157,7 @@ fn check_bar_sampling(tl: &TimeLine, model: &Model) -> Result<(), SimError> {
     let (dt, period) = (tl.gyr(tl.dt_max_ticks()), model.bar_period_gyr());
     let limit = period / MIN_STEPS_PER_BAR_PERIOD;
     if dt > limit {
-        // The bound to three digits, rounded down so that the value printed passes.
-        let digits = 10f64.powf(limit.log10().floor() - 2.0);
-        let printed = crate::config::short((limit / digits).floor() * digits);
+        let printed = orbits::toml_reader::bound_to_read(limit, false);
         return Err(SimError::Input(format!(
             "the largest step {dt:.4e} Gyr (from dt_max and output.every) is more than 1/{MIN_STEPS_PER_BAR_PERIOD} \
              of the bar period {period:.4e} Gyr: the rotating bar's force would be sampled too coarsely; set dt_max <= {printed}"

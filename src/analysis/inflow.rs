@@ -152,26 +152,25 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
     // Each row's Ṁ holds since the row before, so a row lost from the log would spread the next
     // row's over both steps. An SPH log (the one with the `updates` column of its particle
     // steps) writes a row every dt_max: a step of more than 1.5 of the median between two of
-    // the median is a missing row (a restart that changed dt_max changes the step for good, and
-    // a grid's rows follow its CFL steps, unevenly, so neither is judged).
+    // the median is a missing row (a restart in place that changed dt_max changes the step for
+    // good, even if for one row only, and a grid's rows follow its CFL steps, unevenly, so
+    // neither is judged; nor is a first or last row lost, which look alike).
     if header.contains(&"updates") {
         let steps: Vec<f64> = rows.windows(2).map(|w| w[1].t_gyr - w[0].t_gyr).collect();
         let mut sorted = steps.clone();
         sorted.sort_by(f64::total_cmp);
         let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
-        let usual = |k: Option<&f64>| k.is_none_or(|dt| (dt / median - 1.0).abs() < 1e-4);
-        let gap = (0..steps.len()).find(|&k| {
-            steps[k] > 1.5 * median && usual(k.checked_sub(1).map(|j| &steps[j])) && usual(steps.get(k + 1))
-        });
+        let usual = |k: usize| (steps[k] / median - 1.0).abs() < 1e-4;
+        let gap = (1..steps.len().saturating_sub(1)).find(|&k| steps[k] > 1.5 * median && usual(k - 1) && usual(k + 1));
         if let Some(k) = gap {
             return Err(format!(
-                "{}: line {}: time {:?} Gyr comes {:.2} of the log's steps ({:?} Gyr) after the row before: a row \
+                "{}: line {}: time {} Gyr comes {:.2} of the log's steps ({} Gyr) after the row before: a row \
                  is missing, and its Ṁ would be spread over the next one's",
                 path.display(),
                 line_numbers[k + 1],
-                rows[k + 1].t_gyr,
+                sim::config::short_gyr(rows[k + 1].t_gyr),
                 steps[k] / median,
-                median
+                sim::config::short_gyr(median)
             ));
         }
     }

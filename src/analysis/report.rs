@@ -156,7 +156,7 @@ pub fn analyse(snap: &Snapshot, config: &RunConfig, ctx: &ModelContext) -> FlowR
         bar_period_gyr: model.bar_period_gyr(),
         inner_radius_kpc: r_in,
         inner_particles: inner.len(),
-        on_grid: sim::grid::written_by(snap).is_ok(),
+        on_grid: sim::grid::is_grid_snapshot(snap),
         inner_mass_msun,
         inner_start_mass_msun: config.sigma0 * orbits::units::MSUN_PER_PC2 * std::f64::consts::PI * r_disc * r_disc,
         x2_mass_fraction: x2,
