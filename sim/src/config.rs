@@ -472,6 +472,13 @@ impl RunConfig {
         let file = path.display().to_string();
         let text = TomlReader::new(&file).read(path, "run file")?;
         let mut cfg = Self::from_toml_str(&text, &file, overrides)?;
+        // An empty path would name the run file's own folder. (A snapshot's run_toml may hold an
+        // empty model, the model being the snapshot's own text; only a run file must name one.)
+        if cfg.model.trim().is_empty() {
+            let label = if overrides.is_empty() { file.clone() } else { format!("{file} (with --set)") };
+            let value = toml::Value::String(cfg.model.clone());
+            return Err(TomlReader::new(&label).err("model", Some(&value), "is empty: give the galaxy model file"));
+        }
         let m = PathBuf::from(&cfg.model);
         if m.is_relative() {
             let base = path.parent().unwrap_or(Path::new("."));
@@ -499,9 +506,6 @@ impl RunConfig {
         }
         r.check_keys(t, "", TOP_KEYS)?;
         let model = match t.get("model") {
-            Some(v @ toml::Value::String(s)) if s.trim().is_empty() => {
-                return Err(r.err("model", Some(v), "is empty: give the galaxy model file"))
-            }
             Some(toml::Value::String(s)) => s.clone(),
             Some(v) => return Err(r.err("model", Some(v), "must be a string (a model file path)")),
             None => return Err(r.err("model", None, "missing: the galaxy model file")),
@@ -825,8 +829,12 @@ mod tests {
         let e = RunConfig::from_toml_str("sound_speed = 3\n", "x.toml", &[]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("model"));
         // `--set model=` named the run file's folder as the model file ("not a regular file").
-        let e = RunConfig::from_toml_str(BASE, "x.toml", &["model=".into()]).unwrap_err();
+        let file = std::env::temp_dir().join(format!("barflow-empty-model-{}.toml", std::process::id()));
+        std::fs::write(&file, BASE).unwrap();
+        let e = RunConfig::from_file(&file, &["model=".into()]).unwrap_err();
         assert!(e.key.as_deref() == Some("model") && e.to_string().contains("is empty"), "{e}");
+        assert!(e.to_string().contains("(with --set)"), "{e}");
+        std::fs::remove_file(&file).ok();
         let e = RunConfig::from_toml_str(BASE, "x.toml", &["bar_growth=mass".into()]).unwrap_err();
         assert_eq!(e.key.as_deref(), Some("bar_growth"));
         assert!(e.to_string().contains("mass") && e.to_string().contains("whole"), "{e}");
