@@ -155,7 +155,7 @@ fn bad_options_are_refused_before_any_run() {
     for (extra, named) in [
         (vec!["--tol", "0.001"], "--tol 0.001"),
         (vec!["--lo", "30", "--hi", "10"], "--lo 30 --hi 10"),
-        (vec!["--lo", "1e9"], "--lo 1000000000"),
+        (vec!["--lo", "1e9"], "--lo 1e9 --hi 30"),
         (vec!["--set", "sound_speed=20"], "--set sound_speed=20"),
         (vec!["--set", "model=S.toml"], "--set model=S.toml"),
         (vec!["--base", "data/runs"], "--base data/runs: cannot read run file: not a regular file"),
