@@ -76,6 +76,11 @@ fn an_output_never_replaces_an_input_or_a_runs_data() {
     for json in [s, log.to_str().unwrap(), renamed.to_str().unwrap()] {
         expect_input_error(&["plot", "velocity-field", s, "--out", p, "--json", json], &["--json", json, "kept"]);
     }
+    // Nor does a refused --json leave the folder of --out made (it had made it first).
+    let unmade = dir.join("unmade/vf.png");
+    let args = ["plot", "velocity-field", s, "--out", unmade.to_str().unwrap(), "--json", log.to_str().unwrap()];
+    expect_input_error(&args, &["--json", "kept"]);
+    assert!(!dir.join("unmade").exists(), "a refused plot made the folder of its --out");
     let orbit = ["orbit", model.to_str().unwrap(), "--x", "2", "--y", "0", "--vx", "0", "--vy", "150", "--t", "0.01"];
     for out in [model.to_str().unwrap(), s] {
         let args: Vec<&str> = orbit.iter().copied().chain(["--out", out]).collect();

@@ -5,7 +5,7 @@ use crate::analysis::fields::GridField;
 use crate::analysis::slits::{with_inertial_velocities, Slit};
 use crate::analysis::smoothing::Smoother;
 use crate::error::{input_error, load_model};
-use crate::plots::style::{check_output_file, write_png_atomic};
+use crate::plots::style::{check_output_name, prepare_output_folder, write_png_atomic};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -208,7 +208,13 @@ const IMAGE_ENDINGS: [&str; 4] = ["png", "jpg", "jpeg", "bmp"];
 /// `--out` must be a writable image file whose name says a format plotters can encode: any
 /// other ending (.svg, .txt, none) failed only after the work, with exit code 1.
 fn check_image_file(path: &Path) -> anyhow::Result<()> {
-    check_output_file("--out", path, &IMAGE_ENDINGS)?;
+    check_image_name(path)?;
+    prepare_output_folder("--out", path)
+}
+
+/// [`check_image_file`] but for its folder, which is left untouched.
+fn check_image_name(path: &Path) -> anyhow::Result<()> {
+    check_output_name("--out", path, &IMAGE_ENDINGS)?;
     let ending = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if !ending.is_some_and(|e| IMAGE_ENDINGS.contains(&e.as_str())) {
         return Err(input_error(format!(
@@ -219,16 +225,18 @@ fn check_image_file(path: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Both output files are checked before the snapshot is read, so a bad path costs nothing.
+/// Both output files are checked before the snapshot is read, so a bad path costs nothing, and
+/// both names before either folder is made, so a refused one leaves no folder behind.
 fn check_outputs(png: &Path, json: Option<&Path>) -> anyhow::Result<()> {
-    check_image_file(png)?;
+    check_image_name(png)?;
     if let Some(j) = json {
-        check_output_file("--json", j, &["json"])?;
+        check_output_name("--json", j, &["json"])?;
         if j == png {
             return Err(input_error(format!("--json {}: is the same file as --out", j.display())));
         }
     }
-    Ok(())
+    prepare_output_folder("--out", png)?;
+    json.map_or(Ok(()), |j| prepare_output_folder("--json", j))
 }
 
 fn write_json(path: Option<&Path>, value: &impl serde::Serialize) -> anyhow::Result<()> {

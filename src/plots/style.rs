@@ -206,6 +206,13 @@ fn temp_path(path: &Path) -> PathBuf {
 /// socket or symbolic link) replaced. Each problem is an input error naming `option` and the
 /// path, so a long computation never ends in an unwritable file.
 pub fn check_output_file(option: &str, path: &Path, endings: &[&str]) -> anyhow::Result<()> {
+    check_output_name(option, path, endings)?;
+    prepare_output_folder(option, path)
+}
+
+/// The checks of [`check_output_file`] that touch nothing: a command with several outputs makes
+/// them for all before it creates any folder, so a refused one leaves none behind.
+pub fn check_output_name(option: &str, path: &Path, endings: &[&str]) -> anyhow::Result<()> {
     let shown = path.display();
     if path.is_dir() {
         return Err(input_error(format!("{option} {shown}: is a directory; give a file name")));
@@ -232,6 +239,14 @@ pub fn check_output_file(option: &str, path: &Path, endings: &[&str]) -> anyhow:
         Some(dir) if dir.exists() && !dir.is_dir() => {
             Err(input_error(format!("{option} {shown}: {} is not a directory", dir.display())))
         }
+        _ => Ok(()),
+    }
+}
+
+/// The rest of [`check_output_file`]: the output's folder made if missing, and found writable.
+pub fn prepare_output_folder(option: &str, path: &Path) -> anyhow::Result<()> {
+    let shown = path.display();
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| {
                 input_error(format!("{option} {shown}: cannot create its directory {}: {e}", dir.display()))
