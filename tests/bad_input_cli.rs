@@ -369,15 +369,23 @@ fn a_short_log_row_is_named_as_short() {
             row("0.1", "0") + &row("0.2", "0") + &row("0.3", "0") + &row("0.5", "0") + &row("0.6", "0"),
             "line 5: time 0.5 Gyr comes 2.00 of the log's steps",
         ),
+        // Its time as a run wrote it, to the year (a grid's sums of steps read 0.30000000000000004).
+        (
+            row("0.0", "0") + &row("0.1", "0") + &row("0.30000000000000004", "0") + &row("0.4", "0"),
+            "line 4: time 0.3 Gyr comes 2.00 of the log's steps (0.1 Gyr)",
+        ),
     ] {
         std::fs::write(&log, format!("{header}\n{rows}")).unwrap();
         expect_input_error(&["inflow", log_str], &[log_str, want]);
     }
-    // A step that changes for good (a restart in place with another dt_max) is no missing row.
-    let rows: String = ["0.1", "0.2", "0.3", "0.4", "0.5", "0.7", "0.9"].iter().map(|t| row(t, "1e6")).collect();
-    std::fs::write(&log, format!("{header}\n{rows}")).unwrap();
-    let out = barflow(&["inflow", log_str]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A step that changes for good (a restart in place with another dt_max), even for one last
+    // row, is no missing row.
+    for times in [&["0.1", "0.2", "0.3", "0.4", "0.5", "0.7", "0.9"][..], &["0.1", "0.2", "0.3", "0.4", "0.5", "0.7"]] {
+        let rows: String = times.iter().map(|t| row(t, "1e6")).collect();
+        std::fs::write(&log, format!("{header}\n{rows}")).unwrap();
+        let out = barflow(&["inflow", log_str]);
+        assert!(out.status.success(), "{times:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
 }
 
 /// A run file whose model file is missing named the model's path twice; now the run file, its

@@ -86,7 +86,9 @@ fn angle_step(a: f64, b: f64) -> f64 {
 /// (x, y, ẋ, ẏ) to state `b`, rad. The two positions alone give it only modulo 2π, so a step
 /// that turns by more than π (one passing close by the centre) would read as a turn the other
 /// way. Where they are more than π/2 apart the step is followed along the cubic Hermite curve
-/// through its end states, halved until each piece turns by less than π/2. (Neither end's angular
+/// through its end states, halved until each piece turns by less than π/2; a step whose end
+/// positions lie less than π/2 apart is taken as it reads, so one step turning by more than 3π/2
+/// would read wrongly (no step of the search turns so far). (Neither end's angular
 /// momentum tells the sense: in the bar frame a prograde pass by the centre has x ẏ − y ẋ < 0
 /// at both ends, −Ω_p R² outweighing the small inertial one.)
 pub fn step_turn(a: &[f64], b: &[f64], dt: f64) -> f64 {
@@ -99,7 +101,8 @@ pub fn step_turn(a: &[f64], b: &[f64], dt: f64) -> f64 {
     };
     fn along(at: &dyn Fn(f64) -> f64, (s0, phi0): (f64, f64), (s1, phi1): (f64, f64), depth: u32) -> f64 {
         let d = angle_step(phi0, phi1);
-        if d.abs() <= std::f64::consts::FRAC_PI_2 || depth == 0 {
+        // A NaN, which no halving would resolve, is returned as it is.
+        if !d.is_finite() || d.abs() <= std::f64::consts::FRAC_PI_2 || depth == 0 {
             return d;
         }
         let mid = 0.5 * (s0 + s1);
@@ -477,7 +480,7 @@ mod tests {
         use std::f64::consts::PI;
         // On the unit circle at unit speed, counter-clockwise or clockwise: one step of `turn`.
         let on_circle = |phi: f64, sense: f64| [phi.cos(), phi.sin(), -sense * phi.sin(), sense * phi.cos()];
-        for (turn, sense) in [(0.3, 1.0), (2.0, 1.0), (3.5, 1.0), (0.3, -1.0), (2.0, -1.0), (3.5, -1.0)] {
+        for (turn, sense) in [(0.3, 1.0), (2.0, 1.0), (3.5, 1.0), (4.6, 1.0), (0.3, -1.0), (3.5, -1.0), (4.6, -1.0)] {
             let got = step_turn(&on_circle(0.4, sense), &on_circle(0.4 + sense * turn, sense), turn);
             assert!((got - sense * turn).abs() < 1e-12, "turn {turn}, sense {sense}: {got}");
         }

@@ -200,19 +200,35 @@ pub fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
 }
 
-/// A bound `x` > 0 for a message, to three significant digits, rounded towards the side that
+/// A bound `x` > 0 (finite; anything else is printed as it is) for a message, to three significant digits, rounded towards the side that
 /// passes (`up` for a least value, down for a greatest), as the decimal it reads: the value
 /// printed then passes the check it names (0.0614 had been printed for a least 0.061437, and
 /// 0.009590000000000001 for a greatest 0.0095907).
 pub fn bound_to_read(x: f64, up: bool) -> String {
-    let decimals = 2 - x.log10().floor() as i32;
-    let scale = 10f64.powi(decimals);
-    let n = if up { (x * scale).ceil() } else { (x * scale).floor() };
-    if decimals > 0 {
-        format!("{:.*}", decimals as usize, n / scale)
-    } else {
-        format!("{:.0}", n / scale)
+    if !(x > 0.0 && x.is_finite()) {
+        return format!("{x}");
     }
+    // x ≈ n × 10^e with n of three digits, written out exactly as a decimal; n then moves by
+    // one until the decimal read back passes (x·10^−e rounds, so the first n may miss by an ulp).
+    let e = x.log10().floor() as i32 - 2;
+    let decimal = |n: i64| {
+        let digits = n.to_string();
+        let point = digits.len() as i32 + e;
+        if e >= 0 {
+            digits + &"0".repeat(e as usize)
+        } else if point > 0 {
+            format!("{}.{}", &digits[..point as usize], &digits[point as usize..])
+        } else {
+            format!("0.{}{digits}", "0".repeat(-point as usize))
+        }
+    };
+    let scaled = x / 10f64.powi(e);
+    let mut n = if up { scaled.ceil() } else { scaled.floor() } as i64;
+    let passes = |s: &str| s.parse::<f64>().is_ok_and(|v| if up { v >= x } else { v <= x });
+    while !passes(&decimal(n)) {
+        n += if up { 1 } else { -1 };
+    }
+    decimal(n)
 }
 
 #[cfg(test)]
@@ -227,6 +243,9 @@ mod tests {
             (0.00384, false, "0.00384"),
             (1234.5, false, "1230"),
             (6.14e-4, false, "0.000614"),
+            // One ulp past a three-digit decimal, on the side that fails: the next one.
+            (1.2900000000000001e-8, true, "0.0000000130"),
+            (f64::from_bits(0.00129f64.to_bits() - 1), false, "0.00128"),
         ] {
             let s = bound_to_read(x, up);
             assert_eq!(s, want, "{x}");

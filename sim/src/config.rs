@@ -422,7 +422,15 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
         // A whole section would replace the run file's other keys of it, silently; any other key
         // holds a value, never a table.
         let section = parts.len() == 1 && matches!(key, "viscosity" | "recycling" | "output");
-        if matches!(value, toml::Value::Table(_)) && !section {
+        // An unknown key is left to be named as unknown by the run file's own check.
+        let known = match parts[..] {
+            [k] => TOP_KEYS.contains(&k),
+            [s, k] => [("viscosity", VISC_KEYS), ("recycling", RECYC_KEYS), ("output", OUTPUT_KEYS)]
+                .iter()
+                .any(|(name, keys)| *name == s && keys.contains(&k)),
+            _ => false,
+        };
+        if matches!(value, toml::Value::Table(_)) && !section && known {
             return Err(ConfigError {
                 file: "--set".into(),
                 key: Some(key.into()),
@@ -430,7 +438,7 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
                 message: "must be a value (a number, string or true/false), not a table".into(),
             });
         }
-        if let toml::Value::Table(given) = &value {
+        if let (toml::Value::Table(given), true) = (&value, section) {
             let each: Vec<String> = given.iter().map(|(k, v)| format!("--set {key}.{k}={v}")).collect();
             return Err(ConfigError {
                 file: "--set".into(),
@@ -1004,6 +1012,11 @@ mod tests {
         // `--set sound_speed.a=1` to suggest.
         for o in ["viscosity.alpha={a=1}", "sound_speed={a=1}"] {
             assert!(set_on(o).unwrap_err().to_string().contains("must be a value"), "{o}");
+        }
+        // An unknown key is named as unknown, table or not.
+        for o in ["foo={a=1}", "viscosity.foo={a=1}"] {
+            let text = set_on(o).unwrap_err().to_string();
+            assert!(text.contains("unknown"), "{o}: {text}");
         }
         let c = set_on("viscosity.beta=1").unwrap();
         assert_eq!((c.viscosity.alpha, c.viscosity.beta), (0.5, 1.0));

@@ -131,12 +131,21 @@ pub fn mean_accretion_from_log(run_dir: &Path, radius_kpc: f64) -> Option<f64> {
     crate::analysis::inflow::mean_inflow(&log, 0.5 * t_end, t_end).map(|w| w.mdot_msun_per_gyr)
 }
 
-/// The wall time a finished run took, s: the last `wall_s` of the log in its folder `dir` (SPH
-/// and grid logs alike), so that a reused row reports the run that made it.
+/// The wall time a finished run took, s, from the log in its folder `dir` (SPH and grid logs
+/// alike), so that a reused row reports the run that made it: `wall_s` counts from the start of
+/// each process, so a log continued by a restart in place sums its pieces (where it falls back).
 fn logged_wall_seconds(dir: &Path) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("log.csv")).ok()?;
     let column = text.lines().next()?.split(',').position(|h| h == "wall_s")?;
-    text.lines().rev().find(|l| !l.trim().is_empty())?.split(',').nth(column)?.trim().parse().ok()
+    let walls = text.lines().skip(1).filter_map(|l| l.split(',').nth(column)?.trim().parse::<f64>().ok());
+    let (mut done, mut last) = (0.0, None::<f64>);
+    for w in walls {
+        if last.is_some_and(|l| w < l) {
+            done += last.unwrap_or(0.0);
+        }
+        last = Some(w);
+    }
+    last.map(|l| done + l)
 }
 
 /// The table to write to `path` (table1.json): the rows just made, and from the table already
@@ -363,5 +372,25 @@ pub fn print_table(table: &[Row]) {
             // The log's mean or nothing: the one-snapshot estimate is a different quantity.
             cell
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// A log continued by a restart in place counts `wall_s` from its own start: the run's time
+    /// is the sum of the pieces' last values (3 s, then 1.5 s more), and one piece its last.
+    #[test]
+    fn a_continued_logs_wall_time_sums_its_pieces() {
+        let dir = std::env::temp_dir().join(format!("barflow-table1-wall-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let log = |walls: &[&str]| {
+            let rows: String = walls.iter().enumerate().map(|(k, w)| format!("{k},7,{w}\n")).collect();
+            std::fs::write(dir.join("log.csv"), format!("time_gyr,steps,wall_s\n{rows}")).unwrap();
+            super::logged_wall_seconds(&dir)
+        };
+        assert_eq!(log(&["0.0", "1.0", "2.0", "3.0", "0.5", "1.5"]), Some(4.5));
+        assert_eq!(log(&["0.0", "1.0", "2.0"]), Some(2.0));
+        assert_eq!(log(&[]), None);
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
