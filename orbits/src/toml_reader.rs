@@ -200,10 +200,10 @@ pub fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
 }
 
-/// A bound `x` > 0 (finite; anything else is printed as it is) for a message, to three significant digits, rounded towards the side that
+/// A bound `x` > 0 for a message, to three significant digits, rounded towards the side that
 /// passes (`up` for a least value, down for a greatest), as the decimal it reads: the value
 /// printed then passes the check it names (0.0614 had been printed for a least 0.061437, and
-/// 0.009590000000000001 for a greatest 0.0095907).
+/// 0.009590000000000001 for a greatest 0.0095907). Anything else (0, NaN, ∞) prints as it is.
 pub fn bound_to_read(x: f64, up: bool) -> String {
     if !(x > 0.0 && x.is_finite()) {
         return format!("{x}");

@@ -153,8 +153,8 @@ pub fn read_log(path: &std::path::Path) -> Result<InflowLog, String> {
     // row's over both steps. An SPH log (the one with the `updates` column of its particle
     // steps) writes a row every dt_max: a step of more than 1.5 of the median between two of
     // the median is a missing row (a restart in place that changed dt_max changes the step for
-    // good, even if for one row only, and a grid's rows follow its CFL steps, unevenly, so
-    // neither is judged; nor is a first or last row lost, which look alike).
+    // good, even if for one row only, so a gap next to either end is not judged; nor is a grid's
+    // log, whose rows follow its uneven CFL steps).
     if header.contains(&"updates") {
         let steps: Vec<f64> = rows.windows(2).map(|w| w[1].t_gyr - w[0].t_gyr).collect();
         let mut sorted = steps.clone();
