@@ -2,9 +2,7 @@
 //! exits with code 2 naming the key and value, and a restart from a snapshot reproduces the
 //! uninterrupted run byte for byte.
 
-mod common;
-
-use common::{barflow, barflow_ok, succeeded};
+use crate::common::{barflow, barflow_ok, succeeded};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
@@ -55,7 +53,7 @@ fn a_short_run_writes_snapshots_log_and_parameters() {
     // L_z = Σ m R v_φ ≈ 2π Σ0 ∫ R² v_c(R) dR (the ring lattice is a midpoint rule of that).
     assert_eq!(rows[0][0], 0.0);
     let first = sim::snapshot::read_snapshot(&out.join("snapshot_0000.hdf5")).unwrap();
-    let (curve, omega_p) = common::model_s_rotation_curve();
+    let (curve, omega_p) = crate::common::model_s_rotation_curve();
     let (mut mass, mut inside, mut lz, mut ek) = (0.0, 0.0, 0.0, 0.0);
     for ((p, v), m) in first.pos.iter().zip(&first.vel).zip(&first.mass) {
         let r = p[0].hypot(p[1]);
@@ -327,7 +325,7 @@ fn table1_reuses_only_a_finished_run_of_the_same_parameters() {
     // The reused row has the wall time of the run that made it, its log's last wall_s (within
     // the run's time as table1 measured it, which adds the start), and a table of another run
     // adds its row beside it, in Table 1's order.
-    let logged = common::log_columns(&out.join("S-2"), &["wall_s"]).last().unwrap()[0];
+    let logged = crate::common::log_columns(&out.join("S-2"), &["wall_s"]).last().unwrap()[0];
     assert_eq!(saved()[0]["wall_seconds"].as_f64(), Some(logged));
     assert!(logged > 0.0 && logged <= ran_for + 1e-3, "{logged} s logged (to 1 ms), {ran_for} s run");
     let mut s1 = vec!["table1", "--only", "S-1", "--out", out.to_str().unwrap(), "--json"];

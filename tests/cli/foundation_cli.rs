@@ -1,10 +1,8 @@
 //! End-to-end checks of the foundation: the paper's Section 2.1 numbers and Fig. 1 from the
 //! `barflow` binary, and the model-file error cases.
 
-mod common;
-
+use crate::common::{barflow, barflow_ok, fresh_scratch, json_of, scratch, succeeded};
 use barflow::reference::number;
-use common::{barflow, barflow_ok, fresh_scratch, json_of, scratch, succeeded};
 use std::path::Path;
 use std::time::Duration;
 
@@ -153,7 +151,7 @@ fn fig1_is_written_as_a_png() {
     assert!(!distinct.contains("both named"), "{distinct}");
 }
 
-const S_TEXT: &str = include_str!("../data/models/S.toml");
+const S_TEXT: &str = include_str!("../../data/models/S.toml");
 
 /// Write a variant of Model S and run `barflow resonances` on it; expect exit code 2 and a
 /// one-line message naming the file and each of `needles`.
@@ -258,7 +256,7 @@ fn a_model_without_a_bar_is_axisymmetric() {
 /// Run `barflow` from the repository root, killed after `secs` (a bad value once hung it): the
 /// exit code (None if killed) and stderr.
 fn barflow_within(secs: u64, args: &[&str]) -> (Option<i32>, String) {
-    match common::barflow_within(args, Duration::from_secs(secs)) {
+    match crate::common::barflow_within(args, Duration::from_secs(secs)) {
         Some(out) => (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned()),
         None => (None, String::new()),
     }

@@ -1,9 +1,7 @@
 //! End-to-end checks of `barflow figures`: `--only` writes just the figures asked for, a second
 //! call reuses the finished run and redraws the same bytes, and bad figure numbers are refused.
 
-mod common;
-
-use common::{barflow, barflow_ok, fresh_scratch};
+use crate::common::{barflow, barflow_ok, fresh_scratch};
 use std::path::Path;
 
 /// Width and height from a PNG's IHDR chunk, after checking the signature.

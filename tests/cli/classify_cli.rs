@@ -1,20 +1,18 @@
 //! End-to-end checks of `barflow classify`: bad snapshots are refused with exit code 2, a
 //! snapshot at t = 0 is unsettled, and small fast runs reach both of the paper's flow modes.
 
-mod common;
-
-use common::{barflow, barflow_ok};
+use crate::common::{barflow, barflow_ok};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 fn scratch(name: &str) -> PathBuf {
-    common::fresh_scratch(&format!("classify/{name}"))
+    crate::common::fresh_scratch(&format!("classify/{name}"))
 }
 
-/// `common::run_from` into this file's scratch folder `name`.
+/// `crate::common::run_from` into this file's scratch folder `name`.
 fn run_from(name: &str, start: &[&str], set: &[&str]) -> PathBuf {
-    common::run_from(&format!("classify/{name}"), start, set)
+    crate::common::run_from(&format!("classify/{name}"), start, set)
 }
 
 fn run(name: &str, runfile: &str, set: &[&str]) -> PathBuf {
@@ -147,7 +145,7 @@ fn table1_rows_hold_the_papers_mode_the_verdict_and_the_logs_inflow() {
         assert_eq!(row["agrees"], row["mode"] == row["paper_mode"], "{row}");
         assert_eq!(row["agrees"], true, "{run} at 8000 particles and 0.4 Gyr: {row}");
         let rows: Vec<(f64, f64)> =
-            common::log_columns(dir, &["time_gyr", "mass_in_1kpc"]).into_iter().map(|r| (r[0], r[1])).collect();
+            crate::common::log_columns(dir, &["time_gyr", "mass_in_1kpc"]).into_iter().map(|r| (r[0], r[1])).collect();
         let (t_end, m_end) = *rows.last().unwrap();
         let (t_half, m_half) = *rows.iter().rev().find(|r| r.0 <= 0.5 * t_end).unwrap();
         let want = (m_end - m_half) / (t_end - t_half);
@@ -179,7 +177,7 @@ fn inflow_conserves_mass(dir: &Path) {
             p[1]
         );
     }
-    let m0 = common::log_columns(dir, &["mass_in_1kpc"])[0][0];
+    let m0 = crate::common::log_columns(dir, &["mass_in_1kpc"])[0][0];
     assert_eq!(f(&w[0], "t_from_gyr"), 0.0, "{w:?}");
     let inflow: f64 = w.iter().map(|v| f(v, "mdot_msun_per_gyr") * (f(v, "t_to_gyr") - f(v, "t_from_gyr"))).sum();
     let dm = f(&w[w.len() - 1], "mass_inside_inflow_radius_msun") - m0;
@@ -489,7 +487,7 @@ fn a_galaxy_an_eighth_the_size_gets_the_scaled_verdict() {
         same_64th(k, f(&a, k), f(&b, k), 0.0);
     }
     let logged = |d: &Path, r: &str| {
-        common::log_columns(d, &[&format!("mass_in_{r}kpc"), &format!("mdot_in_{r}kpc_msun_per_gyr")])
+        crate::common::log_columns(d, &[&format!("mass_in_{r}kpc"), &format!("mdot_in_{r}kpc_msun_per_gyr")])
     };
     let (log_full, log_small) = (logged(&full, "1"), logged(&small, "0.125"));
     assert_eq!(log_full.len(), log_small.len());

@@ -3,9 +3,7 @@
 //! circular speed v_c(R) (the bar's non-axisymmetric part is not yet on). In the bar frame,
 //! rotating at Ω_p, its velocity is (v_c(R) − Ω_p R) φ̂; nothing is compressed.
 
-mod common;
-
-use common::{barflow, barflow_ok, fresh_scratch};
+use crate::common::{barflow, barflow_ok, fresh_scratch};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -13,13 +11,15 @@ use std::sync::OnceLock;
 /// A 4000-particle Model S run's first snapshot (t = 0), made once for this file's tests.
 fn start_snapshot() -> &'static PathBuf {
     static SNAP: OnceLock<PathBuf> = OnceLock::new();
-    SNAP.get_or_init(|| common::small_run("plot/start", &["particles=4000", "t_end=0.05"]).join("snapshot_0000.hdf5"))
+    SNAP.get_or_init(|| {
+        crate::common::small_run("plot/start", &["particles=4000", "t_end=0.05"]).join("snapshot_0000.hdf5")
+    })
 }
 
 /// v_c(R) of Model S (its m = 0 curve, interpolated), and Ω_p.
 fn circular_speed() -> (impl Fn(f64) -> f64, f64) {
-    let (curve, omega_p) = common::model_s_rotation_curve();
-    (move |r: f64| common::interpolate(&curve, r), omega_p)
+    let (curve, omega_p) = crate::common::model_s_rotation_curve();
+    (move |r: f64| crate::common::interpolate(&curve, r), omega_p)
 }
 
 fn read_json(path: &Path) -> Value {
@@ -180,7 +180,7 @@ fn an_unwritable_png_is_an_input_error_named_by_its_path() {
 #[test]
 fn the_default_velocity_field_follows_the_models_size() {
     let set = ["particles=2000", "t_end=0.05", "model=../models/S-eighth.toml", "r_disk=0.75", "sound_speed=1.875"];
-    let eighth = common::small_run("plot/eighth", &set).join("snapshot_0000.hdf5");
+    let eighth = crate::common::small_run("plot/eighth", &set).join("snapshot_0000.hdf5");
     let dir = fresh_scratch("plot/eighth-field");
     let axis = |snap: &Path, name: &str| -> Vec<f64> {
         let (png, json) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.json")));

@@ -1,9 +1,7 @@
 //! Bad input through the binary, case by case: each gives one error line naming the option or
 //! file and its value, exit code 2, no panic and no hang, and destroys no existing output.
 
-mod common;
-
-use common::{barflow, barflow_ok, barflow_within, fresh_scratch};
+use crate::common::{barflow, barflow_ok, barflow_within, fresh_scratch};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
@@ -17,7 +15,7 @@ const UNWRITABLE: &str = "/proc/self";
 fn snapshot() -> &'static Path {
     static SNAP: OnceLock<PathBuf> = OnceLock::new();
     SNAP.get_or_init(|| {
-        common::small_run("bad-input/run", &["particles=500", "t_end=0.02", "output.every=0.02"])
+        crate::common::small_run("bad-input/run", &["particles=500", "t_end=0.02", "output.every=0.02"])
             .join("snapshot_0001.hdf5")
     })
 }
@@ -101,7 +99,7 @@ fn an_output_never_replaces_an_input_or_a_runs_data() {
 #[test]
 fn overwrite_removes_the_old_run_whole_or_not_at_all() {
     let set = ["particles=200", "t_end=0.05", "output.every=0.025"];
-    let dir = common::small_run("bad-input/overwrite", &set);
+    let dir = crate::common::small_run("bad-input/overwrite", &set);
     let blocked = dir.join("snapshot_0003.hdf5");
     std::fs::create_dir(&blocked).unwrap();
     let before: Vec<_> = ["log.csv", "snapshot_0000.hdf5", "snapshot_0001.hdf5", "snapshot_0002.hdf5"]
@@ -489,7 +487,7 @@ fn an_unwritable_stdout_is_an_error_not_a_panic_and_costs_no_run() {
         let out = barflow_to(args, full());
         assert_input_error(args, &out, &["cannot write to standard output"]);
     }
-    let run = common::small_run("bad-input/stdout-full", &["particles=500", "t_end=0.02", "output.every=0.01"]);
+    let run = crate::common::small_run("bad-input/stdout-full", &["particles=500", "t_end=0.02", "output.every=0.01"]);
     let files = |d: &Path| {
         let mut v: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(d)
             .unwrap()

@@ -3,9 +3,7 @@
 //! the grid, recycling refills a hole at eq. (5)'s rate, a grid snapshot cannot restart SPH, and
 //! bad options are refused before any work.
 
-mod common;
-
-use common::{barflow, barflow_ok, fresh_scratch, succeeded};
+use crate::common::{barflow, barflow_ok, fresh_scratch, succeeded};
 use serde_json::Value;
 use std::path::Path;
 
@@ -71,8 +69,8 @@ fn a_grid_run_writes_snapshots_that_classify_reads() {
     // density Σ0 and h = ζ dx (ζ = 1.2 in S-2), on circular orbits: v_R = 0.
     // In the bar frame the circular speed is v_c(R) − Ω_p R, v_c the model's m = 0 curve (from
     // `barflow model --json`, 0.25 kpc steps, interpolated linearly: good to ~0.5 km/s).
-    let (curve, omega_p) = common::model_s_rotation_curve();
-    let v_c = |r: f64| common::interpolate(&curve, r);
+    let (curve, omega_p) = crate::common::model_s_rotation_curve();
+    let v_c = |r: f64| crate::common::interpolate(&curve, r);
     let s0 = sim::snapshot::read_snapshot(&snaps[0]).unwrap();
     assert_eq!(s0.pos.len(), 64 * 64);
     for (k, p) in s0.pos.iter().enumerate() {
@@ -259,7 +257,7 @@ fn a_grid_run_continues_from_its_snapshot() {
     assert!(rel(&mm_whole, &mm_cont) < 1e-10, "minmod continued differs by {:e}", rel(&mm_whole, &mm_cont));
     assert!(rel(&mm_whole, &whole) > 1e-6, "minmod and MC runs agree to {:e}", rel(&mm_whole, &whole));
     // Refused, exit 2, naming the reason.
-    let sph = common::small_run("grid/restart-sph", &["particles=500", "t_end=0.02", "output.every=0.02"]);
+    let sph = crate::common::small_run("grid/restart-sph", &["particles=500", "t_end=0.02", "output.every=0.02"]);
     let sph_snap = sph.join("snapshot_0001.hdf5");
     let other = dir.join("other");
     for (args, what) in [
@@ -476,7 +474,7 @@ fn table1_with_grid_runs_each_row_on_the_grid() {
 /// later t_end (nothing left to run), is refused.
 #[test]
 fn a_grid_carries_an_sph_run_on_from_its_snapshot() {
-    let sph = common::small_run("grid/from-sph-run", &["particles=20000", "t_end=0.02", "output.every=0.02"]);
+    let sph = crate::common::small_run("grid/from-sph-run", &["particles=20000", "t_end=0.02", "output.every=0.02"]);
     let dir = fresh_scratch("grid/from-sph");
     let (own, from) = (dir.join("own"), dir.join("from"));
     grid_run_of_s2(&own, &["--cells", "64", "--set", "t_end=0.02", "--set", "output.every=0.02"]);
@@ -585,7 +583,7 @@ fn sph_carries_a_grid_run_on_from_its_snapshot() {
         "{err}"
     );
     assert!(!sph.join("snapshot_0000.hdf5").exists() && sph.join("snapshot_0002.hdf5").is_file());
-    let budget = |p: &str| common::json_of(&["nuclear", p, "--rings", "0,3", "--json"]);
+    let budget = |p: &str| crate::common::json_of(&["nuclear", p, "--rings", "0,3", "--json"]);
     let (g, s) = (budget(from), budget(sph.join("snapshot_0001.hdf5").to_str().unwrap()));
     assert_eq!(s["time_gyr"], g["time_gyr"]);
     for key in ["mass", "mean_angular_momentum"] {
@@ -658,7 +656,7 @@ fn the_grid_box_follows_the_model_size() {
             assert!(full_text.contains("over ±8 kpc"), "{full_text}");
             assert!(small_text.contains("over ±1 kpc"), "{small_text}");
         }
-        let last = |d: &Path| common::log_columns(d, &["steps", "mass_gas"]).last().unwrap().clone();
+        let last = |d: &Path| crate::common::log_columns(d, &["steps", "mass_gas"]).last().unwrap().clone();
         let (a, b) = (last(&full), last(&small));
         assert_eq!(a[0], b[0], "{mesh}: steps");
         assert!((a[1] - 64.0 * b[1]).abs() < 1e-9 * a[1], "{mesh}: gas mass {} against 64 × {}", a[1], b[1]);
@@ -667,7 +665,7 @@ fn the_grid_box_follows_the_model_size() {
                 let unit = if c == "mass_in_" { "kpc" } else { "kpc_msun_per_gyr" };
                 format!("{c}{r}{unit}")
             });
-            common::log_columns(d, &names.iter().map(String::as_str).collect::<Vec<_>>())
+            crate::common::log_columns(d, &names.iter().map(String::as_str).collect::<Vec<_>>())
         };
         let (rows_full, rows_small) = (inflow(&full, "1"), inflow(&small, "0.125"));
         assert_eq!(rows_full.len(), rows_small.len());

@@ -2,9 +2,7 @@
 //! and an on-axis one above it, a model without an ILR has nothing to bracket, and bad options
 //! are refused with exit code 2 before any run.
 
-mod common;
-
-use common::{barflow, barflow_ok, fresh_scratch, json_of};
+use crate::common::{barflow, barflow_ok, fresh_scratch, json_of};
 use serde_json::Value;
 
 /// Small, fast steps: 8000 particles to 0.4 Gyr (past the bar's full strength plus one period).

@@ -1,8 +1,7 @@
 //! `barflow nuclear` end to end: the budget of a run's start against its circular orbits, and
 //! bad input refused.
 
-mod common;
-use common::{barflow, interpolate, json_of, model_s_rotation_curve, small_run};
+use crate::common::{barflow, interpolate, json_of, model_s_rotation_curve, small_run};
 
 /// At t = 0 the gas is on circular orbits of the m = 0 potential and the bar has not begun to
 /// grow: each narrow ring carries L = R v_c(R), the rings are axisymmetric to the lattice's
@@ -48,7 +47,7 @@ fn the_bar_torque_is_the_rate_of_change_of_the_gas_angular_momentum() {
     assert_eq!(v["rings"][0]["particles"], 4000, "every particle inside 50 kpc: {v}");
     let torque = v["bar_torque"].as_f64().unwrap();
     let rows: Vec<(f64, f64)> =
-        common::log_columns(&dir, &["time_gyr", "l_z"]).into_iter().map(|r| (r[0], r[1])).collect();
+        crate::common::log_columns(&dir, &["time_gyr", "l_z"]).into_iter().map(|r| (r[0], r[1])).collect();
     let i = rows.iter().position(|r| (r.0 - 0.06).abs() < 1e-9).expect("a log row at the snapshot");
     let dl_dt = (rows[i + 1].1 - rows[i - 1].1) / (rows[i + 1].0 - rows[i - 1].0);
     assert!(torque < 0.0, "the growing bar takes angular momentum from the gas: {torque:e}");

@@ -1,13 +1,11 @@
 //! End-to-end checks of `barflow families` and `barflow orbit`: the characteristic diagram's
 //! JSON and figures, closed orbits of a family, plain integration, and a model without ILR.
 
-mod common;
-
-use common::{barflow, barflow_ok, json_of};
+use crate::common::{barflow, barflow_ok, json_of};
 use serde_json::Value;
 
 fn scratch(name: &str) -> std::path::PathBuf {
-    common::fresh_scratch(&format!("orbits_cli-{name}"))
+    crate::common::fresh_scratch(&format!("orbits_cli-{name}"))
 }
 
 fn f(v: &Value, key: &str) -> f64 {
