@@ -421,13 +421,12 @@ pub fn apply_overrides(table: &mut toml::Table, overrides: &[String]) -> Result<
         }
         // A whole section would replace the run file's other keys of it, silently; any other key
         // holds a value, never a table.
-        let section = parts.len() == 1 && matches!(key, "viscosity" | "recycling" | "output");
+        let sections = [("viscosity", VISC_KEYS), ("recycling", RECYC_KEYS), ("output", OUTPUT_KEYS)];
+        let section = parts.len() == 1 && sections.iter().any(|(name, _)| *name == key);
         // An unknown key is left to be named as unknown by the run file's own check.
         let known = match parts[..] {
             [k] => TOP_KEYS.contains(&k),
-            [s, k] => [("viscosity", VISC_KEYS), ("recycling", RECYC_KEYS), ("output", OUTPUT_KEYS)]
-                .iter()
-                .any(|(name, keys)| *name == s && keys.contains(&k)),
+            [s, k] => sections.iter().any(|(name, keys)| *name == s && keys.contains(&k)),
             _ => false,
         };
         if matches!(value, toml::Value::Table(_)) && !section && known {

@@ -187,9 +187,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Err(input_error(format!("--tol {:?}: must be at least {MIN_TOL} km/s and finite", args.tol)));
     }
     // Each step sets c_s and the model itself; an override of either would silently win.
-    if let Some(o) =
-        args.set.iter().find(|o| ["sound_speed", "model"].contains(&o.split('=').next().unwrap_or("").trim()))
-    {
+    if let Some(o) = args.set.iter().find(|o| ["sound_speed", "model"].contains(&super::set_key(o))) {
         return Err(input_error(format!(
             "--set {o}: critical sets sound_speed and model itself; give the model as MODEL and the range as --lo/--hi"
         )));

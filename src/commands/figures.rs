@@ -134,7 +134,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
     }
     if want(6) {
-        if args.set.iter().any(|o| o.split('=').next().is_some_and(|k| k.trim() == "t_end")) {
+        if args.set.iter().any(|o| super::set_key(o) == "t_end") {
             crate::errln!(
                 "note: --set t_end ends Fig. 6's first phase only; the c_s = 10 km/s phase runs 0.3 Gyr on from it and \
                  the recycling phase 0.4 Gyr more (Section 4.3), and a first phase before the flow settles is not yet the \

@@ -41,7 +41,7 @@ pub fn with_overrides(set: &[String]) -> String {
 /// A note for each key given more than once in `--set`: the last value is taken, as a run
 /// file's later line would not be (TOML refuses a key twice), so say which.
 pub fn repeated_set_notes(set: &[String]) -> Vec<String> {
-    let key = |o: &String| o.split('=').next().unwrap_or("").trim().to_string();
+    let key = |o: &String| set_key(o).to_string();
     let mut notes = Vec::new();
     for (i, o) in set.iter().enumerate() {
         let k = key(o);
@@ -61,11 +61,16 @@ pub fn repeated_set_notes(set: &[String]) -> Vec<String> {
     notes
 }
 
+/// The key of a `--set key=value` as the run file reads it (`recycling.alpha`, trimmed).
+pub fn set_key(o: &str) -> &str {
+    o.split('=').next().unwrap_or("").trim()
+}
+
 /// A note naming the `--set` keys a grid run does not read (`sim::config::SPH_ONLY_KEYS`), for
 /// `grid` from a run file and `table1`/`critical` with `--grid` (a grid restart refuses them).
 pub fn grid_unread_set_note(set: &[String]) -> Option<String> {
     let mut keys: Vec<&str> = Vec::new();
-    for key in set.iter().map(|o| o.split('=').next().unwrap_or("").trim()) {
+    for key in set.iter().map(|o| set_key(o)) {
         if sim::config::is_sph_only_key(key) && !keys.contains(&key) {
             keys.push(key);
         }
