@@ -234,6 +234,14 @@ fn print_parameters(sim: &Simulation) {
     for (k, v) in snap_params.iter().filter(|(k, _)| k.starts_with("derived.")) {
         crate::outln!("# {k} = {v}");
     }
+    // The keys the TOML above leaves out at their defaults, as they are in effect.
+    let c = &sim.config;
+    crate::outln!(
+        "# r_cut = {} kpc, inflow_radius = {} kpc, ic_seed = {} in effect",
+        c.r_cut(),
+        c.inflow_radius(),
+        c.ic_seed
+    );
     crate::outln!(
         "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours (eq. 12)",
         sim.n_integrated(),
