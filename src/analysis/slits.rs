@@ -34,6 +34,8 @@ pub struct SlitParticle {
 pub struct SlitProfile {
     pub slit: Slit,
     pub particles: Vec<SlitParticle>,
+    /// The particles taken lie within this many of their smoothing lengths of the slit.
+    pub width_h: f64,
     /// (s, smoothed ⟨Σ⟩ in M☉/pc²) at evenly spaced points along the slit.
     pub smoothed: Vec<(f64, f64)>,
 }
@@ -112,6 +114,6 @@ impl Slit {
                 (s, smoother.sample(p).sigma / orbits::units::MSUN_PER_PC2)
             })
             .collect();
-        SlitProfile { slit: *self, particles, smoothed }
+        SlitProfile { slit: *self, particles, width_h, smoothed }
     }
 }

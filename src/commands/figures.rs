@@ -4,7 +4,7 @@
 use super::table1::run_to_end;
 use super::{load_run, run_folder, sim_error};
 use crate::analysis::fields::GridField;
-use crate::analysis::report::{analyse, ModelContext};
+use crate::analysis::report::{analyse, FlowReport, ModelContext};
 use crate::analysis::slits::{with_inertial_velocities, Slit};
 use crate::analysis::smoothing::Smoother;
 use crate::error::input_error;
@@ -63,8 +63,24 @@ impl Runs<'_> {
     }
 }
 
-fn caption(run: &str, snap: &Snapshot, config: &RunConfig) -> String {
-    format!("{run}: c_s = {} km/s, t = {:.2} Gyr", config.sound_speed, snap.time_gyr)
+/// A panel's caption: the run, its c_s and time, and barflow's verdict on the snapshot (so that
+/// a panel whose flow differs from the paper's says so itself).
+fn caption(run: &str, snap: &Snapshot, config: &RunConfig, report: &FlowReport) -> String {
+    let verdict = super::classify::mode_label(report);
+    format!("{run}, {} km/s, {:.2} Gyr: {verdict}", config.sound_speed, snap.time_gyr)
+}
+
+/// The particle panels of the runs `names` with their captions, the orbit families traced once
+/// per model.
+fn panels_of(runs: &Runs, names: &[&str]) -> anyhow::Result<Vec<(String, Snapshot, Model)>> {
+    let mut ctx: Option<(String, ModelContext)> = None;
+    let mut panels = Vec::new();
+    for &r in names {
+        let (s, m, c) = runs.final_snapshot(r)?;
+        let ctx = run_folder::cached(&mut ctx, s.model_toml.clone(), || ModelContext::new(&m));
+        panels.push((caption(r, &s, &c, &analyse(&s, &c, ctx)), s, m));
+    }
+    Ok(panels)
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -114,20 +130,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if want(2) || want(3) || want(4) {
         let (snap, m, c) = runs.final_snapshot("S-2")?;
         let ctx = ModelContext::new(&m);
+        let report = analyse(&snap, &c, &ctx);
+        let [slit1, slit2] = slit_positions(&report, &ctx, "S-2")?;
         if want(2) {
-            three_panel(&snap, &m, &ctx.families, &caption("S-2", &snap, &c), &args.out.join("fig2.png"))?;
+            let marks = [("slit 1", &slit1), ("slit 2", &slit2)];
+            let title = caption("S-2", &snap, &c, &report);
+            three_panel(&snap, &m, &ctx.families, &title, &marks, &args.out.join("fig2.png"))?;
         }
-        if want(3) || want(4) {
-            let pick = |k: u32| if want(k) { k } else { 0 };
-            slits(&snap, &m, &c, &ctx, "S-2", &args.out, [pick(3), pick(4)], 1.0, false)?;
-        }
+        let x1 = slit1.start()[0];
+        let profiles = [
+            (3, format!("S-2: slit 1 across the cusped-orbit shock, x = {x1:.2} kpc (bar frame)"), &slit1),
+            (4, "S-2: slit 2 along the major axis through the 4/1 shock (bar frame)".to_string(), &slit2),
+        ];
+        let wanted: Vec<_> = profiles.into_iter().filter(|(k, _, _)| want(*k)).collect();
+        slit_figures(&snap, &m, &c, &wanted, 1.0, false, &args.out)?;
     }
     if want(5) {
-        let mut panels = Vec::new();
-        for r in ["S-1", "S-2", "S-3", "S-4", "S-5"] {
-            let (s, m, c) = runs.final_snapshot(r)?;
-            panels.push((caption(r, &s, &c), s, m));
-        }
+        let panels = panels_of(&runs, &["S-1", "S-2", "S-3", "S-4", "S-5"])?;
         grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
     }
     if want(6) {
@@ -142,11 +161,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         restart_experiment(&args, "S-5", &runs.dir.join("restart-experiment-S"), &args.out.join("fig6-S.png"))?;
     }
     if want(7) {
-        let mut panels = Vec::new();
-        for r in ["S-2", "S-3", "S-6", "S-7", "A-2", "A-3"] {
-            let (s, m, c) = runs.final_snapshot(r)?;
-            panels.push((caption(r, &s, &c), s, m));
-        }
+        let panels = panels_of(&runs, &["S-2", "S-3", "S-6", "S-7", "A-2", "A-3"])?;
         grid(
             &panels,
             (3, 2),
@@ -157,25 +172,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if want(8) || want(9) {
         let (snap, m, c) = runs.final_snapshot("A-1")?;
         let ctx = ModelContext::new(&m);
+        let report = analyse(&snap, &c, &ctx);
+        let [slit, _] = slit_positions(&report, &ctx, "A-1")?;
         if want(8) {
-            three_panel(&snap, &m, &ctx.families, &caption("A-1", &snap, &c), &args.out.join("fig8.png"))?;
+            let marks = [("slit", &slit)];
+            let title = caption("A-1", &snap, &c, &report);
+            three_panel(&snap, &m, &ctx.families, &title, &marks, &args.out.join("fig8.png"))?;
         }
         if want(9) {
-            slits(&snap, &m, &c, &ctx, "A-1", &args.out, [9, 0], 2.0, true)?;
+            // 4h wide and in inertial velocities, as the paper's Fig. 9 (for Athanassoula's Fig. 11).
+            let x = slit.start()[0];
+            let title = format!("A-1: slit across the cusped-orbit shock, x = {x:.2} kpc (inertial velocities)");
+            slit_figures(&snap, &m, &c, &[(9, title, &slit)], 2.0, true, &args.out)?;
         }
     }
     Ok(())
 }
 
-/// Figs. 2 and 8: (a) particles, (b) velocity field, (c) closed orbits.
-fn three_panel(snap: &Snapshot, model: &Model, families: &Families, caption: &str, out: &Path) -> anyhow::Result<()> {
+/// Figs. 2 and 8: (a) particles with the slits of Figs. 3, 4 and 9, (b) velocity field, (c)
+/// closed orbits.
+fn three_panel(
+    snap: &Snapshot,
+    model: &Model,
+    families: &Families,
+    caption: &str,
+    slits: &[(&str, &Slit)],
+    out: &Path,
+) -> anyhow::Result<()> {
     let field = GridField::compute(&Smoother::new(snap), 6.0, 30);
     write_png_atomic(out, (1800, 640), |path, size| {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         root.fill(&WHITE)?;
         let root = root.titled(caption, (FONT, TITLE_SIZE))?;
         let cols = root.split_evenly((1, 3));
-        particles::panel(&cols[0], snap, model, 6.0, "(a) particles")?;
+        particles::panel(&cols[0], snap, model, 6.0, "(a) particles", slits)?;
         // An arrow one cell long is V_REF km/s, as `plot velocity-field`'s default says.
         const V_REF: f64 = 200.0;
         let title = format!("(b) velocity field, bar frame ({V_REF} km/s per cell)");
@@ -197,7 +227,7 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
         let root = root.titled(title, (FONT, TITLE_SIZE))?;
         let areas = root.split_evenly((rows, cols));
         for (k, (cap, s, m)) in panels.iter().enumerate() {
-            particles::panel(&areas[k], s, m, 6.0, cap)?;
+            particles::panel(&areas[k], s, m, 6.0, cap, &[])?;
         }
         if panels.len() < areas.len() {
             if let Some((_, _, m)) = panels.first() {
@@ -206,7 +236,7 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
                     &Families::trace(m, &FamilyOptions::default()),
                     &orbit_panel::GAS_FAMILIES,
                     6.0,
-                    "closed orbits",
+                    &format!("closed orbits, Model {}", m.name),
                 )?;
             }
         }
@@ -217,52 +247,47 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
     Ok(())
 }
 
-/// Figs. 3/4 (S-2) and 9: slits across the detected shocks. Slit 1 runs across the
-/// cusped-orbit shock through the median position of its gas, perpendicular to the bar; slit 2
-/// runs along the major axis through the point where the shocks start on it. `figs` numbers the
-/// two PNGs; 0 skips one.
-#[allow(clippy::too_many_arguments)]
-fn slits(
-    snap: &Snapshot,
-    model: &Model,
-    config: &RunConfig,
-    ctx: &ModelContext,
-    run: &str,
-    out: &Path,
-    figs: [u32; 2],
-    width_h: f64,
-    inertial: bool,
-) -> anyhow::Result<()> {
-    let rep = analyse(snap, config, ctx);
-    let snap = if inertial { with_inertial_velocities(snap, model.pattern_speed) } else { snap.clone() };
-    let sm = Smoother::new(&snap);
-    let div = sm.divergence_at_particles();
+/// Where the slits of Figs. 3/4 (S-2) and 9 lie, drawn on Figs. 2a and 8a. Slit 1
+/// crosses the cusped-orbit shock where its gas lies (the median of the shocked gas, folded onto
+/// x ≥ 0), perpendicular to the bar, ±1 kpc about it; without a detected shock, halfway between
+/// the outer ILR and the UHR. Slit 2 runs along the major axis, ±1 kpc about the point where the
+/// shocks start on it (the UHR without one).
+fn slit_positions(rep: &FlowReport, ctx: &ModelContext, run: &str) -> anyhow::Result<[Slit; 2]> {
     let r_in = ctx.inner_radius().unwrap_or(1.0);
     let r_uhr = ctx.resonances.uhr.first().copied().unwrap_or(4.0);
-    // Slit 1 crosses the cusped-orbit shock where its gas lies (the median of the shocked gas,
-    // folded onto x ≥ 0), perpendicular to the bar, ±1 kpc about it; without a detected shock,
-    // halfway between the outer ILR and the UHR.
     let [x1, y_shock] =
         rep.shocks.cusped.as_ref().map_or([0.5 * (r_in + r_uhr), 0.5], |c| c.median_folded_position_kpc);
+    let x4 = rep.shocks.major_axis_start_kpc.unwrap_or(r_uhr);
     let slit_at = |a: [f64; 2], b: [f64; 2]| {
         Slit::new(a, b)
             .ok_or_else(|| anyhow::anyhow!("{run}: no slit from {a:?} to {b:?} kpc (a shock position not finite)"))
     };
-    let frame = if inertial { "inertial velocities" } else { "bar frame" };
-    if figs[0] != 0 {
-        let slit1 = slit_at([x1, y_shock - 1.0], [x1, y_shock + 1.0])?;
-        let p1 = slit1.profile(&snap, &sm, &div, config.sound_speed, width_h);
-        let f1 = out.join(format!("fig{}.png", figs[0]));
-        slit::draw(&p1, &format!("{run}: slit across the cusped-orbit shock, x = {x1:.2} kpc ({frame})"), &f1)?;
-        crate::errln!("wrote {}", f1.display());
+    Ok([slit_at([x1, y_shock - 1.0], [x1, y_shock + 1.0])?, slit_at([x4 - 1.0, 0.0], [x4 + 1.0, 0.0])?])
+}
+
+/// Figs. 3, 4 and 9: the profile along each slit of `figs` (figure number, title, slit) for the
+/// particles within `width_h` smoothing lengths of it, with velocities in the inertial frame
+/// when `inertial`, else in the bar's.
+fn slit_figures(
+    snap: &Snapshot,
+    model: &Model,
+    config: &RunConfig,
+    figs: &[(u32, String, &Slit)],
+    width_h: f64,
+    inertial: bool,
+    out: &Path,
+) -> anyhow::Result<()> {
+    if figs.is_empty() {
+        return Ok(());
     }
-    if figs[1] != 0 {
-        let x4 = rep.shocks.major_axis_start_kpc.unwrap_or(r_uhr);
-        let slit2 = slit_at([x4 - 1.0, 0.0], [x4 + 1.0, 0.0])?;
-        let p2 = slit2.profile(&snap, &sm, &div, config.sound_speed, width_h);
-        let f2 = out.join(format!("fig{}.png", figs[1]));
-        slit::draw(&p2, &format!("{run}: slit along the major axis through the 4/1 shock ({frame})"), &f2)?;
-        crate::errln!("wrote {}", f2.display());
+    let snap = if inertial { with_inertial_velocities(snap, model.pattern_speed) } else { snap.clone() };
+    let sm = Smoother::new(&snap);
+    let div = sm.divergence_at_particles();
+    for (k, title, slit) in figs {
+        let profile = slit.profile(&snap, &sm, &div, config.sound_speed, width_h);
+        let file = out.join(format!("fig{k}.png"));
+        slit::draw(&profile, title, &file)?;
+        crate::errln!("wrote {}", file.display());
     }
     Ok(())
 }
@@ -297,9 +322,15 @@ fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow
         &["recycling.enabled=true".into(), "recycling.alpha=3".into(), format!("t_end={}", t1 + 0.7)],
     )?;
     let mut panels = Vec::new();
-    for (p, label) in [(&s1, "on-axis flow"), (&s2, "c_s dropped to 10 km/s"), (&s3, "then recycling, α = 3")] {
+    let mut ctx: Option<(String, ModelContext)> = None;
+    for (p, phase) in [(&s1, "phase 1"), (&s2, "phase 2"), (&s3, "phase 3")] {
         let (s, m, c) = super::classify::load(p)?;
-        panels.push((format!("{label}: c_s = {}, t = {:.2} Gyr", c.sound_speed, s.time_gyr), s, m));
+        let ctx = run_folder::cached(&mut ctx, s.model_toml.clone(), || ModelContext::new(&m));
+        panels.push((caption(phase, &s, &c, &analyse(&s, &c, ctx)), s, m));
     }
-    grid(&panels, (1, 3), &format!("Fig. 6: restart experiment, Model {}", panels[0].2.name), out)
+    let title = format!(
+        "Fig. 6, Model {}: 1. an on-axis flow, 2. c_s dropped to 10 km/s, 3. then recycling, α = 3",
+        panels[0].2.name
+    );
+    grid(&panels, (1, 3), &title, out)
 }

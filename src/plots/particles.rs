@@ -4,20 +4,26 @@
 //! paper's rotates clockwise, so its panels are ours mirrored in y.
 
 use super::bar_frame;
-use super::style::write_png_atomic;
+use super::style::{write_png_atomic, FONT, LABEL_SIZE, PALETTE};
+use crate::analysis::slits::Slit;
 use orbits::Model;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use sim::snapshot::Snapshot;
 
-/// Draw one particle panel on `area`: particles within |x|, |y| < extent, the bar outline, and a
-/// caption.
+/// The colour of a slit drawn on a particle panel: blue, dark enough against the black dots.
+const SLIT_COLOUR: RGBColor = PALETTE[5];
+
+/// Draw one particle panel on `area`: particles within |x|, |y| < extent, the bar outline, a
+/// caption, and `slits` as labelled lines (the paper's 'Slit 1' and 'Slit 2' of Fig. 2a), each
+/// label beside its slit's end.
 pub fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     snap: &Snapshot,
     model: &Model,
     extent: f64,
     caption: &str,
+    slits: &[(&str, &Slit)],
 ) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
@@ -35,6 +41,21 @@ where
         chart.draw_series(pts.map(|p| Pixel::new((p[0], p[1]), BLACK))).map_err(err)?;
     }
     bar_frame::bar_outline(&mut chart, model)?;
+    for (label, slit) in slits {
+        let (a, b) = (slit.start(), slit.end());
+        chart
+            .draw_series([PathElement::new([(a[0], a[1]), (b[0], b[1])], SLIT_COLOUR.stroke_width(3))])
+            .map_err(err)?;
+        // The label just past the slit's end, on a white halo (the text drawn white a pixel or
+        // two around it first) so that it reads over the particles.
+        let label = |colour: &'static RGBColor, (dx, dy): (i32, i32)| {
+            let style = TextStyle::from((FONT, LABEL_SIZE).into_font()).color(colour);
+            EmptyElement::at((b[0], b[1])) + Text::new(label.to_string(), (6 + dx, -10 + dy), style)
+        };
+        let halo = (-2..=2).flat_map(|dx| (-2..=2).map(move |dy| (dx, dy))).filter(|&d| d != (0, 0));
+        chart.draw_series(halo.map(|d| label(&WHITE, d))).map_err(err)?;
+        chart.draw_series([label(&SLIT_COLOUR, (0, 0))]).map_err(err)?;
+    }
     Ok(())
 }
 
@@ -62,7 +83,7 @@ pub fn draw(snap: &Snapshot, model: &Model, extent: f64, caption: &str, out: &st
     write_png_atomic(out, (900, 900), |path, size| {
         let root = BitMapBackend::new(path, size).into_drawing_area();
         root.fill(&WHITE)?;
-        panel(&root, snap, model, extent, caption)?;
+        panel(&root, snap, model, extent, caption, &[])?;
         root.present()?;
         Ok(())
     })

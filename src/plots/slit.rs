@@ -46,6 +46,11 @@ pub fn draw(profile: &SlitProfile, title: &str, out: &Path) -> anyhow::Result<()
             ("v⊥ [km/s] (+ = left of s)", ps.iter().map(|p| p.v_perp).collect()),
         ];
         for (k, (label, vals)) in series.iter().enumerate() {
+            // The paper's panel letters, in the corner above the y axis's tick labels.
+            let letter = format!("({})", ["a", "b", "c"][k]);
+            panels[k]
+                .draw(&Text::new(letter, (6, 4), (FONT, LABEL_SIZE).into_font()))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
             let y_range = range(vals.clone());
             let y_ticks = tick_formatter(y_range.clone());
             let mut chart = ChartBuilder::on(&panels[k])
@@ -117,8 +122,8 @@ where
         x = at.0 + area.estimate_text_size(&text, &font).map_err(err)?.0 as i32 + 30;
     }
     let where_ = format!(
-        "s runs from ({:.2}, {:.2}) to ({:.2}, {:.2}) kpc; v∥ > 0 along it, v⊥ > 0 to its left",
-        a[0], a[1], b[0], b[1]
+        "particles within {}h of the slit from ({:.2}, {:.2}) to ({:.2}, {:.2}) kpc; s, v∥ > 0 along it, v⊥ > 0 to its left",
+        profile.width_h, a[0], a[1], b[0], b[1]
     );
     area.draw(&Text::new(where_, (80, y + 20), font)).map_err(err)?;
     Ok(())
