@@ -175,7 +175,7 @@ pub fn check_neighbour_number(config: &RunConfig) -> Result<(), SimError> {
     let n0 = hydro::n0(config.zeta);
     if config.particles as f64 <= n0 {
         return Err(SimError::Input(format!(
-            "particles = {}: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), \
+            "key `particles` = {}: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = {n0:.1} (zeta = {}), \
              or no particle can have N0 neighbours",
             config.particles,
             crate::config::short(config.zeta)

@@ -236,7 +236,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         super::grid::check_inflow_radius(*mesh, spec, probe.inflow_radius())?;
     } else {
         // Every step has the same particles and ζ: refused once, before any run.
-        sim::run::check_neighbour_number(&probe).map_err(|e| sim_error(e, &label))?;
+        // A step's model and c_s are overrides too, as its run file's own checks say.
+        sim::run::check_neighbour_number(&probe).map_err(|e| sim_error(e, &format!("{label} (with --set)")))?;
     }
     if let Some(note) = super::settling_note(&probe, &model) {
         crate::errln!("{note}, every step");

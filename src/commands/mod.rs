@@ -93,10 +93,17 @@ pub fn settling_note(config: &sim::config::RunConfig, model: &orbits::Model) -> 
     })
 }
 
-/// The notes a run or grid run prints on stderr before it starts: where it measures its inflow
-/// ([`inflow_radius_notes`]) and whether it ends before its gas can settle ([`settling_note`]).
+/// The notes a run or grid run prints on stderr before it starts: what `resonances` notes of its
+/// model (no bar, a bar beyond corotation, no corotation or Lagrange points), where it measures
+/// its inflow ([`inflow_radius_notes`]) and whether it ends before its gas can settle
+/// ([`settling_note`]).
 pub fn start_notes(config: &sim::config::RunConfig, model: &orbits::Model, sink_radius: Option<f64>) -> Vec<String> {
-    let mut notes = inflow_radius_notes(config, model, sink_radius);
+    let (res, lp) = (orbits::Resonances::of(model), orbits::LagrangePoints::of(model));
+    let mut notes: Vec<String> = resonances::notes(model, &res, lp.as_ref())
+        .into_iter()
+        .map(|n| format!("note: model {}: {n}", model.name))
+        .collect();
+    notes.extend(inflow_radius_notes(config, model, sink_radius));
     notes.extend(settling_note(config, model));
     notes
 }
@@ -174,6 +181,16 @@ pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(si
         input_error(format!("{}{with_set}: key `model`: {e}{hint}", runfile.display()))
     })?;
     Ok((config, model))
+}
+
+/// A run file as errors name it: with " (with --set)" when overrides apply, as the run file's
+/// own checks say it.
+pub fn runfile_label(file: &std::path::Path, set: &[String]) -> String {
+    if set.is_empty() {
+        file.display().to_string()
+    } else {
+        format!("{} (with --set)", file.display())
+    }
 }
 
 /// A simulation error as the binary reports it: exit code 2 if the user's input is at fault.

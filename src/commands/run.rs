@@ -66,7 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let file = args.runfile.as_ref().expect("clap requires RUNFILE or --restart");
         let (config, model) = super::load_run(file, &args.set)?;
-        Simulation::with_model(config, model).map_err(|e| sim_error(e, &file.display().to_string()))?
+        Simulation::with_model(config, model).map_err(|e| sim_error(e, &super::runfile_label(file, &args.set)))?
     };
     // Held until the run ends: no other command reads, clears or writes --out meanwhile.
     let (_lock, stale) = make_room(&args, &sim)?;

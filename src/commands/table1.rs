@@ -213,7 +213,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             super::grid::check_inflow_radius(*mesh, spec, config.inflow_radius())
                 .map_err(|e| input_error(format!("{}: {e}", f.display())))?;
         } else {
-            sim::run::check_neighbour_number(&config).map_err(|e| sim_error(e, &f.display().to_string()))?;
+            sim::run::check_neighbour_number(&config)
+                .map_err(|e| sim_error(e, &super::runfile_label(&f, &args.set)))?;
         }
         loaded_runs.push((r, mode, f, config, model));
     }

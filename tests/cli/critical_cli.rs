@@ -158,7 +158,10 @@ fn bad_options_are_refused_before_any_run() {
         (vec!["--set", "model=S.toml"], "--set model=S.toml"),
         (vec!["--base", "data/runs"], "--base data/runs: cannot read run file: not a regular file"),
         // Too few particles for eq. (12)'s N0: refused before the first step (it was at it).
-        (vec!["--set", "particles=10"], "particles = 10: must be more than eq. (12)'s neighbour number"),
+        (
+            vec!["--set", "particles=10"],
+            "(with --set): key `particles` = 10: must be more than eq. (12)'s neighbour number",
+        ),
     ] {
         let mut args = vec!["critical", "data/models/A.toml", "--out", d];
         args.extend(&extra);

@@ -466,6 +466,27 @@ fn an_inflow_circle_beyond_corotation_is_noted() {
     assert!(o.status.success() && !err.contains("corotation"), "{err}");
 }
 
+/// A run in a model whose bar reaches beyond corotation says so before it starts, as
+/// `resonances` does (real bars end inside corotation): Model S with Ω_p = 80 km/s/kpc
+/// corotates at 2.60 kpc, inside its 5 kpc bar. Model S itself is not noted (the test above).
+#[test]
+fn a_bar_beyond_corotation_is_noted_by_a_run() {
+    let dir = tmp("fast-bar");
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("S-fast.toml");
+    let s = std::fs::read_to_string("data/models/S.toml").unwrap();
+    assert!(s.contains("pattern_speed = 32.0"), "{s}");
+    std::fs::write(&model, s.replace("pattern_speed = 32.0", "pattern_speed = 80.0")).unwrap();
+    let set = format!("model={}", model.display());
+    let o = run_small(&dir.join("run"), &["--set", &set, "--set", "particles=200", "--set", "t_end=0.02"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let note = "the bar (semi-major axis 5 kpc) reaches beyond corotation (2.60 kpc)";
+    assert!(err.contains(note), "{err}");
+    let res = barflow(&["resonances", model.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&res.stdout).contains(note), "resonances notes the same: {res:?}");
+}
+
 /// While a run writes its folder, a second command into it is refused with exit code 2 before
 /// it reads or removes anything, even with --overwrite (two `table1` into one folder mixed
 /// their snapshots): the first run ends as it would alone, its snapshots all its own. Once it
@@ -578,6 +599,9 @@ fn table1_refuses_too_few_particles_before_any_run() {
     let o = barflow(&["table1", "--only", "S-2", "--out", out.to_str().unwrap(), "--set", "particles=10"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("S-2.toml: particles = 10: must be more than eq. (12)'s neighbour number"), "{err}");
+    assert!(
+        err.contains("S-2.toml (with --set): key `particles` = 10: must be more than eq. (12)'s neighbour number"),
+        "{err}"
+    );
     assert!(!out.exists(), "nothing written: {err}");
 }

@@ -262,8 +262,9 @@ fn fewer_particles_than_n0_are_refused() {
     let e = start(&["particles=18"]).err().expect("refused");
     assert!(
         e.is_input()
-            && e.to_string()
-                .contains("particles = 18: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = 18.1"),
+            && e.to_string().contains(
+                "key `particles` = 18: must be more than eq. (12)'s neighbour number N0 = 4 pi zeta^2 = 18.1"
+            ),
         "{e}"
     );
     assert!(start(&["particles=20"]).is_ok());
