@@ -10,7 +10,7 @@ use crate::analysis::smoothing::Smoother;
 use crate::error::input_error;
 use crate::plots::style::{write_png_atomic, FONT, TITLE_SIZE};
 use crate::plots::{orbit_panel, particles, slit, velocity_field};
-use orbits::families::{Families, FamilyOptions};
+use orbits::families::Families;
 use orbits::Model;
 use plotters::prelude::*;
 use sim::config::RunConfig;
@@ -71,13 +71,16 @@ fn caption(run: &str, snap: &Snapshot, config: &RunConfig, report: &FlowReport) 
 }
 
 /// The particle panels of the runs `names` with their captions, the orbit families traced once
-/// per model.
-fn panels_of(runs: &Runs, names: &[&str]) -> anyhow::Result<Vec<(String, Snapshot, Model)>> {
-    let mut ctx: Option<(String, ModelContext)> = None;
+/// per model (`ctx` holds the last model's after).
+fn panels_of(
+    runs: &Runs,
+    names: &[&str],
+    ctx: &mut Option<(String, ModelContext)>,
+) -> anyhow::Result<Vec<(String, Snapshot, Model)>> {
     let mut panels = Vec::new();
     for &r in names {
         let (s, m, c) = runs.final_snapshot(r)?;
-        let ctx = run_folder::cached(&mut ctx, s.model_toml.clone(), || ModelContext::new(&m));
+        let ctx = run_folder::cached(ctx, s.model_toml.clone(), || ModelContext::new(&m));
         panels.push((caption(r, &s, &c, &analyse(&s, &c, ctx)), s, m));
     }
     Ok(panels)
@@ -96,7 +99,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // alone needs no run file otherwise (it failed outside the repository for want of one).
     if (2..=9).any(want) || args.runfiles.is_some() || !args.set.is_empty() {
         for (run, _) in super::table1::paper_rows() {
-            load_run(&args.runfile(&run)?, &args.set)?;
+            let file = args.runfile(&run)?;
+            let (config, _) = load_run(&file, &args.set)?;
+            sim::run::check_neighbour_number(&config)
+                .map_err(|e| sim_error(e, &super::runfile_label(&file, &args.set)))?;
         }
     }
     let runs =
@@ -146,8 +152,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         slit_figures(&snap, &m, &c, &wanted, 1.0, false, &args.out)?;
     }
     if want(5) {
-        let panels = panels_of(&runs, &["S-1", "S-2", "S-3", "S-4", "S-5"])?;
-        grid(&panels, (2, 3), "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
+        let mut ctx = None;
+        let panels = panels_of(&runs, &["S-1", "S-2", "S-3", "S-4", "S-5"], &mut ctx)?;
+        let orbits = ctx.as_ref().map(|(_, c)| (&c.families, c.model.name.as_str()));
+        grid(&panels, (2, 3), orbits, "Fig. 5: S-1 … S-5, increasing sound speed", &args.out.join("fig5.png"))?;
     }
     if want(6) {
         if args.set.iter().any(|o| super::set_key(o) == "t_end") {
@@ -161,10 +169,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         restart_experiment(&args, "S-5", &runs.dir.join("restart-experiment-S"), &args.out.join("fig6-S.png"))?;
     }
     if want(7) {
-        let panels = panels_of(&runs, &["S-2", "S-3", "S-6", "S-7", "A-2", "A-3"])?;
+        let panels = panels_of(&runs, &["S-2", "S-3", "S-6", "S-7", "A-2", "A-3"], &mut None)?;
         grid(
             &panels,
             (3, 2),
+            None,
             "Fig. 7: sound speed (columns), recycling and bar mass (rows)",
             &args.out.join("fig7.png"),
         )?;
@@ -218,8 +227,15 @@ fn three_panel(
     Ok(())
 }
 
-/// Particle panels on a grid (Figs. 5, 6, 7).
-fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str, out: &Path) -> anyhow::Result<()> {
+/// Particle panels on a grid (Figs. 5, 6, 7), and in the next free place the closed orbits of
+/// `orbits` (families, model name) when given.
+fn grid(
+    panels: &[(String, Snapshot, Model)],
+    shape: (usize, usize),
+    orbits: Option<(&Families, &str)>,
+    title: &str,
+    out: &Path,
+) -> anyhow::Result<()> {
     let (rows, cols) = shape;
     write_png_atomic(out, (600 * cols as u32, 600 * rows as u32 + 50), |path, size| {
         let root = BitMapBackend::new(path, size).into_drawing_area();
@@ -229,16 +245,9 @@ fn grid(panels: &[(String, Snapshot, Model)], shape: (usize, usize), title: &str
         for (k, (cap, s, m)) in panels.iter().enumerate() {
             particles::panel(&areas[k], s, m, 6.0, cap, &[])?;
         }
-        if panels.len() < areas.len() {
-            if let Some((_, _, m)) = panels.first() {
-                orbit_panel::panel(
-                    &areas[panels.len()],
-                    &Families::trace(m, &FamilyOptions::default()),
-                    &orbit_panel::GAS_FAMILIES,
-                    6.0,
-                    &format!("closed orbits, Model {}", m.name),
-                )?;
-            }
+        if let (Some((families, name)), Some(area)) = (orbits, areas.get(panels.len())) {
+            let caption = format!("closed orbits, Model {name}");
+            orbit_panel::panel(area, families, &orbit_panel::GAS_FAMILIES, 6.0, &caption)?;
         }
         root.present()?;
         Ok(())
@@ -286,7 +295,8 @@ fn slit_figures(
     for (k, title, slit) in figs {
         let profile = slit.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let file = out.join(format!("fig{k}.png"));
-        slit::draw(&profile, title, &file)?;
+        let what = if sim::grid::is_grid_snapshot(&snap) { "cells" } else { "particles" };
+        slit::draw(&profile, what, title, &file)?;
         crate::errln!("wrote {}", file.display());
     }
     Ok(())
@@ -332,5 +342,5 @@ fn restart_experiment(args: &Args, base: &str, dir: &Path, out: &Path) -> anyhow
         "Fig. 6, Model {}: 1. an on-axis flow, 2. c_s dropped to 10 km/s, 3. then recycling, α = 3",
         panels[0].2.name
     );
-    grid(&panels, (1, 3), &title, out)
+    grid(&panels, (1, 3), None, &title, out)
 }

@@ -178,7 +178,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
                 "{}  c_s = {} km/s  t = {:.3} Gyr: slit ({from}) to ({to}) kpc, {frame}",
                 model.name, config.sound_speed, snap.time_gyr
             );
-            crate::plots::slit::draw(&profile, &title, &out)?;
+            crate::plots::slit::draw(&profile, what, &title, &out)?;
             crate::errln!("wrote {}", out.display());
             write_json(json.as_deref(), &profile)
         }

@@ -235,13 +235,20 @@ fn print_parameters(sim: &Simulation) {
         crate::outln!("# {k} = {v}");
     }
     // The keys the TOML above leaves out at their defaults, as they are in effect.
-    let c = &sim.config;
-    crate::outln!(
-        "# r_cut = {} kpc, inflow_radius = {} kpc, ic_seed = {} in effect",
-        c.r_cut(),
-        c.inflow_radius(),
-        c.ic_seed
-    );
+    let (c, short) = (&sim.config, sim::config::short);
+    let mut defaults = Vec::new();
+    if c.r_cut.is_none() {
+        defaults.push(format!("r_cut = {} kpc (r_disk)", short(c.r_cut())));
+    }
+    if c.inflow_radius.is_none() {
+        defaults.push(format!("inflow_radius = {} kpc", short(c.inflow_radius())));
+    }
+    if c.ic_seed == 0 {
+        defaults.push("ic_seed = 0".to_string());
+    }
+    if !defaults.is_empty() {
+        crate::outln!("# by default: {}", defaults.join(", "));
+    }
     crate::outln!(
         "# integrated particles {} (of {}), N0 = 4 pi zeta^2 = {:.2} neighbours (eq. 12)",
         sim.n_integrated(),

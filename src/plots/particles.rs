@@ -9,6 +9,7 @@ use crate::analysis::slits::Slit;
 use orbits::Model;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use sim::snapshot::Snapshot;
 
 /// The colour of a slit drawn on a particle panel: blue, dark enough against the black dots.
@@ -46,11 +47,14 @@ where
         chart
             .draw_series([PathElement::new([(a[0], a[1]), (b[0], b[1])], SLIT_COLOUR.stroke_width(3))])
             .map_err(err)?;
-        // The label just past the slit's end, on a white halo (the text drawn white a pixel or
-        // two around it first) so that it reads over the particles.
+        // The label above the slit's end, on a white halo (the text drawn white a pixel or
+        // two around it first) so that it reads over the particles; to the end's left in the
+        // panel's right part, where it could run past the axis (text is not clipped).
+        let (h_pos, x_off) = if b[0] > 0.6 * extent { (HPos::Right, -6) } else { (HPos::Left, 6) };
         let label = |colour: &'static RGBColor, (dx, dy): (i32, i32)| {
-            let style = TextStyle::from((FONT, LABEL_SIZE).into_font()).color(colour);
-            EmptyElement::at((b[0], b[1])) + Text::new(label.to_string(), (6 + dx, -10 + dy), style)
+            let style =
+                TextStyle::from((FONT, LABEL_SIZE).into_font()).color(colour).pos(Pos::new(h_pos, VPos::Bottom));
+            EmptyElement::at((b[0], b[1])) + Text::new(label.to_string(), (x_off + dx, -4 + dy), style)
         };
         let halo = (-2..=2).flat_map(|dx| (-2..=2).map(move |dy| (dx, dy))).filter(|&d| d != (0, 0));
         chart.draw_series(halo.map(|d| label(&WHITE, d))).map_err(err)?;

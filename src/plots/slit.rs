@@ -18,8 +18,9 @@ fn diamond() -> Vec<(i32, i32)> {
     vec![(0, -R), (R, 0), (0, R), (-R, 0), (0, -R)]
 }
 
-/// Three stacked panels of one slit profile, under a key to the symbols and directions.
-pub fn draw(profile: &SlitProfile, title: &str, out: &Path) -> anyhow::Result<()> {
+/// Three stacked panels of one slit profile, under a key to the symbols, the slit's width and
+/// its directions; `what` the profile's points are ("particles", or a grid's "cells").
+pub fn draw(profile: &SlitProfile, what: &str, title: &str, out: &Path) -> anyhow::Result<()> {
     let len = profile.slit.length();
     let x_ticks = tick_formatter(0.0..len);
     write_png_atomic(out, (800, 1150), |path, size| {
@@ -27,7 +28,7 @@ pub fn draw(profile: &SlitProfile, title: &str, out: &Path) -> anyhow::Result<()
         root.fill(&WHITE)?;
         let root = root.titled(title, (FONT, LABEL_SIZE))?;
         let (key_area, body) = root.split_vertically(64);
-        key(&key_area, profile)?;
+        key(&key_area, profile, what)?;
         let panels = body.split_evenly((3, 1));
         let range = |vals: Vec<f64>| {
             let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -94,7 +95,7 @@ pub fn draw(profile: &SlitProfile, title: &str, out: &Path) -> anyhow::Result<()
 const SMOOTHED: RGBColor = RGBColor(0, 114, 178);
 
 /// Two lines under the title: the symbols, and where the slit runs with the signs of v∥, v⊥.
-fn key<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, profile: &SlitProfile) -> anyhow::Result<()>
+fn key<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, profile: &SlitProfile, what: &str) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -122,8 +123,12 @@ where
         x = at.0 + area.estimate_text_size(&text, &font).map_err(err)?.0 as i32 + 30;
     }
     let where_ = format!(
-        "particles within {}h of the slit from ({:.2}, {:.2}) to ({:.2}, {:.2}) kpc; s, v∥ > 0 along it, v⊥ > 0 to its left",
-        profile.width_h, a[0], a[1], b[0], b[1]
+        "{what} within {}h of the slit from ({:.2}, {:.2}) to ({:.2}, {:.2}) kpc; v∥ > 0 along s, v⊥ > 0 to its left",
+        sim::config::short(profile.width_h),
+        a[0],
+        a[1],
+        b[0],
+        b[1]
     );
     area.draw(&Text::new(where_, (80, y + 20), font)).map_err(err)?;
     Ok(())
