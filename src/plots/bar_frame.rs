@@ -6,6 +6,7 @@ use orbits::Model;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::Pos;
 
 pub type BarChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
@@ -61,5 +62,30 @@ where
             .collect();
         chart.draw_series(LineSeries::new(outline, BAR_COLOUR.stroke_width(2))).map_err(err)?;
     }
+    Ok(())
+}
+
+/// `text` at the point `at` (kpc) moved by `offset` pixels, its anchor `pos`, in `colour` on a
+/// white halo (the text drawn white a pixel or two around it first), so that it reads over
+/// particles or arrows.
+pub fn haloed_label<DB: DrawingBackend>(
+    chart: &mut BarChart<DB>,
+    text: &str,
+    at: (f64, f64),
+    offset: (i32, i32),
+    pos: Pos,
+    size: u32,
+    colour: &'static RGBColor,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let label = |colour: &'static RGBColor, (dx, dy): (i32, i32)| {
+        let style = TextStyle::from((FONT, size).into_font()).color(colour).pos(pos);
+        EmptyElement::at(at) + Text::new(text.to_string(), (offset.0 + dx, offset.1 + dy), style)
+    };
+    let halo = (-2..=2).flat_map(|dx| (-2..=2).map(move |dy| (dx, dy))).filter(|&d| d != (0, 0));
+    chart.draw_series(halo.map(|d| label(&WHITE, d))).map_err(err)?;
+    chart.draw_series([label(colour, (0, 0))]).map_err(err)?;
     Ok(())
 }

@@ -4,7 +4,7 @@
 //! paper's rotates clockwise, so its panels are ours mirrored in y.
 
 use super::bar_frame;
-use super::style::{write_png_atomic, FONT, LABEL_SIZE, PALETTE};
+use super::style::{write_png_atomic, LABEL_SIZE, PALETTE};
 use crate::analysis::slits::Slit;
 use orbits::Model;
 use plotters::coord::Shift;
@@ -47,18 +47,11 @@ where
         chart
             .draw_series([PathElement::new([(a[0], a[1]), (b[0], b[1])], SLIT_COLOUR.stroke_width(3))])
             .map_err(err)?;
-        // The label above the slit's end, on a white halo (the text drawn white a pixel or
-        // two around it first) so that it reads over the particles; to the end's left in the
-        // panel's right part, where it could run past the axis (text is not clipped).
+        // The label above the slit's end; to the end's left in the panel's right part, where it
+        // could run past the axis (text is not clipped).
         let (h_pos, x_off) = if b[0] > 0.6 * extent { (HPos::Right, -6) } else { (HPos::Left, 6) };
-        let label = |colour: &'static RGBColor, (dx, dy): (i32, i32)| {
-            let style =
-                TextStyle::from((FONT, LABEL_SIZE).into_font()).color(colour).pos(Pos::new(h_pos, VPos::Bottom));
-            EmptyElement::at((b[0], b[1])) + Text::new(label.to_string(), (x_off + dx, -4 + dy), style)
-        };
-        let halo = (-2..=2).flat_map(|dx| (-2..=2).map(move |dy| (dx, dy))).filter(|&d| d != (0, 0));
-        chart.draw_series(halo.map(|d| label(&WHITE, d))).map_err(err)?;
-        chart.draw_series([label(&SLIT_COLOUR, (0, 0))]).map_err(err)?;
+        let pos = Pos::new(h_pos, VPos::Bottom);
+        bar_frame::haloed_label(&mut chart, label, (b[0], b[1]), (x_off, -4), pos, LABEL_SIZE, &SLIT_COLOUR)?;
     }
     Ok(())
 }

@@ -2,10 +2,12 @@
 //! arrow per cell where gas covers it, length proportional to speed.
 
 use super::bar_frame;
+use super::style::TICK_SIZE;
 use crate::analysis::fields::GridField;
 use orbits::Model;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Arrows of `field` on `area`; an arrow of one cell length is `v_ref` km/s.
 pub fn panel<DB: DrawingBackend>(
@@ -52,6 +54,19 @@ where
     }
     chart.draw_series(arrows).map_err(err)?;
     bar_frame::bar_outline(&mut chart, model)?;
+    // The key in the upper right corner (beyond a disc that fills the panel's circle): an arrow
+    // one cell long and its speed, v_ref.
+    let (y, x1) = (e - 0.06 * e, e - 0.05 * e);
+    let x0 = x1 - cell;
+    let key = [
+        ((x0, y), (x1, y)),
+        ((x1 - 0.3 * cell, y + 0.12 * cell), (x1, y)),
+        ((x1 - 0.3 * cell, y - 0.12 * cell), (x1, y)),
+    ];
+    chart.draw_series(key.map(|(a, b)| PathElement::new(vec![a, b], BLACK.stroke_width(2)))).map_err(err)?;
+    let text = format!("{} km/s", sim::config::short(v_ref));
+    let pos = Pos::new(HPos::Right, VPos::Center);
+    bar_frame::haloed_label(&mut chart, &text, (x0, y), (-6, 0), pos, TICK_SIZE, &BLACK)?;
     Ok(())
 }
 
