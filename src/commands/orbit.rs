@@ -60,7 +60,7 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Write the samples as CSV (t_gyr,x,y,vx,vy,ej).
+    /// Write the samples as CSV (t_gyr,x,y,vx,vy,ej): Gyr, kpc, km/s and E_J in (km/s)^2.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
