@@ -63,8 +63,8 @@ impl Runs<'_> {
     }
 }
 
-/// A panel's caption: the run, its c_s and time, and barflow's verdict on the snapshot (so that
-/// a panel whose flow differs from the paper's says so itself).
+/// A panel's caption: the run, its c_s and time, and barflow's verdict on the snapshot, so that
+/// a figure shows barflow's mode where it differs from the paper's.
 fn caption(run: &str, snap: &Snapshot, config: &RunConfig, report: &FlowReport) -> String {
     let verdict = super::classify::mode_label(report);
     format!("{run}, {} km/s, {:.2} Gyr: {verdict}", config.sound_speed, snap.time_gyr)
