@@ -103,7 +103,7 @@ pub fn start_notes(config: &sim::config::RunConfig, model: &orbits::Model, sink_
         .into_iter()
         .map(|n| format!("note: model {}: {n}", model.name))
         .collect();
-    notes.extend(inflow_radius_notes(config, model, sink_radius));
+    notes.extend(inflow_radius_notes(config, model, res.corotation, sink_radius));
     notes.extend(settling_note(config, model));
     notes
 }
@@ -113,11 +113,12 @@ pub fn start_notes(config: &sim::config::RunConfig, model: &orbits::Model, sink_
 /// counts little or nothing; and a circle at or beyond corotation measures no feeding of the
 /// centre by the bar (the paper's 1 kpc, the default, lies at a sixth of Model S's 5.9 kpc
 /// corotation, but beyond corotation in a model a sixth of S's size). Neither is refused: both
-/// runs are valid, only their inflow column means something else. `sink_radius`: the SPH run's
-/// (None on a grid, which has no sink).
+/// runs are valid, only their inflow column means something else. `corotation`: the model's
+/// corotation radius; `sink_radius`: the SPH run's (None on a grid, which has no sink).
 fn inflow_radius_notes(
     config: &sim::config::RunConfig,
     model: &orbits::Model,
+    corotation: Option<f64>,
     sink_radius: Option<f64>,
 ) -> Vec<String> {
     use sim::config::short;
@@ -132,7 +133,7 @@ fn inflow_radius_notes(
         ));
     }
     if model.has_bar() {
-        if let Some(cr) = orbits::resonances::Resonances::of(model).corotation.filter(|&cr| r_in >= cr) {
+        if let Some(cr) = corotation.filter(|&cr| r_in >= cr) {
             notes.push(format!(
                 "note: inflow_radius = {} kpc lies at or beyond model {}'s corotation, {:.3} kpc: the inflow through it \
                  is not the bar's feeding of the centre; set inflow_radius inside corotation (the paper's 1 kpc is a \
@@ -177,8 +178,7 @@ pub fn load_run(runfile: &std::path::Path, set: &[String]) -> anyhow::Result<(si
             }
             _ => String::new(),
         };
-        let with_set = if set.is_empty() { "" } else { " (with --set)" };
-        input_error(format!("{}{with_set}: key `model`: {e}{hint}", runfile.display()))
+        input_error(format!("{}: key `model`: {e}{hint}", runfile_label(runfile, set)))
     })?;
     Ok((config, model))
 }
