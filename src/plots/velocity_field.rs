@@ -36,11 +36,7 @@ where
             let v = field.vel[k];
             let (dx, dy) = (v[0] * scale, v[1] * scale);
             let tip = (x + dx, y + dy);
-            // A small head: two strokes back from the tip at ±25°.
-            let (len, ang) = ((dx * dx + dy * dy).sqrt(), dy.atan2(dx));
-            let hl = 0.3 * len;
-            let h1 = (tip.0 - hl * (ang - 0.45).cos(), tip.1 - hl * (ang - 0.45).sin());
-            let h2 = (tip.0 - hl * (ang + 0.45).cos(), tip.1 - hl * (ang + 0.45).sin());
+            let [h1, h2] = arrow_head((x, y), tip);
             // An arrow longer than the panel (a small `v_ref`) is cut at its edge, headless, not
             // drawn over the axes and labels.
             let inside = tip.0.abs() <= e && tip.1.abs() <= e;
@@ -58,16 +54,20 @@ where
     // one cell long and its speed, v_ref.
     let (y, x1) = (e - 0.06 * e, e - 0.05 * e);
     let x0 = x1 - cell;
-    let key = [
-        ((x0, y), (x1, y)),
-        ((x1 - 0.3 * cell, y + 0.12 * cell), (x1, y)),
-        ((x1 - 0.3 * cell, y - 0.12 * cell), (x1, y)),
-    ];
-    chart.draw_series(key.map(|(a, b)| PathElement::new(vec![a, b], BLACK.stroke_width(2)))).map_err(err)?;
+    let [h1, h2] = arrow_head((x0, y), (x1, y));
+    let key = [((x0, y), (x1, y)), (h1, (x1, y)), ((x1, y), h2)];
+    chart.draw_series(key.map(|(a, b)| PathElement::new(vec![a, b], BLACK.stroke_width(1)))).map_err(err)?;
     let text = format!("{} km/s", sim::config::short(v_ref));
     let pos = Pos::new(HPos::Right, VPos::Center);
     bar_frame::haloed_label(&mut chart, &text, (x0, y), (-6, 0), pos, TICK_SIZE, &BLACK)?;
     Ok(())
+}
+
+/// An arrow's small head: the ends of two strokes back from `tip` at ±25°, 0.3 of its length.
+fn arrow_head(from: (f64, f64), tip: (f64, f64)) -> [(f64, f64); 2] {
+    let (dx, dy) = (tip.0 - from.0, tip.1 - from.1);
+    let (hl, ang) = (0.3 * dx.hypot(dy), dy.atan2(dx));
+    [-0.45, 0.45].map(|t: f64| (tip.0 - hl * (ang + t).cos(), tip.1 - hl * (ang + t).sin()))
 }
 
 /// The part of the segment a–b inside the square |x|, |y| ≤ e (Liang–Barsky), or None.
