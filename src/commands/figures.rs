@@ -295,8 +295,7 @@ fn slit_figures(
     for (k, title, slit) in figs {
         let profile = slit.profile(&snap, &sm, &div, config.sound_speed, width_h);
         let file = out.join(format!("fig{k}.png"));
-        let what = if sim::grid::is_grid_snapshot(&snap) { "cells" } else { "particles" };
-        slit::draw(&profile, what, title, &file)?;
+        slit::draw(&profile, slit::points_of(&snap), title, &file)?;
         crate::errln!("wrote {}", file.display());
     }
     Ok(())

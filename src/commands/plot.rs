@@ -162,7 +162,7 @@ pub fn run(cmd: PlotCommand) -> anyhow::Result<()> {
             let div = smoother.divergence_at_particles();
             let profile = slit.profile(&snap, &smoother, &div, config.sound_speed, width);
             let shocked = profile.particles.iter().filter(|p| p.shocked).count();
-            let what = if sim::grid::is_grid_snapshot(&snap) { "cells" } else { "particles" };
+            let what = crate::plots::slit::points_of(&snap);
             crate::outln!(
                 "{} {what} within {} h of the slit, {shocked} compressed supersonically (-h div v > c_s = {} km/s)",
                 profile.particles.len(),

@@ -18,6 +18,16 @@ fn diamond() -> Vec<(i32, i32)> {
     vec![(0, -R), (R, 0), (0, R), (-R, 0), (0, -R)]
 }
 
+/// What a snapshot's points are, as a slit's key and `plot slit` name them: a grid's "cells",
+/// else "particles".
+pub fn points_of(snap: &sim::snapshot::Snapshot) -> &'static str {
+    if sim::grid::is_grid_snapshot(snap) {
+        "cells"
+    } else {
+        "particles"
+    }
+}
+
 /// Three stacked panels of one slit profile, under a key to the symbols, the slit's width and
 /// its directions; `what` the profile's points are ("particles", or a grid's "cells").
 pub fn draw(profile: &SlitProfile, what: &str, title: &str, out: &Path) -> anyhow::Result<()> {
